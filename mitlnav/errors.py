@@ -1,0 +1,161 @@
+"""User-facing errors and their diagnostics (file, position, caret).
+
+Responsibility: one exception hierarchy, :class:`MitlError`, for everything a *user* can get
+wrong (a spec, a world, a trajectory file) or that a run can legitimately fail at, and one
+formatter that renders a diagnostic as ``file:line:col: reason`` followed by the source line
+and a caret under the offending text. The CLI turns any ``MitlError`` into exit code 2; any
+other exception is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from mitlnav.syntax import NO_SPAN, Span
+
+__all__ = [
+    "MitlError",
+    "SpecError",
+    "SpecSyntaxError",
+    "UnsupportedFormula",
+    "ScheduleError",
+    "WorldError",
+    "TrajectoryError",
+    "SimulationError",
+    "Source",
+    "caret",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Source:
+    """The text a diagnostic points into, and the name to show for it (a path or ``<string>``)."""
+
+    text: str
+    name: str = "<string>"
+
+
+def caret(text: str, line: int, column: int, width: int = 1) -> str:
+    """Return the 1-based ``line`` of ``text`` and a caret line under ``column``.
+
+    >>> print(caret("F[0,5] A |", 1, 10))
+      F[0,5] A |
+               ^
+    """
+    lines = text.splitlines() or [""]
+    line = min(max(line, 1), len(lines))
+    src = lines[line - 1].expandtabs(1)
+    column = max(column, 1)
+    width = max(1, min(width, max(1, len(src) - column + 1)))
+    return f"  {src}\n  {' ' * (column - 1)}{'^' * width}"
+
+
+class MitlError(Exception):
+    """Base class of every error a user can cause; the CLI reports it and exits with code 2."""
+
+    def render(self) -> str:
+        """The full diagnostic, as printed after ``error:``."""
+        return str(self)
+
+
+class SpecError(MitlError):
+    """An error located in a spec's text (syntax, unknown name, unsupported fragment, schedule)."""
+
+    def __init__(
+        self,
+        reason: str,
+        *,
+        source: Source | None = None,
+        span: Span = NO_SPAN,
+        line: int | None = None,
+        column: int | None = None,
+        hint: str | None = None,
+    ) -> None:
+        self.reason = reason
+        self.source = source
+        self.span = span
+        self.line = line if line is not None else span.line
+        self.column = column if column is not None else span.column
+        self.hint = hint
+        super().__init__(self.render())
+
+    def with_source(self, source: Source) -> SpecError:
+        """A copy of this error that points into ``source`` (used when the text becomes known)."""
+        err = type(self)(
+            self.reason, source=source, span=self.span, line=self.line, column=self.column, hint=self.hint
+        )
+        return err
+
+    def render(self) -> str:
+        name = self.source.name if self.source else "<spec>"
+        if self.line:
+            head = f"{name}:{self.line}:{self.column}: {self.reason}"
+        else:
+            head = f"{name}: {self.reason}"
+        parts = [head]
+        if self.source and self.line:
+            width = 1
+            if self.span is not NO_SPAN and self.span.end > self.span.start:
+                first_line_rest = self.source.text[self.span.start : self.span.end].split("\n", 1)[0]
+                width = max(1, len(first_line_rest))
+            parts.append(caret(self.source.text, self.line, self.column, width))
+        if self.hint:
+            parts.append(f"  hint: {self.hint}")
+        return "\n".join(parts)
+
+    def __str__(self) -> str:  # keep str() in sync when attributes change
+        return self.render()
+
+
+class SpecSyntaxError(SpecError):
+    """The spec text does not parse, or a bound is ill-formed (punctual, reversed, undefined constant)."""
+
+
+class UnsupportedFormula(SpecError):
+    """A formula outside the fragment that (33) and (35) can decompose (Section IV-D)."""
+
+
+class ScheduleError(SpecError):
+    """The decomposed tasks cannot be scheduled: a hold longer than its window, a cycle, contradictory deadlines."""
+
+
+class WorldError(MitlError):
+    """An invalid world file; names the file and the key path (e.g. ``regions.A.radius``)."""
+
+    def __init__(self, reason: str, *, path: str | None = None, key: str | None = None) -> None:
+        self.reason = reason
+        self.path = path
+        self.key = key
+        super().__init__(self.render())
+
+    def render(self) -> str:
+        where = self.path or "<world>"
+        if self.key:
+            return f"{where}: {self.key}: {self.reason}"
+        return f"{where}: {self.reason}"
+
+    def __str__(self) -> str:
+        return self.render()
+
+
+class TrajectoryError(MitlError):
+    """An invalid trajectory file; names the file, the line and, where it applies, the column."""
+
+    def __init__(self, reason: str, *, path: str | None = None, line: int | None = None) -> None:
+        self.reason = reason
+        self.path = path
+        self.line = line
+        super().__init__(self.render())
+
+    def render(self) -> str:
+        where = self.path or "<trajectory>"
+        if self.line is not None:
+            where = f"{where}:{self.line}"
+        return f"{where}: {self.reason}"
+
+    def __str__(self) -> str:
+        return self.render()
+
+
+class SimulationError(MitlError):
+    """A run that cannot go on: a stall caught by a watchdog, a solver failure. Says when, where and why."""

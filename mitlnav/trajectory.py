@@ -1,0 +1,110 @@
+"""The trajectory value: samples (t, x, mode) and the realised event times τᵢ.
+
+Responsibility: the one immutable value that flows from the simulator (or a robot's log) to the
+monitor. Mode labels follow one convention, shared by the simulator, the CSV format and the
+monitor's task (Q) atoms: ``"reach:A"``, ``"task:A"``, ``"done"``, ``"violated"``, optionally with a
+``#k`` suffix (``"reach:A#2"``) when a region is visited more than once; ``""`` means unknown.
+A label at sample i holds on ``[t_i, t_{i+1})``; a mode that starts at ``t_s`` and is followed by
+another at ``t_e`` is *active* on the closed interval ``[t_s, t_e]`` (DESIGN.md, Semantics).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Trajectory", "ModeLabel", "parse_mode_label", "MODE_KINDS"]
+
+MODE_KINDS = ("reach", "task", "done", "violated")
+
+
+@dataclass(frozen=True, slots=True)
+class ModeLabel:
+    """A parsed mode name: its kind, the region it concerns (if any) and the visit number."""
+
+    kind: str
+    region: str | None = None
+    visit: int = 1
+
+
+def parse_mode_label(name: str) -> ModeLabel | None:
+    """Parse a mode name per the convention above; ``None`` when it does not follow it.
+
+    >>> parse_mode_label("task:A#2")
+    ModeLabel(kind='task', region='A', visit=2)
+    >>> parse_mode_label("done")
+    ModeLabel(kind='done', region=None, visit=1)
+    """
+    if name in ("done", "violated"):
+        return ModeLabel(name)
+    kind, sep, rest = name.partition(":")
+    if not sep or kind not in ("reach", "task") or not rest:
+        return None
+    region, hash_, visit = rest.partition("#")
+    if not region.isidentifier():
+        return None
+    if hash_:
+        if not visit.isdigit() or int(visit) < 2:
+            return None
+        return ModeLabel(kind, region, int(visit))
+    return ModeLabel(kind, region)
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A sampled trajectory of the closed loop (or a robot's log).
+
+    Attributes
+    ----------
+    t : ndarray, shape (T,)
+        Strictly increasing sample times, seconds.
+    x : ndarray, shape (T, n)
+        Positions, finite.
+    mode : tuple of str, length T
+        Mode label at each sample (``""`` when unknown).
+    events : mapping str -> float
+        Realised event times, e.g. ``{"tau1": 4.07, "tau2": 9.8}`` (paper Remark 4).
+    """
+
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    mode: tuple[str, ...]
+    events: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, dtype=float)
+        x = np.asarray(self.x, dtype=float)
+        if x.ndim != 2 or t.ndim != 1 or x.shape[0] != t.shape[0]:
+            raise ValueError(f"trajectory shapes disagree: t {t.shape}, x {x.shape}")
+        if len(self.mode) != t.shape[0]:
+            raise ValueError(f"{len(self.mode)} mode labels for {t.shape[0]} samples")
+        t.setflags(write=False)
+        x.setflags(write=False)
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "x", x)
+        object.__setattr__(self, "mode", tuple(self.mode))
+        object.__setattr__(self, "events", dict(self.events))
+
+    @property
+    def dimension(self) -> int:
+        """The workspace dimension n."""
+        return int(self.x.shape[1])
+
+    @property
+    def duration(self) -> float:
+        """``T = t[-1]``, the end of the trace (the domain is ``[t[0], T]``)."""
+        return float(self.t[-1])
+
+    def mode_spans(self) -> tuple[tuple[str, float, float], ...]:
+        """Runs of equal labels as ``(mode, start, end)``; ``end`` is the next run's start (or T)."""
+        spans: list[tuple[str, float, float]] = []
+        start = 0
+        for i in range(1, len(self.mode) + 1):
+            if i == len(self.mode) or self.mode[i] != self.mode[start]:
+                end = float(self.t[i]) if i < len(self.mode) else float(self.t[-1])
+                spans.append((self.mode[start], float(self.t[start]), end))
+                start = i
+        return tuple(spans)
