@@ -1,0 +1,440 @@
+"""The hybrid automaton of a schedule (paper Definition 4; Figs. 2–4).
+
+Responsibility: ``Schedule (+ World) → HybridAutomaton``, a frozen wrapper around a
+``networkx.DiGraph`` whose nodes are modes and whose edges are transitions, with the eleven-tuple
+``H = (Q, X, E, U, f, δ, Inv, guard, ρ, q0, x0)`` visible as properties. Modes carry *data*
+describing their controller terms (u_γ goal and deadline, u_β sets avoided, task), not callables:
+the controllers' parameters (eqs. 7–9) are computed by the simulator at each switch, from the
+time left, as the paper's values arise (algorithms §1.5 d).
+
+Graph schema (checked by :meth:`HybridAutomaton.validate`):
+
+* node ``name`` with attribute ``mode`` (:class:`Mode`);
+* edge ``(q, q′)`` with attributes ``guard`` (:class:`Guard`) and ``reset`` (:class:`Reset`).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+
+import networkx as nx
+
+from mitlnav.bounds import At, tau_text
+from mitlnav.decompose import Visit
+from mitlnav.errors import MitlError
+from mitlnav.schedule import Schedule
+
+__all__ = ["Flow", "Invariant", "Guard", "Reset", "Mode", "HybridAutomaton", "build", "AutomatonError"]
+
+
+class AutomatonError(MitlError):
+    """An automaton that breaks the graph schema (raised by ``validate``)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Flow:
+    """The vector field of a mode, ``ẋ = u_γ + u_ψ + Σ u_β`` (eqs. 15, 29–32, 34, 36; CDC Fig. 3).
+
+    ``attract`` is the region u_γ drives to by ``deadline``; ``task`` the region whose task u_ψ runs;
+    ``avoid`` the sets u_β keeps the robot out of, with x_d the mode's goal or task centre.
+    All empty means ``ẋ = 0``.
+    """
+
+    attract: str | None = None
+    deadline: At | None = None
+    task: str | None = None
+    avoid: tuple[str, ...] = ()
+
+    @property
+    def goal(self) -> str | None:
+        """The x_d of the mode's u_β terms."""
+        return self.attract or self.task
+
+    def describe(self, numeric: bool = False) -> str:
+        terms = []
+        if self.attract:
+            by = self.deadline.numeric() if (numeric and self.deadline) else str(self.deadline)
+            terms.append(f"u_γ({self.attract}, by {by})")
+        if self.task:
+            terms.append(f"u_ψ({self.task})")
+        if self.avoid:
+            terms.append(f"u_β({_compact(self.avoid)})")
+        return " + ".join(terms) if terms else "0"
+
+
+@dataclass(frozen=True, slots=True)
+class Invariant:
+    """Inv(q): ``t ≤ until`` (when set), x outside every set in ``free_of``, x inside the workspace."""
+
+    until: At | None = None
+    free_of: tuple[str, ...] = ()
+
+    def describe(self, numeric: bool = False) -> str:
+        parts = []
+        if self.until is not None and not self.until.is_infinite:
+            parts.append(f"t ≤ {self.until.numeric() if numeric else self.until}")
+        if self.free_of:
+            parts.append(f"x ∉ {_compact(self.free_of)}")
+        return ", ".join(parts) if parts else "true"
+
+
+@dataclass(frozen=True, slots=True)
+class Guard:
+    """guard(q, q′): the condition that enables the transition.
+
+    kinds: ``"enter"`` (‖x − c‖ ≤ r(1 − margin) and t ≥ every bound in ``not_before``; Fig. 2),
+    ``"elapsed"`` (t ≥ ``time``: the task's clock reached its duration), ``"violation"`` (the
+    deadline ``time`` expired, or x entered one of ``sets`` or left the workspace).
+    """
+
+    kind: str
+    region: str | None = None
+    time: At | None = None
+    not_before: tuple[At, ...] = ()
+    sets: tuple[str, ...] = ()
+
+    def describe(self, numeric: bool = False) -> str:
+        def b(x: At) -> str:
+            return x.numeric() if numeric else str(x)
+
+        if self.kind == "enter":
+            rel = [x for x in self.not_before if x.offset > 0 or x.event]
+            return f"x ∈ {self.region}" + "".join(f", t ≥ {b(x)}" for x in rel)
+        if self.kind == "elapsed":
+            assert self.time is not None
+            return f"t ≥ {b(self.time)}"
+        parts = []
+        if self.time is not None:
+            parts.append(f"t > {b(self.time)}")
+        if self.sets:
+            parts.append(f"x ∈ {_compact(self.sets)}")
+        return " or ".join(parts) if parts else "false"
+
+
+@dataclass(frozen=True, slots=True)
+class Reset:
+    """ρ(q, q′, x, e): the continuous state is kept (x′ = x); the event clock ``τ_event := t`` is set."""
+
+    event: str | None = None
+
+    def describe(self) -> str:
+        return f"{tau_text(self.event)} := t" if self.event else ""
+
+
+@dataclass(frozen=True, slots=True)
+class Mode:
+    """A discrete state q ∈ Q: its kind (reach / task / done / violated), flow and invariant."""
+
+    name: str
+    kind: str
+    flow: Flow
+    invariant: Invariant
+    region: str | None = None
+    start: At | None = None
+    end: At | None = None
+
+
+@dataclass(frozen=True)
+class HybridAutomaton:
+    """``H = (Q, X, E, U, f, δ, Inv, guard, ρ, q0, x0)`` (Definition 4) over a networkx graph.
+
+    ``decomposition`` and ``decomposition_numeric`` are the conjunction the automaton implements,
+    in the paper's τ notation (symbolic bounds and numbers).
+    """
+
+    graph: nx.DiGraph
+    initial: str
+    dimension: int | None = None
+    start: tuple[float, ...] | None = None
+    decomposition: str = ""
+    decomposition_numeric: str = ""
+    event_windows: Mapping[str, str] = field(default_factory=dict)
+
+    # -- the eleven-tuple --------------------------------------------------------------------
+    @property
+    def Q(self) -> tuple[str, ...]:  # noqa: N802 - the paper's symbol
+        """Modes, in execution order."""
+        return tuple(self.graph.nodes)
+
+    @property
+    def X(self) -> str:  # noqa: N802
+        """The continuous state space ℝⁿ."""
+        return f"R^{self.dimension}" if self.dimension else "R^n"
+
+    @property
+    def E(self) -> tuple[str, ...]:  # noqa: N802
+        """Events: the entry events τᵢ, then the clock and violation events."""
+        events = [d["reset"].event for *_, d in self.graph.edges(data=True) if d["reset"].event]
+        return tuple(events) + ("elapsed", "violation")
+
+    @property
+    def U(self) -> str:  # noqa: N802
+        """Admissible controls (unbounded, as in the paper)."""
+        return self.X
+
+    def f(self, q: str) -> Flow:
+        """The vector field of mode q."""
+        return self.mode(q).flow
+
+    def delta(self, q: str, event: str) -> str:
+        """The discrete transition function δ(q, e) (event: an edge's guard kind or its τ)."""
+        for _, target, d in self.graph.out_edges(q, data=True):
+            if event in (d["guard"].kind, d["reset"].event):
+                return str(target)
+        raise KeyError(f"no transition from {q} on {event}")
+
+    def Inv(self, q: str) -> Invariant:  # noqa: N802
+        """The invariant (domain) of mode q."""
+        return self.mode(q).invariant
+
+    def guard(self, q: str, target: str) -> Guard:
+        """guard(q, q′)."""
+        return self.graph.edges[q, target]["guard"]
+
+    def rho(self, q: str, target: str) -> Reset:
+        """The reset ρ(q, q′)."""
+        return self.graph.edges[q, target]["reset"]
+
+    @property
+    def q0(self) -> str:
+        return self.initial
+
+    @property
+    def x0(self) -> tuple[float, ...] | None:
+        return self.start
+
+    # -- access --------------------------------------------------------------------------------
+    def mode(self, q: str) -> Mode:
+        return self.graph.nodes[q]["mode"]
+
+    def modes(self) -> Iterator[Mode]:
+        for q in self.graph.nodes:
+            yield self.mode(q)
+
+    def transitions(self) -> Iterator[tuple[str, str, Guard, Reset]]:
+        for u, v, d in self.graph.edges(data=True):
+            yield str(u), str(v), d["guard"], d["reset"]
+
+    def successors(self, q: str) -> list[tuple[str, Guard, Reset]]:
+        return [(str(v), d["guard"], d["reset"]) for _, v, d in self.graph.out_edges(q, data=True)]
+
+    def validate(self) -> None:
+        """Check the graph schema and the structure of Figs. 2–4.
+
+        The initial mode exists; every edge has a guard and a reset; every mode has a flow and
+        invariant; every reach mode has exactly one entry guard and one violation edge; every mode
+        but the terminal ones can reach ``done``; events are unique.
+        """
+        g = self.graph
+        if self.initial not in g:
+            raise AutomatonError(f"initial mode {self.initial!r} is not a mode")
+        for q, d in g.nodes(data=True):
+            m = d.get("mode")
+            if not isinstance(m, Mode) or m.name != q:
+                raise AutomatonError(f"node {q!r} has no valid mode attribute")
+        for u, v, d in g.edges(data=True):
+            if not isinstance(d.get("guard"), Guard) or not isinstance(d.get("reset"), Reset):
+                raise AutomatonError(f"edge {u} → {v} lacks a guard or a reset")
+        events = [d["reset"].event for *_, d in g.edges(data=True) if d["reset"].event]
+        if len(events) != len(set(events)):
+            raise AutomatonError(f"events are not unique: {events}")
+        for m in self.modes():
+            out = self.successors(m.name)
+            if m.kind == "reach":
+                kinds = sorted(gd.kind for _, gd, _ in out)
+                if kinds != ["enter", "violation"]:
+                    raise AutomatonError(
+                        f"reach mode {m.name} needs one entry and one violation edge, has {kinds}"
+                    )
+                if m.flow.attract != m.region:
+                    raise AutomatonError(f"reach mode {m.name} does not attract to its region")
+            if m.kind in ("reach", "task") and not nx.has_path(g, m.name, "done"):
+                raise AutomatonError(f"mode {m.name} cannot reach done")
+            if m.kind in ("done", "violated") and out:
+                raise AutomatonError(f"terminal mode {m.name} has outgoing edges")
+        if "done" not in g or "violated" not in g:
+            raise AutomatonError("the automaton needs a done and a violated mode")
+
+
+def _compact(names: tuple[str, ...]) -> str:
+    """``('B', 'O1', 'O2', 'O3')`` → ``'B, O1..O3'`` (runs of numbered names folded)."""
+    out: list[str] = []
+    i = 0
+    items = list(names)
+    while i < len(items):
+        m = re.fullmatch(r"([A-Za-z_]+)(\d+)", items[i])
+        j = i
+        if m:
+            stem, n = m.group(1), int(m.group(2))
+            while j + 1 < len(items) and items[j + 1] == f"{stem}{n + (j + 1 - i)}":
+                j += 1
+        out.append(items[i] if j - i < 2 else f"{items[i]}..{items[j]}")
+        i = j + 1
+    return ", ".join(out)
+
+
+def _effective_releases(s: Schedule, v: Visit) -> tuple[At, ...]:
+    """Drop release bounds that another bound always dominates."""
+    keep = []
+    for b in v.releases:
+        if any(o is not b and s.surely_before(b, o) and not s.surely_before(o, b) for o in v.releases):
+            continue
+        if any(o is not b and o == b for o in keep):
+            continue
+        keep.append(b)
+    return tuple(keep)
+
+
+def build(
+    s: Schedule,
+    *,
+    obstacles: tuple[str, ...] = (),
+    dimension: int | None = None,
+    start: tuple[float, ...] | None = None,
+) -> HybridAutomaton:
+    """Build the automaton of a schedule (Figs. 2–4).
+
+    Parameters
+    ----------
+    s : Schedule
+    obstacles : tuple of str
+        The world's obstacles: avoided in every mode (u_β), always (CDC Fig. 3).
+    dimension, start : optional
+        X = ℝⁿ and x0, when a world is known.
+    """
+    g: nx.DiGraph = nx.DiGraph()
+    seen: dict[str, int] = {}
+    chain: list[tuple[Mode, Visit]] = []
+    prev_end: At = At(0.0)
+    for v in s.visits:
+        seen[v.region] = seen.get(v.region, 0) + 1
+        suffix = "" if seen[v.region] == 1 else f"#{seen[v.region]}"
+        entry = At(0.0, v.id)
+        reach = Mode(
+            f"reach:{v.region}{suffix}",
+            "reach",
+            Flow(attract=v.region, deadline=v.deadline, avoid=_avoided(s, prev_end, entry, obstacles)),
+            Invariant(until=v.deadline, free_of=_avoided(s, prev_end, entry, obstacles)),
+            v.region,
+            prev_end,
+            entry,
+        )
+        chain.append((reach, v))
+        prev_end = entry
+        if v.hold_end is not None:
+            avoid = _avoided(s, entry, v.hold_end, obstacles)
+            task = Mode(
+                f"task:{v.region}{suffix}",
+                "task",
+                Flow(task=v.region, avoid=avoid),
+                Invariant(until=v.hold_end, free_of=avoid),
+                v.region,
+                entry,
+                v.hold_end,
+            )
+            chain.append((task, v))
+            prev_end = v.hold_end
+    done = Mode("done", "done", Flow(), Invariant(), None, prev_end, None)
+    violated = Mode("violated", "violated", Flow(), Invariant(), None, None, None)
+    for m, _ in chain:
+        g.add_node(m.name, mode=m)
+    g.add_node("done", mode=done)
+    g.add_node("violated", mode=violated)
+    for i, (m, v) in enumerate(chain):
+        nxt = chain[i + 1][0].name if i + 1 < len(chain) else "done"
+        if m.kind == "reach":
+            g.add_edge(
+                m.name,
+                nxt,
+                guard=Guard(
+                    "enter",
+                    v.region,
+                    not_before=tuple(
+                        b
+                        for b in _effective_releases(s, v)
+                        if m.start is None or not s.surely_before(b, m.start)
+                    ),
+                ),
+                reset=Reset(v.id),
+            )
+            g.add_edge(
+                m.name,
+                "violated",
+                guard=Guard("violation", time=v.deadline, sets=m.invariant.free_of),
+                reset=Reset(),
+            )
+        else:
+            assert m.end is not None
+            g.add_edge(m.name, nxt, guard=Guard("elapsed", time=m.end), reset=Reset())
+            if m.invariant.free_of:
+                g.add_edge(
+                    m.name, "violated", guard=Guard("violation", sets=m.invariant.free_of), reset=Reset()
+                )
+    initial = chain[0][0].name if chain else "done"
+    symbolic, numeric = _decomposition_text(s, obstacles)
+    windows = {
+        v.id: f"first entry into {v.region} in [{', '.join(str(b) for b in _effective_releases(s, v))}, {v.deadline}]"
+        for v in s.visits
+    }
+    h = HybridAutomaton(g, initial, dimension, start, symbolic, numeric, windows)
+    h.validate()
+    return h
+
+
+def _avoided(s: Schedule, start: At, end: At, obstacles: tuple[str, ...]) -> tuple[str, ...]:
+    """Sets avoided in a mode spanning [start, end]: world obstacles plus every avoid window that may overlap."""
+    names: list[str] = []
+    for a in s.avoids:
+        if s.surely_before(end, a.start) or s.surely_before(a.end, start):
+            continue
+        if a.region not in names:
+            names.append(a.region)
+    regions = [n for n in names if n not in obstacles]
+    rest = [n for n in names if n in obstacles] + [o for o in obstacles if o not in names]
+    return tuple(regions + sorted(rest, key=_natural))
+
+
+def _natural(name: str) -> tuple[str, int]:
+    m = re.fullmatch(r"(.*?)(\d+)", name)
+    return (m.group(1), int(m.group(2))) if m else (name, -1)
+
+
+def _window(a: At, b: At, numeric: bool) -> str:
+    f = (lambda x: x.numeric()) if numeric else str
+    return f"[{f(a)},{f(b)}]"
+
+
+def _decomposition_text(s: Schedule, obstacles: tuple[str, ...]) -> tuple[str, str]:
+    """The decomposition in the paper's τ notation (Section IV-C, below eq. 37)."""
+    out: list[str] = []
+    for numeric in (False, True):
+        terms: list[str] = []
+        used: set[int] = set()
+        for v in s.visits:
+            for rel in _effective_releases(s, v):
+                terms.append(f"◇{_window(rel, v.deadline, numeric)} {v.region}")
+            if v.hold_end is not None:
+                terms.append(f"□{_window(At(0.0, v.id), v.hold_end, numeric)} {v.region}")
+            for i, a in enumerate(s.avoids):  # avoids whose window closes at this visit's events
+                if i not in used and a.end.event == v.id:
+                    used.add(i)
+                    terms.append(f"□{_window(a.start, a.end, numeric)} ¬{a.region}")
+        forever: list[str] = []
+        for i, a in enumerate(s.avoids):
+            if i in used:
+                continue
+            if a.start.offset == 0 and a.start.event is None and math.isinf(a.end.offset):
+                forever.append(a.region)
+            else:
+                terms.append(f"□{_window(a.start, a.end, numeric)} ¬{a.region}")
+        forever += [o for o in obstacles if o not in forever]
+        forever.sort(key=_natural)
+        if forever and all(re.fullmatch(r"O\d+", o) for o in forever) and len(forever) > 2:
+            terms.append(f"⋀ □¬Oᵢ ({_compact(tuple(forever))})")
+        else:
+            terms.extend(f"□¬{o}" for o in forever)
+        out.append(" ∧ ".join(terms) if terms else "⊤")
+    return out[0], out[1]

@@ -1,0 +1,231 @@
+"""Scheduling of the decomposed tasks: precedence DAG, earliest-deadline order, event-anchored windows.
+
+Responsibility: ``Decomposition → Schedule``. Builds a networkx DAG of visits whose edges are the
+precedences the formula implies (a window anchored to another visit's τ; a region avoided until
+another visit's τ, eq. 35), orders it topologically with earliest-deadline-first tie-breaking
+(Jackson's rule, exact for unbounded inputs and zero release times, algorithms §5.2), renames
+the events τ1, τ2, … in that order, and checks consistency: cycles, a hold longer than its
+window, deadlines that contradict each other, an avoided region that must be visited.
+Travel is assumed to take arbitrarily little time (the PPC of eq. 15 can be made as fast as
+needed), so the checks are necessary conditions on the timing, not on the geometry.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+
+import networkx as nx
+
+from mitlnav.bounds import At, number_text
+from mitlnav.decompose import Avoid, Decomposition, Visit
+from mitlnav.errors import ScheduleError
+
+__all__ = ["Schedule", "schedule", "Timing"]
+
+
+@dataclass(frozen=True, slots=True)
+class Timing:
+    """Earliest and latest possible times of one event τᵢ (zero travel time; deadlines met)."""
+
+    earliest: float
+    latest: float
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Visits in execution order with events named ``tau1…tauk``, the avoids, and the precedence DAG.
+
+    Attributes
+    ----------
+    visits : tuple of Visit
+        In order; ``visits[i].id == f"tau{i+1}"``.
+    avoids : tuple of Avoid
+        With event references renamed.
+    dag : networkx.DiGraph
+        Nodes are event names (with attribute ``visit``); an edge u → v means v's visit comes after u's.
+    timing : mapping event -> Timing
+        Earliest / latest entry times, used to decide which avoids are active in which mode.
+    """
+
+    visits: tuple[Visit, ...]
+    avoids: tuple[Avoid, ...]
+    dag: nx.DiGraph
+    timing: Mapping[str, Timing]
+
+    def earliest(self, b: At) -> float:
+        """Earliest absolute value of a bound."""
+        return b.offset + (self.timing[b.event].earliest if b.event else 0.0)
+
+    def latest(self, b: At) -> float:
+        """Latest absolute value of a bound."""
+        return b.offset + (self.timing[b.event].latest if b.event else 0.0)
+
+    def end_of(self, v: Visit) -> At:
+        """When the visit's hold ends (its entry τ when there is no hold)."""
+        return v.hold_end if v.hold_end is not None else At(0.0, v.id)
+
+    def surely_before(self, a: At, b: At) -> bool:
+        """Whether ``a ≤ b`` in every run that follows the schedule.
+
+        Same event: compare offsets. Otherwise use that an entry τᵢ comes after each of its release
+        bounds and after the end of the previous visit, then fall back to earliest/latest times.
+        """
+        if a.event == b.event:
+            return a.offset <= b.offset
+        if b.event is not None and b.offset >= 0:
+            for lb in self.lower_bounds(b.event):
+                if lb.event != b.event and self.surely_before(a, At(lb.offset + b.offset, lb.event)):
+                    return True
+        return self.latest(a) <= self.earliest(b)
+
+    def lower_bounds(self, event: str) -> tuple[At, ...]:
+        """Bounds that the entry time ``event`` is never below: its releases and the previous visit's end."""
+        ids = [v.id for v in self.visits]
+        i = ids.index(event)
+        v = self.visits[i]
+        prev = (self.end_of(self.visits[i - 1]),) if i > 0 else ()
+        return tuple(v.releases) + prev
+
+
+def _rename(b: At, names: Mapping[str, str]) -> At:
+    return b if b.event is None else At(b.offset, names[b.event], b.text)
+
+
+def schedule(d: Decomposition) -> Schedule:
+    """Order the visits and anchor their windows (Section IV-D; algorithms §5).
+
+    Raises
+    ------
+    ScheduleError
+        On a cycle of precedences, contradictory deadlines, or a region both visited and avoided
+        at the same time; the error points at the conjunct concerned.
+    """
+    visits = {v.id: v for v in d.visits}
+    dag: nx.DiGraph = nx.DiGraph()
+    for i, v in enumerate(d.visits):
+        dag.add_node(v.id, visit=v, index=i)
+    # precedence 1: a window anchored to another visit's event (nested ◇_I (p ∧ ψ))
+    for v in d.visits:
+        for b in (*v.releases, v.deadline, v.hold_end):
+            if b is not None and b.event is not None and b.event != v.id:
+                dag.add_edge(b.event, v.id, why="anchor")
+    # precedence 2 (eq. 35): p avoided until another visit's τ (+hold) ⇒ every visit of p comes after
+    extra_release: dict[str, list[At]] = {}
+    for a in d.avoids:
+        if a.end.event is None:
+            continue
+        first = a.end.event
+        for v in d.visits:
+            if v.region == a.region and v.id != first:
+                dag.add_edge(first, v.id, why="precedence")
+                extra_release.setdefault(v.id, []).append(a.end)
+    if not nx.is_directed_acyclic_graph(dag):
+        cycle = nx.find_cycle(dag)
+        names = " → ".join(visits[u].region for u, _ in cycle) + f" → {visits[cycle[0][0]].region}"
+        first = visits[cycle[0][0]]
+        raise ScheduleError(
+            f"the precedences form a cycle ({names}): no order of the visits satisfies them all",
+            span=first.span,
+        )
+    visits = {
+        k: (replace(v, releases=v.releases + tuple(extra_release[k])) if k in extra_release else v)
+        for k, v in visits.items()
+    }
+    latest_guess = _latest_guess(visits, dag)
+
+    def key(vid: str) -> tuple[float, int]:
+        return (latest_guess[vid], dag.nodes[vid]["index"])
+
+    order = list(nx.lexicographical_topological_sort(dag, key=key))
+    names = {vid: f"tau{i + 1}" for i, vid in enumerate(order)}
+    renamed: list[Visit] = []
+    for vid in order:
+        v = visits[vid]
+        renamed.append(
+            replace(
+                v,
+                id=names[vid],
+                releases=tuple(_rename(b, names) for b in v.releases),
+                deadline=_rename(v.deadline, names),
+                hold_end=None if v.hold_end is None else _rename(v.hold_end, names),
+            )
+        )
+    avoids = tuple(replace(a, start=_rename(a.start, names), end=_rename(a.end, names)) for a in d.avoids)
+    dag2: nx.DiGraph = nx.relabel_nodes(dag, names, copy=True)
+    for v in renamed:
+        dag2.nodes[v.id]["visit"] = v
+    timing = _timing(renamed)
+    s = Schedule(tuple(renamed), avoids, dag2, timing)
+    _check_avoid_conflicts(s)
+    return s
+
+
+def _latest_guess(visits: Mapping[str, Visit], dag: nx.DiGraph) -> dict[str, float]:
+    """Latest entry of each visit with anchored deadlines resolved through their anchors' latest times."""
+    out: dict[str, float] = {}
+    for vid in nx.topological_sort(dag):
+        dl = visits[vid].deadline
+        out[vid] = dl.offset + (out.get(dl.event, 0.0) if dl.event and dl.event != vid else 0.0)
+    return out
+
+
+def _timing(visits: tuple[Visit, ...]) -> dict[str, Timing]:
+    """Earliest/latest entry times in order; raises on contradictory deadlines (EDD test, §5.2)."""
+    timing: dict[str, Timing] = {}
+    prev_end_early = 0.0
+
+    def early(b: At) -> float:
+        return b.offset + (timing[b.event].earliest if b.event else 0.0)
+
+    def late(b: At) -> float:
+        return b.offset + (timing[b.event].latest if b.event else 0.0)
+
+    for v in visits:
+        e = max([prev_end_early, *(early(b) for b in v.releases)])
+        dl = late(v.deadline)
+        if e > dl or (e == dl and e > 0):
+            before = f" the tasks scheduled before it end at t ≥ {number_text(prev_end_early)}"
+            reason = f"{v.region} cannot be entered by its deadline t = {number_text(dl)} ({v.deadline}):" + (
+                before if prev_end_early >= dl else f" its window opens only at t = {number_text(e)}"
+            )
+            raise ScheduleError(reason, span=v.span, hint="relax the deadline or reorder the tasks")
+        timing[v.id] = Timing(e, dl)
+        if v.hold_end is None:
+            prev_end_early = e
+            continue
+        if v.hold_end.event is None and v.hold_end.offset <= e:
+            raise ScheduleError(
+                f"the stay in {v.region} must end at t = {v.hold_end}, before it can begin", span=v.span
+            )
+        prev_end_early = max(e, early(v.hold_end))
+    return timing
+
+
+def _check_avoid_conflicts(s: Schedule) -> None:
+    """A region avoided while it must be occupied is a contradiction (or needs a wait mode: unsupported)."""
+    for a in s.avoids:
+        for v in s.visits:
+            if v.region != a.region:
+                continue
+            entry = At(0.0, v.id)
+            end = s.end_of(v)
+            if s.surely_before(a.end, entry) or s.surely_before(end, a.start):
+                continue
+            if math.isinf(a.end.offset) and a.start.offset == 0 and a.start.event is None:
+                reason = f"{v.region} must be visited but is avoided at all times"
+            else:
+                reason = (
+                    f"{v.region} is avoided on [{a.start}, {a.end}] but its visit "
+                    f"(entry in [{_releases_text(v)}, {v.deadline}]) may fall in that window"
+                )
+            raise ScheduleError(reason, span=a.span, hint=f"the visit comes from the conjunct at {_where(v)}")
+
+
+def _releases_text(v: Visit) -> str:
+    return ", ".join(str(b) for b in v.releases) if len(v.releases) > 1 else str(v.releases[0])
+
+
+def _where(v: Visit) -> str:
+    return f"line {v.span.line}, column {v.span.column}" if v.span.line else "the spec"
