@@ -1,0 +1,552 @@
+"""Spec text -> :data:`~mitlnav.syntax.Formula`: grammar loading, parsing, and syntax diagnostics.
+
+Responsibility: turn the text of a ``*.mitl`` spec (DESIGN.md, "Spec files") into the surface AST
+of :mod:`mitlnav.syntax`, with a source :class:`~mitlnav.syntax.Span` on every node and nothing
+desugared. ``let`` constants are evaluated here, so intervals hold plain floats (and the bound's
+source text when it was not a plain number). Every problem with the text -- lark's lexer and parser
+errors as well as bad bounds -- becomes one :class:`~mitlnav.errors.SpecSyntaxError` that names the
+line and column, shows a caret under the offending token and says, in words, what was expected.
+
+This is the only module that imports lark.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from collections import deque
+from collections.abc import Iterator
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import NoReturn
+
+from lark import Lark, Token, Tree
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from mitlnav.errors import Source, SpecSyntaxError
+from mitlnav.syntax import (
+    Always,
+    And,
+    Const,
+    Eventually,
+    Formula,
+    Implies,
+    Interval,
+    Not,
+    Or,
+    Prop,
+    Span,
+    Until,
+)
+
+__all__ = ["parse", "grammar_text", "KEYWORDS"]
+
+
+def grammar_text() -> str:
+    """Return the MITL grammar; packaged copy in wheels, checkout copy in editable/dev runs.
+
+    >>> "?formula" in grammar_text()
+    True
+    """
+    packaged = resources.files("mitlnav") / "grammar" / "mitl.lark"
+    if packaged.is_file():
+        return packaged.read_text(encoding="utf-8")
+    checkout = Path(__file__).resolve().parent.parent / "grammar" / "mitl.lark"
+    return checkout.read_text(encoding="utf-8")
+
+
+# Token types of the temporal operators: a "(" right after one of them may open an interval.
+_TEMPORAL_TOKENS = frozenset(
+    {
+        "_EVENTUALLY_ASCII",
+        "_EVENTUALLY_SYM",
+        "_EVENTUALLY_DIAMOND",
+        "_EVENTUALLY_WORD",
+        "_ALWAYS_ASCII",
+        "_ALWAYS_SYM",
+        "_ALWAYS_BOX",
+        "_ALWAYS_WORD",
+        "_UNTIL_ASCII",
+        "_UNTIL_WORD",
+    }
+)
+_OPENERS = frozenset({"LPAR", "LSQB"})
+_CLOSERS = frozenset({"RPAR", "RSQB"})
+
+
+class _IntervalParens:
+    """Post-lexer: retype a ``(`` after F/G/U to ``ITV_LPAR`` when it opens an interval.
+
+    The ``(`` opens an interval iff a ``,`` occurs at its own nesting depth before its matching
+    closing bracket (formulas contain no commas outside intervals). Tokens are looked ahead lazily,
+    so a lexer error further on is still reported only when the parser gets there.
+    """
+
+    always_accept: tuple[str, ...] = ()
+
+    def process(self, stream: Iterator[Token]) -> Iterator[Token]:
+        it = iter(stream)
+        ahead: deque[Token] = deque()
+        prev = ""
+        while True:
+            tok = ahead.popleft() if ahead else next(it, None)
+            if tok is None:
+                return
+            if tok.type == "LPAR" and prev in _TEMPORAL_TOKENS and self._opens_interval(it, ahead):
+                tok = Token.new_borrow_pos("ITV_LPAR", tok.value, tok)
+            prev = tok.type
+            yield tok
+
+    @staticmethod
+    def _opens_interval(it: Iterator[Token], ahead: deque[Token]) -> bool:
+        depth, i = 1, 0
+        while True:
+            if i == len(ahead):
+                nxt = next(it, None)
+                if nxt is None:
+                    return False
+                ahead.append(nxt)
+            t = ahead[i]
+            i += 1
+            if t.type in _OPENERS:
+                depth += 1
+            elif t.type in _CLOSERS:
+                depth -= 1
+                if depth == 0:
+                    return False
+            elif t.type == "COMMA" and depth == 1:
+                return True
+
+
+def _build(strict: bool = False) -> Lark:
+    return Lark(
+        grammar_text(),
+        parser="lalr",
+        lexer="basic",
+        postlex=_IntervalParens(),
+        propagate_positions=True,
+        maybe_placeholders=False,
+        strict=strict,  # strict needs lark[interegular]: only the test suite asks for it
+    )
+
+
+@cache
+def _lark() -> Lark:
+    return _build()
+
+
+KEYWORDS: frozenset[str] = frozenset(
+    "true false not and or implies F eventually G always U until let inf".split()
+)
+"""Words that are operators or keywords, hence never names (checked against the grammar in tests)."""
+
+
+# ------------------------------------------------------------------------------------ diagnostics
+
+_FORMULA_ONLY = frozenset(
+    {
+        "_NOT_ASCII",
+        "_NOT_SYM",
+        "_NOT_WORD",
+        "_TRUE_WORD",
+        "_TRUE_SYM",
+        "_FALSE_WORD",
+        "_FALSE_SYM",
+        "_EVENTUALLY_ASCII",
+        "_ALWAYS_ASCII",
+    }
+)
+_BINARY = {  # token type -> the spelling used in messages
+    "_AND_ASCII": "&",
+    "_OR_ASCII": "|",
+    "_IMPLIES_ASCII": "->",
+    "_UNTIL_ASCII": "U",
+}
+_ARITH = frozenset({"PLUS", "MINUS", "STAR", "SLASH"})
+_PUNCT = {"COMMA": "','", "EQUAL": "'='", "RPAR": "')'", "RSQB": "']'"}
+_UNTIL_TOKENS = frozenset({"_UNTIL_ASCII", "_UNTIL_WORD"})
+
+# Common mistakes worth a word of their own: (text at the error, reason, hint).
+_MISTAKES = (
+    ("<->", "unknown operator '<->'", "there is no equivalence operator; write (a -> b) & (b -> a)"),
+    ("<=>", "unknown operator '<=>'", "there is no equivalence operator; write (a -> b) & (b -> a)"),
+    ("=>", "unknown operator '=>'", "implication is written '->', '→' or 'implies'"),
+    ("~", "unknown operator '~'", "negation is written '!', '¬' or 'not'"),
+    ("^", "unknown operator '^'", "conjunction is written '&', '&&', '∧' or 'and'"),
+    ("==", "unknown operator '=='", "'=' is only used in 'let NAME = expr'"),
+)
+
+
+def _join(words: list[str]) -> str:
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
+
+
+def _expected_words(expected: set[str]) -> str:
+    """Translate a set of lark terminal names into words: 'an interval, a formula or ')''."""
+    words: list[str] = []
+    if expected & {"LSQB", "ITV_LPAR"}:
+        words.append("an interval")
+    if expected & _FORMULA_ONLY:
+        words.append("a formula")
+        if "_LET" in expected:
+            words.append("a 'let' definition")
+    elif "NUMBER" in expected:
+        words.append("a number, a constant or 'inf'" if "_INF_WORD" in expected else "a number or a constant")
+    elif "NAME" in expected:
+        words.append("a name")
+    ops = [spelling for tok, spelling in _BINARY.items() if tok in expected]
+    if ops:
+        words.append("an operator (" + " ".join(ops) + ")")
+    if expected & _ARITH - {"MINUS"} or "MINUS" in expected and "NUMBER" not in expected:
+        words.append("an arithmetic operator (+ - * /)")
+    if "COMMA" in expected:
+        words.append(_PUNCT["COMMA"])
+    if "EQUAL" in expected:
+        words.append(_PUNCT["EQUAL"])
+    words.extend(_PUNCT[t] for t in ("RSQB", "RPAR") if t in expected)
+    if "$END" in expected:
+        words.append("the end of the spec")
+    return _join(words) if words else "something else"
+
+
+def _accepted(e: UnexpectedToken) -> set[str]:
+    """The terminals really acceptable where ``e`` happened.
+
+    ``e.expected`` is the LALR state's lookahead set, which merges every context the state occurs in
+    (after ``[0`` it would offer a formula, because ``let a = 0`` may be followed by one);
+    ``accepts()`` replays the reductions on a copy of the parser stack and keeps only real options.
+    """
+    ip = e.interactive_parser
+    if ip is None:  # pragma: no cover - lark always sets it for LALR errors
+        return set(e.expected)
+    try:
+        return set(ip.accepts())
+    except UnexpectedInput:  # pragma: no cover - defensive: fall back to the state's set
+        return set(e.expected)
+
+
+def _describe(tok: Token) -> str:
+    if tok.type == "$END":
+        return "end of spec"
+    if tok.type == "NAME":
+        return f"name '{tok}'"
+    if tok.type == "NUMBER":
+        return f"number {tok}"
+    if str(tok) in KEYWORDS:
+        return f"keyword '{tok}'"
+    return f"'{tok}'"
+
+
+def _tok_span(tok: Token) -> Span:
+    return Span(tok.start_pos or 0, tok.end_pos or 0, tok.line or 1, tok.column or 1)
+
+
+def _span(tree: Tree) -> Span:
+    m = tree.meta
+    return Span(m.start_pos, m.end_pos, m.line, m.column)
+
+
+def _last_token_end(text: str) -> tuple[int, int, int]:
+    """Offset, line and column just past the last token (comments and blank lines skipped)."""
+    last: Token | None = None
+    try:
+        for tok in _lark().lex(text):
+            last = tok
+    except UnexpectedInput:  # pragma: no cover - only called on text that lexed
+        pass
+    if last is None:
+        return 0, 1, 1
+    return last.end_pos or 0, last.end_line or 1, last.end_column or 1
+
+
+class _Reporter:
+    """Builds :class:`SpecSyntaxError` values that point into one source."""
+
+    def __init__(self, text: str, source_name: str) -> None:
+        self.text = text
+        self.source = Source(text, source_name)
+
+    def fail(self, reason: str, span: Span, hint: str | None = None) -> NoReturn:
+        raise SpecSyntaxError(
+            reason, source=self.source, span=span, line=span.line, column=span.column, hint=hint
+        ) from None  # the lark exception is an implementation detail, never chained
+
+    def from_lark(self, e: UnexpectedInput) -> NoReturn:
+        if isinstance(e, UnexpectedCharacters):
+            self._unknown(e.pos_in_stream, e.line, e.column)
+        if isinstance(e, UnexpectedToken):
+            self._unexpected_token(e.token, _accepted(e))
+        if isinstance(e, UnexpectedEOF):  # pragma: no cover - LALR reports the end as a $END token
+            self._unexpected_token(Token("$END", ""), set(e.expected))
+        self.fail("syntax error", Span(0, 0, e.line or 1, e.column or 1))  # pragma: no cover
+
+    def _unknown(self, pos: int, line: int, column: int) -> NoReturn:
+        rest = self.text[pos:]
+        for spelling, reason, hint in _MISTAKES:
+            if rest.startswith(spelling):
+                self.fail(reason, Span(pos, pos + len(spelling), line, column), hint)
+        char = rest[:1]
+        self.fail(
+            f"unknown character {char!r}",
+            Span(pos, pos + 1, line, column),
+            "operators are ! & | -> U F G (or ¬ ∧ ∨ → ◇ □, or not and or implies eventually always until)",
+        )
+
+    def _unexpected_token(self, tok: Token, expected: set[str]) -> NoReturn:
+        if tok.type == "$END":
+            pos, line, column = _last_token_end(self.text)
+            if pos == 0:
+                self.fail("empty spec: expected a formula", Span(0, 0, 1, 1))
+            self.fail(
+                f"unexpected end of spec; expected {_expected_words(expected)}", Span(pos, pos, line, column)
+            )
+        span = _tok_span(tok)
+        pos = span.start
+        for spelling, reason, hint in _MISTAKES:
+            if self.text.startswith(spelling, pos):
+                self.fail(reason, Span(pos, pos + len(spelling), span.line, span.column), hint)
+        what = _describe(tok)
+        wanted = _expected_words(expected)
+        if tok.type == "_LET" and "$END" in expected:
+            self.fail("'let' after the formula", span, "'let' definitions must come before the formula")
+        if tok.type in {"_INF_WORD", "_INF_SYM"}:
+            self.fail(f"unexpected {what}; expected {wanted}", span, "only an upper bound can be infinite")
+        if str(tok) in KEYWORDS and "NAME" in expected and tok.type not in expected:
+            self.fail(
+                f"unexpected {what}; expected {wanted}",
+                span,
+                f"'{tok}' is a keyword and cannot be used as a name",
+            )
+        if tok.type in _UNTIL_TOKENS and "$END" in expected | {"RPAR"} and tok.type not in expected:
+            self.fail(
+                f"unexpected {what}; expected {wanted}",
+                span,
+                "U is not associative: add parentheses, as in (a U b) U c or a U (b U c)",
+            )
+        if "$END" in expected and (tok.type in {"NAME", "LPAR"} or tok.type in _FORMULA_ONLY):
+            before = re.search(r"([A-Za-z_][A-Za-z0-9_]*)\s*$", self.text[:pos])
+            if before and len(before[1]) > 1 and set(before[1]) <= {"F", "G"}:
+                hint = f"'{before[1]}' is one name; write '{' '.join(before[1])}'"
+            else:
+                hint = "a spec holds one formula: join formulas with '&'"
+            self.fail(f"unexpected {what} after a complete formula; expected {wanted}", span, hint)
+        self.fail(f"unexpected {what}; expected {wanted}", span)
+
+
+# ------------------------------------------------------------------------------------ tree -> AST
+
+
+def _fmt(v: float) -> str:
+    return str(int(v)) if v.is_integer() and abs(v) < 1e16 else repr(v)
+
+
+class _Builder:
+    """Walks lark's parse tree once: evaluates ``let`` constants in order, then builds the AST."""
+
+    def __init__(self, report: _Reporter) -> None:
+        self.report = report
+        self.constants: dict[str, tuple[float, Token]] = {}
+        self.later: dict[str, Token] = {}  # constants defined further down (for "used before")
+
+    # ---- spec
+
+    def spec(self, tree: Tree) -> Formula:
+        *definitions, formula = tree.children
+        for d in definitions:
+            name = d.children[0]
+            if name not in self.later:
+                self.later[str(name)] = name
+        for d in definitions:
+            self.define(d)
+        assert isinstance(formula, Tree | Token)
+        return self.formula(formula)
+
+    def define(self, tree: Tree) -> None:
+        name, expr = tree.children
+        if name in self.constants:
+            first = self.constants[name][1]
+            self.report.fail(f"constant '{name}' is already defined on line {first.line}", _tok_span(name))
+        value = self.expr(expr)
+        self.constants[str(name)] = (value, name)
+
+    # ---- formulas
+
+    def formula(self, node: Tree | Token) -> Formula:
+        assert isinstance(node, Tree)
+        kind, ch, span = node.data, node.children, _span(node)
+        if kind == "prop":
+            name = ch[0]
+            if name in self.constants or name in self.later:
+                line = (self.constants.get(name, (0.0, self.later.get(name)))[1]).line
+                self.report.fail(
+                    f"'{name}' is a constant (defined on line {line}), not a proposition",
+                    _tok_span(name),
+                    "constants can only be used in interval bounds",
+                )
+            return Prop(str(name), span=span)
+        if kind == "true":
+            return Const(True, span=span)
+        if kind == "false":
+            return Const(False, span=span)
+        if kind == "not_":
+            return Not(self.formula(ch[0]), span=span)
+        if kind == "and_":
+            return And(tuple(self.formula(c) for c in ch), span=span)
+        if kind == "or_":
+            return Or(tuple(self.formula(c) for c in ch), span=span)
+        if kind == "implies":
+            return Implies(self.formula(ch[0]), self.formula(ch[1]), span=span)
+        if kind in ("eventually", "always"):
+            itv = self.interval(ch[0]) if len(ch) == 2 else Interval(0.0, math.inf, True, False)
+            arg = self.formula(ch[-1])
+            return Eventually(itv, arg, span=span) if kind == "eventually" else Always(itv, arg, span=span)
+        if kind == "until":
+            itv = self.interval(ch[1]) if len(ch) == 3 else Interval(0.0, math.inf, True, False)
+            return Until(self.formula(ch[0]), itv, self.formula(ch[-1]), span=span)
+        raise AssertionError(f"unknown parse-tree node {kind!r}")  # pragma: no cover
+
+    # ---- intervals
+
+    def interval(self, tree: Tree) -> Interval:
+        lo_end, lo_expr, hi_expr, hi_end = tree.children
+        span = _span(tree)
+        lo_closed = lo_end.children[0].type == "LSQB"
+        hi_closed = hi_end.children[0].type == "RSQB"
+        lo = self.bound(lo_expr, "lower")
+        if isinstance(hi_expr, Tree) and hi_expr.data == "inf":
+            if hi_closed:
+                self.report.fail(
+                    "an infinite upper bound cannot be closed",
+                    _span(hi_end),
+                    "write ')' after inf, as in [a, inf)",
+                )
+            hi = math.inf
+        else:
+            hi = self.bound(hi_expr, "upper")
+        lb, rb = "[" if lo_closed else "(", "]" if hi_closed else ")"
+        shown = f"{lb}{_fmt(lo)}, {_fmt(hi) if math.isfinite(hi) else 'inf'}{rb}"
+        if hi == lo:
+            if lo_closed and hi_closed:
+                self.report.fail(
+                    f"punctual interval {shown} is not allowed (MITL, paper Remark 3)",
+                    span,
+                    "an interval needs a lower bound strictly below its upper bound",
+                )
+            self.report.fail(f"empty interval {shown}", span, "the lower bound must be below the upper bound")
+        if hi < lo:
+            self.report.fail(f"reversed interval {shown}: the lower bound exceeds the upper bound", span)
+        return Interval(
+            lo, hi, lo_closed, hi_closed, lo_text=self.bound_text(lo_expr), hi_text=self.bound_text(hi_expr)
+        )
+
+    def bound(self, node: Tree, which: str) -> float:
+        value = self.expr(node)
+        if value < 0:
+            self.report.fail(
+                f"negative {which} bound {_fmt(value)}; time bounds must be >= 0", self.node_span(node)
+            )
+        if not math.isfinite(value):
+            self.report.fail(
+                f"{which} bound is too large to be a number",
+                self.node_span(node),
+                "write 'inf' for no upper bound",
+            )
+        return value
+
+    def bound_text(self, node: Tree) -> str | None:
+        if node.data in ("num", "inf"):
+            return None
+        span = self.node_span(node)
+        return self.report.text[span.start : span.end].strip()
+
+    # ---- arithmetic over constants
+
+    @staticmethod
+    def node_span(node: Tree) -> Span:
+        return _span(node)
+
+    def expr(self, node: Tree) -> float:
+        kind, ch = node.data, node.children
+        if kind == "num":
+            return float(ch[0])
+        if kind == "ref":
+            return self.ref(ch[0])
+        if kind == "neg":
+            return -self.expr(ch[0])
+        a, b = self.expr(ch[0]), self.expr(ch[1])
+        if kind == "add":
+            return a + b
+        if kind == "sub":
+            return a - b
+        if kind == "mul":
+            return a * b
+        if kind == "div":
+            if b == 0:
+                self.report.fail("division by zero", _span(ch[1]))
+            return a / b
+        raise AssertionError(f"unknown expression node {kind!r}")  # pragma: no cover
+
+    def ref(self, name: Token) -> float:
+        if name in self.constants:
+            return self.constants[name][0]
+        span = _tok_span(name)
+        if name in self.later:
+            self.report.fail(
+                f"constant '{name}' is used before its definition on line {self.later[name].line}",
+                span,
+                "move the 'let' line up: a constant may only use constants defined above it",
+            )
+        close = difflib.get_close_matches(str(name), list(self.constants), n=3, cutoff=0.5)
+        hint = f"did you mean {_join([repr(c) for c in close])}?" if close else None
+        if not self.constants:
+            hint = "define it first with 'let NAME = value'"
+        self.report.fail(f"undefined constant '{name}'", span, hint)
+
+
+def parse(text: str, source_name: str = "<string>") -> Formula:
+    """Parse a spec (``let`` definitions, then one formula) into the surface AST.
+
+    Parameters
+    ----------
+    text : str
+        The spec's source text.
+    source_name : str
+        What error messages call the source (a path, or ``<string>``).
+
+    Returns
+    -------
+    Formula
+        The AST of :mod:`mitlnav.syntax`, every node with its source span; nothing desugared,
+        constants evaluated into the intervals.
+
+    Raises
+    ------
+    SpecSyntaxError
+        With line, column, a caret under the offending token and what was expected.
+
+    Examples
+    --------
+    >>> parse("F[0, 5] goal & G !obstacle")  # doctest: +NORMALIZE_WHITESPACE
+    And(args=(Eventually(interval=Interval(lo=0.0, hi=5.0, lo_closed=True, hi_closed=True),
+        arg=Prop(name='goal')), Always(interval=Interval(lo=0.0, hi=inf, lo_closed=True, hi_closed=False),
+        arg=Not(arg=Prop(name='obstacle')))))
+    >>> parse("let t = 2\\nF(0, t + 1] p").interval
+    Interval(lo=0.0, hi=3.0, lo_closed=False, hi_closed=True)
+    """
+    report = _Reporter(text, source_name)
+    try:
+        tree = _lark().parse(text)
+    except UnexpectedInput as e:
+        report.from_lark(e)
+    try:
+        return _Builder(report).spec(tree)
+    except RecursionError:
+        raise SpecSyntaxError(
+            "formula nested too deeply",
+            source=report.source,
+            line=1,
+            column=1,
+            hint="split it into conjuncts",
+        ) from None
