@@ -1,0 +1,578 @@
+"""Controllers: the paper's time-dependent vector fields as broadcasting numpy callables.
+
+Responsibility: the velocity fields of paper Section III and V — the prescribed-performance
+attractor u_γ (eq. 15), the obstacle field u_β (eqs. 29–32), the task laws of Section V
+(circle, finite-time convergence, hold) and their sum (eq. 31) — and the choice of u_γ's
+parameters from eqs. (7)–(9) at a mode switch (algorithms.md §4.1). Input: geometry (centres,
+radii, :class:`mitlnav.world.Ball`) and parameters; output: frozen callables ``f(t, x) -> u``
+with ``x`` of shape ``(..., n)`` and ``u`` of the same shape (STYLE.md §3.9).
+
+No field ever returns NaN or inf. Where the paper's formulas leave their domain (ξ ≥ 1 in
+eq. 11, dᵢ ≤ 0 in eq. 29, x = x_d) the fields use a finite extension and expose the quantity
+(:meth:`Attract.xi`, :meth:`Repel.clearance`) so that the simulator can stop on a terminal
+event instead.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mitlnav.world import Ball, Circle, Converge, Hold, Phase, Task
+
+__all__ = [
+    "Field",
+    "PhaseParameters",
+    "phase_parameters",
+    "check_phase",
+    "controller_bound",
+    "Attract",
+    "Repel",
+    "CircleTask",
+    "ConvergeTask",
+    "HoldTask",
+    "Sum",
+    "compose",
+    "task_field",
+    "fixed_normal",
+    "XI_MAX",
+]
+
+Array = NDArray[np.float64]
+Field = Callable[[float, Array], Array]
+
+#: ξ is clipped here before ε = −log1p(−ξ): ε(XI_MAX) ≈ 27.6 keeps u_γ finite outside the funnel.
+XI_MAX = 1.0 - 1e-12
+
+# dᵢ is floored at _D_FLOOR·rᵢ² inside eq. (29): a clearance of about 5e-13·rᵢ, well below the
+# 1e-10 closest approaches the prototype saw (algorithms.md F3), so the floor never acts in a
+# run that stays in free space, and inside an obstacle the push stays finite.
+_D_FLOOR = 1e-12
+
+
+def _as_points(x: ArrayLike) -> Array:
+    return np.asarray(x, dtype=np.float64)
+
+
+def _rot90(v: Array) -> Array:
+    """The +90° rotation ``[-v₂, v₁]`` of 2-D vectors, shape (..., 2)."""
+    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def fixed_normal(direction: ArrayLike) -> Array:
+    """A unit vector normal to ``direction`` (shape (n,), n ≥ 2), fixed and deterministic.
+
+    In 2-D the +90° rotation of the unit direction; in n > 2 Gram–Schmidt of the standard basis
+    vector along the smallest ``|component|`` of ``direction`` (algorithms.md §1.3, "n > 2 and
+    the perpendicular"). A zero direction gives the first basis vector orthogonal to e₁, i.e. e₂.
+    """
+    w = _as_points(direction)
+    norm = float(np.linalg.norm(w))
+    n = w.shape[-1]
+    if norm == 0.0:
+        out = np.zeros(n)
+        out[1] = 1.0
+        return out
+    w = w / norm
+    if n == 2:
+        return _rot90(w)
+    basis = np.zeros(n)
+    basis[int(np.argmin(np.abs(w)))] = 1.0
+    v = basis - (basis @ w) * w
+    return v / np.linalg.norm(v)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Parameters of u_γ (eqs. 7–9)
+
+
+@dataclass(frozen=True, slots=True)
+class PhaseParameters:
+    """Parameters of ρ(t) = (ρ0 − ρ∞)e^{−lt} + ρ∞ (eq. 6) and of u_γ (eq. 15).
+
+    ``centre`` and ``gamma0`` (γ(x₀) = ‖x₀ − x_d‖², eq. 5) record where the phase started, for
+    :func:`controller_bound`; ``warnings`` lists violations of eqs. (7)–(9) found when an
+    override was checked (empty when the parameters satisfy them).
+    """
+
+    rho0: float
+    rho_inf: float
+    l: float  # noqa: E741 - the paper's symbol
+    k: float
+    centre: tuple[float, ...] | None = None
+    gamma0: float | None = None
+    warnings: tuple[str, ...] = ()
+
+    def rho(self, s: ArrayLike) -> NDArray[np.float64]:
+        """ρ at time ``s`` since the mode started (eq. 6)."""
+        return (self.rho0 - self.rho_inf) * np.exp(-self.l * np.asarray(s, dtype=np.float64)) + self.rho_inf
+
+    def alpha(self, s: ArrayLike) -> NDArray[np.float64]:
+        """α = −ρ̇/ρ at time ``s`` since the mode started (eq. 14)."""
+        decay = (self.rho0 - self.rho_inf) * np.exp(-self.l * np.asarray(s, dtype=np.float64))
+        return self.l * decay / (decay + self.rho_inf)
+
+    def entry_bound(self, radius: float) -> float:
+        """The time at which ρ(t) = radius², so ‖x − x_d‖ < radius from then on (eqs. 6, 9)."""
+        if radius**2 <= self.rho_inf:
+            return math.inf
+        if radius**2 >= self.rho0:
+            return 0.0
+        return math.log((self.rho0 - self.rho_inf) / (radius**2 - self.rho_inf)) / self.l
+
+
+def check_phase(
+    params: PhaseParameters | Phase, x_start: ArrayLike, ball: Ball, time_left: float
+) -> list[str]:
+    """Violations of eqs. (7)–(9) for a phase that starts at ``x_start`` with ``time_left`` to go.
+
+    (7) ρ0 > γ(x₀), (8) ρ∞ < r², (9) l ≥ (1/τ)·ln((ρ0 − ρ∞)/(r² − ρ∞)), with r the region's radius
+    (the paper's condition for entering the ball by τ). Returns plain strings, empty when all hold.
+    """
+    x0 = _as_points(x_start)
+    gamma0 = float(np.sum((x0 - np.asarray(ball.center)) ** 2))
+    r2 = ball.radius**2
+    out: list[str] = []
+    if not params.rho0 > gamma0:
+        out.append(
+            f"eq. (7) fails: rho0 = {params.rho0:g} ≤ γ(x₀) = ‖x₀ − x_d‖² = {gamma0:.6g}: "
+            "the start is outside the funnel"
+        )
+    if not params.rho_inf < r2:
+        out.append(f"eq. (8) fails: rho_inf = {params.rho_inf:g} ≥ r² = {r2:.6g}")
+    elif params.rho0 > params.rho_inf:
+        needed = math.log(max(params.rho0 - params.rho_inf, 1e-300) / (r2 - params.rho_inf)) / time_left
+        if params.l < needed:
+            out.append(
+                f"eq. (9) fails: l = {params.l:g} < (1/τ)·ln((ρ0 − ρ∞)/(r² − ρ∞)) = {needed:.6g} "
+                f"for τ = {time_left:.6g}: entry by the deadline is not guaranteed"
+            )
+    return out
+
+
+def phase_parameters(
+    x_start: ArrayLike,
+    ball: Ball,
+    time_left: float,
+    *,
+    k: float,
+    margin: float,
+    override: Phase | None = None,
+    xi0: float = 0.5,
+    kappa: float = 1.0,
+    c_inf: float = 1e-2,
+    slack: float = 1e-2,
+) -> PhaseParameters:
+    """u_γ's parameters for a reach of ``ball`` by ``time_left`` from ``x_start`` (eqs. 7–9).
+
+    Computed at the switch, from the time left (algorithms.md §4.1), aiming at
+    ``r′ = r(1 − margin)`` so that the guard (fired at r′) keeps positive robustness:
+
+    * ρ0 = max(γ₀/ξ0, (1 + κ)r′²), so ξ(0) ≤ ξ0 = 0.5 keeps the barrier far from stiffness (eq. 7);
+    * ρ∞ = c·r′² (eq. 8);
+    * l = (1 + s)·(1/τ)·ln((ρ0 − ρ∞)/(r′² − ρ∞)) (eq. 9 with slack s).
+
+    An ``override`` (the CDC paper's values) is used as given and checked against (7)–(9) for the
+    actual start and time left with the region's radius r; violations go to ``warnings``.
+    Note that (9) with r (the paper's condition) can hold with equality, as the CDC value l = 0.8
+    does for τ = 7, while ρ then reaches the guard radius r′² a little after τ.
+
+    Raises
+    ------
+    ValueError
+        If ``time_left ≤ 0`` (the deadline has passed: the schedule is infeasible), or ``k ≤ 0``.
+    """
+    if not time_left > 0.0:
+        raise ValueError(
+            f"time_left = {time_left:g} ≤ 0: the deadline for reaching the ball at {tuple(ball.center)} "
+            "has already passed, so no u_γ can meet it (eq. 9 needs τ > 0)"
+        )
+    if not k > 0.0:
+        raise ValueError(f"k = {k:g}: the gain of u_γ must be positive (eq. 15)")
+    x0 = _as_points(x_start)
+    centre = tuple(float(c) for c in ball.center)
+    gamma0 = float(np.sum((x0 - np.asarray(centre)) ** 2))
+    if override is not None:
+        warnings = check_phase(override, x0, ball, time_left)
+        return PhaseParameters(
+            float(override.rho0),
+            float(override.rho_inf),
+            float(override.l),
+            float(k),
+            centre,
+            gamma0,
+            tuple(warnings),
+        )
+    r2 = (ball.radius * (1.0 - margin)) ** 2
+    rho0 = max(gamma0 / xi0, (1.0 + kappa) * r2)
+    rho_inf = c_inf * r2
+    lam = (1.0 + slack) * math.log((rho0 - rho_inf) / (r2 - rho_inf)) / time_left
+    return PhaseParameters(rho0, rho_inf, lam, float(k), centre, gamma0)
+
+
+def controller_bound(params: PhaseParameters, x0: ArrayLike, centre: ArrayLike | None = None) -> float:
+    """The tight a-priori bound (kε₀ + ᾱ/2)·√ρ0 on ‖u_γ‖ along the run (algorithms.md §4.3).
+
+    ε₀ = ε(γ(x₀)/ρ0) and ᾱ = α(0) = l(ρ0 − ρ∞)/ρ0. Tighter than the paper's (23), which has ᾱ
+    where ᾱ/2 suffices; it bounds u_γ only, never u_γ + u_β (u_β has no a-priori bound).
+    ``centre`` defaults to ``params.centre``.
+    """
+    c = params.centre if centre is None else centre
+    if c is None:
+        raise ValueError("controller_bound needs the goal centre (params.centre is not set)")
+    gamma0 = float(np.sum((_as_points(x0) - _as_points(c)) ** 2))
+    xi0 = min(gamma0 / params.rho0, XI_MAX)
+    eps0 = -math.log1p(-xi0)
+    alpha0 = params.l * (params.rho0 - params.rho_inf) / params.rho0
+    return (params.k * eps0 + alpha0 / 2.0) * math.sqrt(params.rho0)
+
+
+# ---------------------------------------------------------------------------------------------------
+# u_γ (eq. 15)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Attract:
+    """Prescribed-performance attraction to ``centre`` (paper eq. 15).
+
+    u_γ(t, x) = −(k·ε(ξ) + α(t)/2)(x − x_d), ξ = ‖x − x_d‖²/ρ(t − t0), ε = −log1p(−ξ), α = −ρ̇/ρ,
+    with ρ measured from the mode's start ``t0``. For ξ ≥ 1 (outside the funnel, which the exact
+    closed loop never reaches, Prop. 2) ξ is clipped to :data:`XI_MAX`: a finite field that keeps
+    pointing at x_d. The simulator watches :meth:`xi` for the terminal "funnel left" event.
+
+    Parameters
+    ----------
+    centre : ndarray, shape (n,)
+    params : PhaseParameters
+    t0 : float, the mode's start time (s)
+    """
+
+    centre: Array
+    params: PhaseParameters
+    t0: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centre", _as_points(self.centre).copy())
+
+    def xi(self, t: float, x: ArrayLike) -> Array:
+        """ξ(t, x) = γ(x)/ρ(t) (eq. 10); shape (...,). Unclipped, so ξ ≥ 1 is visible."""
+        e = _as_points(x) - self.centre
+        return np.sum(e * e, axis=-1) / self.params.rho(t - self.t0)
+
+    def __call__(self, t: float, x: ArrayLike) -> Array:
+        """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
+        e = _as_points(x) - self.centre
+        s = t - self.t0
+        xi = np.minimum(np.sum(e * e, axis=-1) / self.params.rho(s), XI_MAX)
+        eps = -np.log1p(-xi)
+        gain = self.params.k * eps + 0.5 * self.params.alpha(s)
+        return -gain[..., None] * e
+
+
+# ---------------------------------------------------------------------------------------------------
+# u_β (eqs. 25–32)
+
+
+def _bump(s: Array) -> Array:
+    """C¹ bump (1 − s²)² on |s| < 1, 0 outside; 1 at s = 0."""
+    return np.where(np.abs(s) < 1.0, (1.0 - s * s) ** 2, 0.0)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Repel:
+    """Obstacle field u_β = Σᵢ u_βᵢ over the avoided balls, all with one goal x_d (eqs. 29–32).
+
+    u_βᵢ = σᵢ/dᵢ · (∇βᵢ + 1_{Mᵢ}(x)·(x − x_d)^⊥), with λ̃, λ = clip(λ̃, 0, 1) (eq. 28), ∇βᵢ of
+    eq. (30) written as 2(1 − λ)(x − pᵢ − λ(x − x_d)) (which is all three cases), dᵢ = ‖x − pᵢ‖² − rᵢ²,
+    δᵢ = δ(δ + 2rᵢ) and the C¹ switch σᵢ.
+
+    * Mᵢ = {pᵢ + μ(pᵢ − x_d), μ > 0} is tested with an angular tolerance:
+      cos∠(x − pᵢ, pᵢ − x_d) > 1 − ``ray_tol``.
+    * (x − x_d)^⊥ = ‖x − x_d‖·ŝᵢ. Exactly on Mᵢ (where v = (I − êêᵀ)(x − pᵢ) vanishes to rounding)
+      ŝᵢ is the +90° rotation of ê in 2-D, and in n > 2 the fixed unit normal nᵢ ⊥ (pᵢ − x_d) of
+      :func:`fixed_normal`, precomputed per (obstacle, goal) and projected orthogonal to ê. Off
+      the exact ray but inside the tolerance ŝᵢ = v̂ (the side x is on): a fixed sign would push
+      half of the tolerance cone back across the ray. Either way ŝᵢ ⊥ (x − x_d), so
+      u_β·(x − x_d) ≤ 0 holds to rounding everywhere (algorithms.md §1.3, property 2).
+    * ``band`` (default **on**) adds the widened band of algorithms.md F3: inside the cone of
+      half-angle θ = ``band_angle`` (0.2 rad) around Mᵢ, bump(angle/θ)·σᵢ/dᵢ·‖x − x_d‖·ŝᵢ. It is
+      orthogonal to x − x_d (γ is untouched, so Prop. 2's funnel is kept) and (x − pᵢ)·v̂ ≥ 0 (dᵢ
+      is not decreased). Measured on Table I with goal A (k = 1, RK45, rtol 1e-8): from [0, −12]
+      (on M_O4) the closest approach is 1.5e-5 without the band, 1.5e-4 with θ = 0.05 and 1.5e-3
+      with θ = 0.2, with 3 times fewer right-hand-side calls; from [−12, 6] (on M_O3) 4e-5
+      against 3e-3. Starts 10° or more off every ray are unaffected. Without it, βᵢ → 0 near the
+      ray and only the measure-zero ⊥ term repels, so the robot is pushed in until dᵢ ~ βᵢ.
+    * Inside an obstacle (dᵢ ≤ 0) and at the surface the field stays finite: dᵢ is floored at
+      1e-12·rᵢ², so the push is the paper's direction ((x − pᵢ)·∇βᵢ = 2(1 − λ)βᵢ ≥ 0) with a large
+      finite magnitude. :meth:`clearance` lets the simulator stop on collision.
+    * At x = x_d the field is 0 (the λ = 1 branch; βᵢ is undefined there, eq. 26).
+
+    Parameters
+    ----------
+    goal : ndarray, shape (n,)
+    centres : ndarray, shape (m, n)
+    radii : ndarray, shape (m,)
+    delta : float, the shell width δ of eq. (29) (Prop. 5 wants 0 < δ < r̄)
+    """
+
+    goal: Array
+    centres: Array
+    radii: Array
+    delta: float
+    band: bool = True
+    band_angle: float = 0.2
+    ray_tol: float = 1e-9
+    names: tuple[str, ...] = ()
+    normals: Array = field(init=False)
+
+    def __post_init__(self) -> None:
+        goal = _as_points(self.goal).copy()
+        centres = _as_points(self.centres).reshape(-1, goal.shape[-1]).copy()
+        radii = _as_points(self.radii).reshape(-1).copy()
+        if centres.shape[0] != radii.shape[0]:
+            raise ValueError(f"{centres.shape[0]} centres but {radii.shape[0]} radii")
+        if not self.delta > 0.0:
+            raise ValueError(f"δ = {self.delta:g}: the shell width must be positive (eq. 29)")
+        normals = np.array([fixed_normal(p - goal) for p in centres]).reshape(centres.shape)
+        object.__setattr__(self, "goal", goal)
+        object.__setattr__(self, "centres", centres)
+        object.__setattr__(self, "radii", radii)
+        object.__setattr__(self, "normals", normals)
+
+    @classmethod
+    def around(
+        cls,
+        goal: ArrayLike,
+        balls: Sequence[Ball],
+        delta: float,
+        *,
+        band: bool = True,
+        band_angle: float = 0.2,
+        names: Sequence[str] = (),
+    ) -> Repel:
+        """u_β for the avoided ``balls`` with goal ``goal`` (eq. 32)."""
+        n = _as_points(goal).shape[-1]
+        centres = np.array([b.center for b in balls], dtype=np.float64).reshape(-1, n)
+        radii = np.array([b.radius for b in balls], dtype=np.float64)
+        return cls(
+            _as_points(goal), centres, radii, delta, band=band, band_angle=band_angle, names=tuple(names)
+        )
+
+    def clearance(self, x: ArrayLike) -> Array:
+        """minᵢ (‖x − pᵢ‖ − rᵢ), shape (...,); +inf when nothing is avoided. ≤ 0 means a collision."""
+        x = _as_points(x)
+        if self.radii.size == 0:
+            return np.full(x.shape[:-1], np.inf)
+        dist = np.linalg.norm(x[..., None, :] - self.centres, axis=-1)
+        return np.min(dist - self.radii, axis=-1)
+
+    def per_obstacle(self, x: ArrayLike) -> Array:
+        """The terms u_βᵢ, shape (..., m, n) (eq. 29)."""
+        x = _as_points(x)
+        m, n = self.centres.shape
+        if m == 0:
+            return np.zeros((*x.shape[:-1], 0, n))
+        e = (x - self.goal)[..., None, :]  # (..., 1, n)
+        q = x[..., None, :] - self.centres  # (..., m, n)
+        ee = np.sum(e * e, axis=-1)  # (..., 1)
+        at_goal = ee == 0.0
+        ee_safe = np.where(at_goal, 1.0, ee)
+        qe = np.sum(q * e, axis=-1)  # (..., m)
+        lam_t = np.where(at_goal, 1.0, qe / ee_safe)  # eq. (28); λ = 1 at x = x_d
+        lam = np.clip(lam_t, 0.0, 1.0)
+        lam_ = lam[..., None]
+        grad = 2.0 * (1.0 - lam_) * (q - lam_ * e)  # eq. (30), all three cases
+        # In the interior case ∇β ⊥ e analytically; remove the rounding residue along e so that
+        # u_β·e ≤ 0 holds to rounding even where σ/d is huge.
+        e_norm = np.sqrt(ee)
+        e_hat = e / np.where(at_goal, 1.0, e_norm)[..., None]
+        interior = (lam > 0.0) & (lam < 1.0)
+        grad = grad - np.where(interior[..., None], np.sum(grad * e_hat, axis=-1)[..., None] * e_hat, 0.0)
+
+        r2 = self.radii**2
+        d = np.sum(q * q, axis=-1) - r2  # (..., m)
+        delta_i = self.delta * (self.delta + 2.0 * self.radii)
+        s = np.clip(d / delta_i, 0.0, 1.0)
+        sigma = 2.0 * s**3 - 3.0 * s**2 + 1.0  # C¹ switch; 1 for d ≤ 0, 0 for d ≥ δᵢ
+        gain = sigma / np.maximum(d, _D_FLOOR * r2)  # finite inside obstacles
+
+        # ⊥ term on Mᵢ (angular tolerance) and, optionally, the widened band around it.
+        w = self.centres - self.goal  # pᵢ − x_d, (m, n)
+        w_norm = np.linalg.norm(w, axis=-1)
+        q_norm = np.sqrt(np.sum(q * q, axis=-1))
+        denom = q_norm * w_norm
+        cos = np.where(denom > 0.0, np.sum(q * w, axis=-1) / np.where(denom > 0.0, denom, 1.0), -1.0)
+        on_ray = cos > 1.0 - self.ray_tol
+        # The unit direction of (x − x_d)^⊥: exactly on Mᵢ (v = (I − êêᵀ)(x − pᵢ) at rounding level)
+        # the fixed one — +90° rotation in 2-D, the projected nᵢ in n > 2 — and off it the side of
+        # the ray that x is on, v̂. Choosing the side matters: inside the angular tolerance a fixed
+        # sign pushes half of the cone back across the ray, and there it cancels the band exactly
+        # (a start on M₃ of Table I then collided with O3).
+        if n == 2:
+            fixed = _rot90(e_hat) * np.ones_like(q)
+        else:
+            nrm = self.normals - np.sum(self.normals * e_hat, axis=-1)[..., None] * e_hat
+            nrm_len = np.linalg.norm(nrm, axis=-1)[..., None]
+            fixed = np.where(nrm_len > 0.0, nrm / np.where(nrm_len > 0.0, nrm_len, 1.0), 0.0)
+        v = q - np.sum(q * e_hat, axis=-1)[..., None] * e_hat
+        v_len = np.linalg.norm(v, axis=-1)
+        tiny = v_len <= 1e-12 * np.maximum(q_norm, 1.0)
+        side = np.where(tiny[..., None], fixed, v / np.where(tiny, 1.0, v_len)[..., None])
+        weight = np.where(on_ray, 1.0, 0.0)
+        if self.band:
+            angle = np.arccos(np.clip(cos, -1.0, 1.0))
+            weight = weight + _bump(angle / self.band_angle)
+        total = grad + (weight * e_norm)[..., None] * side
+        return gain[..., None] * total
+
+    def __call__(self, t: float, x: ArrayLike) -> Array:
+        """u_β at state(s) ``x`` of shape (..., n); returns the same shape (eq. 32)."""
+        return np.sum(self.per_obstacle(x), axis=-2)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Task laws (Section V)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class CircleTask:
+    """Circle ``centre`` at the activation distance d_a with constant ``speed`` (Section V, task A).
+
+    In 2-D, clockwise: u = speed·[[0, 1], [−1, 0]](x − x_a)/‖x − x_a‖, as in the paper (the
+    transpose for counterclockwise). A radial correction −``k_radial``(‖x − x_a‖ − d_a)ê holds the
+    radius against drift (the integrator's, and the inward pull of u_β added in the task mode).
+    In n > 2 the robot circles in the plane spanned by u₁ = (x(τ) − x_a)/d_a and a fixed unit normal
+    u₂ ⊥ u₁ (:func:`fixed_normal`); the out-of-plane part is corrected with the same gain. Use
+    :meth:`at` to build it at activation.
+
+    Parameters
+    ----------
+    centre : ndarray, shape (n,)
+    radius : float, d_a = ‖x(τ) − x_a‖
+    u1, u2 : ndarray, shape (n,), the orthonormal plane of the circle
+    """
+
+    centre: Array
+    radius: float
+    u1: Array
+    u2: Array
+    speed: float = 2.0
+    clockwise: bool = True
+    k_radial: float = 1.0
+
+    @classmethod
+    def at(
+        cls, centre: ArrayLike, x_activation: ArrayLike, speed: float, direction: str = "clockwise"
+    ) -> CircleTask:
+        """The circle task activated at ``x_activation`` (d_a is the distance then)."""
+        c = _as_points(centre).copy()
+        offset = _as_points(x_activation) - c
+        d_a = float(np.linalg.norm(offset))
+        n = c.shape[-1]
+        if d_a > 0.0:
+            u1 = offset / d_a
+        else:
+            u1 = np.zeros(n)
+            u1[0] = 1.0
+        u2 = fixed_normal(u1)
+        if direction not in ("clockwise", "counterclockwise"):
+            raise ValueError(f"direction must be clockwise or counterclockwise, got {direction!r}")
+        return cls(c, d_a, u1, u2, float(speed), direction == "clockwise")
+
+    def __call__(self, t: float, x: ArrayLike) -> Array:
+        """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
+        e = _as_points(x) - self.centre
+        a = e @ self.u1
+        b = e @ self.u2
+        in_plane = a[..., None] * self.u1 + b[..., None] * self.u2
+        rho = np.hypot(a, b)
+        safe = np.where(rho > 0.0, rho, 1.0)
+        # clockwise in the (u₁, u₂) frame is (a, b) ↦ (b, −a); in 2-D u₂ = rot90(u₁), so this is the
+        # paper's [[0, 1], [−1, 0]]·e.
+        sign = 1.0 if self.clockwise else -1.0
+        tangent = sign * (b[..., None] * self.u1 - a[..., None] * self.u2) / safe[..., None]
+        radial = -self.k_radial * ((rho - self.radius) / safe)[..., None] * in_plane
+        out_of_plane = -self.k_radial * (e - in_plane)
+        u = self.speed * tangent + radial + out_of_plane
+        return np.where((rho > 0.0)[..., None], u, out_of_plane)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ConvergeTask:
+    """Finite-time convergence to ``centre``: u = −k_b √‖e‖ ê, 0 at e = 0 (Section V, task B).
+
+    From distance d it arrives in 2√d/k_b (so the paper's k_b = (2/3)√2 takes 3 s from ‖e‖ = 2).
+    """
+
+    centre: Array
+    gain: float = 0.9428090415820634
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centre", _as_points(self.centre).copy())
+
+    def __call__(self, t: float, x: ArrayLike) -> Array:
+        """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
+        e = _as_points(x) - self.centre
+        norm = np.linalg.norm(e, axis=-1)
+        # −k √‖e‖ ê = −k e/√‖e‖; continuous (not Lipschitz) at 0, where it is 0.
+        scale = np.where(norm > 0.0, self.gain / np.sqrt(np.where(norm > 0.0, norm, 1.0)), 0.0)
+        return -scale[..., None] * e
+
+
+@dataclass(frozen=True, slots=True)
+class HoldTask:
+    """Stay: u = 0 (plus the obstacle field in the task mode)."""
+
+    def __call__(self, t: float, x: ArrayLike) -> Array:
+        """Zero velocity, same shape as ``x``."""
+        return np.zeros_like(_as_points(x))
+
+
+# ---------------------------------------------------------------------------------------------------
+# Composition (eq. 31)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Sum:
+    """The sum of vector fields, u = u_γ + u_β (eq. 31) or task + u_β (CDC Fig. 3)."""
+
+    fields: tuple[Field, ...]
+
+    def __init__(self, *fields: Field) -> None:
+        flat: list[Field] = []
+        for f in fields:
+            flat.extend(f.fields if isinstance(f, Sum) else (f,))
+        object.__setattr__(self, "fields", tuple(flat))
+
+    def __call__(self, t: float, x: ArrayLike) -> Array:
+        """Σ fᵢ(t, x), shape of ``x``."""
+        x = _as_points(x)
+        out = np.zeros_like(x)
+        for f in self.fields:
+            out = out + f(t, x)
+        return out
+
+    def part(self, kind: type) -> tuple[Field, ...]:
+        """The summands of a given type (e.g. ``Repel`` to get at :meth:`Repel.clearance`)."""
+        return tuple(f for f in self.fields if isinstance(f, kind))
+
+
+def compose(*fields: Field) -> Sum:
+    """u = Σ fields (eqs. 31–32)."""
+    return Sum(*fields)
+
+
+def task_field(task: Task | None, centre: ArrayLike, x_activation: ArrayLike) -> Field:
+    """The Section V task law for a region's task, built at activation (``None`` holds position)."""
+    match task:
+        case Circle(speed=speed, direction=direction):
+            return CircleTask.at(centre, x_activation, speed, direction)
+        case Converge(gain=gain):
+            return ConvergeTask(_as_points(centre), gain)
+        case Hold() | None:
+            return HoldTask()
+    raise TypeError(f"unknown task {task!r}")  # pragma: no cover

@@ -1,0 +1,33 @@
+# Section V of Mavridis et al. (CDC 2019): formula (37) in the sphere world of Table I.
+#
+# Start: the paper gives none (it is only an asterisk in Fig. 5; algorithms.md §1.5 c). We use
+# [-4, 11] (algorithms.md §6.9): in free space and well away from every ray M_i of eq. (29).
+# Its angle to the nearest ray is 33.7° (M_O1) for goal A = [0, 0] and 37.9° (M_O1) for goal
+# B = [3, 4]; starts such as [0, -12] (on M_O4 for goal A) or [-12, 6] (on M_O3) would sit on
+# the measure-zero set where only the perpendicular term of eq. (29) repels.
+spec: paper.mitl
+workspace: {radius: 15}            # W = {q : ||q|| < 15} (Section V)
+start: [-4, 11]
+regions:
+  A: {center: [0, 0], radius: 1, task: {circle: {speed: 2, direction: clockwise}}}
+  # k_b = (2/3)·sqrt(2) converges from B's boundary in 2·sqrt(r_b)/k_b = 3 s = t_b.
+  B: {center: [3, 4], radius: 2, task: {converge: {gain: 0.9428090415820634}}}
+obstacles:                         # Table I: all ten (the text's "J = {1,...,5}" is a typo)
+  O1: {center: [0, 5], radius: 3}
+  O2: {center: [6, 3], radius: 2}
+  O3: {center: [-6, 3], radius: 2}
+  O4: {center: [0, -7], radius: 3}
+  O5: {center: [6, -5], radius: 2}
+  O6: {center: [-6, -5], radius: 2}
+  O7: {center: [10, 0], radius: 2}
+  O8: {center: [-10, 0], radius: 2}
+  O9: {center: [3, -0.9], radius: 2}
+  O10: {center: [-3, -0.9], radius: 2}
+controller:
+  k: 1                             # the paper never states k; k = 1 as in algorithms.md §1.6
+  # delta: the paper's δ = 10 violates Prop. 5, which needs 0 < δ < r̄, and r̄ = 0.4602 for
+  # Table I (binding pair O2–O9). auto = 0.9·min(r̄, clearance of the goal centre) per mode;
+  # for goal B that is 0.9 · 0.1623 (x_b = [3, 4] is 0.1623 from O1's surface).
+  delta: auto
+  margin: 0.001                    # aim each reach at r(1 - 0.001): task modes keep positive robustness
+simulation: {rtol: 1.0e-8, atol: 1.0e-10, max_step: 0.05}
