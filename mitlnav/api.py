@@ -1,0 +1,149 @@
+"""The public Python API: orchestration of the pipeline stages, nothing else.
+
+``read_spec`` / ``parse_spec`` (text → :class:`Spec`), ``plan`` (Spec [+ World] → :class:`Plan`:
+normalise, decompose, schedule, build), ``run`` (Plan + World → :class:`~mitlnav.simulate.Run`)
+and ``check`` (Spec + Trajectory + World → :class:`~mitlnav.verdict.Verdict`, on the *original*
+formula). Errors that point into a spec get the spec's text attached here, so that every
+diagnostic can show the line and a caret.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from mitlnav.automaton import HybridAutomaton, build
+from mitlnav.decompose import Decomposition, decompose
+from mitlnav.errors import MitlError, Source, SpecError
+from mitlnav.parser import parse
+from mitlnav.passes import conjuncts, horizon, normalize
+from mitlnav.schedule import Schedule, schedule
+from mitlnav.syntax import Formula
+from mitlnav.trajectory import Trajectory
+from mitlnav.world import World, load_world
+
+__all__ = [
+    "Spec",
+    "Plan",
+    "read_spec",
+    "parse_spec",
+    "spec_of_world",
+    "load_world",
+    "plan",
+    "run",
+    "check",
+    "simulation_horizon",
+]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A parsed spec: the formula as written (with spans) and its source text."""
+
+    formula: Formula
+    source: Source
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Everything ``compile`` derives from a spec: normal form, tasks, schedule and automaton."""
+
+    spec: Spec
+    normalized: Formula
+    decomposition: Decomposition
+    schedule: Schedule
+    automaton: HybridAutomaton
+    warnings: tuple[str, ...] = ()
+
+
+def parse_spec(text: str, name: str = "<string>") -> Spec:
+    """Parse spec text; errors name ``name`` with line, column and caret."""
+    source = Source(text, name)
+    try:
+        return Spec(parse(text, name), source)
+    except SpecError as e:
+        raise e.with_source(source) if e.source is None else e from None
+
+
+def read_spec(path: str | Path) -> Spec:
+    """Read and parse a ``.mitl`` file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MitlError(f"{p}: no such spec file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise MitlError(f"{p}: cannot read the spec: {e}") from None
+    return parse_spec(text, str(p))
+
+
+def spec_of_world(world: World) -> Spec:
+    """The spec a world file names (``spec:`` or ``formula:``)."""
+    return parse_spec(world.formula_text, world.spec_name)
+
+
+def _kinds(world: World) -> dict[str, str]:
+    kinds = {name: "region" for name in world.regions}
+    kinds.update({name: "obstacle" for name in world.obstacles})
+    return kinds
+
+
+def plan(spec: Spec, world: World | None = None) -> Plan:
+    """Normalise, decompose (eqs. 33, 35), schedule and build the hybrid automaton (Def. 4).
+
+    With a world, names are checked against it, its obstacles are avoided in every mode and the
+    preflight warnings (Prop. 5 separation per mode, δ against r̄) are collected.
+    """
+    try:
+        normal = normalize(spec.formula)
+        d = decompose(normal, _kinds(world) if world else None)
+        s = schedule(d)
+        h = build(
+            s,
+            obstacles=tuple(world.obstacles) if world else (),
+            dimension=world.dimension if world else None,
+            start=world.start if world else None,
+        )
+    except SpecError as e:
+        raise (e.with_source(spec.source) if e.source is None else e) from None
+    warnings: tuple[str, ...] = ()
+    if world is not None:
+        from mitlnav.simulate import preflight  # scipy only when a world is simulated
+
+        warnings = preflight(h, world)
+    return Plan(spec, normal, d, s, h, warnings)
+
+
+def simulation_horizon(p: Plan) -> float:
+    """How long to simulate: the formula's horizon (algorithms §2.1), or the plan's end when that is later.
+
+    Unbounded parts (``G ¬O``) have an infinite horizon; they are then checked on [0, T] with T the
+    largest finite horizon of the conjuncts, or the plan's latest end.
+    """
+    finite = [horizon(c) for c in conjuncts(p.normalized)]
+    finite = [h for h in finite if math.isfinite(h)]
+    plan_end = 0.0
+    for v in p.schedule.visits:
+        end = p.schedule.end_of(v)
+        late = p.schedule.latest(end)
+        plan_end = max(plan_end, late if math.isfinite(late) else p.schedule.timing[v.id].latest)
+    t = max([*finite, plan_end, 0.0])
+    return t if t > 0 else 1.0
+
+
+def run(p: Plan, world: World, *, t_final: float | None = None):  # noqa: ANN201 - Run (lazy import)
+    """Simulate the plan's automaton in ``world`` to ``t_final`` (default: :func:`simulation_horizon`)."""
+    from mitlnav.simulate import simulate
+
+    return simulate(p.automaton, world, t_final=t_final if t_final is not None else simulation_horizon(p))
+
+
+def check(spec: Spec, traj: Trajectory, world: World):  # noqa: ANN201 - Verdict (lazy import)
+    """Check a trajectory against the spec's *original* formula (exact dense-time semantics)."""
+    from mitlnav.verdict import check as _check
+
+    try:
+        return _check(spec.formula, traj, world, source_text=spec.source.text)
+    except SpecError as e:
+        raise (e.with_source(spec.source) if e.source is None else e) from None

@@ -1,0 +1,242 @@
+"""Exports of a hybrid automaton: text (the paper's τ notation and a mode table), JSON, DOT.
+
+Responsibility: ``HybridAutomaton → str`` in three formats, and ``dict → HybridAutomaton`` for
+the JSON schema, which is versioned (``"schema": "mitlnav.automaton", "version": 1``) and
+documented in :data:`JSON_SCHEMA_DOC`. The DOT output colours modes as the trajectory plots do
+(:mod:`mitlnav.palette`), following the paper's Figs. 4–6.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import networkx as nx
+
+from mitlnav.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, Reset
+from mitlnav.bounds import At, tau_text
+from mitlnav.errors import MitlError
+from mitlnav.palette import mode_colour
+
+__all__ = ["to_text", "to_json", "to_dict", "from_dict", "from_json", "to_dot", "JSON_SCHEMA", "JSON_VERSION"]
+
+JSON_SCHEMA = "mitlnav.automaton"
+JSON_VERSION = 1
+
+JSON_SCHEMA_DOC = """\
+{
+  "schema": "mitlnav.automaton", "version": 1,
+  "initial": str,                      # q0
+  "dimension": int | null,             # n of X = R^n (null without a world)
+  "x0": [float] | null,
+  "decomposition": str,                # symbolic, paper's tau notation
+  "decomposition_numeric": str,
+  "events": {tau: str},                # tau name -> when it happens
+  "modes": [{"name", "kind": reach|task|done|violated, "region",
+             "flow": {"attract", "deadline": Bound|null, "task", "avoid": [str]},
+             "invariant": {"until": Bound|null, "free_of": [str]},
+             "start": Bound|null, "end": Bound|null}],
+  "edges": [{"source", "target",
+             "guard": {"kind": enter|elapsed|violation, "region", "time": Bound|null,
+                       "not_before": [Bound], "sets": [str]},
+             "reset": {"event": str|null}}]
+}
+Bound = {"offset": float | "inf", "event": str | null, "text": str | null}   # event + offset
+"""
+
+
+# -- text ------------------------------------------------------------------------------------
+def to_text(h: HybridAutomaton, *, title: str | None = None) -> str:
+    """The decomposition in τ notation, the events, and a mode table (what ``mitlnav compile`` prints)."""
+    lines: list[str] = []
+    if title:
+        lines += [title, ""]
+    lines.append("decomposition (eqs. 33, 35; sufficient for the formula):")
+    lines.append(f"  {h.decomposition}")
+    if h.decomposition_numeric != h.decomposition:
+        lines.append(f"  = {h.decomposition_numeric}")
+    if h.event_windows:
+        lines.append("events (Remark 4):")
+        for tau, text in h.event_windows.items():
+            lines.append(f"  {tau_text(tau)} = {text}")
+    lines.append("")
+    lines.append(
+        f"hybrid automaton (Def. 4): X = {h.X}, q0 = {h.q0}" + (f", x0 = {list(h.x0)}" if h.x0 else "")
+    )
+    rows = [("mode", "flow ẋ =", "invariant", "transitions")]
+    for m in h.modes():
+        edges = [
+            f"{g.describe(numeric=True)} → {t}" + (f" [{r.describe()}]" if r.event else "")
+            for t, g, r in h.successors(m.name)
+        ]
+        rows.append(
+            (m.name, m.flow.describe(numeric=True), m.invariant.describe(numeric=True), "; ".join(edges))
+        )
+    widths = [max(len(r[i]) for r in rows) for i in range(3)]
+    for i, r in enumerate(rows):
+        lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(r[:3], widths, strict=True)) + "  " + r[3])
+        if i == 0:
+            lines.append("  " + "  ".join("-" * w for w in widths) + "  " + "-" * 11)
+    return "\n".join(lines) + "\n"
+
+
+# -- JSON ------------------------------------------------------------------------------------
+def _bound(b: At | None) -> dict[str, Any] | None:
+    if b is None:
+        return None
+    return {"offset": "inf" if math.isinf(b.offset) else float(b.offset), "event": b.event, "text": b.text}
+
+
+def _unbound(d: Mapping[str, Any] | None) -> At | None:
+    if d is None:
+        return None
+    off = math.inf if d["offset"] == "inf" else float(d["offset"])
+    return At(off, d.get("event"), d.get("text"))
+
+
+def to_dict(h: HybridAutomaton) -> dict[str, Any]:
+    """The automaton as plain data (schema :data:`JSON_SCHEMA_DOC`)."""
+    modes = []
+    for m in h.modes():
+        modes.append(
+            {
+                "name": m.name,
+                "kind": m.kind,
+                "region": m.region,
+                "flow": {
+                    "attract": m.flow.attract,
+                    "deadline": _bound(m.flow.deadline),
+                    "task": m.flow.task,
+                    "avoid": list(m.flow.avoid),
+                },
+                "invariant": {"until": _bound(m.invariant.until), "free_of": list(m.invariant.free_of)},
+                "start": _bound(m.start),
+                "end": _bound(m.end),
+            }
+        )
+    edges = [
+        {
+            "source": u,
+            "target": v,
+            "guard": {
+                "kind": g.kind,
+                "region": g.region,
+                "time": _bound(g.time),
+                "not_before": [_bound(b) for b in g.not_before],
+                "sets": list(g.sets),
+            },
+            "reset": {"event": r.event},
+        }
+        for u, v, g, r in h.transitions()
+    ]
+    return {
+        "schema": JSON_SCHEMA,
+        "version": JSON_VERSION,
+        "initial": h.initial,
+        "dimension": h.dimension,
+        "x0": list(h.start) if h.start else None,
+        "decomposition": h.decomposition,
+        "decomposition_numeric": h.decomposition_numeric,
+        "events": dict(h.event_windows),
+        "modes": modes,
+        "edges": edges,
+    }
+
+
+def to_json(h: HybridAutomaton, *, indent: int | None = 2) -> str:
+    """The automaton as JSON text; :func:`from_json` loads it back."""
+    return json.dumps(to_dict(h), indent=indent, ensure_ascii=False)
+
+
+def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
+    """Load an automaton from :func:`to_dict` data; raises :class:`MitlError` on a wrong schema/version."""
+    if data.get("schema") != JSON_SCHEMA:
+        raise MitlError(f"not a mitlnav automaton (schema {data.get('schema')!r}, expected {JSON_SCHEMA!r})")
+    if data.get("version") != JSON_VERSION:
+        raise MitlError(
+            f"unsupported automaton version {data.get('version')!r} (this mitlnav reads {JSON_VERSION})"
+        )
+    try:
+        g: nx.DiGraph = nx.DiGraph()
+        for m in data["modes"]:
+            f, inv = m["flow"], m["invariant"]
+            mode = Mode(
+                m["name"],
+                m["kind"],
+                Flow(f["attract"], _unbound(f["deadline"]), f["task"], tuple(f["avoid"])),
+                Invariant(_unbound(inv["until"]), tuple(inv["free_of"])),
+                m["region"],
+                _unbound(m["start"]),
+                _unbound(m["end"]),
+            )
+            g.add_node(mode.name, mode=mode)
+        for e in data["edges"]:
+            gd = e["guard"]
+            guard = Guard(
+                gd["kind"],
+                gd["region"],
+                _unbound(gd["time"]),
+                tuple(b for b in (_unbound(x) for x in gd["not_before"]) if b is not None),
+                tuple(gd["sets"]),
+            )
+            g.add_edge(e["source"], e["target"], guard=guard, reset=Reset(e["reset"]["event"]))
+        h = HybridAutomaton(
+            g,
+            data["initial"],
+            data["dimension"],
+            tuple(data["x0"]) if data["x0"] is not None else None,
+            data["decomposition"],
+            data["decomposition_numeric"],
+            dict(data["events"]),
+        )
+    except (KeyError, TypeError, ValueError) as e:
+        raise MitlError(f"malformed automaton JSON: {type(e).__name__}: {e}") from None
+    h.validate()
+    return h
+
+
+def from_json(text: str) -> HybridAutomaton:
+    """Inverse of :func:`to_json`."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise MitlError(
+            f"automaton JSON does not parse: line {e.lineno}, column {e.colno}: {e.msg}"
+        ) from None
+    return from_dict(data)
+
+
+# -- DOT -------------------------------------------------------------------------------------
+def _dot_escape(s: str) -> str:
+    return s.replace("\\", "\\\\").replace('"', '\\"')
+
+
+def to_dot(h: HybridAutomaton, *, name: str = "mitlnav") -> str:
+    """Graphviz DOT text: one box per mode (flow and invariant), one arrow per transition (guard / reset)."""
+    lines = [
+        f'digraph "{_dot_escape(name)}" {{',
+        "  rankdir=LR;",
+        '  node [shape=box, style="rounded,filled", fontname="Helvetica", fontsize=11];',
+        '  edge [fontname="Helvetica", fontsize=10];',
+        '  __start [shape=point, width=0.1, label=""];',
+    ]
+    order = 0
+    for m in h.modes():
+        colour = mode_colour(m.name, order)
+        if m.kind in ("reach", "task"):
+            order += 1
+        label = f"{m.name}\\nẋ = {_dot_escape(m.flow.describe())}\\n{_dot_escape(m.invariant.describe())}"
+        font = "white" if m.kind in ("reach", "task", "violated") else "black"
+        lines.append(
+            f'  "{_dot_escape(m.name)}" [label="{label}", fillcolor="{colour}", fontcolor="{font}"];'
+        )
+    x0 = f"x := {list(h.x0)}" if h.x0 else ""
+    lines.append(f'  __start -> "{_dot_escape(h.initial)}" [label="{_dot_escape(x0)}"];')
+    for u, v, g, r in h.transitions():
+        label = _dot_escape(g.describe()) + (f"\\n{_dot_escape(r.describe())}" if r.event else "")
+        style = ', style=dashed, color="#d62728"' if g.kind == "violation" else ""
+        lines.append(f'  "{_dot_escape(u)}" -> "{_dot_escape(v)}" [label="{label}"{style}];')
+    lines.append("}")
+    return "\n".join(lines) + "\n"
