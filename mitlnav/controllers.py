@@ -370,19 +370,14 @@ class Repel:
         dist = np.linalg.norm(x[..., None, :] - self.centres, axis=-1)
         return np.min(dist - self.radii, axis=-1)
 
-    def per_obstacle(self, x: ArrayLike) -> Array:
-        """The terms u_βᵢ, shape (..., m, n) (eq. 29)."""
-        x = _as_points(x)
-        m, n = self.centres.shape
-        if m == 0:
-            return np.zeros((*x.shape[:-1], 0, n))
-        e = (x - self.goal)[..., None, :]  # (..., 1, n)
-        q = x[..., None, :] - self.centres  # (..., m, n)
-        ee = np.sum(e * e, axis=-1)  # (..., 1)
+    def _segment(self, x: Array) -> tuple[Array, Array, Array, Array, Array, Array]:
+        """e (..., 1, n), q = x − pᵢ (..., m, n), ê, ‖e‖ (..., 1), λ (..., m), ∇βᵢ (..., m, n)."""
+        e = (x - self.goal)[..., None, :]
+        q = x[..., None, :] - self.centres
+        ee = np.sum(e * e, axis=-1)
         at_goal = ee == 0.0
-        ee_safe = np.where(at_goal, 1.0, ee)
-        qe = np.sum(q * e, axis=-1)  # (..., m)
-        lam_t = np.where(at_goal, 1.0, qe / ee_safe)  # eq. (28); λ = 1 at x = x_d
+        qe = np.sum(q * e, axis=-1)
+        lam_t = np.where(at_goal, 1.0, qe / np.where(at_goal, 1.0, ee))  # eq. (28); λ = 1 at x = x_d
         lam = np.clip(lam_t, 0.0, 1.0)
         lam_ = lam[..., None]
         grad = 2.0 * (1.0 - lam_) * (q - lam_ * e)  # eq. (30), all three cases
@@ -392,6 +387,26 @@ class Repel:
         e_hat = e / np.where(at_goal, 1.0, e_norm)[..., None]
         interior = (lam > 0.0) & (lam < 1.0)
         grad = grad - np.where(interior[..., None], np.sum(grad * e_hat, axis=-1)[..., None] * e_hat, 0.0)
+        return e, q, e_hat, e_norm, lam, grad
+
+    def beta(self, x: ArrayLike) -> Array:
+        """βᵢ(x) = ‖yᵢ − pᵢ‖², yᵢ = x − λᵢ(x − x_d) the closest point of [x, x_d] (eqs. 26–28); (..., m)."""
+        x = _as_points(x)
+        e, q, *_, lam, _ = self._segment(x)
+        y_minus_p = q - lam[..., None] * e
+        return np.sum(y_minus_p * y_minus_p, axis=-1)
+
+    def grad_beta(self, x: ArrayLike) -> Array:
+        """∇βᵢ(x) of eq. (30), shape (..., m, n)."""
+        return self._segment(_as_points(x))[-1]
+
+    def per_obstacle(self, x: ArrayLike) -> Array:
+        """The terms u_βᵢ, shape (..., m, n) (eq. 29)."""
+        x = _as_points(x)
+        m, n = self.centres.shape
+        if m == 0:
+            return np.zeros((*x.shape[:-1], 0, n))
+        e, q, e_hat, e_norm, lam, grad = self._segment(x)
 
         r2 = self.radii**2
         d = np.sum(q * q, axis=-1) - r2  # (..., m)
