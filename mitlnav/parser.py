@@ -72,12 +72,18 @@ _TEMPORAL_TOKENS = frozenset(
         "_UNTIL_WORD",
     }
 )
+# `F[] p` looks like an empty interval; `<>[] p` is the LTL idiom for "eventually always".
+_LETTER_TEMPORAL_TOKENS = frozenset(t for t in _TEMPORAL_TOKENS if t.endswith(("_ASCII", "_WORD")))
 _OPENERS = frozenset({"LPAR", "LSQB"})
 _CLOSERS = frozenset({"RPAR", "RSQB"})
 
 
 class _IntervalParens:
     """Post-lexer: retype a ``(`` after F/G/U to ``ITV_LPAR`` when it opens an interval.
+
+    It also retypes a ``[]`` right after F, G, U (or their words) to ``BOX_AFTER_OP``, which no rule
+    accepts: ``F[] p`` looks like an empty interval but would read as ``F (always p)``; the parser
+    reports it. After a symbol (``<>[] p``, ``[][] p``, ``◇[] p``) ``[]`` is the box, as in LTL.
 
     The ``(`` opens an interval iff a ``,`` occurs at its own nesting depth before its matching
     closing bracket (formulas contain no commas outside intervals). Tokens are looked ahead lazily,
@@ -96,6 +102,9 @@ class _IntervalParens:
                 return
             if tok.type == "LPAR" and prev in _TEMPORAL_TOKENS and self._opens_interval(it, ahead):
                 tok = Token.new_borrow_pos("ITV_LPAR", tok.value, tok)
+            elif tok.type == "_ALWAYS_BOX" and prev in _LETTER_TEMPORAL_TOKENS:
+                # `F[] p` would silently read as F (always p): no rule accepts BOX_AFTER_OP.
+                tok = Token.new_borrow_pos("BOX_AFTER_OP", tok.value, tok)
             prev = tok.type
             yield tok
 
@@ -309,6 +318,12 @@ class _Reporter:
                 self.fail(reason, Span(pos, pos + len(spelling), span.line, span.column), hint)
         what = _describe(tok)
         wanted = _expected_words(expected)
+        if tok.type == "BOX_AFTER_OP":
+            self.fail(
+                "'[]' right after a temporal operator: an empty interval, or 'always'?",
+                span,
+                "omit the interval for [0, inf), or write 'always' (or 'G') for the operator",
+            )
         if tok.type == "_LET" and "$END" in expected:
             self.fail("'let' after the formula", span, "'let' definitions must come before the formula")
         if tok.type in {"_INF_WORD", "_INF_SYM"}:
