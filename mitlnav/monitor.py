@@ -1,0 +1,213 @@
+"""Dense-time semantics of MITL formulas: Boolean satisfaction sets and robustness signals.
+
+Responsibility: map a :class:`~mitlnav.syntax.Formula` (the whole grammar, any nesting, every interval
+form) onto the exact operations of :mod:`mitlnav.signal`, given one robustness :class:`Signal` per atom
+name. Input: formula, atom signals, the domain; output: an :class:`IntervalSet` (Maler–Nickovic 2004)
+and a robustness :class:`Signal` (Donzé–Ferrère–Maler 2013), or the three-valued :class:`Evaluation`
+at the start of the trace.
+
+Semantics (DESIGN.md, Semantics; paper Def. 3): an atom holds where its robustness is ``>= 0`` (closed
+balls); ``φ U_I ψ`` holds at t iff some ``t' ∈ t + I`` has ψ and φ holds on all of ``[t, t']``
+(non-strict, closed); ``◇_I φ = ⊤ U_I φ``, ``□_I φ = ¬◇_I ¬φ``; general negation. Robustness:
+``-ρ`` for ¬, min/max for ∧/∨, sup/inf over the window for ◇/□,
+``sup_{t'∈t+I} min(ρψ(t'), inf_{[t,t']} ρφ)`` for U.
+
+The end of the trace is never padded by holding the last value (algorithms §2.2). Three completions
+of the unknown future ``(T, ∞)`` are computed: ``"finite"`` (windows truncated to ``[t0, T]``, the
+finite-trace semantics), ``"low"`` (every atom false / ``-inf`` after T in positive position, so the
+formula gets its least possible value) and ``"high"`` (the opposite). Negation swaps low and high.
+A verdict is definite when low and high agree.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Literal, assert_never
+
+from mitlnav import signal as sg
+from mitlnav.errors import SpecError
+from mitlnav.passes import horizon
+from mitlnav.signal import IntervalSet, Signal
+from mitlnav.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
+
+__all__ = ["Completion", "robustness", "satisfaction", "Evaluation", "evaluate"]
+
+Completion = Literal["finite", "low", "high"]
+
+_FLIP: dict[Completion, Completion] = {"finite": "finite", "low": "high", "high": "low"}
+
+
+def _atom(phi: Prop, atoms: Mapping[str, Signal], mode: Completion) -> Signal:
+    try:
+        s = atoms[phi.name]
+    except KeyError:
+        raise SpecError(
+            f"unknown atom {phi.name!r}: no region or obstacle of that name", span=phi.span
+        ) from None
+    tail = None if mode == "finite" else (-math.inf if mode == "low" else math.inf)
+    return s if s.tail == tail else replace(s, tail=tail)
+
+
+def _domain(atoms: Mapping[str, Signal], domain: tuple[float, float] | None) -> tuple[float, float]:
+    if domain is not None:
+        return domain
+    for s in atoms.values():
+        return s.start, s.end
+    raise ValueError("need a domain when there are no atom signals")
+
+
+def robustness(
+    phi: Formula,
+    atoms: Mapping[str, Signal],
+    mode: Completion = "finite",
+    domain: tuple[float, float] | None = None,
+) -> Signal:
+    """The robustness signal of ``phi`` on ``[t0, T]`` (exact for piecewise-linear atom signals).
+
+    Parameters
+    ----------
+    phi : Formula
+        Any formula; every :class:`Prop` name must be a key of ``atoms``.
+    atoms : mapping str -> Signal
+        Atom robustness signals, all on the same domain (their ``tail`` is ignored).
+    mode : {"finite", "low", "high"}
+        How the unknown future after T is completed (module docstring).
+    domain : (t0, T), optional
+        Needed only when ``atoms`` is empty.
+
+    Raises
+    ------
+    SpecError
+        An atom name that is not in ``atoms`` (with the atom's span).
+    """
+    t0, end = _domain(atoms, domain)
+
+    def rec(f: Formula, m: Completion) -> Signal:
+        match f:
+            case Prop():
+                return _atom(f, atoms, m)
+            case Const(value):
+                v = math.inf if value else -math.inf
+                return sg.constant(t0, end, v, None if m == "finite" else v)
+            case Not(arg):
+                return sg.negate(rec(arg, _FLIP[m]))
+            case And(args):
+                out = rec(args[0], m)
+                for a in args[1:]:
+                    out = sg.minimum(out, rec(a, m))
+                return out
+            case Or(args):
+                out = rec(args[0], m)
+                for a in args[1:]:
+                    out = sg.maximum(out, rec(a, m))
+                return out
+            case Implies(lhs, rhs):
+                return sg.maximum(sg.negate(rec(lhs, _FLIP[m])), rec(rhs, m))
+            case Eventually(itv, arg):
+                return sg.eventually(rec(arg, m), itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
+            case Always(itv, arg):
+                return sg.always(rec(arg, m), itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
+            case Until(lhs, itv, rhs):
+                return sg.until(rec(lhs, m), rec(rhs, m), itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
+        assert_never(f)
+
+    return rec(phi, mode)
+
+
+def satisfaction(
+    phi: Formula,
+    atoms: Mapping[str, Signal],
+    mode: Completion = "finite",
+    domain: tuple[float, float] | None = None,
+) -> IntervalSet:
+    """The exact set of times at which ``phi`` holds (Maler–Nickovic interval sets).
+
+    Atoms hold where their robustness is ``>= 0``; crossing times are the roots of the linear pieces.
+    With ``mode`` ``"low"``/``"high"`` the set lives on ``[t0, ∞)`` (the completed trace); with
+    ``"finite"`` on ``[t0, T]``. Raises :class:`SpecError` for an unknown atom.
+    """
+    t0, end = _domain(atoms, domain)
+    top = end if mode == "finite" else math.inf
+
+    def rec(f: Formula, m: Completion) -> IntervalSet:
+        match f:
+            case Prop():
+                return sg.positive_set(_atom(f, atoms, m))
+            case Const(value):
+                return IntervalSet.full(t0, top) if value else IntervalSet.empty(t0, top)
+            case Not(arg):
+                return rec(arg, _FLIP[m]).complement()
+            case And(args):
+                out = rec(args[0], m)
+                for a in args[1:]:
+                    out = out.intersect(rec(a, m))
+                return out
+            case Or(args):
+                out = rec(args[0], m)
+                for a in args[1:]:
+                    out = out.union(rec(a, m))
+                return out
+            case Implies(lhs, rhs):
+                return rec(lhs, _FLIP[m]).complement().union(rec(rhs, m))
+            case Eventually(itv, arg):
+                return rec(arg, m).back_shift(itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
+            case Always(itv, arg):
+                inner = rec(arg, m).complement()
+                return inner.back_shift(itv.lo, itv.hi, itv.lo_closed, itv.hi_closed).complement()
+            case Until(lhs, itv, rhs):
+                return rec(lhs, m).until(rec(rhs, m), itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
+        assert_never(f)
+
+    return rec(phi, mode)
+
+
+@dataclass(frozen=True, slots=True)
+class Evaluation:
+    """The three-valued verdict of a formula at the start ``t0`` of a trace ``[t0, T]``.
+
+    ``finite`` / ``robustness`` use the finite-trace semantics (windows truncated to the trace);
+    ``pessimistic`` / ``optimistic`` (and ``low`` / ``high`` robustness) complete the unknown future
+    after T in the worst / best way (algorithms §2.2 "End of trace"; Deshmukh et al. RV 2015).
+    ``decided`` is true when both completions agree; then every one of them equals ``finite``.
+    """
+
+    finite: bool
+    pessimistic: bool
+    optimistic: bool
+    robustness: float
+    low: float
+    high: float
+    horizon: float
+
+    @property
+    def decided(self) -> bool:
+        return self.pessimistic == self.optimistic
+
+    @property
+    def satisfied(self) -> bool | None:
+        """True / False when decided, else None."""
+        return self.pessimistic if self.decided else None
+
+
+def evaluate(
+    phi: Formula, atoms: Mapping[str, Signal], domain: tuple[float, float] | None = None
+) -> Evaluation:
+    """Evaluate ``phi`` at ``t0`` with the finite, pessimistic and optimistic completions.
+
+    When the trace covers the horizon (``T - t0 >= hrz(φ)``, algorithms §2.1) the value at ``t0`` does
+    not depend on the future, and one evaluation serves all three.
+    """
+    t0, end = _domain(atoms, domain)
+    hrz = horizon(phi)
+    rho = robustness(phi, atoms, "finite", (t0, end))
+    sat = satisfaction(phi, atoms, "finite", (t0, end)).contains(t0)
+    r0 = rho.at(t0)
+    if hrz <= end - t0:
+        return Evaluation(sat, sat, sat, r0, r0, r0, hrz)
+    lo = robustness(phi, atoms, "low", (t0, end)).at(t0)
+    hi = robustness(phi, atoms, "high", (t0, end)).at(t0)
+    pess = satisfaction(phi, atoms, "low", (t0, end)).contains(t0)
+    opt = satisfaction(phi, atoms, "high", (t0, end)).contains(t0)
+    return Evaluation(sat, pess, opt, r0, lo, hi, hrz)

@@ -1,0 +1,774 @@
+"""Exact dense-time values: piecewise-linear signals with jumps, and Boolean interval sets.
+
+Responsibility: the two value types of the monitor and every operation on them that does not need
+the formula. Input: sample times and values (numpy arrays); output: :class:`Signal` (a robustness
+signal, Donzé–Ferrère–Maler CAV 2013) and :class:`IntervalSet` (a satisfaction signal,
+Maler–Nickovic FORMATS 2004). :mod:`mitlnav.monitor` maps formulas onto these operations.
+
+A :class:`Signal` on the domain ``[t0, T]`` is exact for piecewise-linear functions *with jumps*:
+a value at every breakpoint plus, on every open segment between breakpoints, a linear function given by
+its two one-sided limits. That is what task (Q) atoms need (region robustness on the closed activity
+interval, ``-inf`` elsewhere, DESIGN.md Semantics) and what open window ends need (``sup`` over
+``(a, b)`` only sees one-sided limits at ``a`` and ``b``). Values may be ``±inf``; an infinite value on a
+segment is constant there. ``tail`` is the value on ``(T, ∞)``: ``None`` means the future is unknown and
+windows are truncated to the trace (finite-trace semantics); a number is a completion of the trace, used
+for the pessimistic / optimistic verdicts (algorithms §2.2 "End of trace"). Never hold the last value.
+
+An :class:`IntervalSet` is a sorted tuple of disjoint, maximal intervals with open/closed ends (degenerate
+``[t, t]`` allowed) inside ``[t0, end]``, where ``end`` is ``T`` (truncated) or ``inf`` (completed trace).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "Signal",
+    "IntervalSet",
+    "Piece",
+    "constant",
+    "from_samples",
+    "negate",
+    "minimum",
+    "maximum",
+    "shift",
+    "eventually",
+    "always",
+    "until",
+    "range_max",
+    "sliding_max_lemire",
+    "positive_set",
+]
+
+Array = NDArray[np.float64]
+_INF = math.inf
+
+
+@dataclass(frozen=True, eq=False)
+class Signal:
+    """A piecewise-linear signal with jumps on ``[t[0], t[-1]]`` (and a constant ``tail`` after it).
+
+    Attributes
+    ----------
+    t : ndarray, shape (m,)
+        Strictly increasing breakpoints, ``m >= 1``.
+    v : ndarray, shape (m,)
+        Value *at* each breakpoint.
+    a, b : ndarray, shape (m - 1,)
+        One-sided limits of the linear piece on the open segment ``(t[k], t[k+1])``: ``a[k]`` at
+        ``t[k]+``, ``b[k]`` at ``t[k+1]-``. An infinite piece has ``a[k] == b[k]``.
+    tail : float or None
+        The value on ``(T, ∞)``, or ``None`` when the future is unknown (windows are truncated).
+    """
+
+    t: Array
+    v: Array
+    a: Array
+    b: Array
+    tail: float | None = None
+
+    @property
+    def start(self) -> float:
+        """The domain start ``t0``."""
+        return float(self.t[0])
+
+    @property
+    def end(self) -> float:
+        """The domain end ``T``."""
+        return float(self.t[-1])
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def at(self, s: float) -> float:
+        """The value at time ``s`` (the point value at a breakpoint, the linear piece inside a segment)."""
+        if s > self.end:
+            if self.tail is None:
+                raise ValueError(
+                    f"time {s} is after the end of the signal ({self.end}) and the tail is unknown"
+                )
+            return float(self.tail)
+        if s < self.start:
+            raise ValueError(f"time {s} is before the start of the signal ({self.start})")
+        k = int(np.searchsorted(self.t, s, side="right")) - 1
+        if self.t[k] == s:
+            return float(self.v[k])
+        return float(_lin(self.a[k], self.b[k], (s - self.t[k]) / (self.t[k + 1] - self.t[k])))
+
+    def values(self, s: NDArray[np.float64]) -> Array:
+        """Vectorised :meth:`at` for times inside the domain."""
+        s = np.asarray(s, dtype=float)
+        k = np.searchsorted(self.t, s, side="right") - 1
+        k = np.clip(k, 0, len(self) - 1)
+        on = self.t[k] == s
+        ks = np.minimum(k, len(self) - 2)
+        if len(self) == 1:
+            return np.where(on, self.v[k], np.nan)
+        frac = (s - self.t[ks]) / (self.t[ks + 1] - self.t[ks])
+        inner = _lin(self.a[ks], self.b[ks], frac)
+        return np.where(on, self.v[k], inner)
+
+    def pieces(self) -> list[tuple[float, float, float, float]]:
+        """The signal as ``(t_k, v_k, a_k, b_k)`` rows (``nan`` limits on the last row), for debugging."""
+        a = np.append(self.a, np.nan)
+        b = np.append(self.b, np.nan)
+        return list(zip(self.t.tolist(), self.v.tolist(), a.tolist(), b.tolist(), strict=True))
+
+
+def _lin(a: Array | float, b: Array | float, frac: Array | float) -> Array:
+    """``a + (b - a) f``: exact at ``f = 0``, at ``f = 1`` and on constant pieces (infinite ones included)."""
+    a = np.asarray(a)
+    b = np.asarray(b)
+    f = np.asarray(frac)
+    with np.errstate(invalid="ignore"):
+        out = a + (b - a) * f
+    return np.where(f >= 1.0, b, np.where(a == b, a, out))
+
+
+def _make(t: Array, v: Array, a: Array, b: Array, tail: float | None) -> Signal:
+    """Build a signal, dropping breakpoints that rounding made non-increasing, and merging flat runs."""
+    t = np.asarray(t, dtype=float)
+    if t.shape[0] > 1 and not bool(np.all(t[1:] > t[:-1])):
+        keep = np.ones(t.shape[0], dtype=bool)
+        # keep the first of every run of non-increasing times; the segment after it keeps its right limit
+        keep[1:] = t[1:] > np.maximum.accumulate(t)[:-1]
+        idx = np.flatnonzero(keep)
+        nxt = np.append(idx[1:], t.shape[0])  # segment k of the result spans original idx[k] .. nxt[k]
+        a2 = a[idx[:-1]]
+        b2 = b[nxt[:-1] - 1]
+        t, v, a, b = t[idx], v[idx], a2, b2
+    return _compact(Signal(t, np.asarray(v, dtype=float), np.asarray(a, float), np.asarray(b, float), tail))
+
+
+def _compact(s: Signal) -> Signal:
+    """Remove interior breakpoints where the signal is constant on both sides and continuous (exact)."""
+    m = len(s)
+    if m < 3:
+        return s
+    v = s.v[1:-1]
+    with np.errstate(invalid="ignore"):
+        flat = (s.a[:-1] == v) & (s.b[:-1] == v) & (s.a[1:] == v) & (s.b[1:] == v)
+    if not bool(flat.any()):
+        return s
+    keep = np.ones(m, dtype=bool)
+    keep[1:-1] = ~flat
+    idx = np.flatnonzero(keep)
+    # segment j of the result runs from idx[j] to idx[j+1]; it is the union of constant pieces
+    return Signal(s.t[idx], s.v[idx], s.a[idx[:-1]], s.b[idx[1:] - 1], s.tail)
+
+
+def from_samples(t: NDArray[np.float64], values: NDArray[np.float64], tail: float | None = None) -> Signal:
+    """The continuous signal that interpolates ``values`` linearly in time between samples ``t``.
+
+    This is the DESIGN.md convention for atom robustness: computed at the samples, interpolated linearly.
+    """
+    t = np.asarray(t, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if t.ndim != 1 or t.shape != v.shape or t.shape[0] < 1:
+        raise ValueError(f"need matching 1-D arrays, got t {t.shape} and values {v.shape}")
+    if not bool(np.all(t[1:] > t[:-1])):
+        raise ValueError("sample times must be strictly increasing")
+    a = v[:-1].copy()
+    b = v[1:].copy()
+    inf_seg = ~(np.isfinite(a) & np.isfinite(b))
+    if bool(inf_seg.any()):
+        # a segment touching an infinite sample is not linear; keep it infinite only where both ends agree
+        same = inf_seg & (a == b)
+        if not bool(np.all(same == inf_seg)):
+            raise ValueError("a linear piece between a finite and an infinite sample is not representable")
+    return Signal(t, v, a, b, tail)
+
+
+def constant(t0: float, end: float, value: float, tail: float | None = None) -> Signal:
+    """The constant signal ``value`` on ``[t0, end]``."""
+    if end > t0:
+        return Signal(
+            np.array([t0, end]), np.array([value, value]), np.array([value]), np.array([value]), tail
+        )
+    return Signal(np.array([t0]), np.array([value]), np.empty(0), np.empty(0), tail)
+
+
+def negate(s: Signal) -> Signal:
+    """``ρ(¬φ) = −ρ(φ)`` (Fainekos–Pappas)."""
+    return Signal(s.t, -s.v, -s.a, -s.b, None if s.tail is None else -s.tail)
+
+
+# ------------------------------------------------------------------------------------------------ resampling
+
+
+def _resample(s: Signal, u: Array) -> tuple[Array, Array, Array]:
+    """Point values and segment limits of ``s`` on a finer grid ``u`` (``u`` ⊇ ``s.t``, same ends)."""
+    if u.shape == s.t.shape and bool(np.array_equal(u, s.t)):
+        return s.v, s.a, s.b
+    k = np.searchsorted(s.t, u, side="right") - 1
+    on = s.t[k] == u
+    m = len(s)
+    ks = np.minimum(k, m - 2)
+    h = s.t[ks + 1] - s.t[ks]
+    frac = (u - s.t[ks]) / h
+    v = np.where(on, s.v[k], _lin(s.a[ks], s.b[ks], frac))
+    # sub-segment j = (u[j], u[j+1]) lies inside segment k[j] of s
+    kj = ks[:-1]
+    fa = frac[:-1]
+    fb = (u[1:] - s.t[kj]) / h[:-1]
+    a = _lin(s.a[kj], s.b[kj], fa)
+    b = _lin(s.a[kj], s.b[kj], fb)
+    return v, a, b
+
+
+def _grid(f: Signal, g: Signal) -> Array:
+    if f.t.shape == g.t.shape and bool(np.array_equal(f.t, g.t)):
+        return f.t
+    if f.t[0] != g.t[0] or f.t[-1] != g.t[-1]:
+        raise ValueError(f"signals on different domains [{f.start}, {f.end}] and [{g.start}, {g.end}]")
+    return np.union1d(f.t, g.t)
+
+
+@dataclass(frozen=True, slots=True)
+class _Pair:
+    """Two signals on one grid with every crossing of their linear pieces inserted as a breakpoint."""
+
+    t: Array
+    fv: Array
+    fa: Array
+    fb: Array
+    gv: Array
+    ga: Array
+    gb: Array
+
+
+def _pair(f: Signal, g: Signal) -> _Pair:
+    """Resample ``f`` and ``g`` onto a common grid and insert their crossing points (DFM 2013, §3)."""
+    u = _grid(f, g)
+    fv, fa, fb = _resample(f, u)
+    gv, ga, gb = _resample(g, u)
+    if u.shape[0] < 2:
+        return _Pair(u, fv, fa, fb, gv, ga, gb)
+    with np.errstate(invalid="ignore", over="ignore"):
+        da = fa - ga
+        db = fb - gb
+        cross = np.isfinite(da) & np.isfinite(db) & (((da < 0) & (db > 0)) | ((da > 0) & (db < 0)))
+    if not bool(cross.any()):
+        return _Pair(u, fv, fa, fb, gv, ga, gb)
+    j = np.flatnonzero(cross)
+    lam = da[j] / (da[j] - db[j])
+    c = u[j] + (u[j + 1] - u[j]) * lam
+    ok = (c > u[j]) & (c < u[j + 1])
+    j, lam, c = j[ok], lam[ok], c[ok]
+    fc = _lin(fa[j], fb[j], lam)
+    gc = _lin(ga[j], gb[j], lam)
+    t = np.insert(u, j + 1, c)
+    return _Pair(
+        t,
+        np.insert(fv, j + 1, fc),
+        np.insert(fa, j + 1, fc),
+        np.insert(fb, j, fc),
+        np.insert(gv, j + 1, gc),
+        np.insert(ga, j + 1, gc),
+        np.insert(gb, j, gc),
+    )
+
+
+def _tail2(f: Signal, g: Signal, op: Callable[[float, float], float]) -> float | None:
+    if (f.tail is None) != (g.tail is None):
+        raise ValueError("cannot combine a completed signal with a truncated one")
+    return None if f.tail is None or g.tail is None else op(f.tail, g.tail)
+
+
+def minimum(f: Signal, g: Signal) -> Signal:
+    """Pointwise ``min`` (conjunction), exact: crossings become breakpoints."""
+    p = _pair(f, g)
+    return _make(
+        p.t, np.minimum(p.fv, p.gv), np.minimum(p.fa, p.ga), np.minimum(p.fb, p.gb), _tail2(f, g, min)
+    )
+
+
+def maximum(f: Signal, g: Signal) -> Signal:
+    """Pointwise ``max`` (disjunction), exact: crossings become breakpoints."""
+    p = _pair(f, g)
+    return _make(
+        p.t, np.maximum(p.fv, p.gv), np.maximum(p.fa, p.ga), np.maximum(p.fb, p.gb), _tail2(f, g, max)
+    )
+
+
+# ------------------------------------------------------------------------------------------------ time shift
+
+
+def shift(s: Signal, d: float, fill: float) -> Signal:
+    """``z(t) = s(t + d)`` on ``[t0, T]``, with ``z = fill`` where ``t + d > T``; ``d >= 0``."""
+    if d == 0:
+        return s
+    t0, end = s.start, s.end
+    lo = t0 + d
+    if lo > end:
+        return constant(t0, end, fill, s.tail)
+    # cut s at lo: the first kept breakpoint is lo itself
+    k = int(np.searchsorted(s.t, lo, side="right")) - 1
+    if s.t[k] == lo:
+        t = s.t[k:] - d
+        v, a, b = s.v[k:], s.a[k:], s.b[k:]
+    else:
+        frac = (lo - s.t[k]) / (s.t[k + 1] - s.t[k])
+        mid = float(_lin(s.a[k], s.b[k], frac))
+        t = np.concatenate(([lo], s.t[k + 1 :])) - d
+        v = np.concatenate(([mid], s.v[k + 1 :]))
+        a = np.concatenate(([mid], s.a[k + 1 :]))
+        b = s.b[k:]
+    t = t.copy()
+    t[0] = t0
+    # the shifted end T - d is followed by the fill on (T - d, T]
+    if t[-1] < end:
+        t = np.append(t, end)
+        v = np.append(v, fill)
+        a = np.append(a, fill)
+        b = np.append(b, fill)
+    else:  # rounding made T - d == T: nothing to fill
+        t[-1] = end
+    return _make(t, v, a, b, s.tail)
+
+
+# ------------------------------------------------------------------------------------------------ windows
+
+
+def range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Array:
+    """``max(values[lo[i]:hi[i]])`` for every query (``-inf`` when empty), vectorised.
+
+    A sparse table built one level at a time (doubling): level ``j`` holds the maxima of blocks of
+    ``2**j``; a query of length ``L`` is the max of two overlapping blocks of level ``floor(log2 L)``.
+    O(n log w) work in numpy for windows of at most ``w`` samples and O(n) memory. It computes the same
+    sliding maxima as Lemire's wedge (:func:`sliding_max_lemire`, the reference, tested equal), without a
+    Python loop per sample.
+    """
+    values = np.asarray(values, dtype=float)
+    lo = np.asarray(lo, dtype=np.intp)
+    hi = np.asarray(hi, dtype=np.intp)
+    out = np.full(lo.shape, -_INF)
+    length = hi - lo
+    nonempty = length > 0
+    if not bool(nonempty.any()):
+        return out
+    level = np.zeros(lo.shape, dtype=np.intp)
+    level[nonempty] = np.floor(np.log2(length[nonempty])).astype(np.intp)
+    # guard against log2 rounding at exact powers of two
+    level[nonempty] = np.where(
+        (1 << level[nonempty]) > length[nonempty], level[nonempty] - 1, level[nonempty]
+    )
+    level[nonempty] = np.where(
+        (1 << (level[nonempty] + 1)) <= length[nonempty], level[nonempty] + 1, level[nonempty]
+    )
+    table = values
+    top = int(level[nonempty].max())
+    for j in range(top + 1):
+        q = np.flatnonzero(nonempty & (level == j))
+        if q.size:
+            w = 1 << j
+            out[q] = np.maximum(table[lo[q]], table[hi[q] - w])
+        if j < top:
+            w = 1 << j
+            table = np.maximum(table[:-w], table[w:])
+    return out
+
+
+def sliding_max_lemire(values: Sequence[float], lo: Sequence[int], hi: Sequence[int]) -> list[float]:
+    """Lemire's streaming maximum over monotone windows ``values[lo[i]:hi[i]]`` (``-inf`` when empty).
+
+    D. Lemire, "Streaming maximum-minimum filter using no more than three comparisons per element",
+    Nordic J. Computing 13(4), 2006: a deque of indices with decreasing values; push pops dominated
+    entries from the back, the front leaves when it falls out of the window. Both ``lo`` and ``hi`` must be
+    non-decreasing. O(n + queries). The pure-Python reference for :func:`range_max`.
+    """
+    wedge: deque[int] = deque()
+    nxt = 0
+    out: list[float] = []
+    for i in range(len(lo)):
+        while nxt < hi[i]:
+            while wedge and values[wedge[-1]] <= values[nxt]:
+                wedge.pop()
+            wedge.append(nxt)
+            nxt += 1
+        while wedge and wedge[0] < lo[i]:
+            wedge.popleft()
+        out.append(float(values[wedge[0]]) if wedge and lo[i] < hi[i] else -_INF)
+    return out
+
+
+def _limits(s: Signal, fill: float) -> tuple[Array, Array]:
+    """Left limits ``L`` (``-inf`` at t0) and right limits ``R`` (``fill`` at T) at every breakpoint."""
+    left = np.concatenate(([-_INF], s.b))
+    right = np.concatenate((s.a, [fill]))
+    return left, right
+
+
+def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> Signal:
+    """``z(t) = sup { s(t') : t' ∈ t + <0, width> }``, exact for PL signals with jumps.
+
+    DFM 2013's decomposition, extended to one-sided limits: the sup over ``<p, q>`` is the max of the
+    value at ``p`` (if closed) and ``s(p+)``, the value at ``q`` (if closed) and ``s(q-)``, and the
+    peaks ``max(s(t_k-), s(t_k), s(t_k+))`` of the breakpoints strictly inside ``(p, q)`` — a sliding
+    maximum over monotone index windows (:func:`range_max`). The part of the window after ``T``
+    contributes the tail (nothing when it is unknown).
+    """
+    fill = -_INF if s.tail is None else s.tail
+    left, right = _limits(s, fill)
+    peaks = np.maximum(np.maximum(left, right), s.v)
+    # value at the window's lower end p = t
+    e_lo = Signal(s.t, np.maximum(s.v, right) if lo_closed else right, s.a, s.b, s.tail)
+    t0, end = s.start, s.end
+    if math.isinf(width):
+        suf = np.maximum.accumulate(peaks[::-1])[::-1]
+        inner = np.append(suf[1:], -_INF)
+        inner = np.maximum(inner, fill)
+        seg = inner[:-1]
+        return maximum(e_lo, Signal(s.t, inner, seg, seg, s.tail))
+    # value at the window's upper end q = t + width, as a function of t
+    e_hi_q = Signal(s.t, np.maximum(s.v, left) if hi_closed else left, s.a, s.b, s.tail)
+    e_hi = shift(e_hi_q, width, fill)
+    # breakpoints strictly inside (t, t + width): events at t_k (leave) and t_k - width (enter)
+    sk = s.t - width
+    g = np.union1d(s.t, sk[sk > t0])
+    lo_pt = np.searchsorted(s.t, g, side="right")
+    hi_pt = np.searchsorted(sk, g, side="left")
+    lo_seg = lo_pt[:-1]
+    hi_seg = np.searchsorted(sk, g[:-1], side="right")
+    vals = range_max(peaks, np.concatenate((lo_pt, lo_seg)), np.concatenate((hi_pt, hi_seg)))
+    n = g.shape[0]
+    pv, sv = vals[:n], vals[n:]
+    inner_sig = _make(g, pv, sv, sv.copy(), s.tail)
+    del end
+    return maximum(maximum(e_lo, e_hi), inner_sig)
+
+
+def eventually(s: Signal, lo: float, hi: float, lo_closed: bool = True, hi_closed: bool = True) -> Signal:
+    """``ρ(◇_<lo,hi> φ)(t) = sup_{t' ∈ t + <lo, hi>} ρ(φ)(t')`` (Fainekos–Pappas; DFM 2013 windows).
+
+    Computed as ``◇_<0, hi-lo>`` followed by a shift by ``lo``. With an unknown tail the window is
+    truncated to the trace (an empty window gives ``-inf``).
+    """
+    fill = -_INF if s.tail is None else s.tail
+    z = _sup_window(s, lo_closed, hi - lo, hi_closed)
+    return shift(z, lo, fill)
+
+
+def always(s: Signal, lo: float, hi: float, lo_closed: bool = True, hi_closed: bool = True) -> Signal:
+    """``ρ(□_I φ) = −ρ(◇_I ¬φ)``: the inf over the window (``+inf`` when the truncated window is empty)."""
+    return negate(eventually(negate(s), lo, hi, lo_closed, hi_closed))
+
+
+def _clip_scan(lo: Array, hi: Array, z0: float) -> Array:
+    """Outputs of ``z_i = min(hi_i, max(lo_i, z_{i-1}))`` for i = 0..n-1 from ``z_{-1} = z0``, vectorised.
+
+    Each step is the clamp ``clip(·, lo_i, hi_i)`` (normalised so ``lo <= hi``); clamps compose
+    associatively (``clip(clip(z, l1, h1), l2, h2) = clip(z, clip(l1, l2, h2), clip(h1, l2, h2))``), so
+    an inclusive Hillis–Steele scan by doubling gives every prefix in O(n log n) numpy work.
+    """
+    lo = np.minimum(lo, hi)
+    hi = hi.copy()
+    lo = lo.copy()
+    n = lo.shape[0]
+    d = 1
+    while d < n:
+        # new[i] = old[i] ∘ old[i - d]  (apply old[i-d] first)
+        l1, h1 = lo[:-d], hi[:-d]
+        l2, h2 = lo[d:], hi[d:]
+        nl = np.minimum(h2, np.maximum(l2, l1))
+        nh = np.minimum(h2, np.maximum(l2, h1))
+        lo[d:] = nl
+        hi[d:] = nh
+        d *= 2
+    return np.minimum(hi, np.maximum(lo, z0))
+
+
+def _until_untimed(phi: Signal, psi: Signal, strict: bool) -> Signal:
+    """``ρ(φ U ψ)(t) = sup_{t' ≥ t} min(ψ(t'), inf_{[t,t']} φ)`` (non-strict, Def. 3), exact.
+
+    With ``strict`` the witness must lie strictly after ``t`` (``U_(0,∞)``), used for open lower bounds.
+    After inserting the crossings of φ and ψ, on an open segment ``(t_k, t_{k+1})`` the value is
+    ``min(φ(t), max(ψ(t), C_k))`` with the constant ``C_k = min(φ(t_{k+1}-), max(ψ(t_{k+1}-), z(t_{k+1})))``
+    (split ``sup_{t'≥t}`` at ``t_{k+1}``; lattice distributivity), and at a breakpoint
+    ``z(t_k) = min(φ(t_k), max(ψ(t_k), z(t_k+)))``. The backward pass is a chain of clamps
+    (:func:`_clip_scan`). The trace end is initialised from the tail (no witness after T if unknown).
+    """
+    p = _pair(phi, psi)
+    m = p.t.shape[0]
+    if (phi.tail is None) != (psi.tail is None):
+        raise ValueError("cannot combine a completed signal with a truncated one")
+    z_tail = -_INF if phi.tail is None or psi.tail is None else min(phi.tail, psi.tail)
+    # step sequence, applied from the end of the trace backwards:
+    #   point m-1, then for k = m-2..0: segment end (b), segment start (a), point k (v)
+    los = [p.gv[m - 1 : m]]
+    his = [p.fv[m - 1 : m]]
+    if m > 1:
+        rb = slice(None, None, -1)
+        inter_lo = np.stack((p.gb[rb], p.ga[rb], p.gv[: m - 1][rb]), axis=1).reshape(-1)
+        inter_hi = np.stack((p.fb[rb], p.fa[rb], p.fv[: m - 1][rb]), axis=1).reshape(-1)
+        los.append(inter_lo)
+        his.append(inter_hi)
+    out = _clip_scan(np.concatenate(los), np.concatenate(his), z_tail)
+    z_pt_rev = out[0::3]  # z at points m-1, m-2, ..., 0
+    z_pt = z_pt_rev[::-1]
+    if m > 1:
+        c_rev = out[1::3]  # C_k for k = m-2..0
+        zplus_rev = out[2::3]
+        c = c_rev[::-1]
+        zplus = np.append(zplus_rev[::-1], z_tail)
+    else:
+        c = np.empty(0)
+        zplus = np.array([z_tail])
+    if strict:
+        z_pt = np.minimum(p.fv, zplus)
+    tail = None if phi.tail is None else z_tail
+    if m == 1:
+        return Signal(p.t, z_pt, np.empty(0), np.empty(0), tail)
+    phi_s = Signal(p.t, p.fv, p.fa, p.fb, tail)
+    psi_s = Signal(p.t, p.gv, p.ga, p.gb, tail)
+    c_s = Signal(p.t, np.full(m, -_INF), c, c.copy(), tail)
+    z = minimum(phi_s, maximum(psi_s, c_s))
+    # overwrite the point values at the grid points (crossings inserted inside segments are continuous)
+    pos = np.searchsorted(z.t, p.t)
+    present = (pos < len(z)) & (z.t[np.minimum(pos, len(z) - 1)] == p.t)
+    v = z.v.copy()
+    v[pos[present]] = z_pt[present]
+    return _make(z.t, v, z.a, z.b, tail)
+
+
+def until(
+    phi: Signal, psi: Signal, lo: float, hi: float, lo_closed: bool = True, hi_closed: bool = True
+) -> Signal:
+    """``ρ(φ U_<lo,hi> ψ)(t) = sup_{t' ∈ t+I} min(ψ(t'), inf_{[t,t']} φ)``, exact, every interval form.
+
+    Donzé's rewrite for the non-strict Until, with the inf split at ``t + lo``:
+    ``ρ = min(ρ(□_[0,lo] φ), shift_lo(min(ρ(◇_<0,hi-lo> ψ), ρ(φ U_<0,∞) ψ)))``, where ``U_(0,∞)``
+    (open lower bound) asks for a witness strictly after the shifted origin. Valid because the inf of φ
+    over ``[t, t']`` is non-increasing in ``t'`` (algorithms §2.3); for a closed lower bound this is
+    ``◇_I ψ ∧ □_[0,lo](φ U ψ)``.
+    """
+    fill = -_INF if phi.tail is None else min(phi.tail, psi.tail if psi.tail is not None else -_INF)
+    u = _until_untimed(phi, psi, strict=not lo_closed)
+    if math.isinf(hi):
+        core = u
+    else:
+        core = minimum(_sup_window(psi, lo_closed, hi - lo, hi_closed), u)
+    shifted = shift(core, lo, fill)
+    if lo == 0:
+        return shifted
+    return minimum(always(phi, 0.0, lo), shifted)
+
+
+# ------------------------------------------------------------------------------------------------ intervals
+
+Piece = tuple[float, bool, float, bool]
+"""An interval ``(lo, lo_closed, hi, hi_closed)``; ``lo == hi`` only when both ends are closed."""
+
+
+def _nonempty(lo: float, lc: bool, hi: float, hc: bool) -> bool:
+    return lo < hi or (lo == hi and lc and hc)
+
+
+def _coalesce(pieces: Sequence[Piece]) -> tuple[Piece, ...]:
+    """Sort and merge overlapping or touching intervals (``[a,b) ∪ [b,c] = [a,c]``, but not ``[a,b) ∪ (b,c]``)."""
+    ps = sorted((p for p in pieces if _nonempty(*p)), key=lambda p: (p[0], not p[1]))
+    out: list[Piece] = []
+    for lo, lc, hi, hc in ps:
+        if out:
+            plo, plc, phi, phc = out[-1]
+            if lo < phi or (lo == phi and (phc or lc)):
+                if hi > phi or (hi == phi and hc):
+                    out[-1] = (plo, plc, hi, hc if hi > phi else (hc or phc))
+                continue
+        out.append((lo, lc, hi, hc))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class IntervalSet:
+    """A satisfaction signal: maximal disjoint intervals inside ``[t0, end]`` (Maler–Nickovic 2004).
+
+    ``end`` is the trace end ``T`` (truncated semantics) or ``inf`` (a completed trace, whose part after
+    ``T`` is constant). Build with :meth:`of`, which sorts, clips and coalesces.
+    """
+
+    pieces: tuple[Piece, ...]
+    t0: float
+    end: float
+
+    @classmethod
+    def of(cls, pieces: Sequence[Piece], t0: float, end: float) -> IntervalSet:
+        """Clip ``pieces`` to ``[t0, end]`` (an end at ``inf`` stays open) and coalesce."""
+        clipped: list[Piece] = []
+        for lo, lc, hi, hc in pieces:
+            if lo < t0:
+                lo, lc = t0, True
+            if hi > end:
+                hi, hc = end, not math.isinf(end)
+            if math.isinf(hi):
+                hc = False
+            clipped.append((lo, lc, hi, hc))
+        return cls(_coalesce(clipped), t0, end)
+
+    @classmethod
+    def empty(cls, t0: float, end: float) -> IntervalSet:
+        return cls((), t0, end)
+
+    @classmethod
+    def full(cls, t0: float, end: float) -> IntervalSet:
+        return cls(((t0, True, end, not math.isinf(end)),), t0, end)
+
+    def contains(self, s: float) -> bool:
+        """Whether ``s`` belongs to the set."""
+        for lo, lc, hi, hc in self.pieces:
+            if (s > lo or (lc and s == lo)) and (s < hi or (hc and s == hi)):
+                return True
+        return False
+
+    def complement(self) -> IntervalSet:
+        """``¬φ``: the gaps in ``[t0, end]``, with the flags flipped."""
+        out: list[Piece] = []
+        cur, cur_closed = self.t0, True
+        for lo, lc, hi, hc in self.pieces:
+            out.append((cur, cur_closed, lo, not lc))
+            cur, cur_closed = hi, not hc
+        out.append((cur, cur_closed, self.end, not math.isinf(self.end)))
+        return IntervalSet(tuple(p for p in out if _nonempty(*p)), self.t0, self.end)
+
+    def intersect(self, other: IntervalSet) -> IntervalSet:
+        """``φ ∧ ψ``: a two-pointer sweep; an end is closed iff the end that attains it is closed."""
+        out: list[Piece] = []
+        i = j = 0
+        a, b = self.pieces, other.pieces
+        while i < len(a) and j < len(b):
+            lo1, lc1, hi1, hc1 = a[i]
+            lo2, lc2, hi2, hc2 = b[j]
+            if lo1 > lo2:
+                lo, lc = lo1, lc1
+            elif lo2 > lo1:
+                lo, lc = lo2, lc2
+            else:
+                lo, lc = lo1, lc1 and lc2
+            if hi1 < hi2:
+                hi, hc = hi1, hc1
+            elif hi2 < hi1:
+                hi, hc = hi2, hc2
+            else:
+                hi, hc = hi1, hc1 and hc2
+            if _nonempty(lo, lc, hi, hc):
+                out.append((lo, lc, hi, hc))
+            # advance the one that ends first (the open one on a tie)
+            if hi1 < hi2 or (hi1 == hi2 and not hc1):
+                i += 1
+            else:
+                j += 1
+        return IntervalSet(_coalesce(out), self.t0, self.end)
+
+    def union(self, other: IntervalSet) -> IntervalSet:
+        """``φ ∨ ψ``: merge and coalesce to maximal intervals."""
+        return IntervalSet(_coalesce(self.pieces + other.pieces), self.t0, self.end)
+
+    def back_shift(self, lo: float, hi: float, lo_closed: bool, hi_closed: bool) -> IntervalSet:
+        """``◇_<lo,hi> φ = ⋃ (I ⊖ <lo,hi>)`` with ``<m,n> ⊖ <a,b> = <m − b, n − a>``.
+
+        The lower end is closed iff ``m`` and ``b`` are; the upper iff ``n`` and ``a`` are; clipped to the domain.
+        """
+        return IntervalSet.of(
+            [_minus(p, lo, hi, lo_closed, hi_closed) for p in self.pieces], self.t0, self.end
+        )
+
+    def until(self, psi: IntervalSet, lo: float, hi: float, lo_closed: bool, hi_closed: bool) -> IntervalSet:
+        """Non-strict ``φ U_<lo,hi> ψ = ⋃_{I ∈ φ, J ∈ ψ} I ∩ ((I ∩ J) ⊖ <lo,hi>)`` over maximal φ-intervals I."""
+        out: list[Piece] = []
+        j0 = 0
+        jp = psi.pieces
+        for piece in self.pieces:
+            single = IntervalSet((piece,), self.t0, self.end)
+            while j0 < len(jp) and (jp[j0][2] < piece[0]):
+                j0 += 1
+            j = j0
+            while j < len(jp) and jp[j][0] <= piece[2]:
+                k = single.intersect(IntervalSet((jp[j],), self.t0, self.end))
+                for kp in k.pieces:
+                    shifted = IntervalSet.of([_minus(kp, lo, hi, lo_closed, hi_closed)], self.t0, self.end)
+                    out.extend(single.intersect(shifted).pieces)
+                j += 1
+        return IntervalSet(_coalesce(out), self.t0, self.end)
+
+
+def _minus(p: Piece, a: float, b: float, ac: bool, bc: bool) -> Piece:
+    m, mc, n, nc = p
+    lo = m - b
+    lc = mc and bc and not math.isinf(b)
+    return (lo, lc, n - a, nc and ac)
+
+
+def positive_set(s: Signal) -> IntervalSet:
+    """``{t : s(t) >= 0}`` exactly: zero crossings are the roots of the linear pieces (not sampled).
+
+    A known tail extends the set to ``[t0, ∞)`` (the completed trace); an unknown one stops it at ``T``.
+    """
+    t, v, a, b = s.t, s.v, s.a, s.b
+    m = t.shape[0]
+    pts = v >= 0
+    lo_l: list[NDArray[np.float64]] = [t[pts]]
+    hi_l: list[NDArray[np.float64]] = [t[pts]]
+    lc_l: list[NDArray[np.bool_]] = [np.ones(int(pts.sum()), bool)]
+    hc_l: list[NDArray[np.bool_]] = [np.ones(int(pts.sum()), bool)]
+    if m > 1:
+        t1, t2 = t[:-1], t[1:]
+        both = (a >= 0) & (b >= 0)
+        down = (a > 0) & (b < 0)
+        up = (a < 0) & (b > 0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            root = t1 + (t2 - t1) * (a / (a - b))
+        root = np.clip(root, t1, t2)
+        # (t1, t2) all true
+        lo_l.append(t1[both])
+        hi_l.append(t2[both])
+        lc_l.append(np.zeros(int(both.sum()), bool))
+        hc_l.append(np.zeros(int(both.sum()), bool))
+        # (t1, root] true, decreasing piece
+        lo_l.append(t1[down])
+        hi_l.append(root[down])
+        lc_l.append(np.zeros(int(down.sum()), bool))
+        hc_l.append(root[down] < t2[down])
+        # [root, t2) true, increasing piece
+        lo_l.append(root[up])
+        hi_l.append(t2[up])
+        lc_l.append(root[up] > t1[up])
+        hc_l.append(np.zeros(int(up.sum()), bool))
+    lo = np.concatenate(lo_l)
+    hi = np.concatenate(hi_l)
+    lc = np.concatenate(lc_l)
+    hc = np.concatenate(hc_l)
+    keep = (lo < hi) | ((lo == hi) & lc & hc)
+    lo, hi, lc, hc = lo[keep], hi[keep], lc[keep], hc[keep]
+    order = np.lexsort((~lc, lo))
+    lo, hi, lc, hc = lo[order], hi[order], lc[order], hc[order]
+    pieces = _coalesce_sorted(lo, lc, hi, hc)
+    end = s.end
+    if s.tail is not None:
+        end = _INF
+        if s.tail >= 0:
+            pieces = list(pieces) + [(s.end, False, _INF, False)]
+    return IntervalSet(_coalesce(pieces), s.start, end)
+
+
+def _coalesce_sorted(lo: Array, lc: NDArray[np.bool_], hi: Array, hc: NDArray[np.bool_]) -> list[Piece]:
+    """Vectorised coalescing of sorted, non-overlapping pieces (points and open segments of one signal)."""
+    if lo.shape[0] == 0:
+        return []
+    hi_run = np.maximum.accumulate(hi)
+    touch = np.zeros(lo.shape[0], dtype=bool)
+    touch[1:] = (lo[1:] < hi_run[:-1]) | ((lo[1:] == hi_run[:-1]) & (hc[:-1] | lc[1:]))
+    starts = np.flatnonzero(~touch)
+    ends = np.append(starts[1:], lo.shape[0]) - 1
+    # the closing flag of a group: the last piece reaching the group's max hi
+    g_hi = hi_run[ends]
+    out: list[Piece] = []
+    for s0, e0, h in zip(starts.tolist(), ends.tolist(), g_hi.tolist(), strict=True):
+        closed = bool(np.any((hi[s0 : e0 + 1] == h) & hc[s0 : e0 + 1]))
+        out.append((float(lo[s0]), bool(lc[s0]), float(h), closed))
+    return out

@@ -1,0 +1,428 @@
+"""The verdict of a trajectory against the *original* formula: per conjunct, three-valued, explained.
+
+Responsibility: split the original formula at its top-level ``∧``, add one ``G ¬O`` per world obstacle
+the spec does not name (obstacles are always checked, DESIGN.md), evaluate each conjunct exactly with
+:mod:`mitlnav.monitor` (Boolean on interval sets, robustness on PL signals, pessimistic / optimistic
+completion of the unknown future), and explain each result in one line. Input: formula, trajectory,
+world; output: :class:`Verdict` (frozen), with :meth:`Verdict.to_json` and :meth:`Verdict.render`.
+
+Status of a conjunct: ``satisfied`` / ``violated`` when both completions of the future after T agree;
+``holds on [t0, T]`` when they do not, the finite-trace semantics holds and what is left open is only an
+unbounded safety obligation (DESIGN.md: "unbounded G is reported as holding on [0, T]"; counted as
+satisfied); ``undecided`` otherwise (the trace is shorter than the conjunct's horizon).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any, assert_never
+
+import numpy as np
+
+from mitlnav.atoms import TASK_SUFFIX, atom_signals, base_name, tag_task_atoms
+from mitlnav.errors import Source as _Source
+from mitlnav.errors import SpecError
+from mitlnav.monitor import Evaluation, evaluate, satisfaction
+from mitlnav.passes import atoms as atom_names
+from mitlnav.passes import conjuncts, horizon
+from mitlnav.printer import interval_text, number_text, to_text
+from mitlnav.signal import IntervalSet, Signal
+from mitlnav.syntax import (
+    UNBOUNDED,
+    Always,
+    And,
+    Const,
+    Eventually,
+    Formula,
+    Implies,
+    Interval,
+    Not,
+    Or,
+    Prop,
+    Span,
+    Until,
+)
+from mitlnav.trajectory import Trajectory
+from mitlnav.world import World
+
+__all__ = ["ConjunctVerdict", "Verdict", "check"]
+
+SATISFIED, VIOLATED, UNDECIDED = "satisfied", "violated", "undecided"
+
+
+@dataclass(frozen=True)
+class ConjunctVerdict:
+    """The verdict of one top-level conjunct.
+
+    Attributes
+    ----------
+    text : str
+        The conjunct as printed by :func:`mitlnav.printer.to_text` (plus ``(world obstacle)``).
+    span : Span
+        Where it is in the spec (``NO_SPAN`` for a world obstacle).
+    status : str
+        ``"satisfied"``, ``"violated"``, ``"undecided"`` or ``"holds on [t0, T]"``.
+    satisfied : bool or None
+        None when undecided.
+    robustness : float
+        Finite-trace robustness at t0; ``robustness_bounds`` are the pessimistic / optimistic values.
+    first_failure : float or None
+        For ``G``: the first time the body fails in the window; for ``F``: the deadline that passed;
+        for ``U``: the earlier of the time the left side fails and the deadline. None if it did not fail.
+    witness : float or None
+        For ``F`` and ``U``: the first time the goal holds (with the left side held until then).
+    """
+
+    text: str
+    span: Span
+    status: str
+    satisfied: bool | None
+    robustness: float
+    robustness_bounds: tuple[float, float]
+    horizon: float
+    first_failure: float | None
+    witness: float | None
+    explanation: str
+    origin: str = "spec"
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "text": self.text,
+            "satisfied": self.satisfied,
+            "status": self.status,
+            "robustness": _num(self.robustness),
+            "robustness_bounds": [_num(self.robustness_bounds[0]), _num(self.robustness_bounds[1])],
+            "horizon": _num(self.horizon),
+            "first_failure": self.first_failure,
+            "witness": self.witness,
+            "explanation": self.explanation,
+            "origin": self.origin,
+        }
+        if self.span.line:
+            out["line"] = self.span.line
+            out["column"] = self.span.column
+        return out
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The verdict of a trajectory: overall (``satisfied`` is None when undecided) and per conjunct."""
+
+    satisfied: bool | None
+    robustness: float
+    horizon: float
+    start: float
+    duration: float
+    conjuncts: tuple[ConjunctVerdict, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready dict: ``satisfied``, ``robustness`` (at t0), ``horizon``, ``conjuncts``, ...
+
+        Non-finite numbers become the strings ``"inf"`` / ``"-inf"``.
+        """
+        return {
+            "satisfied": self.satisfied,
+            "status": _overall(self.satisfied),
+            "robustness": _num(self.robustness),
+            "horizon": _num(self.horizon),
+            "start": self.start,
+            "duration": self.duration,
+            "conjuncts": [c.to_json() for c in self.conjuncts],
+        }
+
+    def render(self) -> str:
+        """A terminal report: one headline, then one line per conjunct with its explanation."""
+        head = (
+            f"verdict: {_overall(self.satisfied).upper()}  robustness {_fmt(self.robustness)} at t = "
+            f"{_t(self.start)}  (horizon {_fmt(self.horizon)} s, trace [{_t(self.start)}, {_t(self.duration)}] s)"
+        )
+        lines = [head]
+        mark = {True: "ok  ", False: "FAIL", None: "??  "}
+        for c in self.conjuncts:
+            where = f"line {c.span.line}: " if c.span.line else ""
+            lines.append(f"  {mark[c.satisfied]} {where}{c.text}")
+            lines.append(f"         {c.status}, robustness {_fmt(c.robustness)}: {c.explanation}")
+        return "\n".join(lines)
+
+
+def _overall(s: bool | None) -> str:
+    return SATISFIED if s is True else (VIOLATED if s is False else UNDECIDED)
+
+
+def _num(v: float) -> float | str:
+    return float(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf")
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.4g}" if math.isfinite(v) else ("inf" if v > 0 else "-inf")
+
+
+def _t(v: float) -> str:
+    return f"{v:.2f}"
+
+
+def check(phi: Formula, traj: Trajectory, world: World, *, source_text: str | None = None) -> Verdict:
+    """Check ``traj`` against the original formula ``phi`` in ``world`` (exact dense-time semantics).
+
+    Parameters
+    ----------
+    phi : Formula
+        The formula as parsed (not normalised); its top-level ``∧`` gives the conjuncts.
+    traj : Trajectory
+        Samples on ``[t0, T]``; the verdict is at ``t0``.
+    world : World
+        Regions (with tasks) and obstacles; every obstacle is checked, named in ``phi`` or not.
+    source_text : str, optional
+        The spec's text, so that errors can show the line and a caret.
+
+    Raises
+    ------
+    SpecError
+        An atom that the world does not define (with its span).
+    """
+    try:
+        return _check(phi, traj, world)
+    except SpecError as e:
+        if source_text is not None and e.source is None:
+            raise e.with_source(_Source(source_text, world.spec_name)) from None
+        raise
+
+
+def _check(phi: Formula, traj: Trajectory, world: World) -> Verdict:
+    named = atom_names(phi)
+    extra = [o for o in world.obstacles if o not in named]
+    parts: list[tuple[Formula, str]] = [(c, "spec") for c in conjuncts(phi)]
+    parts += [(Always(UNBOUNDED, Not(Prop(o))), "world obstacle") for o in extra]
+    tagged = [tag_task_atoms(c, world) for c, _ in parts]
+    all_atoms: dict[str, Signal] = {}
+    for c in tagged:
+        all_atoms.update(atom_signals(c, traj, world))
+    t0, end = float(traj.t[0]), float(traj.t[-1])
+    ctx = _Ctx(all_atoms, (t0, end), traj, world)
+    results = tuple(_conjunct(c, ct, origin, ctx) for (c, origin), ct in zip(parts, tagged, strict=True))
+    sat: bool | None
+    if any(r.satisfied is False for r in results):
+        sat = False
+    elif all(r.satisfied is True for r in results):
+        sat = True
+    else:
+        sat = None
+    rob = min((r.robustness for r in results), default=math.inf)
+    return Verdict(sat, rob, horizon(phi), t0, end, results)
+
+
+@dataclass(frozen=True)
+class _Ctx:
+    atoms: Mapping[str, Signal]
+    domain: tuple[float, float]
+    traj: Trajectory
+    world: World
+
+    def sat(self, f: Formula) -> IntervalSet:
+        return satisfaction(f, self.atoms, "finite", self.domain)
+
+    def window(self, itv: Interval) -> IntervalSet:
+        t0, end = self.domain
+        return IntervalSet.of([(t0 + itv.lo, itv.lo_closed, t0 + itv.hi, itv.hi_closed)], t0, end)
+
+
+def _conjunct(original: Formula, tagged: Formula, origin: str, ctx: _Ctx) -> ConjunctVerdict:
+    ev = evaluate(tagged, ctx.atoms, ctx.domain)
+    t0, end = ctx.domain
+    status: str
+    satisfied: bool | None
+    if ev.decided:
+        satisfied = ev.pessimistic
+        status = SATISFIED if satisfied else VIOLATED
+    elif ev.finite and horizon(tagged, unbounded_safety=True) <= end - t0:
+        satisfied, status = True, f"holds on [{_t(t0)}, {_t(end)}]"
+    else:
+        satisfied, status = None, UNDECIDED
+    text = to_text(original) + (" (world obstacle)" if origin != "spec" else "")
+    first_failure, witness, why = _explain(tagged, ev, satisfied, ctx)
+    if satisfied is None:
+        why = f"the trace ends at T = {_t(end)} s, before the horizon {_fmt(ev.horizon)} s; on the trace so far: {why}"
+    return ConjunctVerdict(
+        text=text,
+        span=original.span,
+        status=status,
+        satisfied=satisfied,
+        robustness=ev.robustness,
+        robustness_bounds=(ev.low, ev.high),
+        horizon=ev.horizon,
+        first_failure=first_failure,
+        witness=witness,
+        explanation=why,
+        origin=origin,
+    )
+
+
+# ------------------------------------------------------------------------------------------------ explanations
+
+
+def _first(s: IntervalSet) -> float | None:
+    return s.pieces[0][0] if s.pieces else None
+
+
+def _name(f: Formula) -> str:
+    """A phrase for a formula in an explanation (task atoms print as the region's name)."""
+    return to_text(_untag(f))
+
+
+def _untag(f: Formula) -> Formula:
+    """``f`` with task occurrences ``A^q`` renamed back to ``A``."""
+    match f:
+        case Prop(name):
+            return replace(f, name=base_name(name))
+        case Const():
+            return f
+        case Not(arg) | Always(_, arg) | Eventually(_, arg):
+            return replace(f, arg=_untag(arg))
+        case And(args) | Or(args):
+            return replace(f, args=tuple(_untag(a) for a in args))
+        case Implies(lhs, rhs) | Until(lhs, _, rhs):
+            return replace(f, lhs=_untag(lhs), rhs=_untag(rhs))
+    assert_never(f)
+
+
+def _is_task(f: Formula) -> str | None:
+    """The region whose task ``f`` observes: ``A^q`` or ``G_I A^q``; else None."""
+    if isinstance(f, Always):
+        f = f.arg
+    if isinstance(f, Prop) and f.name.endswith(TASK_SUFFIX):
+        return base_name(f.name)
+    return None
+
+
+def _deadline(itv: Interval, t0: float) -> str:
+    return "no deadline" if math.isinf(itv.hi) else f"deadline {number_text(t0 + itv.hi)} s"
+
+
+def _explain(
+    f: Formula, ev: Evaluation, satisfied: bool | None, ctx: _Ctx
+) -> tuple[float | None, float | None, str]:
+    t0, end = ctx.domain
+    rho = ev.robustness
+    match f:
+        case Always(itv, Not(Prop(name))) if name in ctx.world.obstacles:
+            return _explain_obstacle(itv, name, satisfied, ctx)
+        case Always(itv, arg):
+            bad = ctx.window(itv).intersect(ctx.sat(arg).complement())
+            first = _first(bad)
+            span = f"[{_t(t0 + itv.lo)}, {_t(min(t0 + itv.hi, end))}]"
+            if first is not None:
+                return first, None, f"{_name(arg)} fails at t = {_t(first)} s (window {interval_text(itv)})"
+            if satisfied is None:
+                return (
+                    None,
+                    None,
+                    (
+                        f"{_name(arg)} holds on {span} s so far; the window runs to {_fmt(t0 + itv.hi)} s, after "
+                        f"the end of the trace"
+                    ),
+                )
+            return None, None, f"{_name(arg)} holds on {span} s, margin {_fmt(rho)}"
+        case Eventually(itv, arg):
+            good = ctx.window(itv).intersect(ctx.sat(arg))
+            w = _first(good)
+            task = _is_task(arg)
+            what = f"{task}'s task ({_name(arg)})" if task else _name(arg)
+            verb = "first entered" if isinstance(arg, Prop) else "first holds"
+            if w is not None:
+                return None, w, f"{what} {verb} at t = {_t(w)} s ({_deadline(itv, t0)}), margin {_fmt(rho)}"
+            if satisfied is False:
+                dl = t0 + itv.hi if math.isfinite(itv.hi) else end
+                return (
+                    dl,
+                    None,
+                    (
+                        f"{what} does not hold within {interval_text(itv)} s ({_deadline(itv, t0)} passed), "
+                        f"robustness {_fmt(rho)}"
+                    ),
+                )
+            return (
+                None,
+                None,
+                (f"{what} has not held by the end of the trace (T = {_t(end)} s, {_deadline(itv, t0)})"),
+            )
+        case Until(lhs, itv, rhs):
+            return _explain_until(lhs, itv, rhs, ev, satisfied, ctx)
+        case _:
+            verdict = {True: "holds", False: "fails", None: "is undecided"}[satisfied]
+            return None, None, f"{_name(f)} {verdict} at t = {_t(t0)} s, robustness {_fmt(rho)}"
+
+
+def _explain_obstacle(
+    itv: Interval, name: str, satisfied: bool | None, ctx: _Ctx
+) -> tuple[float | None, float | None, str]:
+    t0, end = ctx.domain
+    rho = ctx.atoms[name]  # obstacle robustness r - ‖x - c‖ at the samples (positive inside)
+    t = rho.t
+    inside = (t >= t0 + itv.lo) & (t <= t0 + itv.hi)
+    if not bool(inside.any()):
+        return None, None, f"obstacle {name}: the window {interval_text(itv)} is after the end of the trace"
+    clearance = -rho.v
+    k = int(np.flatnonzero(inside)[np.argmin(clearance[inside])])
+    bad = ctx.window(itv).intersect(ctx.sat(Prop(name)))
+    first = _first(bad)
+    if first is not None:
+        return (
+            first,
+            None,
+            (
+                f"obstacle {name} entered at t = {_t(first)} s; deepest {_fmt(-clearance[k])} inside at t = {_t(t[k])} s"
+            ),
+        )
+    return None, None, f"obstacle {name}: minimum clearance {clearance[k]:.3g} at t = {t[k]:.3g} s"
+
+
+def _explain_until(
+    lhs: Formula, itv: Interval, rhs: Formula, ev: Evaluation, satisfied: bool | None, ctx: _Ctx
+) -> tuple[float | None, float | None, str]:
+    t0, end = ctx.domain
+    s_lhs = ctx.sat(lhs)
+    s_rhs = ctx.sat(rhs)
+    first_piece = s_lhs.pieces[0] if s_lhs.pieces and s_lhs.contains(t0) else None
+    lhs_fails = t0 if first_piece is None else first_piece[2]
+    if first_piece is not None and math.isclose(lhs_fails, end) and first_piece[3]:
+        lhs_fails_at: float | None = None  # the left side holds to the end of the trace
+    else:
+        lhs_fails_at = lhs_fails
+    held = IntervalSet((first_piece,), t0, end) if first_piece else IntervalSet.empty(t0, end)
+    witness = _first(ctx.window(itv).intersect(s_rhs).intersect(held))
+    task = _is_task(rhs)
+    if task:
+        goal, goal_not, goal_yet = (
+            f"{task}'s task began",
+            f"{task}'s task did not begin",
+            f"{task}'s task has not begun",
+        )
+    else:
+        r = _name(rhs)
+        goal, goal_not, goal_yet = f"{r} held", f"{r} did not hold", f"{r} has not held"
+    if isinstance(lhs, Not) and isinstance(lhs.arg, Prop):
+        broke = f"{base_name(lhs.arg.name)} entered"
+        kept = f"{base_name(lhs.arg.name)} avoided until then"
+    else:
+        broke = f"{_name(lhs)} failed"
+        kept = f"{_name(lhs)} held until then"
+    if witness is not None:
+        return (
+            None,
+            witness,
+            (f"{goal} at t = {_t(witness)} s ({_deadline(itv, t0)}), {kept}; margin {_fmt(ev.robustness)}"),
+        )
+    deadline = t0 + itv.hi if math.isfinite(itv.hi) else math.inf
+    if lhs_fails_at is not None and lhs_fails_at <= min(deadline, end):
+        first_goal = _first(s_rhs.intersect(ctx.window(itv)))
+        later = f" (first at t = {_t(first_goal)} s)" if first_goal is not None else ""
+        return lhs_fails_at, None, f"{broke} at t = {_t(lhs_fails_at)} s, before {goal}{later}"
+    if satisfied is False:
+        return (
+            (deadline if math.isfinite(deadline) else None),
+            None,
+            (f"{goal_not} within {interval_text(itv)} s ({_deadline(itv, t0)} passed)"),
+        )
+    return None, None, f"{goal_yet} by the end of the trace (T = {_t(end)} s, {_deadline(itv, t0)})"
