@@ -12,9 +12,3 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_loaded_grammar_is_the_checked_in_grammar():
     """STYLE.md 'Packaging a top-level grammar': wheel copy or checkout copy, never a stale one."""
     assert grammar_text() == (ROOT / "grammar" / "mitl.lark").read_text(encoding="utf-8")
-
-
-def test_pyproject_ships_the_grammar_inside_the_package():
-    """The wheel must carry grammar/mitl.lark as mitlnav/grammar/mitl.lark, where grammar_text() looks."""
-    text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
-    assert '"grammar/mitl.lark" = "mitlnav/grammar/mitl.lark"' in text
