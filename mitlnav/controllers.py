@@ -301,10 +301,11 @@ class Repel:
     * ``band`` (default **on**) adds the widened band of algorithms.md F3: inside the cone of
       half-angle θ = ``band_angle`` (0.2 rad) around Mᵢ, bump(angle/θ)·σᵢ/dᵢ·‖x − x_d‖·ŝᵢ. It is
       orthogonal to x − x_d (γ is untouched, so Prop. 2's funnel is kept) and (x − pᵢ)·v̂ ≥ 0 (dᵢ
-      is not decreased). Measured on Table I with goal A (k = 1, RK45, rtol 1e-8): from [0, −12]
-      (on M_O4) the closest approach is 1.5e-5 without the band, 1.5e-4 with θ = 0.05 and 1.5e-3
-      with θ = 0.2, with 3 times fewer right-hand-side calls; from [−12, 6] (on M_O3) 4e-5
-      against 3e-3. Starts 10° or more off every ray are unaffected. Without it, βᵢ → 0 near the
+      is not decreased). Measured on Table I with goal A (k = 1, RK45, rtol 1e-8, δ auto): from
+      [0, −12] (on M_O4) the closest approach is 2e-10 without the band and 1.5e-3 with θ = 0.2
+      (1.5e-4 with F3's θ = 0.05), with 7694 against 2546 right-hand-side calls; from [−12, 6]
+      (on M_O3) 1e-9 against 3.2e-3 (3332 against 1454 calls). Starts more than θ off every ray
+      are unaffected (the paper's start [−4, 11] is 33° off). Without it, βᵢ → 0 near the
       ray and only the measure-zero ⊥ term repels, so the robot is pushed in until dᵢ ~ βᵢ.
     * Inside an obstacle (dᵢ ≤ 0) and at the surface the field stays finite: dᵢ is floored at
       1e-12·rᵢ², so the push is the paper's direction ((x − pᵢ)·∇βᵢ = 2(1 − λ)βᵢ ≥ 0) with a large
