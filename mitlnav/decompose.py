@@ -130,6 +130,11 @@ class _Builder:
             case Until(lhs, itv, rhs):
                 avoid = self._avoid_sets(lhs)
                 self._reach(phi, itv, rhs, anchor, avoid=avoid, rule="(35)")
+            case Or(args) if any(isinstance(a, Const) for a in args):  # ⊤ ∨ φ ≡ ⊤, ⊥ ∨ φ ≡ φ
+                if any(a == Const(True) for a in args):
+                    return
+                rest = tuple(a for a in args if not isinstance(a, Const))
+                self.conjunct(rest[0] if len(rest) == 1 else Or(rest, span=phi.span), anchor)
             case Or():
                 raise UnsupportedFormula(
                     "a disjunction cannot be planned: the controllers need one goal at a time (Section IV-D)",

@@ -92,8 +92,9 @@ class _Watch:
         self.evals += 1
         self.t_max = max(self.t_max, t)
         self.last_x = x
-        if self.evals - self.checkpoint_evals >= 20_000:
-            # Zeno-like stall: 20 000 evaluations that advanced simulated time by less than 1 ms
+        if self.evals - self.checkpoint_evals >= 4_000:
+            # Zeno-like stall: 4 000 evaluations (about 650 RK45 steps) that advanced simulated time
+            # by less than 1 ms; a healthy run needs one to a few dozen steps per millisecond.
             if self.t_max - self.checkpoint_t < 1e-3:
                 raise _Stall(
                     self.t_max, x, "simulated time stopped advancing (step size collapsed)", self.checkpoint_t

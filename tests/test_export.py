@@ -1,0 +1,70 @@
+"""Exports: text, JSON (versioned, loads back), DOT (renders with Graphviz when present)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+
+import pytest
+
+from mitlnav import api, export
+from mitlnav.errors import MitlError
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return api.plan(api.read_spec("specs/paper.mitl"), api.load_world("specs/paper.yaml")).automaton
+
+
+def test_text_shows_decomposition_and_mode_table(paper):
+    text = export.to_text(paper)
+    assert "◇[0,tu−ta] A ∧ □[τ1,τ1+ta] A ∧ □[0,τ1+ta] ¬B" in text
+    assert "τ1 = first entry into A in [0, tu−ta]" in text
+    for mode in ("reach:A", "task:A", "reach:B", "task:B", "done", "violated"):
+        assert f"\n  {mode}" in text
+
+
+def test_json_round_trip(paper):
+    text = export.to_json(paper)
+    data = json.loads(text)
+    assert (data["schema"], data["version"]) == ("mitlnav.automaton", 1)
+    back = export.from_json(text)
+    assert export.to_json(back) == text
+    assert back.Q == paper.Q and back.x0 == paper.x0
+
+
+@pytest.mark.parametrize(
+    ("mutate", "message"),
+    [
+        (lambda d: d.update(schema="other"), "not a mitlnav automaton"),
+        (lambda d: d.update(version=99), "unsupported automaton version"),
+        (lambda d: d.pop("modes"), "malformed"),
+    ],
+)
+def test_json_bad_input(paper, mutate, message):
+    data = export.to_dict(paper)
+    mutate(data)
+    with pytest.raises(MitlError, match=message):
+        export.from_dict(data)
+
+
+def test_json_syntax_error():
+    with pytest.raises(MitlError, match="does not parse"):
+        export.from_json("{")
+
+
+def test_dot_has_every_mode_and_colours(paper):
+    dot = export.to_dot(paper)
+    assert dot.startswith('digraph "mitlnav"')
+    for mode in paper.Q:
+        assert f'"{mode}" [label=' in dot
+    assert 'fillcolor="#d62728"' in dot  # violated is red
+    assert dot.count("->") == paper.graph.number_of_edges() + 1
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz not installed")
+def test_dot_renders_with_graphviz(paper, tmp_path):
+    out = tmp_path / "a.svg"
+    subprocess.run(["dot", "-Tsvg", "-o", str(out)], input=export.to_dot(paper), text=True, check=True)
+    assert out.read_text().count('<g id="node') == len(paper.Q) + 1
