@@ -322,7 +322,7 @@ class _Reporter:
             self.fail(
                 "'[]' right after a temporal operator: an empty interval, or 'always'?",
                 span,
-                "omit the interval for [0, inf), or write 'always' (or 'G') for the operator",
+                "omit the brackets for the interval [0, inf); write 'F G p' for eventually-always",
             )
         if tok.type == "_LET" and "$END" in expected:
             self.fail("'let' after the formula", span, "'let' definitions must come before the formula")
@@ -334,7 +334,7 @@ class _Reporter:
                 span,
                 f"'{tok}' is a keyword and cannot be used as a name",
             )
-        if tok.type in _UNTIL_TOKENS and "$END" in expected | {"RPAR"} and tok.type not in expected:
+        if tok.type in _UNTIL_TOKENS and expected & {"$END", "RPAR"} and tok.type not in expected:
             self.fail(
                 f"unexpected {what}; expected {wanted}",
                 span,
@@ -364,6 +364,7 @@ class _Builder:
         self.report = report
         self.constants: dict[str, tuple[float, Token]] = {}
         self.later: dict[str, Token] = {}  # constants defined further down (for "used before")
+        self.defining: str | None = None  # the constant whose definition is being evaluated
 
     # ---- spec
 
@@ -383,7 +384,9 @@ class _Builder:
         if name in self.constants:
             first = self.constants[name][1]
             self.report.fail(f"constant '{name}' is already defined on line {first.line}", _tok_span(name))
+        self.defining = str(name)
         value = self.expr(expr)
+        self.defining = None
         self.constants[str(name)] = (value, name)
 
     # ---- formulas
@@ -507,6 +510,8 @@ class _Builder:
         if name in self.constants:
             return self.constants[name][0]
         span = _tok_span(name)
+        if name == self.defining:
+            self.report.fail(f"constant '{name}' is used in its own definition", span)
         if name in self.later:
             self.report.fail(
                 f"constant '{name}' is used before its definition on line {self.later[name].line}",

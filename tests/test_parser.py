@@ -348,6 +348,8 @@ MALFORMED = [
     ("p\nq", 2, 1, "unexpected name 'q' after a complete formula"),
     ("F[0, 1] p (q)", 1, 11, "after a complete formula"),
     ("a U b U c", 1, 7, "unexpected keyword 'U'"),
+    ("(a U b U c)", 1, 8, "unexpected keyword 'U'"),
+    ("let a = a + 1\np", 1, 9, "constant 'a' is used in its own definition"),
     ("G[0, inf] p", 1, 9, "an infinite upper bound cannot be closed"),
     ("F[inf, 5] p", 1, 3, "unexpected keyword 'inf'; expected a number or a constant"),
     ("F[0 5] p", 1, 5, "expected an arithmetic operator (+ - * /) or ','"),
@@ -406,6 +408,8 @@ def test_undefined_constant_suggests_close_names():
     ("text", "hint"),
     [
         ("a U b U c", "U is not associative"),
+        ("G (a until b U c)", "U is not associative"),
+        ("F[] p", "write 'F G p'"),
         ("GF p", "'GF' is one name; write 'G F'"),
         ("p\nq", "join formulas with '&'"),
         ("p & and", "'and' is a keyword"),
