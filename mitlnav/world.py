@@ -414,7 +414,7 @@ def load_world(path: str | os.PathLike[str]) -> World:
         raise WorldError(reason, path=f"{shown}:{line}:{col}") from None
     except yaml.YAMLError as exc:
         raise WorldError(f"invalid YAML: {exc}", path=shown) from None
-    return world_from_mapping(data, path=shown, base_dir=p.parent, _world_path=p)
+    return world_from_mapping(data, path=p, base_dir=p.parent)
 
 
 def world_from_mapping(
@@ -422,7 +422,6 @@ def world_from_mapping(
     *,
     path: str | os.PathLike[str] | None = None,
     base_dir: str | os.PathLike[str] | None = None,
-    _world_path: Path | None = None,
 ) -> World:
     """Validate a parsed world mapping and build the :class:`World`.
 
@@ -432,7 +431,7 @@ def world_from_mapping(
     shown = str(path) if path is not None else "<world>"
     if base_dir is None:
         base_dir = Path(path).parent if path is not None else Path.cwd()
-    world_path = _world_path if _world_path is not None else (Path(path) if path is not None else None)
+    world_path = Path(path) if path is not None else None
     return _Builder(shown, Path(base_dir)).build(data, world_path)
 
 
@@ -526,9 +525,10 @@ class _Builder:
         for section, names in (("regions", regions), ("obstacles", obstacles)):
             for nm in names:
                 if nm in seen:
-                    raise self.fail(
-                        f"{section}.{nm}", f"name {nm!r} is already used in {seen[nm]} (names must be unique)"
+                    key = (
+                        self.keys.get(nm, f"{section}.{nm}") if section == "obstacles" else f"{section}.{nm}"
                     )
+                    raise self.fail(key, f"name {nm!r} is already used in {seen[nm]} (names must be unique)")
                 seen[nm] = section
         controller = self.controller(top.get("controller"), regions)
         simulation = self.simulation(top.get("simulation"))
