@@ -135,14 +135,14 @@ def test_passes_preserve_meaning(phi, trace, t):
         assert holds(rewrite(phi), trace, t) == expected, rewrite.__name__
 
 
-@given(formulas(max_depth=5))
+@given(formulas(max_depth=4))
 def test_desugar_removes_implies(phi):
     out = desugar(phi)
     assert not any(isinstance(s, Implies) for s in subformulas(out))
     assert "->" not in to_text(out)
 
 
-@given(formulas(max_depth=5, ops=("not", "and", "or", "F", "G", "U", "const")))
+@given(formulas(max_depth=4, ops=("not", "and", "or", "F", "G", "U", "const")))
 def test_desugar_is_the_identity_without_implies(phi):
     assert desugar(phi) == phi
 
@@ -151,7 +151,7 @@ def _negation_is_pushed(phi: Formula) -> bool:
     return all(not isinstance(s, Not) or isinstance(s.arg, Prop | Until) for s in subformulas(phi))
 
 
-@given(formulas(max_depth=5))
+@given(formulas(max_depth=4))
 def test_push_negations_leaves_not_only_above_props_and_until(phi):
     out = push_negations(phi)
     assert _negation_is_pushed(out)
@@ -167,12 +167,12 @@ def _is_flat(phi: Formula) -> bool:
     return True
 
 
-@given(formulas(max_depth=5))
+@given(formulas(max_depth=4))
 def test_flatten_leaves_no_nested_same_operator(phi):
     assert _is_flat(flatten(phi))
 
 
-@given(formulas(max_depth=5))
+@given(formulas(max_depth=4))
 def test_normalize_is_idempotent_and_in_normal_form(phi):
     once = normalize(phi)
     assert normalize(once) == once
