@@ -516,8 +516,9 @@ def test_paper_task_modes_keep_the_region_with_u_beta() -> None:
         x_b = np.array(b.center) + b.radius * (1 - 1e-3) * np.array(
             [math.cos(math.radians(deg)), math.sin(math.radians(deg))]
         )
-        if rep_b.clearance(x_b) <= 0:
-            continue  # B overlaps O1 and O2: these boundary points may lie inside them
+        assert rep_b.clearance(x_b) > 0  # B overlaps O1 and O2, but not at these angles
+        bare = solve_ivp(ConvergeTask(np.array(b.center), 0.9428090415820634), (0, 3), x_b, max_step=0.05)
+        assert rep_b.clearance(bare.y.T).min() < 0  # the literal eq. (34) collides with O1 (§1.5 l)
         field = Sum(ConvergeTask(np.array(b.center), 0.9428090415820634), rep_b)
         sol = solve_ivp(field, (0, 3), x_b, rtol=1e-8, atol=1e-10, max_step=0.05, dense_output=True)
         xs = sol.sol(np.linspace(0, 3, 3001)).T
