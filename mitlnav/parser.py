@@ -231,7 +231,7 @@ def _accepted(e: UnexpectedToken) -> set[str]:
     if ip is None:  # pragma: no cover - lark always sets it for LALR errors
         return set(e.expected)
     try:
-        return set(ip.accepts())
+        return set(ip.accepts())  # type: ignore[no-untyped-call]
     except UnexpectedInput:  # pragma: no cover - defensive: fall back to the state's set
         return set(e.expected)
 
@@ -252,7 +252,7 @@ def _tok_span(tok: Token) -> Span:
     return Span(tok.start_pos or 0, tok.end_pos or 0, tok.line or 1, tok.column or 1)
 
 
-def _span(tree: Tree) -> Span:
+def _span(tree: Tree[Token]) -> Span:
     m = tree.meta
     return Span(m.start_pos, m.end_pos, m.line, m.column)
 
@@ -284,7 +284,7 @@ class _Reporter:
 
     def from_lark(self, e: UnexpectedInput) -> NoReturn:
         if isinstance(e, UnexpectedCharacters):
-            self._unknown(e.pos_in_stream, e.line, e.column)
+            self._unknown(e.pos_in_stream or 0, e.line, e.column)
         if isinstance(e, UnexpectedToken):
             self._unexpected_token(e.token, _accepted(e))
         if isinstance(e, UnexpectedEOF):  # pragma: no cover - LALR reports the end as a $END token
@@ -357,49 +357,66 @@ def _fmt(v: float) -> str:
     return str(int(v)) if v.is_integer() and abs(v) < 1e16 else repr(v)
 
 
+_Node = Tree[Token]  # lark's parse tree: rule nodes whose leaves are tokens
+
+
+def _sub(node: _Node, i: int) -> _Node:
+    child = node.children[i]
+    assert isinstance(child, Tree)
+    return child
+
+
+def _tok(node: _Node, i: int) -> Token:
+    child = node.children[i]
+    assert isinstance(child, Token)
+    return child
+
+
+def _subs(node: _Node) -> list[_Node]:
+    return [_sub(node, i) for i in range(len(node.children))]
+
+
+_UNBOUNDED = Interval(0.0, math.inf, True, False)
+
+
 class _Builder:
     """Walks lark's parse tree once: evaluates ``let`` constants in order, then builds the AST."""
 
     def __init__(self, report: _Reporter) -> None:
         self.report = report
         self.constants: dict[str, tuple[float, Token]] = {}
-        self.later: dict[str, Token] = {}  # constants defined further down (for "used before")
+        self.later: dict[str, Token] = {}  # every constant's first definition (for "used before")
         self.defining: str | None = None  # the constant whose definition is being evaluated
 
     # ---- spec
 
-    def spec(self, tree: Tree) -> Formula:
-        *definitions, formula = tree.children
+    def spec(self, tree: _Node) -> Formula:
+        *definitions, formula = _subs(tree)
         for d in definitions:
-            name = d.children[0]
-            if name not in self.later:
-                self.later[str(name)] = name
+            self.later.setdefault(str(_tok(d, 0)), _tok(d, 0))
         for d in definitions:
             self.define(d)
-        assert isinstance(formula, Tree | Token)
         return self.formula(formula)
 
-    def define(self, tree: Tree) -> None:
-        name, expr = tree.children
+    def define(self, tree: _Node) -> None:
+        name = _tok(tree, 0)
         if name in self.constants:
             first = self.constants[name][1]
             self.report.fail(f"constant '{name}' is already defined on line {first.line}", _tok_span(name))
         self.defining = str(name)
-        value = self.expr(expr)
+        value = self.expr(_sub(tree, 1))
         self.defining = None
         self.constants[str(name)] = (value, name)
 
     # ---- formulas
 
-    def formula(self, node: Tree | Token) -> Formula:
-        assert isinstance(node, Tree)
-        kind, ch, span = node.data, node.children, _span(node)
+    def formula(self, node: _Node) -> Formula:
+        kind, span = node.data, _span(node)
         if kind == "prop":
-            name = ch[0]
-            if name in self.constants or name in self.later:
-                line = (self.constants.get(name, (0.0, self.later.get(name)))[1]).line
+            name = _tok(node, 0)
+            if name in self.later:
                 self.report.fail(
-                    f"'{name}' is a constant (defined on line {line}), not a proposition",
+                    f"'{name}' is a constant (defined on line {self.later[name].line}), not a proposition",
                     _tok_span(name),
                     "constants can only be used in interval bounds",
                 )
@@ -408,6 +425,7 @@ class _Builder:
             return Const(True, span=span)
         if kind == "false":
             return Const(False, span=span)
+        ch = _subs(node)
         if kind == "not_":
             return Not(self.formula(ch[0]), span=span)
         if kind == "and_":
@@ -417,23 +435,23 @@ class _Builder:
         if kind == "implies":
             return Implies(self.formula(ch[0]), self.formula(ch[1]), span=span)
         if kind in ("eventually", "always"):
-            itv = self.interval(ch[0]) if len(ch) == 2 else Interval(0.0, math.inf, True, False)
+            itv = self.interval(ch[0]) if len(ch) == 2 else _UNBOUNDED
             arg = self.formula(ch[-1])
             return Eventually(itv, arg, span=span) if kind == "eventually" else Always(itv, arg, span=span)
         if kind == "until":
-            itv = self.interval(ch[1]) if len(ch) == 3 else Interval(0.0, math.inf, True, False)
+            itv = self.interval(ch[1]) if len(ch) == 3 else _UNBOUNDED
             return Until(self.formula(ch[0]), itv, self.formula(ch[-1]), span=span)
         raise AssertionError(f"unknown parse-tree node {kind!r}")  # pragma: no cover
 
     # ---- intervals
 
-    def interval(self, tree: Tree) -> Interval:
-        lo_end, lo_expr, hi_expr, hi_end = tree.children
+    def interval(self, tree: _Node) -> Interval:
+        lo_end, lo_expr, hi_expr, hi_end = _subs(tree)
         span = _span(tree)
-        lo_closed = lo_end.children[0].type == "LSQB"
-        hi_closed = hi_end.children[0].type == "RSQB"
+        lo_closed = _tok(lo_end, 0).type == "LSQB"
+        hi_closed = _tok(hi_end, 0).type == "RSQB"
         lo = self.bound(lo_expr, "lower")
-        if isinstance(hi_expr, Tree) and hi_expr.data == "inf":
+        if hi_expr.data == "inf":
             if hi_closed:
                 self.report.fail(
                     "an infinite upper bound cannot be closed",
@@ -459,51 +477,44 @@ class _Builder:
             lo, hi, lo_closed, hi_closed, lo_text=self.bound_text(lo_expr), hi_text=self.bound_text(hi_expr)
         )
 
-    def bound(self, node: Tree, which: str) -> float:
+    def bound(self, node: _Node, which: str) -> float:
         value = self.expr(node)
         if value < 0:
-            self.report.fail(
-                f"negative {which} bound {_fmt(value)}; time bounds must be >= 0", self.node_span(node)
-            )
+            self.report.fail(f"negative {which} bound {_fmt(value)}; time bounds must be >= 0", _span(node))
         if not math.isfinite(value):
             self.report.fail(
-                f"{which} bound is too large to be a number",
-                self.node_span(node),
-                "write 'inf' for no upper bound",
+                f"{which} bound is too large to be a number", _span(node), "write 'inf' for no upper bound"
             )
         return value
 
-    def bound_text(self, node: Tree) -> str | None:
+    def bound_text(self, node: _Node) -> str | None:
+        """The bound as written, when it is more than a number literal (e.g. ``te + tb``)."""
         if node.data in ("num", "inf"):
             return None
-        span = self.node_span(node)
+        span = _span(node)
         return self.report.text[span.start : span.end].strip()
 
     # ---- arithmetic over constants
 
-    @staticmethod
-    def node_span(node: Tree) -> Span:
-        return _span(node)
-
-    def expr(self, node: Tree) -> float:
-        kind, ch = node.data, node.children
+    def expr(self, node: _Node) -> float:
+        kind = node.data
         if kind == "num":
-            return float(ch[0])
+            return float(_tok(node, 0))
         if kind == "ref":
-            return self.ref(ch[0])
+            return self.ref(_tok(node, 0))
         if kind == "neg":
-            return -self.expr(ch[0])
-        a, b = self.expr(ch[0]), self.expr(ch[1])
+            return -self.expr(_sub(node, 0))
+        x, y = self.expr(_sub(node, 0)), self.expr(_sub(node, 1))
         if kind == "add":
-            return a + b
+            return x + y
         if kind == "sub":
-            return a - b
+            return x - y
         if kind == "mul":
-            return a * b
+            return x * y
         if kind == "div":
-            if b == 0:
-                self.report.fail("division by zero", _span(ch[1]))
-            return a / b
+            if y == 0:
+                self.report.fail("division by zero", _span(_sub(node, 1)))
+            return x / y
         raise AssertionError(f"unknown expression node {kind!r}")  # pragma: no cover
 
     def ref(self, name: Token) -> float:
