@@ -1,0 +1,448 @@
+"""Figures of a run: the workspace with the trajectory (paper Fig. 5) and the distances to the goals (Fig. 6).
+
+Responsibility: ``World, HybridAutomaton, Run → two PNG files``. The trajectory is drawn one
+segment per mode stay, in the colour :func:`mitlnav.palette.mode_colour` gives that mode, so that
+the figures agree with the DOT drawing of the automaton (paper Fig. 4). Matplotlib is imported
+lazily and used through its object-oriented API on an Agg canvas: no pyplot, no global state, no
+figure left open.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mitlnav.automaton import HybridAutomaton
+from mitlnav.errors import MitlError
+from mitlnav.palette import mode_colour
+from mitlnav.world import World
+
+__all__ = ["plot_run", "distance_path"]
+
+_REGION_BLUE = "#1f4fbf"
+_OBSTACLE_FILL = "#d9d9d9"
+_DPI = 150
+
+
+def distance_path(path: Path) -> Path:
+    """The second figure's file: ``fig.png`` → ``fig-distance.png``."""
+    return path.with_name(path.stem + "-distance" + path.suffix)
+
+
+def plot_run(
+    world: World, automaton: HybridAutomaton, run: Any, path: Path, *, force: bool = False
+) -> list[Path]:
+    """Write the workspace figure to ``path`` and the distance figure to its ``-distance`` twin.
+
+    Parameters
+    ----------
+    world : World
+        Geometry: workspace radius, start, regions and obstacles.
+    automaton : HybridAutomaton
+        The plan's automaton (mode colours and reach deadlines).
+    run : mitlnav.simulate.Run
+        The simulated run (trajectory, mode timeline, event times).
+    path : Path
+        The first figure's file; the second is :func:`distance_path` of it.
+    force : bool
+        Overwrite existing files.
+
+    Returns
+    -------
+    list of Path
+        The files written, in that order.
+
+    Raises
+    ------
+    MitlError
+        When a file exists and ``force`` is false, or a file cannot be written.
+    """
+    path = Path(path)
+    paths = [path, distance_path(path)]
+    for p in paths:
+        if p.exists() and p.is_dir():
+            raise MitlError(f"{p}: is a directory")
+        if p.exists() and not force:
+            raise MitlError(f"{p}: file exists; pass --force to overwrite it")
+        if not p.parent.exists():
+            raise MitlError(f"{p}: folder {p.parent} does not exist")
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    colours = _mode_colours(automaton)
+    painters = (_workspace_figure, _distance_figure)
+    for p, paint in zip(paths, painters, strict=True):
+        fig = Figure(figsize=(10.0, 7.4) if paint is _workspace_figure else (8.6, 6.0), layout="constrained")
+        canvas = FigureCanvasAgg(fig)
+        try:
+            paint(fig, world, automaton, run, colours)
+            fmt = p.suffix[1:].lower()
+            if fmt not in canvas.get_supported_filetypes():
+                fmt = "png"
+            # equal-aspect panels: a tight box keeps the titles and labels constrained layout misplaces
+            tight = {"bbox_inches": "tight", "pad_inches": 0.08} if paint is _workspace_figure else {}
+            fig.savefig(p, dpi=_DPI, format=fmt, **tight)
+        except OSError as e:
+            raise MitlError(f"{p}: cannot write: {e.strerror or e}") from None
+        finally:
+            fig.clear()
+            del canvas, fig
+    return paths
+
+
+# -- shared pieces ---------------------------------------------------------------------------------
+
+
+def _mode_colours(h: HybridAutomaton) -> dict[str, str]:
+    """Mode name → colour, with the visit order numbered exactly as the DOT export numbers it."""
+    out: dict[str, str] = {}
+    order = 0
+    for m in h.modes():
+        out[m.name] = mode_colour(m.name, order)
+        if m.kind in ("reach", "task"):
+            order += 1
+    return out
+
+
+def _colour(colours: dict[str, str], name: str) -> str:
+    return colours.get(name) or mode_colour(name, 0)
+
+
+def _segments(labels: tuple[str, ...]) -> Iterator[tuple[str, int, int]]:
+    """Runs of equal labels as ``(name, first, last)`` sample indices; ``last`` is the next run's
+    first sample (so that consecutive segments join), or the final sample."""
+    n = len(labels)
+    start = 0
+    for i in range(1, n + 1):
+        if i == n or labels[i] != labels[start]:
+            yield labels[start], start, min(i, n - 1)
+            start = i
+
+
+def _mode_legend(run: Any, colours: dict[str, str]) -> list[tuple[Any, str]]:
+    """Legend entries (line handle, text) for the modes of the run's timeline, in visiting order."""
+    from matplotlib.lines import Line2D
+
+    drawn = set(run.trajectory.mode)
+    entries: list[tuple[Any, str]] = []
+    for m in run.modes:
+        span = f"[{m.start:.2f}, {m.end:.2f}] s"
+        if m.name not in drawn:
+            span += ", zero dwell"
+        handle = Line2D([], [], color=_colour(colours, m.name), lw=2.2)
+        entries.append((handle, f"{m.name}  {span}"))
+    return entries
+
+
+def _title_lines(world: World, run: Any) -> tuple[str, str]:
+    name = world.path.name if world.path is not None else world.spec_name
+    clearance = (
+        f"min. clearance {run.min_clearance:.3g} m"
+        + (f" (to {run.nearest_obstacle})" if run.nearest_obstacle else "")
+        if math.isfinite(run.min_clearance)
+        else "no obstacles"
+    )
+    return name, f"outcome: {run.outcome} · {clearance}"
+
+
+def _math(text: str) -> str:
+    """A bound as mathtext: ``tu−ta`` → ``$t_{u} - t_{a}$``, ``τ1+tb`` → ``$\\tau_{1} + t_{b}$``."""
+    if not _SAFE.fullmatch(text):
+        return text
+    out = text.replace("−", " - ").replace("+", " + ")
+    out = re.sub(r"\b([A-Za-z])([A-Za-z0-9]+)\b", lambda m: f"{m[1]}_{{{m[2]}}}", out)
+    out = re.sub(r"τ(\d+)", r"\\tau_{\1}", out)
+    return f"${out}$"
+
+
+_SAFE = re.compile(r"[A-Za-z0-9.+−τ() ]+")
+
+
+def _event_text(event: str) -> str:
+    m = re.fullmatch(r"tau(\d+)", event)
+    return f"$\\tau_{{{m[1]}}}$" if m else event
+
+
+# -- Fig. 5: workspace and trajectory ------------------------------------------------------------------
+
+
+def _draw_scene(ax: Any, world: World, run: Any, colours: dict[str, str], *, main: bool) -> None:
+    """Workspace boundary, obstacles, regions, start, trajectory by mode and final state on ``ax``."""
+    from matplotlib.patches import Circle
+
+    traj = run.trajectory
+    xy = np.asarray(traj.x, dtype=float)[:, :2]
+    small = 8.5 if main else 7.5
+    ax.add_patch(Circle((0.0, 0.0), world.workspace_radius, fill=False, ec="black", lw=1.4, zorder=1))
+    for name, ob in world.obstacles.items():
+        c, r = ob.ball.center[:2], ob.ball.radius
+        ax.add_patch(Circle(c, r, fc=_OBSTACLE_FILL, ec="black", lw=1.0, zorder=2))
+        ax.text(
+            c[0],
+            c[1],
+            name,
+            ha="center",
+            va="center",
+            fontsize=small,
+            color="#303030",
+            zorder=6,
+            clip_on=True,
+        )
+    for name, reg in world.regions.items():
+        c, r = reg.ball.center[:2], reg.ball.radius
+        ax.add_patch(Circle(c, r, fc=_REGION_BLUE, alpha=0.10, ec="none", zorder=3))
+        ax.add_patch(Circle(c, r, fill=False, ec=_REGION_BLUE, lw=1.4, zorder=3))
+        ax.plot([c[0]], [c[1]], marker="+", ms=6, color=_REGION_BLUE, zorder=5)
+        if main:
+            lx, ly = _label_spot(world, xy, name)
+            ax.text(
+                lx,
+                ly,
+                name,
+                ha="center",
+                va="center",
+                fontsize=11,
+                fontweight="bold",
+                color=_REGION_BLUE,
+                zorder=7,
+            )
+    for name, i, j in _segments(traj.mode):
+        ax.plot(
+            xy[i : j + 1, 0],
+            xy[i : j + 1, 1],
+            color=_colour(colours, name),
+            lw=2.0 if main else 1.6,
+            zorder=4,
+        )
+    ax.plot(
+        *world.start[:2], marker="*", ms=15 if main else 11, color="black", mec="white", mew=0.6, zorder=8
+    )
+    final = traj.mode[-1] if traj.mode else ""
+    ax.plot(
+        *xy[-1],
+        marker="o",
+        ms=6 if main else 5,
+        color=_colour(colours, final),
+        mec="black",
+        mew=0.8,
+        zorder=8,
+    )
+    ax.set_aspect("equal")
+    ax.grid(True, lw=0.4, alpha=0.4)
+
+
+def _workspace_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colours: dict[str, str]) -> None:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    n = world.dimension
+    traj = run.trajectory
+    r_w = float(world.workspace_radius)
+    zooms = _goal_regions(world, h)[:3]
+    gs = fig.add_gridspec(
+        len(zooms) + 1, 2, width_ratios=[2.7, 1.0], height_ratios=[1.25] + [1.0] * len(zooms)
+    )
+    ax = fig.add_subplot(gs[:, 0])
+    _draw_scene(ax, world, run, colours, main=True)
+    pad = 0.06 * r_w
+    ax.set_xlim(-r_w - pad, r_w + pad)
+    ax.set_ylim(-r_w - pad, r_w + pad)
+    ax.set_xlabel(r"$x_1$ [m]")
+    ax.set_ylabel(r"$x_2$ [m]")
+    name, second = _title_lines(world, run)
+    lines = [f"{name}: workspace and closed-loop trajectory"]
+    if n > 2:
+        lines.append(f"projection onto the $(x_1, x_2)$ plane of $\\mathbb{{R}}^{n}$")
+    lines.append(second)
+    ax.set_title("\n".join(lines), fontsize=11)
+
+    for k, q in enumerate(zooms):
+        z = fig.add_subplot(gs[k + 1, 1])
+        _draw_scene(z, world, run, colours, main=False)
+        ball = world.regions[q].ball
+        c, half = ball.center[:2], 2.0 * ball.radius
+        z.set_xlim(c[0] - half, c[0] + half)
+        z.set_ylim(c[1] - half, c[1] + half)
+        z.tick_params(labelsize=7.5)
+        z.set_title(f"around {q} ($r_{{{q}}}$ = {ball.radius:g} m)", fontsize=9, color=_REGION_BLUE)
+
+    final = traj.mode[-1] if traj.mode else ""
+    entries = _mode_legend(run, colours)
+    entries += [
+        (Line2D([], [], ls="none", marker="*", ms=12, color="black"), f"start $x(0)$ = {list(world.start)}"),
+        (
+            Line2D([], [], ls="none", marker="o", ms=6, color=_colour(colours, final), mec="black"),
+            f"final state (t = {traj.duration:g} s)",
+        ),
+        (Patch(fc=_REGION_BLUE, alpha=0.3, ec=_REGION_BLUE), "goal regions (balls)"),
+        (Patch(fc=_OBSTACLE_FILL, ec="black"), "obstacles"),
+        (Line2D([], [], color="black", lw=1.4), rf"workspace boundary $\|x\| = {r_w:g}$"),
+    ]
+    box = fig.add_subplot(gs[0, 1])
+    box.axis("off")
+    box.legend(
+        [e[0] for e in entries],
+        [e[1] for e in entries],
+        loc="upper left",
+        fontsize=8.5,
+        title="modes (stays)",
+        title_fontsize=9,
+        frameon=False,
+        borderaxespad=0.0,
+    )
+
+
+def _label_spot(world: World, xy: Any, region: str) -> tuple[float, float]:
+    """Where to put a region's name: just outside its circle, in the direction (of eight) farthest
+    from the trajectory and from the obstacles' discs (all in the plotted plane)."""
+    ball = world.regions[region].ball
+    c = np.asarray(ball.center[:2], dtype=float)
+    gap = 0.45 + 0.02 * world.workspace_radius
+    best, best_score = c + (ball.radius + gap) * np.array([1.0, 1.0]) / math.sqrt(2.0), -math.inf
+    for k in (1, 3, 5, 7, 2, 0, 4, 6):  # diagonals first
+        a = k * math.pi / 4.0
+        p = c + (ball.radius + gap) * np.array([math.cos(a), math.sin(a)])
+        score = float(np.min(np.linalg.norm(xy - p, axis=1))) if len(xy) else math.inf
+        for ob in world.obstacles.values():
+            d = float(np.linalg.norm(p - np.asarray(ob.ball.center[:2], dtype=float))) - ob.ball.radius
+            score = min(score, d + 0.3)
+        if np.linalg.norm(p) > world.workspace_radius - 0.3:
+            score = min(score, -1.0)
+        if score > best_score + 1e-9:
+            best, best_score = p, score
+    return float(best[0]), float(best[1])
+
+
+# -- Fig. 6: distance to each goal's centre over time ---------------------------------------------------
+
+
+def _goal_regions(world: World, h: HybridAutomaton) -> list[str]:
+    """Regions the automaton steers to, in visiting order (all regions when there are none)."""
+    goals: list[str] = []
+    for m in h.modes():
+        g = m.flow.goal if m.kind in ("reach", "task") else None
+        if g is not None and g in world.regions and g not in goals:
+            goals.append(g)
+    return goals or list(world.regions)
+
+
+def _deadlines(h: HybridAutomaton, events: dict[str, float]) -> list[tuple[str, str, float]]:
+    """``(mode, bound text, time)`` for each reach mode whose deadline resolves with the run's events."""
+    out: list[tuple[str, str, float]] = []
+    for m in h.modes():
+        if m.kind != "reach" or m.flow.deadline is None:
+            continue
+        try:
+            t = float(m.flow.deadline.resolve(events))
+        except KeyError:
+            continue
+        if math.isfinite(t):
+            out.append((m.name, str(m.flow.deadline), t))
+    return out
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colours: dict[str, str]) -> None:
+    from matplotlib.lines import Line2D
+    from matplotlib.transforms import blended_transform_factory
+
+    traj = run.trajectory
+    t = np.asarray(traj.t, dtype=float)
+    x = np.asarray(traj.x, dtype=float)
+    goals = _goal_regions(world, h)
+    deadlines = _deadlines(h, dict(run.events))
+    events = sorted(run.events.items(), key=lambda kv: kv[1])
+    t_end = float(t[-1]) if len(t) else 1.0
+    exits = {m.event: m.exit for m in run.modes if m.event}
+
+    if not goals:
+        ax = fig.add_subplot(1, 1, 1)
+        ax.text(0.5, 0.5, "no goal regions", ha="center", va="center", transform=ax.transAxes)
+        return
+    axes = fig.subplots(len(goals), 1, sharex=True, squeeze=False)[:, 0]
+    event_style = {"color": "#404040", "lw": 1.0, "ls": (0, (2, 2))}
+    for ax, q in zip(axes, goals, strict=True):
+        reg = world.regions[q]
+        centre = np.asarray(reg.ball.center, dtype=float)
+        d = np.linalg.norm(x - centre, axis=1)
+        for name, i, j in _segments(traj.mode):
+            ax.plot(t[i : j + 1], d[i : j + 1], color=_colour(colours, name), lw=1.8, zorder=4)
+        r = reg.ball.radius
+        ax.axhline(r, color=_REGION_BLUE, lw=1.1, ls=":", zorder=2)
+        ax.text(
+            1.0,
+            r,
+            f" $r_{{{q}}}$ = {r:g}",
+            transform=blended_transform_factory(ax.transAxes, ax.transData),
+            ha="left",
+            va="center",
+            fontsize=8.5,
+            color=_REGION_BLUE,
+        )
+        top = max(float(np.max(d)) if len(d) else 1.0, r) * 1.06
+        ax.set_ylim(0.0, top)
+        for mode, _, td in deadlines:
+            ax.axvline(td, color=_colour(colours, mode), lw=1.2, ls="--", zorder=3)
+        for _, te in events:
+            ax.axvline(te, zorder=3, **event_style)
+        ax.set_ylabel(rf"$\|x(t) - x_{{{q}}}\|$ [m]")
+        ax.grid(True, lw=0.4, alpha=0.4)
+        ax.set_xlim(0.0, t_end)
+    axes[-1].set_xlabel("time $t$ [s]")
+
+    # short names of the marked times on a top axis, so no label sits on the curves
+    marks: dict[float, tuple[list[str], str]] = {}
+    for mode, text, td in deadlines:
+        label = f"{td:g} s" if _is_number(text) else _math(text)
+        marks.setdefault(round(td, 9), ([], _colour(colours, mode)))[0].append(label)
+    for ev, te in events:
+        marks.setdefault(round(te, 9), ([], "#404040"))[0].append(_event_text(ev))
+    if marks:
+        ticks = sorted(marks)
+        top_axis = axes[0].secondary_xaxis("top")
+        top_axis.set_xticks(ticks, [", ".join(marks[k][0]) for k in ticks])
+        gaps = np.diff(ticks) / max(t_end, 1e-12)
+        crowded = bool(len(gaps) and np.min(gaps) < 0.06)
+        top_axis.tick_params(axis="x", labelsize=9, length=3)
+        for lbl, k in zip(top_axis.get_xticklabels(), ticks, strict=True):
+            lbl.set_color(marks[k][1])
+            if crowded:
+                lbl.set_rotation(45)
+                lbl.set_ha("left")
+                lbl.set_rotation_mode("anchor")
+
+    name, second = _title_lines(world, run)
+    axes[0].set_title(f"{name}: distance to the goal regions' centres\n{second}", fontsize=11)
+
+    entries = _mode_legend(run, colours)
+    entries.append((Line2D([], [], color=_REGION_BLUE, lw=1.1, ls=":"), "region radius $r_q$"))
+    for mode, text, td in deadlines:
+        bound = f"{td:g} s" if _is_number(text) else f"{_math(text)} = {td:.4g} s"
+        entries.append(
+            (Line2D([], [], color=_colour(colours, mode), lw=1.2, ls="--"), f"deadline of {mode}: {bound}")
+        )
+    for ev, te in events:
+        why = f" ({exits[ev]})" if ev in exits and exits[ev] else ""
+        entries.append((Line2D([], [], **event_style), f"event {_event_text(ev)} = {te:.4g} s{why}"))
+    fig.legend(
+        [e[0] for e in entries],
+        [e[1] for e in entries],
+        loc="outside right upper",
+        fontsize=8.5,
+        title="modes (stays) and marked times",
+        title_fontsize=9,
+        frameon=False,
+    )
