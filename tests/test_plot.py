@@ -52,6 +52,8 @@ def figures(simulated, tmp_path_factory: pytest.TempPathFactory):
     """The figures of the 2-D run and of a 3-D run (starting off the x₁x₂ plane), with the axes' titles."""
     from matplotlib.figure import Figure
 
+    import mitlnav.plot
+
     out = tmp_path_factory.mktemp("figures")
     titles: dict[str, list[str]] = {}
     original = Figure.savefig
@@ -66,6 +68,7 @@ def figures(simulated, tmp_path_factory: pytest.TempPathFactory):
     r3 = api.run(p3, w3)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(Figure, "savefig", spy)
+        mp.setattr(mitlnav.plot, "_DPI", 100)  # quicker than the 150 dpi of the committed figures
         written = plot_run(w, p.automaton, r, out / "run.png")
         written3 = plot_run(w3, p3.automaton, r3, out / "run3.png")
     return {"2": written, "3": written3, "run3": r3, "titles": titles, "dir": out}
@@ -80,7 +83,7 @@ def assert_png(path: Path) -> None:
     flat = img[..., :3].reshape(-1, 3)
     assert np.ptp(flat, axis=0).max() > 0.5  # not a single colour
     # more than background and black: the mode colours are there
-    assert len(np.unique(np.round(flat[::7] * 255).astype(int), axis=0)) > 20
+    assert len(np.unique(np.round(flat[::31] * 255).astype(int), axis=0)) > 20
 
 
 def test_writes_both_figures(simulated, figures) -> None:
