@@ -296,7 +296,9 @@ def simulate(h: HybridAutomaton, world: World, *, t_final: float) -> Run:
             ) -> float:
                 return min(rg - float(np.linalg.norm(xx - c)), tt - rel)
 
-            if inside(t, x) >= 0.0:  # guard already true on entry: fire at once (zero dwell)
+            # Guard already true on entry: fire at once (zero dwell). The tolerance admits a robot left
+            # exactly on the guard sphere by the previous mode (a circle task runs at that radius).
+            if inside(t, x) >= -1e-9 * max(1.0, ball.radius):
                 events[reset.event or ""] = t
                 timeline.append(ModeRun(q, t, t, reset.event, f"already in {guard.region} on entry"))
                 q = tgt
@@ -313,7 +315,14 @@ def simulate(h: HybridAutomaton, world: World, *, t_final: float) -> Run:
         else:
             tgt, guard, reset = succ["elapsed"]
             end_at: At = guard.time  # type: ignore[assignment]
-            t_limit = end_at.resolve(events) if not end_at.is_infinite else max(t_final, t)
+            if end_at.is_infinite:
+                t_limit = max(t_final, t)
+            else:
+                # The clock guard t ≥ τ + d fires a hair after τ + d (1e-9 relative): the task is then
+                # active on the whole closed window [τ, τ + d] whatever the rounding of τ + d in the
+                # monitor, so □_[0,d] q holds with the region's margin, not by a floating-point tie.
+                end = end_at.resolve(events)
+                t_limit = end + 1e-9 * max(1.0, abs(end))
             inside = None  # type: ignore[assignment]
         avoided = mode.flow.avoid
         try:

@@ -1,0 +1,170 @@
+"""The simulator on the paper's Section V and beyond (issue: worlds, controllers, simulator).
+
+Every run here is checked against the *original* formula by the dense-time monitor.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mitlnav import api
+from mitlnav.world import world_from_mapping
+
+SPECS = Path(__file__).resolve().parent.parent / "specs"
+
+
+def run_world(w):
+    spec = api.spec_of_world(w)
+    p = api.plan(spec, w)
+    r = api.run(p, w)
+    return p, r, api.check(spec, r.trajectory, w)
+
+
+def paper_world(**changes):
+    import yaml
+
+    data = yaml.safe_load((SPECS / "paper.yaml").read_text())
+    data.update(changes)
+    return world_from_mapping(data, path=SPECS / "paper.yaml", base_dir=SPECS)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return run_world(api.load_world(SPECS / "paper.yaml"))
+
+
+def test_paper_world_satisfies_37_with_positive_robustness(paper):
+    p, r, v = paper
+    assert r.outcome == "done"
+    assert v.satisfied is True and v.robustness > 0
+    assert r.events["tau1"] < 10 - 3  # A entered before t_u − t_a
+    assert r.events["tau2"] < 22  # B entered before t_e
+    assert r.min_clearance > 0
+    assert [m.name for m in r.modes] == ["reach:A", "task:A", "reach:B", "task:B", "done"]
+    assert math.isclose(r.trajectory.duration, 28.0)  # horizon t_e + 2 t_b
+
+
+def test_paper_world_warns_that_b_overlaps_the_obstacles(paper):
+    p, r, v = paper
+    assert any("B and O1 overlap" in w for w in p.warnings)
+    assert any("B and O2 overlap" in w for w in p.warnings)
+
+
+def test_trajectory_is_finite_increasing_and_dense_in_space(paper):
+    _, r, _ = paper
+    t, x = r.trajectory.t, r.trajectory.x
+    assert np.all(np.isfinite(x)) and np.all(np.diff(t) > 0)
+    moving = np.linalg.norm(np.diff(x, axis=0), axis=1)
+    assert moving.max() < 0.1  # consecutive samples close in space
+    labels = set(r.trajectory.mode)
+    assert {"reach:A", "task:A", "reach:B", "task:B", "done"} <= labels
+
+
+def test_events_match_mode_switches(paper):
+    _, r, _ = paper
+    spans = {m.name: (m.start, m.end) for m in r.modes}
+    assert spans["task:A"][0] == r.events["tau1"]
+    assert spans["task:B"][0] == r.events["tau2"]
+    assert spans["task:A"][1] - spans["task:A"][0] == pytest.approx(3.0, abs=1e-6)
+
+
+def test_cdc_variant_is_satisfied():
+    _, r, v = run_world(api.load_world(SPECS / "paper_cdc.yaml"))
+    assert r.outcome == "done" and v.satisfied and v.robustness > 0 and r.min_clearance > 0
+
+
+def test_papers_delta_10_warns_and_still_behaves():
+    w = paper_world(controller={"k": 1, "delta": 10, "margin": 0.001})
+    p, r, v = run_world(w)
+    assert any("δ = 10 ≥ r̄" in x for x in p.warnings)
+    assert r.outcome in ("done", "violated", "stalled")
+    assert r.wall_time < 60
+    assert np.all(np.isfinite(r.trajectory.x))
+
+
+def test_start_on_a_ray_neither_collides_nor_stalls():
+    """Paper world, start [0, −12] lies on M_4 for goal A (algorithms §1.5 c)."""
+    w = paper_world(start=[0, -12])
+    p, r, v = run_world(w)
+    assert r.outcome == "done"
+    assert r.min_clearance > 0 and v.satisfied
+
+
+def test_trap_where_b_meets_o2_ends_within_seconds_with_a_clear_outcome():
+    """Paper world, start [12, 8]: the B-avoidance field traps a naive run at the B/O2 corner (§1.5 e)."""
+    w = paper_world(start=[12, 8])
+    started = time.perf_counter()
+    p, r, v = run_world(w)
+    assert time.perf_counter() - started < 30
+    assert any("B and O2 overlap" in x for x in p.warnings)  # warned before the run
+    assert r.outcome == "stalled"
+    assert "reach:A" in r.reason and "B" in r.reason and "O2" in r.reason
+    assert v.satisfied is False
+    assert r.trajectory.mode[-1] == "violated"
+
+
+def test_three_dimensional_world_is_satisfied():
+    _, r, v = run_world(api.load_world(SPECS / "space.yaml"))
+    assert r.trajectory.dimension == 3
+    assert r.outcome == "done" and v.satisfied and v.robustness > 0 and r.min_clearance > 0
+
+
+@pytest.mark.parametrize("name", ["fig2", "fig3", "chain", "patrol", "stay", "window_avoid"])
+def test_example_worlds_are_satisfied(name):
+    _, r, v = run_world(api.load_world(SPECS / f"{name}.yaml"))
+    assert r.outcome == "done", r.reason
+    assert v.satisfied and v.robustness > 0
+
+
+def test_missed_deadline_goes_to_violated():
+    """A phase override that breaks eq. (9) (l too small) and a weak gain: A is not reached in time."""
+    import yaml
+
+    data = yaml.safe_load((SPECS / "fig2.yaml").read_text())
+    data["controller"] = {"k": 0.01, "phases": {"A": {"rho0": 400, "rho_inf": 1e-9, "l": 0.01}}}
+    w = world_from_mapping(data, path=SPECS / "fig2.yaml", base_dir=SPECS)
+    _, r, v = run_world(w)
+    assert any("eq. (9) fails" in n for n in r.notes)
+    assert r.outcome == "violated" and "not entered by its deadline" in r.reason
+    assert r.trajectory.mode[-1] == "violated" and v.satisfied is False
+    (fail,) = [c for c in v.conjuncts if not c.satisfied]
+    assert "A" in fail.text
+
+
+def test_guard_true_on_entry_fires_at_once():
+    w = dataclasses.replace(
+        api.load_world(SPECS / "fig2.yaml"), formula_text="F[0, 5] G[0, 1] A & F[0, 9] G[0, 1] A"
+    )
+    _, r, v = run_world(w)
+    names = [m.name for m in r.modes]
+    assert names[:4] == ["reach:A", "task:A", "reach:A#2", "task:A#2"]
+    second = r.modes[2]
+    assert second.end - second.start < 1e-6  # already inside A: (near) zero dwell
+    assert v.satisfied
+
+
+RANDOM_WORLDS = 200
+CHUNK = 25
+
+
+@pytest.mark.parametrize("first", range(0, RANDOM_WORLDS, CHUNK))
+def test_random_sphere_worlds_satisfy_37_shaped_specs(first):
+    """Props. 2, 4, 5: in a sphere world with separation, the (37)-shaped plan always succeeds.
+
+    200 seeded worlds (tests/worlds.py); a failure is a bug to find, not a case to skip.
+    """
+    from worlds import random_sphere_world
+
+    failures = []
+    for seed in range(first, first + CHUNK):
+        w = random_sphere_world(seed)
+        _, r, v = run_world(w)
+        if not (r.outcome == "done" and v.satisfied and v.robustness > 0 and r.min_clearance > 0):
+            failures.append((seed, r.outcome, r.reason, v.robustness, r.min_clearance))
+    assert failures == []
