@@ -16,6 +16,7 @@ The end of the trace is never padded by holding the last value (algorithms §2.2
 of the unknown future ``(T, ∞)`` are computed: ``"finite"`` (windows truncated to ``[t0, T]``, the
 finite-trace semantics), ``"low"`` (every atom false / ``-inf`` after T in positive position, so the
 formula gets its least possible value) and ``"high"`` (the opposite). Negation swaps low and high.
+``"given"`` uses each atom signal's own ``tail`` (a known continuation, e.g. a robot at rest).
 A verdict is definite when low and high agree.
 """
 
@@ -34,9 +35,9 @@ from mitlnav.syntax import Always, And, Const, Eventually, Formula, Implies, Not
 
 __all__ = ["Completion", "robustness", "satisfaction", "Evaluation", "evaluate"]
 
-Completion = Literal["finite", "low", "high"]
+Completion = Literal["finite", "low", "high", "given"]
 
-_FLIP: dict[Completion, Completion] = {"finite": "finite", "low": "high", "high": "low"}
+_FLIP: dict[Completion, Completion] = {"finite": "finite", "low": "high", "high": "low", "given": "given"}
 
 
 def _atom(phi: Prop, atoms: Mapping[str, Signal], mode: Completion) -> Signal:
@@ -46,6 +47,10 @@ def _atom(phi: Prop, atoms: Mapping[str, Signal], mode: Completion) -> Signal:
         raise SpecError(
             f"unknown atom {phi.name!r}: no region or obstacle of that name", span=phi.span
         ) from None
+    if mode == "given":
+        if s.tail is None:
+            raise ValueError(f"mode 'given' needs a tail on atom {phi.name!r}")
+        return s
     tail = None if mode == "finite" else (-math.inf if mode == "low" else math.inf)
     return s if s.tail == tail else replace(s, tail=tail)
 
@@ -71,8 +76,8 @@ def robustness(
     phi : Formula
         Any formula; every :class:`Prop` name must be a key of ``atoms``.
     atoms : mapping str -> Signal
-        Atom robustness signals, all on the same domain (their ``tail`` is ignored).
-    mode : {"finite", "low", "high"}
+        Atom robustness signals, all on the same domain (their ``tail`` is used only in mode ``"given"``).
+    mode : {"finite", "low", "high", "given"}
         How the unknown future after T is completed (module docstring).
     domain : (t0, T), optional
         Needed only when ``atoms`` is empty.

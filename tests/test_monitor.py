@@ -78,7 +78,7 @@ class Oracle:
 
     def __init__(self, atoms: dict[str, np.ndarray]) -> None:
         self.atoms = atoms
-        self.n = 2 * N + 1
+        self.n = len(next(iter(atoms.values())))  # 2 * (grid size) + 1
 
     def _window(self, i: int, itv: Interval) -> tuple[list[int], bool]:
         lo = i + 2 * int(itv.lo)
