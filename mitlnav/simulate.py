@@ -140,6 +140,18 @@ def _flow_of(mode: Mode, world: World, t0: float, x0: Array, events: dict[str, f
     if fl.avoid and goal is not None:
         centre = np.asarray(world.ball(goal).center, dtype=float)
         delta = mode_delta(world, fl.avoid, goal)
+        if mode.kind == "task" and world.controller.delta is None:
+            # Assumption 4: the task's motion stays in its ball; keep every δ-shell off that ball so
+            # u_β does not bend the task (a circle at r_A would be squashed by O9/O10's fields).
+            ball = world.ball(goal)
+            gaps = [
+                math.dist(ball.center, world.ball(n).center) - world.ball(n).radius - ball.radius
+                for n in fl.avoid
+                if n != goal
+            ]
+            gaps = [g for g in gaps if g > 0]
+            if gaps:
+                delta = min(delta, 0.9 * min(gaps))
         parts.append(
             Repel.around(
                 centre, _avoided_balls(world, fl.avoid), delta, band=world.controller.band, names=fl.avoid
