@@ -436,13 +436,21 @@ class Repel:
             fixed = np.where(nrm_len > 0.0, nrm / np.where(nrm_len > 0.0, nrm_len, 1.0), 0.0)
         v = q - np.sum(q * e_hat, axis=-1)[..., None] * e_hat
         v_len = np.linalg.norm(v, axis=-1)
-        tiny = v_len <= 1e-12 * np.maximum(q_norm, 1.0)
+        # Below 1e-9·‖x − pᵢ‖, v is mostly cancellation error and its direction is meaningless.
+        tiny = v_len <= 1e-9 * np.maximum(q_norm, 1.0)
         side = np.where(tiny[..., None], fixed, v / np.where(tiny, 1.0, v_len)[..., None])
+        side = side - np.sum(side * e_hat, axis=-1)[..., None] * e_hat  # re-orthogonalise to ê
+        side_len = np.linalg.norm(side, axis=-1)[..., None]
+        side = np.where(side_len > 0.0, side / np.where(side_len > 0.0, side_len, 1.0), 0.0)
         weight = np.where(on_ray, 1.0, 0.0)
         if self.band:
             angle = np.arccos(np.clip(cos, -1.0, 1.0))
             weight = weight + _bump(angle / self.band_angle)
         total = grad + (weight * e_norm)[..., None] * side
+        # Every term satisfies u_βᵢ·(x − x_d) ≤ 0 exactly (property 2); drop a positive rounding
+        # residue along ê, which the 1/dᵢ gain would otherwise amplify near the surfaces.
+        along = np.sum(total * e_hat, axis=-1)
+        total = total - np.maximum(along, 0.0)[..., None] * e_hat
         return gain[..., None] * total
 
     def __call__(self, t: float, x: ArrayLike) -> Array:

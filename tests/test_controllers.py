@@ -151,14 +151,18 @@ def test_u_beta_never_increases_the_distance_to_the_goal(case: tuple[Repel, np.n
 def test_u_beta_is_finite_everywhere_and_never_pushes_into_an_obstacle(
     case: tuple[Repel, np.ndarray],
 ) -> None:
-    """No NaN/inf anywhere (inside obstacles, at x_d, at centres, on rays); (x − pᵢ)·u_βᵢ ≥ 0 (property 3)."""
+    """No NaN/inf anywhere (inside obstacles, at x_d, at centres, on rays); (x − pᵢ)·u_βᵢ ≥ 0 (property 3).
+
+    The ⊥ term is exactly orthogonal to x − pᵢ only on the exact ray; within 1e-9·‖x − pᵢ‖ of it the
+    fixed direction is used (controllers.Repel), so the bound is 1e-8 relative there.
+    """
     field, x = case
     terms = field.per_obstacle(x)
     assert np.all(np.isfinite(terms)) and np.all(np.isfinite(field(0.0, x)))
     q = x[:, None, :] - field.centres
     radial = np.sum(q * terms, axis=-1)
     assert np.all(
-        radial >= -1e-12 * np.maximum(1.0, np.linalg.norm(terms, axis=-1) * np.linalg.norm(q, axis=-1))
+        radial >= -1e-8 * np.maximum(1.0, np.linalg.norm(terms, axis=-1) * np.linalg.norm(q, axis=-1))
     )
     np.testing.assert_array_equal(field(0.0, field.goal), 0.0)
 
