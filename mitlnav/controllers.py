@@ -437,7 +437,7 @@ class Repel:
         v = q - np.sum(q * e_hat, axis=-1)[..., None] * e_hat
         v_len = np.linalg.norm(v, axis=-1)
         # Below 1e-9·‖x − pᵢ‖, v is mostly cancellation error and its direction is meaningless.
-        tiny = v_len <= 1e-9 * np.maximum(q_norm, 1.0)
+        tiny = v_len <= 1e-9 * q_norm
         side = np.where(tiny[..., None], fixed, v / np.where(tiny, 1.0, v_len)[..., None])
         side = side - np.sum(side * e_hat, axis=-1)[..., None] * e_hat  # re-orthogonalise to ê
         side_len = np.linalg.norm(side, axis=-1)[..., None]
