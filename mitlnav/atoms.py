@@ -98,14 +98,14 @@ def ball_robustness(traj: Trajectory, center: tuple[float, ...], radius: float) 
 
 def _task_active(traj: Trajectory, region: str) -> tuple[np.ndarray, np.ndarray]:
     """Activity of ``task:region`` at the samples (closed runs) and on the open segments between them."""
-    is_task = np.fromiter(
-        (
-            lab is not None and lab.kind == "task" and lab.region == region
-            for lab in (parse_mode_label(m) if m else None for m in traj.mode)
-        ),
-        dtype=bool,
-        count=len(traj.mode),
-    )
+    labels = np.asarray(traj.mode, dtype=object)
+    starts = np.concatenate(([0], np.flatnonzero(labels[1:] != labels[:-1]) + 1))
+    runs = np.diff(np.append(starts, labels.shape[0]))
+    flags = []
+    for m in labels[starts].tolist():
+        lab = parse_mode_label(m) if m else None
+        flags.append(lab is not None and lab.kind == "task" and lab.region == region)
+    is_task = np.repeat(np.array(flags, dtype=bool), runs)
     seg = is_task[:-1]
     pts = is_task.copy()
     pts[1:] |= is_task[:-1]  # a run is active up to and including the next run's first sample

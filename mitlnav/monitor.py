@@ -33,7 +33,15 @@ from mitlnav.passes import horizon
 from mitlnav.signal import IntervalSet, Signal
 from mitlnav.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
 
-__all__ = ["Completion", "robustness", "satisfaction", "Evaluation", "evaluate"]
+__all__ = [
+    "Completion",
+    "robustness",
+    "satisfaction",
+    "robustness_at",
+    "satisfied_at",
+    "Evaluation",
+    "evaluate",
+]
 
 Completion = Literal["finite", "low", "high", "given"]
 
@@ -126,20 +134,37 @@ def satisfaction(
     atoms: Mapping[str, Signal],
     mode: Completion = "finite",
     domain: tuple[float, float] | None = None,
+    memo: dict[tuple[str, Completion], IntervalSet] | None = None,
 ) -> IntervalSet:
     """The exact set of times at which ``phi`` holds (Maler–Nickovic interval sets).
 
     Atoms hold where their robustness is ``>= 0``; crossing times are the roots of the linear pieces.
     With ``mode`` ``"low"``/``"high"`` the set lives on ``[t0, ∞)`` (the completed trace); with
-    ``"finite"`` on ``[t0, T]``. Raises :class:`SpecError` for an unknown atom.
+    ``"finite"`` on ``[t0, T]``. ``memo`` caches the atoms' sets across calls on the same atoms.
+    Raises :class:`SpecError` for an unknown atom.
     """
     t0, end = _domain(atoms, domain)
     top = end if mode == "finite" else math.inf
+    cache: dict[tuple[str, Completion], IntervalSet] = {} if memo is None else memo
+
+    def _atom_set(f: Prop, m: Completion) -> IntervalSet:
+        if m in ("finite", "given"):
+            return sg.positive_set(_atom(f, atoms, m))
+        # the completions only add the constant future (T, ∞): false (low) or true (high)
+        key = (f.name, "finite")
+        if key not in cache:
+            cache[key] = sg.positive_set(_atom(f, atoms, "finite"))
+        base = cache[key]
+        extra = [(end, False, math.inf, False)] if m == "high" else []
+        return IntervalSet.of(list(base.pieces) + extra, t0, math.inf)
 
     def rec(f: Formula, m: Completion) -> IntervalSet:
         match f:
-            case Prop():
-                return sg.positive_set(_atom(f, atoms, m))
+            case Prop(name):
+                key = (name, m)
+                if key not in cache:
+                    cache[key] = _atom_set(f, m)
+                return cache[key]
             case Const(value):
                 return IntervalSet.full(t0, top) if value else IntervalSet.empty(t0, top)
             case Not(arg):
@@ -166,6 +191,76 @@ def satisfaction(
         assert_never(f)
 
     return rec(phi, mode)
+
+
+def robustness_at(
+    phi: Formula,
+    atoms: Mapping[str, Signal],
+    t: float,
+    mode: Completion = "finite",
+    domain: tuple[float, float] | None = None,
+) -> float:
+    """``robustness(phi, ...).at(t)``, computed without building the root's signal.
+
+    ∧, ∨, ¬, → at the root combine the operands' values at ``t``; a ``◇``/``□`` at the root needs its
+    operand's signal but only one window (:func:`mitlnav.signal.window_value`). Same value, less work:
+    the verdict only ever needs the value at t0.
+    """
+    dom = _domain(atoms, domain)
+    match phi:
+        case Not(arg):
+            return -robustness_at(arg, atoms, t, _FLIP[mode], dom)
+        case And(args):
+            return min(robustness_at(a, atoms, t, mode, dom) for a in args)
+        case Or(args):
+            return max(robustness_at(a, atoms, t, mode, dom) for a in args)
+        case Implies(lhs, rhs):
+            return max(
+                -robustness_at(lhs, atoms, t, _FLIP[mode], dom), robustness_at(rhs, atoms, t, mode, dom)
+            )
+        case Eventually(itv, arg):
+            s = robustness(arg, atoms, mode, dom)
+            return sg.window_value(s, t, itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
+        case Always(itv, arg):
+            s = sg.negate(robustness(arg, atoms, mode, dom))
+            return -sg.window_value(s, t, itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
+        case _:
+            return robustness(phi, atoms, mode, dom).at(t)
+
+
+def satisfied_at(
+    phi: Formula,
+    atoms: Mapping[str, Signal],
+    t: float,
+    mode: Completion = "finite",
+    domain: tuple[float, float] | None = None,
+    memo: dict[tuple[str, Completion], IntervalSet] | None = None,
+) -> bool:
+    """``satisfaction(phi, ...).contains(t)``, without building the root's set (as :func:`robustness_at`).
+
+    ``◇_I φ`` holds at t iff ``sat(φ) ∩ (t + I) ≠ ∅``; ``□_I φ`` iff ``(t + I) ∖ sat(φ) = ∅``.
+    """
+    dom = _domain(atoms, domain)
+    match phi:
+        case Not(arg):
+            return not satisfied_at(arg, atoms, t, _FLIP[mode], dom, memo)
+        case And(args):
+            return all(satisfied_at(a, atoms, t, mode, dom, memo) for a in args)
+        case Or(args):
+            return any(satisfied_at(a, atoms, t, mode, dom, memo) for a in args)
+        case Implies(lhs, rhs):
+            lhs_holds = satisfied_at(lhs, atoms, t, _FLIP[mode], dom, memo)
+            return (not lhs_holds) or satisfied_at(rhs, atoms, t, mode, dom, memo)
+        case Eventually(itv, arg) | Always(itv, arg):
+            body = satisfaction(arg, atoms, mode, dom, memo)
+            window = IntervalSet.of(
+                [(t + itv.lo, itv.lo_closed, t + itv.hi, itv.hi_closed)], body.t0, body.end
+            )
+            if isinstance(phi, Eventually):
+                return bool(window.intersect(body).pieces)
+            return not window.intersect(body.complement()).pieces
+        case _:
+            return satisfaction(phi, atoms, mode, dom, memo).contains(t)
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,22 +292,26 @@ class Evaluation:
 
 
 def evaluate(
-    phi: Formula, atoms: Mapping[str, Signal], domain: tuple[float, float] | None = None
+    phi: Formula,
+    atoms: Mapping[str, Signal],
+    domain: tuple[float, float] | None = None,
+    memo: dict[tuple[str, Completion], IntervalSet] | None = None,
 ) -> Evaluation:
     """Evaluate ``phi`` at ``t0`` with the finite, pessimistic and optimistic completions.
 
     When the trace covers the horizon (``T - t0 >= hrz(φ)``, algorithms §2.1) the value at ``t0`` does
-    not depend on the future, and one evaluation serves all three.
+    not depend on the future, and one evaluation serves all three. ``memo``: see :func:`satisfaction`.
     """
+    memo = {} if memo is None else memo
     t0, end = _domain(atoms, domain)
+    dom = (t0, end)
     hrz = horizon(phi)
-    rho = robustness(phi, atoms, "finite", (t0, end))
-    sat = satisfaction(phi, atoms, "finite", (t0, end)).contains(t0)
-    r0 = rho.at(t0)
+    r0 = robustness_at(phi, atoms, t0, "finite", dom)
+    sat = satisfied_at(phi, atoms, t0, "finite", dom, memo)
     if hrz <= end - t0:
         return Evaluation(sat, sat, sat, r0, r0, r0, hrz)
-    lo = robustness(phi, atoms, "low", (t0, end)).at(t0)
-    hi = robustness(phi, atoms, "high", (t0, end)).at(t0)
-    pess = satisfaction(phi, atoms, "low", (t0, end)).contains(t0)
-    opt = satisfaction(phi, atoms, "high", (t0, end)).contains(t0)
+    lo = robustness_at(phi, atoms, t0, "low", dom)
+    hi = robustness_at(phi, atoms, t0, "high", dom)
+    pess = satisfied_at(phi, atoms, t0, "low", dom, memo)
+    opt = satisfied_at(phi, atoms, t0, "high", dom, memo)
     return Evaluation(sat, pess, opt, r0, lo, hi, hrz)

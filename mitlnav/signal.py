@@ -41,6 +41,7 @@ __all__ = [
     "eventually",
     "always",
     "until",
+    "window_value",
     "range_max",
     "sliding_max_lemire",
     "positive_set",
@@ -146,21 +147,43 @@ def _make(t: Array, v: Array, a: Array, b: Array, tail: float | None) -> Signal:
     return _compact(Signal(t, np.asarray(v, dtype=float), np.asarray(a, float), np.asarray(b, float), tail))
 
 
-def _compact(s: Signal) -> Signal:
-    """Remove interior breakpoints where the signal is constant on both sides and continuous (exact)."""
-    m = len(s)
-    if m < 3:
-        return s
-    v = s.v[1:-1]
-    with np.errstate(invalid="ignore"):
-        flat = (s.a[:-1] == v) & (s.b[:-1] == v) & (s.a[1:] == v) & (s.b[1:] == v)
-    if not bool(flat.any()):
-        return s
-    keep = np.ones(m, dtype=bool)
-    keep[1:-1] = ~flat
-    idx = np.flatnonzero(keep)
-    # segment j of the result runs from idx[j] to idx[j+1]; it is the union of constant pieces
-    return Signal(s.t[idx], s.v[idx], s.a[idx[:-1]], s.b[idx[1:] - 1], s.tail)
+def _compact(s: Signal, passes: int = 3) -> Signal:
+    """Remove interior breakpoints that carry no information: the signal is continuous there and the two
+    adjacent pieces lie on one line — constant runs exactly (any length), sloped ones up to rounding
+    (8 ulps) and only where neither neighbour goes in the same pass (collinearity within a tolerance is not
+    transitive, so a chain is thinned one point at a time; at most ``passes`` rounds).
+
+    Resampling onto a union grid and window shifts create many such points; dropping them keeps nested
+    operators at O(n) breakpoints. A breakpoint that is a real kink or jump is never removed.
+    """
+    for _ in range(passes):
+        m = len(s)
+        if m < 3:
+            return s
+        v = s.v[1:-1]
+        a0, b0, a1, b1 = s.a[:-1], s.b[:-1], s.a[1:], s.b[1:]
+        with np.errstate(invalid="ignore", over="ignore"):
+            cont = (b0 == v) & (a1 == v)
+            flat = cont & (a0 == v) & (b1 == v)
+            t0, t1, t2 = s.t[:-2], s.t[1:-1], s.t[2:]
+            pred = a0 + (b1 - a0) * ((t1 - t0) / (t2 - t0))
+            tol = 8 * np.finfo(float).eps * (np.abs(a0) + np.abs(b1) + np.abs(v))
+            line = (
+                cont & ~flat & np.isfinite(v) & np.isfinite(a0) & np.isfinite(b1) & (np.abs(pred - v) <= tol)
+            )
+        cand = flat | line
+        lonely = np.ones_like(line)
+        lonely[1:] &= ~cand[:-1]
+        lonely[:-1] &= ~cand[1:]
+        drop = flat | (line & lonely)
+        if not bool(drop.any()):
+            return s
+        keep = np.ones(m, dtype=bool)
+        keep[1:-1] = ~drop
+        idx = np.flatnonzero(keep)
+        # segment j of the result runs from idx[j] to idx[j+1]: the union of the pieces in between
+        s = Signal(s.t[idx], s.v[idx], s.a[idx[:-1]], s.b[idx[1:] - 1], s.tail)
+    return s
 
 
 def from_samples(t: NDArray[np.float64], values: NDArray[np.float64], tail: float | None = None) -> Signal:
@@ -232,7 +255,10 @@ def _grid(f: Signal, g: Signal) -> Array:
 
 @dataclass(frozen=True, slots=True)
 class _Pair:
-    """Two signals on one grid with every crossing of their linear pieces inserted as a breakpoint."""
+    """Two signals on one grid with every crossing of their linear pieces inserted as a breakpoint.
+
+    ``cut`` holds the indices of the original segments that received a crossing point.
+    """
 
     t: Array
     fv: Array
@@ -241,6 +267,39 @@ class _Pair:
     gv: Array
     ga: Array
     gb: Array
+    cut: NDArray[np.intp]
+
+
+def _cross(u: Array, fv: Array, fa: Array, fb: Array, gv: Array, ga: Array, gb: Array) -> _Pair:
+    """Insert the crossing point of ``f`` and ``g`` on every segment where they cross (DFM 2013, §3)."""
+    none = np.empty(0, dtype=np.intp)
+    if u.shape[0] < 2:
+        return _Pair(u, fv, fa, fb, gv, ga, gb, none)
+    with np.errstate(invalid="ignore", over="ignore"):
+        da = fa - ga
+        db = fb - gb
+        cross = ((da < 0) & (db > 0)) | ((da > 0) & (db < 0))
+    if not bool(cross.any()):
+        return _Pair(u, fv, fa, fb, gv, ga, gb, none)
+    j = np.flatnonzero(cross)
+    # a crossing needs two finite linear pieces: an infinite piece is constant and cannot cross inside
+    j = j[np.isfinite(da[j]) & np.isfinite(db[j])]
+    lam = da[j] / (da[j] - db[j])
+    c = u[j] + (u[j + 1] - u[j]) * lam
+    ok = (c > u[j]) & (c < u[j + 1])
+    j, lam, c = j[ok], lam[ok], c[ok]
+    fc = _lin(fa[j], fb[j], lam)
+    gc = _lin(ga[j], gb[j], lam)
+    return _Pair(
+        np.insert(u, j + 1, c),
+        np.insert(fv, j + 1, fc),
+        np.insert(fa, j + 1, fc),
+        np.insert(fb, j, fc),
+        np.insert(gv, j + 1, gc),
+        np.insert(ga, j + 1, gc),
+        np.insert(gb, j, gc),
+        j,
+    )
 
 
 def _pair(f: Signal, g: Signal) -> _Pair:
@@ -248,31 +307,7 @@ def _pair(f: Signal, g: Signal) -> _Pair:
     u = _grid(f, g)
     fv, fa, fb = _resample(f, u)
     gv, ga, gb = _resample(g, u)
-    if u.shape[0] < 2:
-        return _Pair(u, fv, fa, fb, gv, ga, gb)
-    with np.errstate(invalid="ignore", over="ignore"):
-        da = fa - ga
-        db = fb - gb
-        cross = np.isfinite(da) & np.isfinite(db) & (((da < 0) & (db > 0)) | ((da > 0) & (db < 0)))
-    if not bool(cross.any()):
-        return _Pair(u, fv, fa, fb, gv, ga, gb)
-    j = np.flatnonzero(cross)
-    lam = da[j] / (da[j] - db[j])
-    c = u[j] + (u[j + 1] - u[j]) * lam
-    ok = (c > u[j]) & (c < u[j + 1])
-    j, lam, c = j[ok], lam[ok], c[ok]
-    fc = _lin(fa[j], fb[j], lam)
-    gc = _lin(ga[j], gb[j], lam)
-    t = np.insert(u, j + 1, c)
-    return _Pair(
-        t,
-        np.insert(fv, j + 1, fc),
-        np.insert(fa, j + 1, fc),
-        np.insert(fb, j, fc),
-        np.insert(gv, j + 1, gc),
-        np.insert(ga, j + 1, gc),
-        np.insert(gb, j, gc),
-    )
+    return _cross(u, fv, fa, fb, gv, ga, gb)
 
 
 def _tail2(f: Signal, g: Signal, op: Callable[[float, float], float]) -> float | None:
@@ -348,30 +383,23 @@ def range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Arra
     values = np.asarray(values, dtype=float)
     lo = np.asarray(lo, dtype=np.intp)
     hi = np.asarray(hi, dtype=np.intp)
-    out = np.full(lo.shape, -_INF)
     length = hi - lo
-    nonempty = length > 0
-    if not bool(nonempty.any()):
+    out = np.full(lo.shape, -_INF)
+    if lo.size == 0 or int(length.max()) <= 0:
         return out
-    level = np.zeros(lo.shape, dtype=np.intp)
-    level[nonempty] = np.floor(np.log2(length[nonempty])).astype(np.intp)
-    # guard against log2 rounding at exact powers of two
-    level[nonempty] = np.where(
-        (1 << level[nonempty]) > length[nonempty], level[nonempty] - 1, level[nonempty]
-    )
-    level[nonempty] = np.where(
-        (1 << (level[nonempty] + 1)) <= length[nonempty], level[nonempty] + 1, level[nonempty]
-    )
+    # floor(log2 L) exactly: frexp gives L = m 2^e with m in [0.5, 1)
+    level = np.frexp(np.maximum(length, 1).astype(float))[1] - 1
+    level[length <= 0] = -1
+    present = np.unique(level[level >= 0])
     table = values
-    top = int(level[nonempty].max())
-    for j in range(top + 1):
-        q = np.flatnonzero(nonempty & (level == j))
-        if q.size:
-            w = 1 << j
-            out[q] = np.maximum(table[lo[q]], table[hi[q] - w])
-        if j < top:
+    j = 0
+    for target in present.tolist():
+        while j < target:
             w = 1 << j
             table = np.maximum(table[:-w], table[w:])
+            j += 1
+        q = np.flatnonzero(level == target)
+        out[q] = np.maximum(table[lo[q]], table[hi[q] - (1 << target)])
     return out
 
 
@@ -419,29 +447,125 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> Si
     peaks = np.maximum(np.maximum(left, right), s.v)
     # value at the window's lower end p = t
     e_lo = Signal(s.t, np.maximum(s.v, right) if lo_closed else right, s.a, s.b, s.tail)
-    t0, end = s.start, s.end
+    t0 = s.start
     if math.isinf(width):
         suf = np.maximum.accumulate(peaks[::-1])[::-1]
         inner = np.append(suf[1:], -_INF)
         inner = np.maximum(inner, fill)
         seg = inner[:-1]
         return maximum(e_lo, Signal(s.t, inner, seg, seg, s.tail))
-    # value at the window's upper end q = t + width, as a function of t
-    e_hi_q = Signal(s.t, np.maximum(s.v, left) if hi_closed else left, s.a, s.b, s.tail)
-    e_hi = shift(e_hi_q, width, fill)
-    # breakpoints strictly inside (t, t + width): events at t_k (leave) and t_k - width (enter)
+    # everything below lives on the event grid g: breakpoints t_k (leave the window) and
+    # t_k - width (enter it); it holds the breakpoints of e_lo (t) and of e_hi (t - width) as well
     sk = s.t - width
-    g = np.union1d(s.t, sk[sk > t0])
-    lo_pt = np.searchsorted(s.t, g, side="right")
-    hi_pt = np.searchsorted(sk, g, side="left")
-    lo_seg = lo_pt[:-1]
-    hi_seg = np.searchsorted(sk, g[:-1], side="right")
-    vals = range_max(peaks, np.concatenate((lo_pt, lo_seg)), np.concatenate((hi_pt, hi_seg)))
+    g = _merge(s.t, sk[sk > t0])
+    kt = np.searchsorted(s.t, g, side="right") - 1  # s.t[kt] <= g
+    ks = np.searchsorted(sk, g, side="right") - 1  # sk[ks] <= g, i.e. t_ks <= g + width
+    on_s = sk[ks] == g
+    # e_lo(g) = value at the lower end: y(g) (closed: max with y(g+)), y(g+) (open)
+    lo_pts = np.maximum(s.v, right) if lo_closed else right
+    lo_v, lo_a, lo_b = _on_grid(s.t, lo_pts, s.a, s.b, g, kt, s.t[kt] == g, fill)
+    # e_hi(g) = value at the upper end q = g + width: y(q) (closed: max with y(q-)), y(q-) (open)
+    hi_pts = np.maximum(s.v, left) if hi_closed else left
+    hi_v, hi_a, hi_b = _on_grid(sk, hi_pts, s.a, s.b, g, ks, on_s, fill)
+    # breakpoints strictly inside (g, g + width): a sliding maximum over monotone index windows
+    lo_pt = kt + 1
+    hi_pt = ks + 1 - on_s
     n = g.shape[0]
-    pv, sv = vals[:n], vals[n:]
-    inner_sig = _make(g, pv, sv, sv.copy(), s.tail)
-    del end
-    return maximum(maximum(e_lo, e_hi), inner_sig)
+    vals = range_max(peaks, np.concatenate((lo_pt, lo_pt[:-1])), np.concatenate((hi_pt, ks[:-1] + 1)))
+    in_v, in_s = vals[:n], vals[n:]
+    p = _cross(g, lo_v, lo_a, lo_b, hi_v, hi_a, hi_b)
+    v1, a1, b1 = np.maximum(p.fv, p.gv), np.maximum(p.fa, p.ga), np.maximum(p.fb, p.gb)
+    # the inner maximum is constant on every open segment of g, also at the crossings inserted there
+    seg = np.repeat(in_s, 1 + np.bincount(p.cut, minlength=n - 1)) if p.cut.size else in_s
+    pts = np.insert(in_v, p.cut + 1, in_s[p.cut]) if p.cut.size else in_v
+    q = _cross(p.t, v1, a1, b1, pts, seg, seg)
+    return _make(q.t, np.maximum(q.fv, q.gv), np.maximum(q.fa, q.ga), np.maximum(q.fb, q.gb), s.tail)
+
+
+def _merge(x: Array, y: Array) -> Array:
+    """The sorted union of two sorted arrays (timsort merges the two runs in linear time)."""
+    u = np.concatenate((x, y))
+    u.sort(kind="stable")
+    if u.shape[0] > 1:
+        keep = np.empty(u.shape[0], dtype=bool)
+        keep[0] = True
+        np.not_equal(u[1:], u[:-1], out=keep[1:])
+        u = u[keep]
+    return u
+
+
+def _on_grid(
+    tk: Array,
+    pts: Array,
+    a: Array,
+    b: Array,
+    g: Array,
+    k: NDArray[np.intp],
+    on: NDArray[np.bool_],
+    fill: float,
+) -> tuple[Array, Array, Array]:
+    """Values of the signal (breakpoints ``tk``, point values ``pts``, limits ``a``, ``b``) on grid ``g``.
+
+    ``k[i]`` is the last breakpoint ``<= g[i]`` and ``on[i]`` whether it equals ``g[i]``; beyond the last
+    breakpoint (``k = m - 1`` and not on it) the value is ``fill``. Every breakpoint of the signal that
+    lies in ``[g[0], g[-1]]`` must be in ``g``.
+    """
+    m = tk.shape[0]
+    inside = k <= m - 2
+    ki = np.minimum(k, m - 2)
+    h = tk[ki + 1] - tk[ki]
+    frac = np.clip((g - tk[ki]) / h, 0.0, 1.0)
+    v = np.where(on, pts[k], np.where(inside, _lin(a[ki], b[ki], frac), fill))
+    kj, inj = ki[:-1], inside[:-1]
+    fb = np.clip((g[1:] - tk[kj]) / h[:-1], 0.0, 1.0)
+    sa = np.where(inj, _lin(a[kj], b[kj], frac[:-1]), fill)
+    sb = np.where(inj, _lin(a[kj], b[kj], fb), fill)
+    return v, sa, sb
+
+
+def _one_sided(s: Signal, x: float, right: bool) -> float:
+    """``s(x+)`` (``right``) or ``s(x-)`` for ``x`` inside the domain (at ``T`` the right limit is the tail)."""
+    k = int(np.searchsorted(s.t, x, side="right")) - 1
+    if s.t[k] == x:
+        if right:
+            if k == len(s) - 1:
+                return -_INF if s.tail is None else float(s.tail)
+            return float(s.a[k])
+        return float(s.b[k - 1]) if k > 0 else -_INF
+    return float(_lin(s.a[k], s.b[k], (x - s.t[k]) / (s.t[k + 1] - s.t[k])))
+
+
+def window_value(
+    s: Signal, t: float, lo: float, hi: float, lo_closed: bool = True, hi_closed: bool = True
+) -> float:
+    """``sup { s(t') : t' ∈ t + <lo, hi> }`` at one time ``t``, exact (the one-window case of :func:`eventually`).
+
+    The window after T contributes the tail; with an unknown tail it is truncated to the trace and an
+    empty window gives ``-inf``. O(n) without building a signal, for a formula's value at its root.
+    """
+    fill = -_INF if s.tail is None else float(s.tail)
+    end = s.end
+    p, q = t + lo, t + hi
+    if p > end or (p == end and not lo_closed):
+        return fill
+    vals = [_one_sided(s, p, right=True)]
+    if lo_closed:
+        vals.append(s.at(p))
+    if q > end:
+        vals += [float(s.v[-1]), _one_sided(s, end, right=False), fill]
+        q_in = end
+    else:
+        vals.append(_one_sided(s, q, right=False))
+        if hi_closed:
+            vals.append(s.at(q))
+        q_in = q
+    i = int(np.searchsorted(s.t, p, side="right"))
+    j = int(np.searchsorted(s.t, q_in, side="left"))
+    if j > i:
+        vals.append(float(s.v[i:j].max()))
+        vals.append(float(s.b[i - 1 : j - 1].max()) if i >= 1 else float(s.b[: j - 1].max(initial=-_INF)))
+        vals.append(float(s.a[i:j].max()))
+    return max(vals)
 
 
 def eventually(s: Signal, lo: float, hi: float, lo_closed: bool = True, hi_closed: bool = True) -> Signal:
@@ -460,28 +584,39 @@ def always(s: Signal, lo: float, hi: float, lo_closed: bool = True, hi_closed: b
     return negate(eventually(negate(s), lo, hi, lo_closed, hi_closed))
 
 
+def _compose(l1: Array, h1: Array, l2: Array, h2: Array) -> tuple[Array, Array]:
+    """The clamp ``clip(clip(·, l1, h1), l2, h2)`` as ``clip(·, l, h)``."""
+    return np.minimum(h2, np.maximum(l2, l1)), np.minimum(h2, np.maximum(l2, h1))
+
+
 def _clip_scan(lo: Array, hi: Array, z0: float) -> Array:
     """Outputs of ``z_i = min(hi_i, max(lo_i, z_{i-1}))`` for i = 0..n-1 from ``z_{-1} = z0``, vectorised.
 
     Each step is the clamp ``clip(·, lo_i, hi_i)`` (normalised so ``lo <= hi``); clamps compose
-    associatively (``clip(clip(z, l1, h1), l2, h2) = clip(z, clip(l1, l2, h2), clip(h1, l2, h2))``), so
-    an inclusive Hillis–Steele scan by doubling gives every prefix in O(n log n) numpy work.
+    associatively (``clip(clip(z, l1, h1), l2, h2) = clip(z, clip(l1, l2, h2), clip(h1, l2, h2))``). A
+    two-level scan: blocks of ``B ≈ √n`` steps are composed column by column (vectorised across blocks),
+    the block totals are chained, and every prefix is applied to its block's input: O(n) numpy work and
+    O(√n) Python steps.
     """
     lo = np.minimum(lo, hi)
-    hi = hi.copy()
-    lo = lo.copy()
     n = lo.shape[0]
-    d = 1
-    while d < n:
-        # new[i] = old[i] ∘ old[i - d]  (apply old[i-d] first)
-        l1, h1 = lo[:-d], hi[:-d]
-        l2, h2 = lo[d:], hi[d:]
-        nl = np.minimum(h2, np.maximum(l2, l1))
-        nh = np.minimum(h2, np.maximum(l2, h1))
-        lo[d:] = nl
-        hi[d:] = nh
-        d *= 2
-    return np.minimum(hi, np.maximum(lo, z0))
+    if n == 0:
+        return lo
+    width = max(1, int(math.isqrt(n)))
+    nb = -(-n // width)
+    pad = nb * width - n
+    # identity clamps pad the last block
+    L = np.concatenate((lo, np.full(pad, -_INF))).reshape(nb, width)
+    H = np.concatenate((hi, np.full(pad, _INF))).reshape(nb, width)
+    for c in range(1, width):
+        L[:, c], H[:, c] = _compose(L[:, c - 1], H[:, c - 1], L[:, c], H[:, c])
+    z_in = np.empty(nb)
+    z = z0
+    for blk in range(nb):
+        z_in[blk] = z
+        z = min(H[blk, -1], max(L[blk, -1], z))
+    out = np.minimum(H, np.maximum(L, z_in[:, None]))
+    return out.reshape(-1)[:n]
 
 
 def _until_untimed(phi: Signal, psi: Signal, strict: bool) -> Signal:
@@ -711,64 +846,51 @@ def positive_set(s: Signal) -> IntervalSet:
     """
     t, v, a, b = s.t, s.v, s.a, s.b
     m = t.shape[0]
-    pts = v >= 0
-    lo_l: list[NDArray[np.float64]] = [t[pts]]
-    hi_l: list[NDArray[np.float64]] = [t[pts]]
-    lc_l: list[NDArray[np.bool_]] = [np.ones(int(pts.sum()), bool)]
-    hc_l: list[NDArray[np.bool_]] = [np.ones(int(pts.sum()), bool)]
+    # candidate pieces in time order: point k at slot 2k, the part of segment k at slot 2k+1
+    lo = np.empty(2 * m - 1)
+    hi = np.empty(2 * m - 1)
+    lc = np.zeros(2 * m - 1, dtype=bool)
+    hc = np.zeros(2 * m - 1, dtype=bool)
+    ok = np.zeros(2 * m - 1, dtype=bool)
+    lo[0::2] = t
+    hi[0::2] = t
+    lc[0::2] = True
+    hc[0::2] = True
+    ok[0::2] = v >= 0
     if m > 1:
         t1, t2 = t[:-1], t[1:]
         both = (a >= 0) & (b >= 0)
         down = (a > 0) & (b < 0)
         up = (a < 0) & (b > 0)
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             root = t1 + (t2 - t1) * (a / (a - b))
-        root = np.clip(root, t1, t2)
-        # (t1, t2) all true
-        lo_l.append(t1[both])
-        hi_l.append(t2[both])
-        lc_l.append(np.zeros(int(both.sum()), bool))
-        hc_l.append(np.zeros(int(both.sum()), bool))
-        # (t1, root] true, decreasing piece
-        lo_l.append(t1[down])
-        hi_l.append(root[down])
-        lc_l.append(np.zeros(int(down.sum()), bool))
-        hc_l.append(root[down] < t2[down])
-        # [root, t2) true, increasing piece
-        lo_l.append(root[up])
-        hi_l.append(t2[up])
-        lc_l.append(root[up] > t1[up])
-        hc_l.append(np.zeros(int(up.sum()), bool))
-    lo = np.concatenate(lo_l)
-    hi = np.concatenate(hi_l)
-    lc = np.concatenate(lc_l)
-    hc = np.concatenate(hc_l)
-    keep = (lo < hi) | ((lo == hi) & lc & hc)
-    lo, hi, lc, hc = lo[keep], hi[keep], lc[keep], hc[keep]
-    order = np.lexsort((~lc, lo))
-    lo, hi, lc, hc = lo[order], hi[order], lc[order], hc[order]
-    pieces = _coalesce_sorted(lo, lc, hi, hc)
+        root = np.clip(np.where(down | up, root, t1), t1, t2)
+        slo = np.where(up, root, t1)
+        shi = np.where(down, root, t2)
+        lo[1::2] = slo
+        hi[1::2] = shi
+        lc[1::2] = up & (root > t1)
+        hc[1::2] = down & (root < t2)
+        ok[1::2] = both | down | up
+    ok &= (lo < hi) | ((lo == hi) & lc & hc)
+    pieces = _coalesce_sorted(lo[ok], lc[ok], hi[ok], hc[ok])
     end = s.end
     if s.tail is not None:
         end = _INF
         if s.tail >= 0:
-            pieces = list(pieces) + [(s.end, False, _INF, False)]
-    return IntervalSet(_coalesce(pieces), s.start, end)
+            pieces.append((s.end, False, _INF, False))
+            return IntervalSet(_coalesce(pieces), s.start, end)
+    return IntervalSet(tuple(pieces), s.start, end)
 
 
 def _coalesce_sorted(lo: Array, lc: NDArray[np.bool_], hi: Array, hc: NDArray[np.bool_]) -> list[Piece]:
     """Vectorised coalescing of sorted, non-overlapping pieces (points and open segments of one signal)."""
     if lo.shape[0] == 0:
         return []
-    hi_run = np.maximum.accumulate(hi)
     touch = np.zeros(lo.shape[0], dtype=bool)
-    touch[1:] = (lo[1:] < hi_run[:-1]) | ((lo[1:] == hi_run[:-1]) & (hc[:-1] | lc[1:]))
+    touch[1:] = (lo[1:] < hi[:-1]) | ((lo[1:] == hi[:-1]) & (hc[:-1] | lc[1:]))
     starts = np.flatnonzero(~touch)
     ends = np.append(starts[1:], lo.shape[0]) - 1
-    # the closing flag of a group: the last piece reaching the group's max hi
-    g_hi = hi_run[ends]
-    out: list[Piece] = []
-    for s0, e0, h in zip(starts.tolist(), ends.tolist(), g_hi.tolist(), strict=True):
-        closed = bool(np.any((hi[s0 : e0 + 1] == h) & hc[s0 : e0 + 1]))
-        out.append((float(lo[s0]), bool(lc[s0]), float(h), closed))
-    return out
+    return list(
+        zip(lo[starts].tolist(), lc[starts].tolist(), hi[ends].tolist(), hc[ends].tolist(), strict=True)
+    )

@@ -24,7 +24,7 @@ import numpy as np
 from mitlnav.atoms import TASK_SUFFIX, atom_signals, base_name, tag_task_atoms
 from mitlnav.errors import Source as _Source
 from mitlnav.errors import SpecError
-from mitlnav.monitor import Evaluation, evaluate, satisfaction
+from mitlnav.monitor import Completion, Evaluation, evaluate, satisfaction
 from mitlnav.passes import atoms as atom_names
 from mitlnav.passes import conjuncts, horizon
 from mitlnav.printer import interval_text, number_text, to_text
@@ -200,7 +200,7 @@ def _check(phi: Formula, traj: Trajectory, world: World) -> Verdict:
     for c in tagged:
         all_atoms.update(atom_signals(c, traj, world))
     t0, end = float(traj.t[0]), float(traj.t[-1])
-    ctx = _Ctx(all_atoms, (t0, end), traj, world)
+    ctx = _Ctx(all_atoms, (t0, end), traj, world, {})
     results = tuple(_conjunct(c, ct, origin, ctx) for (c, origin), ct in zip(parts, tagged, strict=True))
     sat: bool | None
     if any(r.satisfied is False for r in results):
@@ -219,9 +219,10 @@ class _Ctx:
     domain: tuple[float, float]
     traj: Trajectory
     world: World
+    memo: dict[tuple[str, Completion], IntervalSet]
 
     def sat(self, f: Formula) -> IntervalSet:
-        return satisfaction(f, self.atoms, "finite", self.domain)
+        return satisfaction(f, self.atoms, "finite", self.domain, self.memo)
 
     def window(self, itv: Interval) -> IntervalSet:
         t0, end = self.domain
@@ -229,7 +230,7 @@ class _Ctx:
 
 
 def _conjunct(original: Formula, tagged: Formula, origin: str, ctx: _Ctx) -> ConjunctVerdict:
-    ev = evaluate(tagged, ctx.atoms, ctx.domain)
+    ev = evaluate(tagged, ctx.atoms, ctx.domain, ctx.memo)
     t0, end = ctx.domain
     status: str
     satisfied: bool | None

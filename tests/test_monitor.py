@@ -26,7 +26,7 @@ from strategies import formulas
 
 from mitlnav import signal as sg
 from mitlnav.errors import SpecError
-from mitlnav.monitor import evaluate, robustness, satisfaction
+from mitlnav.monitor import evaluate, robustness, robustness_at, satisfaction, satisfied_at
 from mitlnav.passes import normalize
 from mitlnav.syntax import (
     Always,
@@ -201,6 +201,8 @@ def test_robustness_equals_half_grid_oracle(phi: Formula, data: st.DataObject) -
         want, want_tail = oracle.rob(phi, mode)
         np.testing.assert_array_equal(got.values(HALF), want, err_msg=f"mode {mode}")
         assert got.tail == want_tail
+        for i in (0, 3, 8, 2 * N):  # the root-only evaluation used by the verdict
+            assert robustness_at(phi, atoms, float(HALF[i]), mode) == want[i]  # type: ignore[arg-type]
 
 
 @settings(max_examples=150)
@@ -214,6 +216,8 @@ def test_satisfaction_equals_half_grid_oracle(phi: Formula, data: st.DataObject)
         got = satisfaction(phi, atoms, mode)  # type: ignore[arg-type]
         want, want_tail = oracle.sat(phi, mode)
         assert [got.contains(float(s)) for s in HALF] == want.tolist(), mode
+        for i in (0, 3, 8, 2 * N):
+            assert satisfied_at(phi, atoms, float(HALF[i]), mode) == want[i]  # type: ignore[arg-type]
         if want_tail is not None:
             assert got.contains(N + 0.5) == want_tail
 
