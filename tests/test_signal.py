@@ -1,0 +1,164 @@
+"""Unit and property tests of mitlnav.signal: interval sets (Maler–Nickovic) and PL signals with jumps."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mitlnav import signal as sg
+from mitlnav.signal import IntervalSet
+
+INF = math.inf
+
+
+def iset(*pieces: tuple[float, bool, float, bool], end: float = 10.0) -> IntervalSet:
+    return IntervalSet.of(list(pieces), 0.0, end)
+
+
+# ------------------------------------------------------------------------------------------------ interval sets
+
+
+def test_union_coalesces_touching_intervals_only_when_the_point_is_covered() -> None:
+    assert iset((1, True, 2, False), (2, True, 3, True)).pieces == ((1, True, 3, True),)
+    assert iset((1, True, 2, True), (2, False, 3, True)).pieces == ((1, True, 3, True),)
+    # [1,2) ∪ (2,3] keeps the gap point 2
+    assert iset((1, True, 2, False), (2, False, 3, True)).pieces == ((1, True, 2, False), (2, False, 3, True))
+    assert not iset((1, True, 2, False), (2, False, 3, True)).contains(2.0)
+
+
+def test_degenerate_points_and_empty_pieces() -> None:
+    s = iset((2, True, 2, True))
+    assert s.contains(2.0) and not s.contains(2.0 + 1e-12)
+    assert iset((2, True, 2, False)).pieces == ()  # [2, 2) is empty
+    assert iset((3, False, 3, True)).pieces == ()
+
+
+def test_complement_flips_flags_and_keeps_gap_points() -> None:
+    s = iset((1, True, 2, False), (2, False, 3, True))
+    c = s.complement()
+    assert c.pieces == ((0, True, 1, False), (2, True, 2, True), (3, False, 10, True))
+    assert c.complement().pieces == s.pieces
+    assert IntervalSet.empty(0, 10).complement().pieces == ((0, True, 10, True),)
+    assert IntervalSet.empty(0, INF).complement().pieces == ((0, True, INF, False),)
+
+
+def test_intersection_end_flags() -> None:
+    a = iset((1, True, 3, False))
+    b = iset((3, True, 4, True), (0, True, 1, True))
+    assert a.intersect(b).pieces == ((1, True, 1, True),)
+    c = iset((2, False, 5, True))
+    assert a.intersect(c).pieces == ((2, False, 3, False),)
+    assert iset((1, True, 3, True)).intersect(iset((3, True, 5, True))).pieces == ((3, True, 3, True),)
+
+
+def test_back_shift_flags() -> None:
+    """<m,n> ⊖ <a,b> = <m-b, n-a>: lower closed iff m and b closed, upper iff n and a closed."""
+    s = iset((5, True, 6, False))
+    assert s.back_shift(1, 2, True, True).pieces == ((3, True, 5, False),)
+    assert s.back_shift(1, 2, False, True).pieces == ((3, True, 5, False),)
+    assert iset((5, True, 6, True)).back_shift(1, 2, False, False).pieces == ((3, False, 5, False),)
+    # the degenerate point [5,5] shifted by [1,2] is [3,4]
+    assert iset((5, True, 5, True)).back_shift(1, 2, True, True).pieces == ((3, True, 4, True),)
+    # unbounded: everything before the interval's end (clipped to the domain start, closed)
+    assert iset((5, True, 6, False)).back_shift(1, INF, True, False).pieces == ((0, True, 5, False),)
+
+
+def test_until_rule_needs_maximal_phi_intervals() -> None:
+    """φ U_[0,5] ψ over φ = [0,2) ∪ [2,4] (given un-coalesced, coalesced by of) and ψ = [3.5, 3.5]."""
+    phi = iset((0, True, 2, False), (2, True, 4, True))
+    psi = iset((3.5, True, 3.5, True))
+    u = phi.until(psi, 0, 5, True, True)
+    assert u.pieces == ((0, True, 3.5, True),)
+    # with a gap point in φ the witness is out of reach from before the gap
+    phi2 = iset((0, True, 2, False), (2, False, 4, True))
+    assert phi2.until(psi, 0, 5, True, True).pieces == ((2, False, 3.5, True),)
+    # open lower bound: the witness must be strictly later
+    assert phi.until(psi, 0, 5, False, True).pieces == ((0, True, 3.5, False),)
+
+
+def test_positive_set_solves_crossings_exactly_and_keeps_tangencies() -> None:
+    s = sg.from_samples(np.array([0.0, 1.0, 2.0, 3.0]), np.array([-1.0, 1.0, 0.0, -2.0]))
+    p = sg.positive_set(s)
+    assert p.pieces == ((0.5, True, 2.0, True),)
+    touch = sg.from_samples(np.array([0.0, 2.0, 4.0]), np.array([-1.0, 0.0, -1.0]))
+    assert sg.positive_set(touch).pieces == ((2.0, True, 2.0, True),)
+    # a known non-negative tail extends the set beyond T
+    tail = sg.Signal(s.t, s.v, s.a, s.b, 1.0)
+    assert sg.positive_set(tail).pieces == ((0.5, True, 2.0, True), (3.0, False, INF, False))
+
+
+# ------------------------------------------------------------------------------------------------ signals
+
+
+@settings(max_examples=200)
+@given(
+    vals=st.lists(st.floats(-5, 5, allow_nan=False), min_size=1, max_size=40),
+    data=st.data(),
+)
+def test_range_max_equals_lemire(vals: list[float], data: st.DataObject) -> None:
+    """The vectorised sparse-table sliding maximum equals Lemire's streaming wedge on monotone windows."""
+    n = len(vals)
+    k = data.draw(st.integers(1, 30))
+    lo = sorted(data.draw(st.lists(st.integers(0, n), min_size=k, max_size=k)))
+    width = data.draw(st.lists(st.integers(0, n), min_size=k, max_size=k))
+    hi = np.maximum.accumulate(np.minimum(np.array(lo) + np.array(width), n)).tolist()
+    got = sg.range_max(np.array(vals), np.array(lo), np.array(hi))
+    assert got.tolist() == sg.sliding_max_lemire(vals, lo, hi)
+    for i in range(k):  # and the definition
+        want = max(vals[lo[i] : hi[i]], default=-INF)
+        assert got[i] == want
+
+
+def test_minimum_inserts_the_crossing_exactly() -> None:
+    t = np.array([0.0, 4.0])
+    f = sg.from_samples(t, np.array([-1.0, 3.0]))
+    g = sg.from_samples(t, np.array([1.0, -3.0]))
+    m = sg.minimum(f, g)
+    assert m.t.tolist() == [0.0, 1.0, 4.0]  # f = g = 0 at t = 1
+    assert m.at(1.0) == 0.0 and m.at(0.0) == -1.0 and m.at(4.0) == -3.0
+    assert m.at(0.5) == pytest.approx(-0.5) and m.at(2.5) == pytest.approx(-1.5)
+
+
+def test_shift_fills_after_the_end() -> None:
+    s = sg.from_samples(np.array([0.0, 1.0, 2.0]), np.array([0.0, 2.0, 4.0]))
+    z = sg.shift(s, 0.5, -INF)
+    assert z.at(0.0) == 1.0 and z.at(1.5) == 4.0 and z.at(1.75) == -INF and z.at(2.0) == -INF
+    assert sg.shift(s, 3.0, 7.0).at(1.0) == 7.0
+
+
+def test_compaction_keeps_kinks_and_jumps() -> None:
+    """Collinear points go, kinks and jumps stay (the values are unchanged)."""
+    t = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    s = sg.Signal(t, np.array([0.0, 1.0, 2.0, 0.0, 5.0]), np.array([0.0, 1.0, 2.0, 0.0]),
+                  np.array([1.0, 2.0, 0.0, 0.0]), None)  # fmt: skip
+    c = sg._compact(s)
+    assert c.t.tolist() == [0.0, 2.0, 3.0, 4.0]  # t=1 is on the line 0 -> 2; t=4 carries a jump (0 -> 5)
+    for x in np.linspace(0, 4, 41):
+        assert c.at(float(x)) == pytest.approx(s.at(float(x)), abs=1e-15)
+
+
+def test_window_value_equals_the_window_signal() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        t = np.cumsum(np.concatenate(([0.0], rng.uniform(0.1, 1, 12))))
+        s = sg.from_samples(t, rng.normal(size=13))
+        lo, w = float(rng.uniform(0, 2)), float(rng.uniform(0.1, 3))
+        flags = (bool(rng.integers(2)), bool(rng.integers(2)))
+        z = sg.eventually(s, lo, lo + w, *flags)
+        for x in rng.uniform(0, t[-1], 5):
+            assert sg.window_value(s, float(x), lo, lo + w, *flags) == pytest.approx(
+                z.at(float(x)), abs=1e-12
+            )
+
+
+def test_until_open_lower_bound_needs_a_later_witness() -> None:
+    """ψ holds only at t (a jump up at one point): U_[0,1] holds, U_(0,1] does not (robustness -inf)."""
+    t = np.array([0.0, 1.0, 2.0])
+    psi = sg.Signal(t, np.array([1.0, -INF, -INF]), np.array([-INF, -INF]), np.array([-INF, -INF]), None)
+    phi = sg.from_samples(t, np.array([2.0, 2.0, 2.0]))
+    assert sg.until(phi, psi, 0, 1, True, True).at(0.0) == 1.0
+    assert sg.until(phi, psi, 0, 1, False, True).at(0.0) == -INF
