@@ -19,11 +19,12 @@ import math
 import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import networkx as nx
 
 from mitlnav.bounds import At, tau_text
-from mitlnav.decompose import Visit
+from mitlnav.decompose import Avoid, Visit
 from mitlnav.errors import MitlError
 from mitlnav.schedule import Schedule
 
@@ -241,6 +242,7 @@ class HybridAutomaton:
         events = [d["reset"].event for *_, d in g.edges(data=True) if d["reset"].event]
         if len(events) != len(set(events)):
             raise AutomatonError(f"events are not unique: {events}")
+        can_finish = nx.ancestors(g, "done") if "done" in g else set()
         for m in self.modes():
             out = self.successors(m.name)
             if m.kind == "reach":
@@ -251,7 +253,7 @@ class HybridAutomaton:
                     )
                 if m.flow.attract != m.region:
                     raise AutomatonError(f"reach mode {m.name} does not attract to its region")
-            if m.kind in ("reach", "task") and not nx.has_path(g, m.name, "done"):
+            if m.kind in ("reach", "task") and m.name not in can_finish:
                 raise AutomatonError(f"mode {m.name} cannot reach done")
             if m.kind in ("done", "violated") and out:
                 raise AutomatonError(f"terminal mode {m.name} has outgoing edges")
@@ -259,6 +261,7 @@ class HybridAutomaton:
             raise AutomatonError("the automaton needs a done and a violated mode")
 
 
+@lru_cache(maxsize=256)
 def _compact(names: tuple[str, ...]) -> str:
     """``('B', 'O1', 'O2', 'O3')`` → ``'B, O1..O3'`` (runs of numbered names folded)."""
     out: list[str] = []
@@ -386,15 +389,27 @@ def build(
 
 def _avoided(s: Schedule, start: At, end: At, obstacles: tuple[str, ...]) -> tuple[str, ...]:
     """Sets avoided in a mode spanning [start, end]: world obstacles plus every avoid window that may overlap."""
-    names: list[str] = []
-    for a in s.avoids:
-        if s.surely_before(end, a.start) or s.surely_before(a.end, start):
-            continue
-        if a.region not in names:
-            names.append(a.region)
+    forever, windowed = _split_avoids(s)
+    names: dict[str, None] = {}
+    for a in windowed:
+        if not (s.surely_before(end, a.start) or s.surely_before(a.end, start)):
+            names.setdefault(a.region)
+    for n in forever:
+        names.setdefault(n)
     regions = [n for n in names if n not in obstacles]
     rest = [n for n in names if n in obstacles] + [o for o in obstacles if o not in names]
     return tuple(regions + sorted(rest, key=_natural))
+
+
+def _split_avoids(s: Schedule) -> tuple[tuple[str, ...], tuple[Avoid, ...]]:
+    """Avoids on [0, ∞) (every mode) and the windowed ones (modes that may overlap), computed once."""
+    cached = getattr(s, "_avoid_split", None)
+    if cached is None:
+        forever = tuple(a.region for a in s.avoids if a.start == At(0.0) and a.end.is_infinite)
+        windowed = tuple(a for a in s.avoids if not (a.start == At(0.0) and a.end.is_infinite))
+        cached = (forever, windowed)
+        object.__setattr__(s, "_avoid_split", cached)
+    return cached
 
 
 def _natural(name: str) -> tuple[str, int]:

@@ -66,24 +66,46 @@ class Schedule:
         """When the visit's hold ends (its entry τ when there is no hold)."""
         return v.hold_end if v.hold_end is not None else At(0.0, v.id)
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_index", {v.id: i for i, v in enumerate(self.visits)})
+        object.__setattr__(self, "_sep", {})
+
     def surely_before(self, a: At, b: At) -> bool:
         """Whether ``a ≤ b`` in every run that follows the schedule.
 
-        Same event: compare offsets. Otherwise use that an entry τᵢ comes after each of its release
-        bounds and after the end of the previous visit, then fall back to earliest/latest times.
+        Same event: compare offsets. Otherwise use the guaranteed separation of the two events
+        (an entry τᵢ comes after each of its release bounds and after the previous visit's end),
+        then fall back to earliest/latest times.
         """
         if a.event == b.event:
             return a.offset <= b.offset
-        if b.event is not None and b.offset >= 0:
-            for lb in self.lower_bounds(b.event):
-                if lb.event != b.event and self.surely_before(a, At(lb.offset + b.offset, lb.event)):
-                    return True
+        if b.event is not None and a.offset <= b.offset + self.separation(a.event, b.event):
+            return True
         return self.latest(a) <= self.earliest(b)
+
+    def separation(self, first: str | None, second: str) -> float:
+        """The largest c with ``τ_second ≥ τ_first + c`` in every run (``first=None``: absolute time 0).
+
+        A longest path over the difference constraints given by :meth:`lower_bounds`, memoised;
+        ``-inf`` when no chain of bounds links the two.
+        """
+        memo: dict[str | None, dict[str, float]] = self._sep  # type: ignore[attr-defined]
+        if first not in memo:  # one forward pass in schedule order: bounds only look back
+            row: dict[str, float] = {}
+            for v in self.visits:
+                best = -math.inf
+                for lb in self.lower_bounds(v.id):
+                    if lb.event == first:
+                        best = max(best, lb.offset)
+                    elif lb.event is not None and lb.event in row:
+                        best = max(best, row[lb.event] + lb.offset)
+                row[v.id] = best
+            memo[first] = row
+        return memo[first].get(second, -math.inf)
 
     def lower_bounds(self, event: str) -> tuple[At, ...]:
         """Bounds that the entry time ``event`` is never below: its releases and the previous visit's end."""
-        ids = [v.id for v in self.visits]
-        i = ids.index(event)
+        i = self._index[event]  # type: ignore[attr-defined]
         v = self.visits[i]
         prev = (self.end_of(self.visits[i - 1]),) if i > 0 else ()
         return tuple(v.releases) + prev
