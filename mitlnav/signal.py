@@ -552,7 +552,9 @@ def window_value(
     if lo_closed:
         vals.append(s.at(p))
     if q > end:
-        vals += [float(s.v[-1]), _one_sided(s, end, right=False), fill]
+        vals += [float(s.v[-1]), fill]
+        if p < end:
+            vals.append(_one_sided(s, end, right=False))
         q_in = end
     else:
         vals.append(_one_sided(s, q, right=False))

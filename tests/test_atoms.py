@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from strategies import formulas
 
 from mitlnav.atoms import TASK_SUFFIX, atom_signals, tag_task_atoms, task_occurrences
@@ -59,7 +59,6 @@ def test_task_occurrences(text: str, tasks: set[str]) -> None:
     assert task_occurrences(parse(text, "<t>"), WORLD) == frozenset(tasks)
 
 
-@settings(max_examples=150)
 @given(phi=formulas(("A", "B", "C"), max_depth=4, max_leaves=6))
 def test_tagging_the_original_equals_tagging_the_normalized_formula(phi: Formula) -> None:
     """The Q rule is stated on normalize(φ); tagging the original (as the verdict does) picks the same

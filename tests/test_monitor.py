@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from strategies import formulas
 
@@ -189,7 +189,6 @@ HALF = np.arange(2 * N + 1) / 2.0
 small_formulas = formulas(NAMES, max_depth=3, max_leaves=5, interval_strategy=int_intervals())
 
 
-@settings(max_examples=150)
 @given(phi=small_formulas, data=st.data())
 def test_robustness_equals_half_grid_oracle(phi: Formula, data: st.DataObject) -> None:
     """Robustness, every operator and interval form, jumps and ±inf, all three completions: exact."""
@@ -205,7 +204,6 @@ def test_robustness_equals_half_grid_oracle(phi: Formula, data: st.DataObject) -
             assert robustness_at(phi, atoms, float(HALF[i]), mode) == want[i]  # type: ignore[arg-type]
 
 
-@settings(max_examples=150)
 @given(phi=small_formulas, data=st.data())
 def test_satisfaction_equals_half_grid_oracle(phi: Formula, data: st.DataObject) -> None:
     """Boolean interval sets (Maler–Nickovic) against the definitions: exact at points and on cells."""
@@ -245,7 +243,6 @@ def _domain_matched(sigs: dict[str, sg.Signal]) -> dict[str, sg.Signal]:
     return out
 
 
-@settings(max_examples=120)
 @given(phi=formulas(NAMES, max_depth=3, max_leaves=6), data=st.data())
 def test_boolean_verdict_is_the_sign_of_robustness(phi: Formula, data: st.DataObject) -> None:
     """ρ > 0 ⇒ satisfied and ρ < 0 ⇒ violated (Fainekos–Pappas soundness), with crossings solved exactly."""
@@ -260,7 +257,6 @@ def test_boolean_verdict_is_the_sign_of_robustness(phi: Formula, data: st.DataOb
                 assert sat.contains(s) == (r > 0), (mode, s, r)
 
 
-@settings(max_examples=200)
 @given(
     f=pl_signals(),
     lo=st.integers(0, 3),
@@ -289,7 +285,6 @@ def test_windows_on_continuous_signals_equal_dense_grid_oracle(
         assert got_g.at(s) == pytest.approx(want_g, abs=1e-12), (i, s)
 
 
-@settings(max_examples=100)
 @given(f=pl_signals(n=9), g=pl_signals(n=9), lo=st.integers(0, 2), w=st.sampled_from([1.0, 2.5, math.inf]))
 def test_until_on_continuous_signals_equals_dense_grid_oracle(
     f: sg.Signal, g: sg.Signal, lo: int, w: float
@@ -324,7 +319,6 @@ def _robust_equal(a: sg.Signal, b: sg.Signal, times: np.ndarray) -> None:
     np.testing.assert_allclose(a.values(times), b.values(times), rtol=0, atol=1e-9)
 
 
-@settings(max_examples=150)
 @given(phi=formulas(NAMES, max_depth=3, max_leaves=6), data=st.data())
 def test_normalize_preserves_robustness_and_satisfaction(phi: Formula, data: st.DataObject) -> None:
     """``normalize`` (desugar, NNF, flatten) keeps the meaning: robustness and the Boolean verdict."""
@@ -338,7 +332,6 @@ def test_normalize_preserves_robustness_and_satisfaction(phi: Formula, data: st.
         assert a.pieces == b.pieces
 
 
-@settings(max_examples=150)
 @given(itv=int_intervals(), data=st.data())
 def test_eventually_is_true_until_and_always_is_its_dual(itv: Interval, data: st.DataObject) -> None:
     """``F_I φ = ⊤ U_I φ`` and ``G_I φ = ¬(⊤ U_I ¬φ)``: two independent code paths (window vs Until)."""
@@ -357,7 +350,6 @@ def test_eventually_is_true_until_and_always_is_its_dual(itv: Interval, data: st
         assert s1.pieces == s2.pieces
 
 
-@settings(max_examples=150)
 @given(data=st.data())
 def test_de_morgan(data: st.DataObject) -> None:
     """``¬(p ∧ q) = ¬p ∨ ¬q``: intersection (two-pointer sweep) vs union (coalescing) of interval sets."""

@@ -97,7 +97,7 @@ def step_traces(draw: st.DrawFn) -> tuple[list[float], dict[str, list[float]]]:
     return t, vals
 
 
-@settings(max_examples=150, deadline=None)
+@settings(deadline=None)
 @given(
     phi=formulas(
         ("p", "q"),

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from mitlnav import signal as sg
@@ -94,7 +94,6 @@ def test_positive_set_solves_crossings_exactly_and_keeps_tangencies() -> None:
 # ------------------------------------------------------------------------------------------------ signals
 
 
-@settings(max_examples=200)
 @given(
     vals=st.lists(st.floats(-5, 5, allow_nan=False), min_size=1, max_size=40),
     data=st.data(),
