@@ -267,6 +267,12 @@ class Attract:
         """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
         e = _as_points(x) - self.centre
         s = t - self.t0
+        if e.ndim == 1 and np.ndim(s) == 0:  # one state: the same formula in floats (hot path)
+            p = self.params
+            decay = (p.rho0 - p.rho_inf) * math.exp(-p.l * s)
+            rho = decay + p.rho_inf
+            xi1 = min(float(e @ e) / rho, XI_MAX)
+            return -(p.k * -math.log1p(-xi1) + 0.5 * p.l * decay / rho) * e
         xi = np.minimum(np.sum(e * e, axis=-1) / self.params.rho(s), XI_MAX)
         eps = -np.log1p(-xi)
         gain = self.params.k * eps + 0.5 * self.params.alpha(s)
@@ -329,6 +335,14 @@ class Repel:
     ray_tol: float = 1e-9
     names: tuple[str, ...] = ()
     normals: Array = field(init=False)
+    _shell: Array = field(init=False, repr=False)
+    _goal_list: list[float] = field(init=False, repr=False)
+    _centres_list: list[list[float]] = field(init=False, repr=False)
+    _radii_list: list[float] = field(init=False, repr=False)
+    _shell_list: list[float] = field(init=False, repr=False)
+    _normals_list: list[list[float]] = field(init=False, repr=False)
+    _w_list: list[list[float]] = field(init=False, repr=False)
+    _w_norm_list: list[float] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         goal = _as_points(self.goal).copy()
@@ -343,6 +357,17 @@ class Repel:
         object.__setattr__(self, "centres", centres)
         object.__setattr__(self, "radii", radii)
         object.__setattr__(self, "normals", normals)
+        shell = self.delta * (self.delta + 2.0 * radii)  # δᵢ of eq. (29)
+        object.__setattr__(self, "_shell", shell)
+        # plain-float copies for the single-state path (:meth:`_point`)
+        w = centres - goal
+        object.__setattr__(self, "_goal_list", goal.tolist())
+        object.__setattr__(self, "_centres_list", centres.tolist())
+        object.__setattr__(self, "_radii_list", radii.tolist())
+        object.__setattr__(self, "_shell_list", shell.tolist())
+        object.__setattr__(self, "_normals_list", normals.tolist())
+        object.__setattr__(self, "_w_list", w.tolist())
+        object.__setattr__(self, "_w_norm_list", np.linalg.norm(w, axis=-1).tolist())
 
     @classmethod
     def around(
@@ -371,10 +396,12 @@ class Repel:
         dist = np.linalg.norm(x[..., None, :] - self.centres, axis=-1)
         return np.min(dist - self.radii, axis=-1)
 
-    def _segment(self, x: Array) -> tuple[Array, Array, Array, Array, Array, Array]:
+    def _segment(
+        self, x: Array, centres: Array | None = None
+    ) -> tuple[Array, Array, Array, Array, Array, Array]:
         """e (..., 1, n), q = x − pᵢ (..., m, n), ê, ‖e‖ (..., 1), λ (..., m), ∇βᵢ (..., m, n)."""
         e = (x - self.goal)[..., None, :]
-        q = x[..., None, :] - self.centres
+        q = x[..., None, :] - (self.centres if centres is None else centres)
         ee = np.sum(e * e, axis=-1)
         at_goal = ee == 0.0
         qe = np.sum(q * e, axis=-1)
@@ -407,17 +434,22 @@ class Repel:
         m, n = self.centres.shape
         if m == 0:
             return np.zeros((*x.shape[:-1], 0, n))
-        e, q, e_hat, e_norm, lam, grad = self._segment(x)
+        return self._terms(x, self.centres, self.radii, self.normals)
 
-        r2 = self.radii**2
+    def _terms(self, x: Array, centres: Array, radii: Array, normals: Array) -> Array:
+        """u_βᵢ for the given subset of the avoided balls (all of them in :meth:`per_obstacle`)."""
+        n = centres.shape[-1]
+        e, q, e_hat, e_norm, lam, grad = self._segment(x, centres)
+
+        r2 = radii**2
         d = np.sum(q * q, axis=-1) - r2  # (..., m)
-        delta_i = self.delta * (self.delta + 2.0 * self.radii)
+        delta_i = self.delta * (self.delta + 2.0 * radii)
         s = np.clip(d / delta_i, 0.0, 1.0)
         sigma = 2.0 * s**3 - 3.0 * s**2 + 1.0  # C¹ switch; 1 for d ≤ 0, 0 for d ≥ δᵢ
         gain = sigma / np.maximum(d, _D_FLOOR * r2)  # finite inside obstacles
 
         # ⊥ term on Mᵢ (angular tolerance) and, optionally, the widened band around it.
-        w = self.centres - self.goal  # pᵢ − x_d, (m, n)
+        w = centres - self.goal  # pᵢ − x_d, (m, n)
         w_norm = np.linalg.norm(w, axis=-1)
         q_norm = np.sqrt(np.sum(q * q, axis=-1))
         denom = q_norm * w_norm
@@ -431,7 +463,7 @@ class Repel:
         if n == 2:
             fixed = _rot90(e_hat) * np.ones_like(q)
         else:
-            nrm = self.normals - np.sum(self.normals * e_hat, axis=-1)[..., None] * e_hat
+            nrm = normals - np.sum(normals * e_hat, axis=-1)[..., None] * e_hat
             nrm_len = np.linalg.norm(nrm, axis=-1)[..., None]
             fixed = np.where(nrm_len > 0.0, nrm / np.where(nrm_len > 0.0, nrm_len, 1.0), 0.0)
         v = q - np.sum(q * e_hat, axis=-1)[..., None] * e_hat
@@ -455,7 +487,80 @@ class Repel:
 
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """u_β at state(s) ``x`` of shape (..., n); returns the same shape (eq. 32)."""
+        x = _as_points(x)
+        if x.ndim == 1 and self.radii.size:
+            # One state (the integrator's case): only the sets whose δ-shell contains x contribute
+            # (σᵢ = 0 outside it), so evaluate the full terms for those alone. Same value, ~10× cheaper.
+            q = x - self.centres
+            d = np.einsum("ij,ij->i", q, q) - self.radii**2
+            near = np.flatnonzero(d < self._shell)
+            if near.size == 0:
+                return np.zeros_like(x)
+            return np.array(self._point(x.tolist(), near.tolist()))
         return np.sum(self.per_obstacle(x), axis=-2)
+
+    def _point(self, x: list[float], near: list[int]) -> list[float]:
+        """:meth:`_terms` summed over ``near``, for one state, in plain floats (the integrator's hot path).
+
+        The same arithmetic as the vectorised :meth:`_terms`, term by term (tests check they agree),
+        without numpy's per-call overhead on arrays of two or three numbers.
+        """
+        n = len(x)
+        goal = self._goal_list
+        e = [x[k] - goal[k] for k in range(n)]
+        ee = sum(c * c for c in e)
+        at_goal = ee == 0.0
+        e_norm = math.sqrt(ee)
+        inv = 1.0 if at_goal else 1.0 / e_norm
+        e_hat = [c * inv for c in e] if not at_goal else e
+        out = [0.0] * n
+        for i in near:
+            p = self._centres_list[i]
+            r = self._radii_list[i]
+            q = [x[k] - p[k] for k in range(n)]
+            qe = sum(q[k] * e[k] for k in range(n))
+            lam = 1.0 if at_goal else min(max(qe / ee, 0.0), 1.0)  # eq. (28)
+            grad = [2.0 * (1.0 - lam) * (q[k] - lam * e[k]) for k in range(n)]  # eq. (30)
+            if 0.0 < lam < 1.0:
+                g_e = sum(grad[k] * e_hat[k] for k in range(n))
+                grad = [grad[k] - g_e * e_hat[k] for k in range(n)]
+            r2 = r * r
+            qq = sum(c * c for c in q)
+            d = qq - r2
+            sv = min(max(d / self._shell_list[i], 0.0), 1.0)
+            gain = (2.0 * sv**3 - 3.0 * sv**2 + 1.0) / max(d, _D_FLOOR * r2)
+            w = self._w_list[i]
+            q_norm = math.sqrt(qq)
+            denom = q_norm * self._w_norm_list[i]
+            cos = sum(q[k] * w[k] for k in range(n)) / denom if denom > 0.0 else -1.0
+            if n == 2:
+                fixed = [-e_hat[1], e_hat[0]]
+            else:
+                nv = self._normals_list[i]
+                n_e = sum(nv[k] * e_hat[k] for k in range(n))
+                nrm = [nv[k] - n_e * e_hat[k] for k in range(n)]
+                nrm_len = math.sqrt(sum(c * c for c in nrm))
+                fixed = [c / nrm_len for c in nrm] if nrm_len > 0.0 else [0.0] * n
+            q_e = sum(q[k] * e_hat[k] for k in range(n))
+            v = [q[k] - q_e * e_hat[k] for k in range(n)]
+            v_len = math.sqrt(sum(c * c for c in v))
+            side = fixed if v_len <= 1e-9 * q_norm else [c / v_len for c in v]
+            s_e = sum(side[k] * e_hat[k] for k in range(n))
+            side = [side[k] - s_e * e_hat[k] for k in range(n)]
+            side_len = math.sqrt(sum(c * c for c in side))
+            side = [c / side_len for c in side] if side_len > 0.0 else [0.0] * n
+            weight = 1.0 if cos > 1.0 - self.ray_tol else 0.0
+            if self.band:
+                a = math.acos(min(max(cos, -1.0), 1.0)) / self.band_angle
+                if abs(a) < 1.0:
+                    weight += (1.0 - a * a) ** 2
+            total = [grad[k] + weight * e_norm * side[k] for k in range(n)]
+            along = sum(total[k] * e_hat[k] for k in range(n))
+            if along > 0.0:
+                total = [total[k] - along * e_hat[k] for k in range(n)]
+            for k in range(n):
+                out[k] += gain * total[k]
+        return out
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -575,8 +680,8 @@ class Sum:
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """Σ fᵢ(t, x), shape of ``x``."""
         x = _as_points(x)
-        out = np.zeros_like(x)
-        for f in self.fields:
+        out = self.fields[0](t, x) if self.fields else np.zeros_like(x)
+        for f in self.fields[1:]:
             out = out + f(t, x)
         return out
 

@@ -528,3 +528,33 @@ def test_paper_task_modes_keep_the_region_with_u_beta() -> None:
         xs = sol.sol(np.linspace(0, 3, 3001)).T
         assert rep_b.clearance(xs).min() > 0
         assert np.all(np.linalg.norm(xs - b.center, axis=-1) <= b.radius)
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_single_state_fast_path_equals_the_vectorised_field(n):
+    """Repel's and Attract's one-state hot paths compute the same field as the batch code."""
+    from mitlnav.controllers import Attract, PhaseParameters
+
+    rng = np.random.default_rng(n)
+    worst = 0.0
+    for _ in range(150):
+        goal = rng.normal(size=n) * 3
+        balls = [Ball(tuple(rng.normal(size=n) * 4), float(rng.uniform(0.3, 2))) for _ in range(5)]
+        field_ = Repel.around(goal, balls, float(rng.uniform(0.05, 1.5)))
+        for _ in range(10):
+            b = balls[rng.integers(5)]
+            c = np.array(b.center)
+            if rng.random() < 0.3:  # on or near a ray M_i, where the ⊥ term and the band act
+                ray = (c - goal) / np.linalg.norm(c - goal)
+                x = c + ray * (b.radius + rng.uniform(0, 0.5)) + rng.normal(size=n) * 1e-6
+            else:
+                x = c + rng.normal(size=n) * b.radius * 1.3
+            batch = field_(0.0, x[None, :])[0]
+            single = field_(0.0, x)
+            worst = max(worst, float(np.max(np.abs(batch - single)) / max(1.0, np.max(np.abs(batch)))))
+    assert worst < 1e-7
+    params = PhaseParameters(50.0, 0.01, 0.7, 1.0)
+    a = Attract(np.zeros(n), params, t0=1.0)
+    xs = rng.normal(size=(20, n)) * 3
+    for x in xs:
+        np.testing.assert_allclose(a(2.5, x), a(2.5, x[None, :])[0], rtol=1e-13, atol=1e-13)
