@@ -22,7 +22,7 @@ from typing import assert_never
 
 import numpy as np
 
-from mitlnav.errors import SpecError
+from mitlnav.errors import SpecError, TrajectoryError
 from mitlnav.passes import atoms as atom_names
 from mitlnav.signal import Signal, from_samples
 from mitlnav.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
@@ -118,11 +118,12 @@ def atom_signals(phi: Formula, traj: Trajectory, world: World) -> dict[str, Sign
     Raises
     ------
     SpecError
-        A name that is neither a region nor an obstacle of the world (with the atom's span), or a
-        trajectory whose dimension differs from the world's.
+        A name that is neither a region nor an obstacle of the world (with the atom's span).
+    TrajectoryError
+        A trajectory whose dimension differs from the world's.
     """
     if traj.dimension != world.dimension:
-        raise SpecError(f"trajectory has dimension {traj.dimension}, the world {world.dimension}")
+        raise TrajectoryError(f"the trajectory has dimension {traj.dimension}, the world {world.dimension}")
     labelled = any(traj.mode)
     out: dict[str, Signal] = {}
     for node in _props(phi):

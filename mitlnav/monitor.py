@@ -221,6 +221,10 @@ def robustness_at(
         case Eventually(itv, arg):
             s = robustness(arg, atoms, mode, dom)
             return sg.window_value(s, t, itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
+        case Always(itv, Not(arg)):
+            # inf of -ρ is -sup of ρ: no negated copies of the signal
+            s = robustness(arg, atoms, _FLIP[mode], dom)
+            return -sg.window_value(s, t, itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
         case Always(itv, arg):
             s = sg.negate(robustness(arg, atoms, mode, dom))
             return -sg.window_value(s, t, itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)

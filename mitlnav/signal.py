@@ -845,54 +845,33 @@ def positive_set(s: Signal) -> IntervalSet:
     """``{t : s(t) >= 0}`` exactly: zero crossings are the roots of the linear pieces (not sampled).
 
     A known tail extends the set to ``[t0, ∞)`` (the completed trace); an unknown one stops it at ``T``.
+    Vectorised: runs of wholly true slots (a point, or an open segment with both limits ``>= 0``) become
+    intervals; a segment whose limits have strictly opposite signs adds the part on the true side of its root.
     """
     t, v, a, b = s.t, s.v, s.a, s.b
     m = t.shape[0]
-    # candidate pieces in time order: point k at slot 2k, the part of segment k at slot 2k+1
-    lo = np.empty(2 * m - 1)
-    hi = np.empty(2 * m - 1)
-    lc = np.zeros(2 * m - 1, dtype=bool)
-    hc = np.zeros(2 * m - 1, dtype=bool)
-    ok = np.zeros(2 * m - 1, dtype=bool)
-    lo[0::2] = t
-    hi[0::2] = t
-    lc[0::2] = True
-    hc[0::2] = True
-    ok[0::2] = v >= 0
+    full = np.zeros(2 * m + 1, dtype=bool)  # padded: slot 2k+1 = point k, slot 2k+2 = segment k
+    full[1::2] = v >= 0
+    pieces: list[Piece] = []
     if m > 1:
-        t1, t2 = t[:-1], t[1:]
-        both = (a >= 0) & (b >= 0)
-        down = (a > 0) & (b < 0)
-        up = (a < 0) & (b > 0)
-        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            root = t1 + (t2 - t1) * (a / (a - b))
-        root = np.clip(np.where(down | up, root, t1), t1, t2)
-        slo = np.where(up, root, t1)
-        shi = np.where(down, root, t2)
-        lo[1::2] = slo
-        hi[1::2] = shi
-        lc[1::2] = up & (root > t1)
-        hc[1::2] = down & (root < t2)
-        ok[1::2] = both | down | up
-    ok &= (lo < hi) | ((lo == hi) & lc & hc)
-    pieces = _coalesce_sorted(lo[ok], lc[ok], hi[ok], hc[ok])
+        full[2:-1:2] = (a >= 0) & (b >= 0)
+        cross = np.flatnonzero(((a > 0) & (b < 0)) | ((a < 0) & (b > 0)))
+        if cross.size:
+            t1, t2, ac, bc = t[cross], t[cross + 1], a[cross], b[cross]
+            root = np.clip(t1 + (t2 - t1) * (ac / (ac - bc)), t1, t2)
+            down = ac > 0
+            for lo_, hi_, r, d in zip(t1.tolist(), t2.tolist(), root.tolist(), down.tolist(), strict=True):
+                pieces.append((lo_, False, r, r < hi_) if d else (r, r > lo_, hi_, False))
+    starts = np.flatnonzero(full[1:] & ~full[:-1])  # slot index (0-based: 2k point k, 2k+1 segment k)
+    ends = np.flatnonzero(full[:-1] & ~full[1:]) - 1
+    seg_start = starts % 2 == 1
+    seg_end = ends % 2 == 1
+    lo = t[starts // 2]
+    hi = np.where(seg_end, t[np.minimum(ends // 2 + 1, m - 1)], t[ends // 2])
+    pieces += zip(lo.tolist(), (~seg_start).tolist(), hi.tolist(), (~seg_end).tolist(), strict=True)
     end = s.end
     if s.tail is not None:
         end = _INF
         if s.tail >= 0:
             pieces.append((s.end, False, _INF, False))
-            return IntervalSet(_coalesce(pieces), s.start, end)
-    return IntervalSet(tuple(pieces), s.start, end)
-
-
-def _coalesce_sorted(lo: Array, lc: NDArray[np.bool_], hi: Array, hc: NDArray[np.bool_]) -> list[Piece]:
-    """Vectorised coalescing of sorted, non-overlapping pieces (points and open segments of one signal)."""
-    if lo.shape[0] == 0:
-        return []
-    touch = np.zeros(lo.shape[0], dtype=bool)
-    touch[1:] = (lo[1:] < hi[:-1]) | ((lo[1:] == hi[:-1]) & (hc[:-1] | lc[1:]))
-    starts = np.flatnonzero(~touch)
-    ends = np.append(starts[1:], lo.shape[0]) - 1
-    return list(
-        zip(lo[starts].tolist(), lc[starts].tolist(), hi[ends].tolist(), hc[ends].tolist(), strict=True)
-    )
+    return IntervalSet(_coalesce(pieces), s.start, end)

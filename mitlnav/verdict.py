@@ -108,17 +108,22 @@ class ConjunctVerdict:
 
 @dataclass(frozen=True)
 class Verdict:
-    """The verdict of a trajectory: overall (``satisfied`` is None when undecided) and per conjunct."""
+    """The verdict of a trajectory: overall (``satisfied`` is None when undecided) and per conjunct.
+
+    ``horizon`` is ``hrz(φ)`` (algorithms §2.1; ``inf`` with an unbounded ``G``); ``decision_horizon`` the
+    trace length after which only unbounded safety obligations remain open (they are checked on [t0, T]).
+    """
 
     satisfied: bool | None
     robustness: float
     horizon: float
+    decision_horizon: float
     start: float
     duration: float
     conjuncts: tuple[ConjunctVerdict, ...]
 
     def to_json(self) -> dict[str, Any]:
-        """A JSON-ready dict: ``satisfied``, ``robustness`` (at t0), ``horizon``, ``conjuncts``, ...
+        """A JSON-ready dict: ``satisfied``, ``robustness`` (at t0), ``horizon``, ``decision_horizon``, ``conjuncts``.
 
         Non-finite numbers become the strings ``"inf"`` / ``"-inf"``.
         """
@@ -127,6 +132,7 @@ class Verdict:
             "status": _overall(self.satisfied),
             "robustness": _num(self.robustness),
             "horizon": _num(self.horizon),
+            "decision_horizon": _num(self.decision_horizon),
             "start": self.start,
             "duration": self.duration,
             "conjuncts": [c.to_json() for c in self.conjuncts],
@@ -136,7 +142,7 @@ class Verdict:
         """A terminal report: one headline, then one line per conjunct with its explanation."""
         head = (
             f"verdict: {_overall(self.satisfied).upper()}  robustness {_fmt(self.robustness)} at t = "
-            f"{_t(self.start)}  (horizon {_fmt(self.horizon)} s, trace [{_t(self.start)}, {_t(self.duration)}] s)"
+            f"{_t(self.start)}  (horizon {_horizon_text(self)}, trace [{_t(self.start)}, {_t(self.duration)}] s)"
         )
         lines = [head]
         mark = {True: "ok  ", False: "FAIL", None: "??  "}
@@ -145,6 +151,12 @@ class Verdict:
             lines.append(f"  {mark[c.satisfied]} {where}{c.text}")
             lines.append(f"         {c.status}, robustness {_fmt(c.robustness)}: {c.explanation}")
         return "\n".join(lines)
+
+
+def _horizon_text(v: Verdict) -> str:
+    if v.horizon == v.decision_horizon:
+        return f"{_fmt(v.horizon)} s"
+    return f"{_fmt(v.decision_horizon)} s + unbounded G checked on the trace"
 
 
 def _overall(s: bool | None) -> str:
@@ -210,7 +222,7 @@ def _check(phi: Formula, traj: Trajectory, world: World) -> Verdict:
     else:
         sat = None
     rob = min((r.robustness for r in results), default=math.inf)
-    return Verdict(sat, rob, horizon(phi), t0, end, results)
+    return Verdict(sat, rob, horizon(phi), horizon(phi, unbounded_safety=True), t0, end, results)
 
 
 @dataclass(frozen=True)

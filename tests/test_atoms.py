@@ -10,7 +10,7 @@ from hypothesis import given
 from strategies import formulas
 
 from mitlnav.atoms import TASK_SUFFIX, atom_signals, tag_task_atoms, task_occurrences
-from mitlnav.errors import SpecError
+from mitlnav.errors import SpecError, TrajectoryError
 from mitlnav.monitor import satisfaction
 from mitlnav.parser import parse
 from mitlnav.passes import normalize, subformulas
@@ -114,5 +114,5 @@ def test_unknown_atom_names_the_atom_and_its_position() -> None:
 
 def test_dimension_mismatch_is_an_error() -> None:
     traj = Trajectory(np.array([0.0, 1.0]), np.zeros((2, 3)), ("", ""))
-    with pytest.raises(SpecError, match="dimension 3"):
+    with pytest.raises(TrajectoryError, match="dimension 3"):
         atom_signals(parse("F A", "<t>"), traj, WORLD)

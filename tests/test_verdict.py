@@ -130,7 +130,7 @@ def test_json_and_render() -> None:
     v = check(parse(SPEC, "spec.mitl"), mission(), WORLD)
     out = v.to_json()
     assert {"satisfied", "robustness", "horizon", "conjuncts"} <= set(out)
-    assert out["horizon"] == "inf"  # G !O1 is unbounded
+    assert out["horizon"] == "inf" and out["decision_horizon"] == 28.0  # G !O1 is unbounded
     c0 = out["conjuncts"][0]
     assert {"text", "satisfied", "robustness", "status", "explanation", "first_failure"} <= set(c0)
     json.dumps(out, allow_nan=False)  # strictly valid JSON
