@@ -257,6 +257,36 @@ def test_boolean_verdict_is_the_sign_of_robustness(phi: Formula, data: st.DataOb
                 assert sat.contains(s) == (r > 0), (mode, s, r)
 
 
+@st.composite
+def task_like_signals(draw: st.DrawFn, n: int = 13) -> sg.Signal:
+    """Continuous PL pieces on random closed runs of samples, ``-inf`` elsewhere (a Q atom's shape)."""
+    s = draw(pl_signals(n))
+    seg = np.array(draw(st.lists(st.booleans(), min_size=n - 1, max_size=n - 1)))
+    pts = np.zeros(n, dtype=bool)
+    pts[:-1] |= seg
+    pts[1:] |= seg
+    return sg.Signal(
+        s.t, np.where(pts, s.v, -math.inf), np.where(seg, s.a, -math.inf), np.where(seg, s.b, -math.inf)
+    )
+
+
+@given(phi=formulas(NAMES, max_depth=3, max_leaves=6), data=st.data())
+def test_sign_of_robustness_with_task_shaped_jumps(phi: Formula, data: st.DataObject) -> None:
+    """The soundness law again, with Q-atom-shaped signals (finite on closed runs, -inf outside): the
+    jumps make open and closed window ends differ, and robustness must follow the Boolean side."""
+    raw = {"p": data.draw(pl_signals(), label="p"), "q": data.draw(task_like_signals(), label="q")}
+    raw["r"] = data.draw(task_like_signals(), label="r")
+    ref = raw["p"]
+    atoms = {k: sg.Signal(ref.t, s.v, s.a, s.b) for k, s in raw.items()}  # one common grid
+    for mode in ("finite", "low", "high"):
+        rho = robustness(phi, atoms, mode)  # type: ignore[arg-type]
+        sat = satisfaction(phi, atoms, mode)  # type: ignore[arg-type]
+        for s in (0.0, float(ref.t[3]), 0.5 * ref.end):
+            r = rho.at(s)
+            if abs(r) > 1e-9:
+                assert sat.contains(s) == (r > 0), (mode, s, r)
+
+
 @given(
     f=pl_signals(),
     lo=st.integers(0, 3),

@@ -160,17 +160,23 @@ def test_rtamt_decimal_bounds_sliver_is_wrong() -> None:
 
 
 def test_rtamt_holds_the_last_value_and_invents_a_witness() -> None:
-    """G[0,5] p on a 2 s trace: rtamt pads p with its last value 1 up to 5 s and reports a satisfied
-    robustness 1. Nothing is known about p on (2, 5]: mitlnav's finite-trace value is the same 1, but the
-    pessimistic completion is -inf and the verdict is undecided (algorithms §2.2: never hold the last value).
+    """rtamt pads every signal with its last value up to infinity (algorithms §2.2: never do that).
+
+    G[0,5] p on a 2 s trace: rtamt reports a satisfied robustness 1; nothing is known about p on (2, 5], so
+    mitlnav's verdict is undecided (finite-trace value 1, pessimistic -inf). F[3,4] p on the same trace:
+    the window lies entirely after the trace, rtamt finds the invented witness p = 1 there; mitlnav's
+    finite-trace value is -inf (empty window) and the verdict is again undecided.
     """
     t = [0.0, 1.0, 2.0]
     p = [2.0, 3.0, 1.0]
     phi = Always(Interval(0, 5), Prop("p"))
-    out = rtamt_robustness(phi, t, {"p": p})
-    assert out[0] == [0, 1.0]  # rtamt: satisfied with margin 1
+    assert rtamt_robustness(phi, t, {"p": p})[0] == [0, 1.0]
     ev = evaluate(phi, {"p": step_signal(t, p, None)})
     assert ev.satisfied is None and ev.low == -math.inf and ev.robustness == 1.0
+    late = Eventually(Interval(3, 4), Prop("p"))
+    assert rtamt_robustness(late, t, {"p": p})[0] == [0, 1.0]
+    ev = evaluate(late, {"p": step_signal(t, p, None)})
+    assert ev.satisfied is None and ev.robustness == -math.inf and (ev.low, ev.high) == (-math.inf, math.inf)
 
 
 def test_rtamt_reads_samples_as_steps_not_linear_interpolation() -> None:
