@@ -445,10 +445,10 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> Si
     fill = -_INF if s.tail is None else s.tail
     left, right = _limits(s, fill)
     peaks = np.maximum(np.maximum(left, right), s.v)
-    # value at the window's lower end p = t
-    e_lo = Signal(s.t, np.maximum(s.v, right) if lo_closed else right, s.a, s.b, s.tail)
     t0 = s.start
     if math.isinf(width):
+        # value at the lower end p = t, then the peaks of every later breakpoint and the tail
+        e_lo = Signal(s.t, np.maximum(s.v, right) if lo_closed else right, s.a, s.b, s.tail)
         suf = np.maximum.accumulate(peaks[::-1])[::-1]
         inner = np.append(suf[1:], -_INF)
         inner = np.maximum(inner, fill)
