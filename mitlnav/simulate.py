@@ -139,25 +139,44 @@ def _flow_of(mode: Mode, world: World, t0: float, x0: Array, events: dict[str, f
         parts.append(task_field(region.task, np.asarray(region.ball.center, dtype=float), x0))
     if fl.avoid and goal is not None:
         centre = np.asarray(world.ball(goal).center, dtype=float)
-        delta = mode_delta(world, fl.avoid, goal)
-        if mode.kind == "task" and world.controller.delta is None:
-            # Assumption 4: the task's motion stays in its ball; keep every δ-shell off that ball so
-            # u_β does not bend the task (a circle at r_A would be squashed by O9/O10's fields).
-            ball = world.ball(goal)
-            gaps = [
-                math.dist(ball.center, world.ball(n).center) - world.ball(n).radius - ball.radius
-                for n in fl.avoid
-                if n != goal
-            ]
-            gaps = [g for g in gaps if g > 0]
-            if gaps:
-                delta = min(delta, 0.9 * min(gaps))
+        delta = (
+            mode_delta(world, fl.avoid, goal) if mode.kind != "task" else task_delta(world, fl.avoid, goal)[0]
+        )
         parts.append(
             Repel.around(
                 centre, _avoided_balls(world, fl.avoid), delta, band=world.controller.band, names=fl.avoid
             )
         )
     return Sum(*parts), attract
+
+
+def task_delta(world: World, avoided: tuple[str, ...], goal: str) -> tuple[float, str | None]:
+    """δ of eq. (29) in a task mode, and a note when it differs from the world's δ.
+
+    Assumption 4 asks that the task keep the robot in its ball; u_β is added in task modes
+    (CDC Fig. 3) only to guard against obstacles, so its δ-shells are kept off the task's ball:
+    δ ≤ 0.9·(gap between the ball and the nearest avoided set). Without this the paper's task-A
+    circle, which passes 0.132 from O9 and O10, is squashed toward the centre (and with δ = 10
+    it is crushed onto the centre, where the circle law is singular).
+    """
+    delta = mode_delta(world, avoided, goal)
+    ball = world.ball(goal)
+    gaps = [
+        math.dist(ball.center, world.ball(n).center) - world.ball(n).radius - ball.radius
+        for n in avoided
+        if n != goal
+    ]
+    gaps = [g for g in gaps if g > 0]
+    if not gaps or delta <= 0.9 * min(gaps):
+        return delta, None
+    reduced = 0.9 * min(gaps)
+    note = None
+    if world.controller.delta is not None:
+        note = (
+            f"δ = {delta:g} reduced to {reduced:.4g} in the task mode at {goal}, so that no δ-shell "
+            f"reaches {goal}'s ball and u_β cannot bend the task (Assumption 4)"
+        )
+    return reduced, note
 
 
 def _clearances(world: World, names: tuple[str, ...], x: Array) -> Array:
@@ -200,14 +219,19 @@ def _resample(sol: Any, t_steps: Array, ds: float, dt_max: float) -> tuple[Array
 def preflight(h: HybridAutomaton, world: World) -> tuple[str, ...]:
     """Warnings before a run (DESIGN.md): per mode, the sets avoided at once and δ against r̄ (Prop. 5),
     goals in δ-shells, and a start on a ray Mᵢ of eq. (29)."""
-    out: list[str] = []
+    by_text: dict[str, list[str]] = {}
     for m in h.modes():
         if m.kind not in ("reach", "task") or m.flow.goal is None:
             continue
-        for w in check_mode_sets(world, m.flow.avoid, m.flow.goal):
-            msg = f"mode {m.name}: {w}"
-            if msg not in out:
-                out.append(msg)
+        texts = check_mode_sets(world, m.flow.avoid, m.flow.goal)
+        if m.kind == "task":
+            note = task_delta(world, m.flow.avoid, m.flow.goal)[1]
+            texts = [t for t in texts if not t.startswith(("δ", "the centre of goal"))] + (
+                [note] if note else []
+            )
+        for w in texts:
+            by_text.setdefault(w, []).append(m.name)
+    out = [f"mode{'s' if len(ms) > 1 else ''} {', '.join(ms)}: {w}" for w, ms in by_text.items()]
     first = h.mode(h.initial)
     if first.kind == "reach" and first.flow.goal is not None:
         x0 = np.asarray(world.start, dtype=float)
