@@ -62,7 +62,7 @@ def test_compile_paper_text():
 def test_compile_with_world_warns_about_b_overlapping_obstacles():
     result = CliRunner().invoke(main, ["compile", "specs/paper.mitl", "--world", "specs/paper.yaml"])
     assert result.exit_code == 0
-    assert "warning: mode reach:A: avoided sets B and O1 overlap" in result.stderr
+    assert "warning: modes reach:A, task:A: avoided sets B and O1 overlap" in result.stderr
 
 
 @pytest.mark.parametrize("fmt", ["json", "dot"])
