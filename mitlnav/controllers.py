@@ -632,13 +632,20 @@ class CircleTask:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class ConvergeTask:
-    """Finite-time convergence to ``centre``: u = −k_b √‖e‖ ê, 0 at e = 0 (Section V, task B).
+    """Finite-time convergence to ``centre``: u = −k_b √‖e‖ ê (Section V, task B).
 
     From distance d it arrives in 2√d/k_b (so the paper's k_b = (2/3)√2 takes 3 s from ‖e‖ = 2).
+    The law is continuous but not Lipschitz at e = 0 (algorithms §3.2): its Jacobian grows like
+    k_b/(2√‖e‖), so after arrival an explicit integrator chatters around the centre with ever
+    smaller steps. Inside the tiny ball ‖e‖ < ``core`` (default 0.1 mm) it is continued by the
+    linear law −k_b e/√core, which is Lipschitz (rate k_b/√core) and agrees on the sphere
+    ‖e‖ = core: the robot reaches the core in finite time, as in the paper, and then converges
+    exponentially. The ball of the region is held either way (Assumption 4).
     """
 
     centre: Array
     gain: float = 0.9428090415820634
+    core: float = 1e-4
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "centre", _as_points(self.centre).copy())
@@ -647,8 +654,8 @@ class ConvergeTask:
         """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
         e = _as_points(x) - self.centre
         norm = np.linalg.norm(e, axis=-1)
-        # −k √‖e‖ ê = −k e/√‖e‖; continuous (not Lipschitz) at 0, where it is 0.
-        scale = np.where(norm > 0.0, self.gain / np.sqrt(np.where(norm > 0.0, norm, 1.0)), 0.0)
+        # −k √‖e‖ ê = −k e/√‖e‖ outside the core, −k e/√core inside it
+        scale = self.gain / np.sqrt(np.maximum(norm, self.core))
         return -scale[..., None] * e
 
 
