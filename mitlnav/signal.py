@@ -176,13 +176,16 @@ def _compact(s: Signal, passes: int = 3) -> Signal:
         lonely[1:] &= ~cand[:-1]
         lonely[:-1] &= ~cand[1:]
         drop = flat | (line & lonely)
-        if not bool(drop.any()):
+        dropped = int(np.count_nonzero(drop))
+        if dropped == 0:
             return s
         keep = np.ones(m, dtype=bool)
         keep[1:-1] = ~drop
         idx = np.flatnonzero(keep)
         # segment j of the result runs from idx[j] to idx[j+1]: the union of the pieces in between
         s = Signal(s.t[idx], s.v[idx], s.a[idx[:-1]], s.b[idx[1:] - 1], s.tail)
+        if dropped * 64 < m:  # another pass would thin a few chains only
+            return s
     return s
 
 
