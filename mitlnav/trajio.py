@@ -43,7 +43,7 @@ def read_csv(path: str | Path, world: World | None = None) -> Trajectory:
     """
     name = str(path)
     try:
-        with open(path, newline="", encoding="utf-8") as fh:
+        with open(path, newline="", encoding="utf-8-sig") as fh:  # -sig: tolerate a spreadsheet's BOM
             rows = list(csv.reader(fh))
     except OSError as e:
         raise TrajectoryError(f"cannot read the file: {e.strerror or e}", path=name) from None

@@ -28,9 +28,9 @@ def test_round_trip_is_exact(tmp_path: Path) -> None:
     assert p.read_text().splitlines()[0] == "t,x1,x2,mode"
 
 
-def test_three_dimensions_and_blank_lines(tmp_path: Path) -> None:
+def test_three_dimensions_blank_lines_bom_and_crlf(tmp_path: Path) -> None:
     p = tmp_path / "a.csv"
-    p.write_text("t,x1,x2,x3,mode\n\n0,1,2,3,\n0.5,1,2,3,done\n")
+    p.write_bytes("\ufefft, x1, x2, x3, mode\r\n\r\n0,1,2,3,\r\n0.5, 1, 2, 3, done\r\n".encode())
     traj = read_csv(p)
     assert traj.dimension == 3 and traj.mode == ("", "done")
 
