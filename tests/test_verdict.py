@@ -154,3 +154,17 @@ def test_robustness_and_boolean_verdicts_agree_in_sign() -> None:
             assert c.robustness >= 0
         if c.status == "violated":
             assert c.robustness <= 0
+
+
+def test_the_verdict_is_at_the_start_of_the_trace() -> None:
+    """A log that starts at t0 = 5 s gets the same verdict as the same run started at 0 (time-invariance)."""
+    phi = parse(SPEC, "spec.mitl")
+    base = mission(1501)
+    late = Trajectory(base.t + 5.0, base.x, base.mode)
+    a, b = check(phi, base, WORLD), check(phi, late, WORLD)
+    assert a.satisfied is b.satisfied is True
+    for ca, cb in zip(a.conjuncts, b.conjuncts, strict=True):
+        assert ca.status.split(" on ")[0] == cb.status.split(" on ")[0]
+        assert cb.robustness == pytest.approx(ca.robustness, abs=1e-9)
+        if ca.witness is not None:
+            assert cb.witness == pytest.approx(ca.witness + 5.0)
