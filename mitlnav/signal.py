@@ -390,18 +390,22 @@ def range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Arra
     out = np.full(lo.shape, -_INF)
     if lo.size == 0 or int(length.max()) <= 0:
         return out
-    # floor(log2 L) exactly: frexp gives L = m 2^e with m in [0.5, 1)
-    level = np.frexp(np.maximum(length, 1).astype(float))[1] - 1
+    # floor(log2 L) exactly: frexp gives L = m 2^e with m in [0.5, 1); empty queries get level -1
+    level = (np.frexp(np.maximum(length, 1).astype(float))[1] - 1).astype(np.int16)
     level[length <= 0] = -1
-    present = np.unique(level[level >= 0])
+    order = np.argsort(level, kind="stable")  # radix sort on int16: linear
+    counts = np.bincount(level + 1, minlength=1)
+    cuts = np.concatenate(([0], np.cumsum(counts)))  # queries of level j: order[cuts[j+1]:cuts[j+2]]
     table = values
     j = 0
-    for target in present.tolist():
+    for target in range(len(counts) - 1):
+        q = order[cuts[target + 1] : cuts[target + 2]]
+        if q.size == 0:
+            continue
         while j < target:
             w = 1 << j
             table = np.maximum(table[:-w], table[w:])
             j += 1
-        q = np.flatnonzero(level == target)
         out[q] = np.maximum(table[lo[q]], table[hi[q] - (1 << target)])
     return out
 
