@@ -128,3 +128,87 @@ def test_bad_world_file_names_the_key(tmp_path):
     result = CliRunner().invoke(main, ["simulate", str(w)])
     assert result.exit_code == 2
     assert "workspace.radius" in result.stderr
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    traj = out / "paper.csv"
+    result = CliRunner().invoke(main, ["simulate", "specs/paper.yaml", "--trajectory", str(traj), "--json"])
+    return result, traj
+
+
+def test_simulate_json_has_the_contract_keys(paper_run):
+    result, _ = paper_run
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    for key in (
+        "satisfied",
+        "robustness",
+        "horizon",
+        "conjuncts",
+        "events",
+        "modes",
+        "min_clearance",
+        "peak_speed",
+    ):
+        assert key in data
+    assert data["satisfied"] is True and data["robustness"] > 0
+    assert set(data["events"]) == {"tau1", "tau2"}
+    assert [m["name"] for m in data["modes"]][:4] == ["reach:A", "task:A", "reach:B", "task:B"]
+    assert all({"text", "satisfied", "robustness"} <= set(c) for c in data["conjuncts"])
+
+
+def test_check_agrees_with_simulate_on_the_written_csv(paper_run):
+    result, traj = paper_run
+    checked = CliRunner().invoke(main, ["check", "specs/paper.yaml", str(traj), "--json"])
+    assert checked.exit_code == 0, checked.output
+    a, b = json.loads(result.stdout), json.loads(checked.stdout)
+    assert b["satisfied"] is True
+    assert b["robustness"] == pytest.approx(a["robustness"], abs=1e-9)
+
+
+def test_check_without_mode_labels_reduces_task_atoms_to_regions(paper_run, tmp_path):
+    _, traj = paper_run
+    lines = traj.read_text().splitlines()
+    log = tmp_path / "log.csv"
+    log.write_text("\n".join([lines[0]] + [ln.rsplit(",", 1)[0] + "," for ln in lines[1:]]) + "\n")
+    result = CliRunner().invoke(main, ["check", "specs/paper.yaml", str(log)])
+    assert result.exit_code == 0, result.output  # the region atoms hold on the same path
+
+
+def test_check_a_violating_log_exits_1(paper_run, tmp_path):
+    _, traj = paper_run
+    lines = traj.read_text().splitlines()
+    # move the robot through O1's centre at one sample
+    t = lines[200].split(",")
+    t[1], t[2] = "0", "5"
+    lines[200] = ",".join(t)
+    bad = tmp_path / "crash.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    result = CliRunner().invoke(main, ["check", "specs/paper.yaml", str(bad)])
+    assert result.exit_code == 1
+    assert "VIOLATED" in result.stdout and "O1" in result.stdout
+
+
+@pytest.mark.parametrize(
+    ("content", "fragment"),
+    [
+        ("t,x1,mode\n0,0,\n1,0,\n", "dimension 2"),
+        ("t,x1,x2,mode\n0,-4,11,,\n1,-4,11,\n", "column"),
+        ("t,x1,x2,x3,mode\n0,0,0,0,\n1,0,0,0,\n", "dimension"),
+        ("t,x1,x2,mode\n0,-4,11,\n0,-4,11,\n", "does not increase"),
+        ("t,x1,x2,mode\n0,-4,11,\n1,nan,11,\n", "NaN"),
+        ("t,x1,x2,mode\n0,-4,11,flying:A\n1,-4,11,\n", "mode"),
+        ("t,x1,x2\n0,-4,11\n1,-4,11\n", "mode"),
+        ("t,x1,x2,mode\n0,-4,11,\n1,-4,abc,\n", "number"),
+        ("", "empty"),
+    ],
+)
+def test_check_rejects_broken_csv_with_exit_2(content, fragment, tmp_path):
+    f = tmp_path / "bad.csv"
+    f.write_text(content)
+    result = CliRunner().invoke(main, ["check", "specs/paper.yaml", str(f)])
+    assert result.exit_code == 2, result.output
+    assert result.stderr.startswith(f"error: {f}")
+    assert fragment.lower() in result.stderr.lower(), result.stderr
