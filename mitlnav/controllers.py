@@ -340,6 +340,7 @@ class Repel:
     _centres_list: list[list[float]] = field(init=False, repr=False)
     _radii_list: list[float] = field(init=False, repr=False)
     _shell_list: list[float] = field(init=False, repr=False)
+    _reach2_list: list[float] = field(init=False, repr=False)
     _normals_list: list[list[float]] = field(init=False, repr=False)
     _w_list: list[list[float]] = field(init=False, repr=False)
     _w_norm_list: list[float] = field(init=False, repr=False)
@@ -365,6 +366,7 @@ class Repel:
         object.__setattr__(self, "_centres_list", centres.tolist())
         object.__setattr__(self, "_radii_list", radii.tolist())
         object.__setattr__(self, "_shell_list", shell.tolist())
+        object.__setattr__(self, "_reach2_list", (radii**2 + shell).tolist())  # ‖x − pᵢ‖² < rᵢ² + δᵢ
         object.__setattr__(self, "_normals_list", normals.tolist())
         object.__setattr__(self, "_w_list", w.tolist())
         object.__setattr__(self, "_w_norm_list", np.linalg.norm(w, axis=-1).tolist())
@@ -488,16 +490,80 @@ class Repel:
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """u_β at state(s) ``x`` of shape (..., n); returns the same shape (eq. 32)."""
         x = _as_points(x)
+        if x.ndim == 1 and x.shape[0] == 2 and self.radii.size:
+            # One 2-D state (the integrator's usual case): find the sets whose δ-shell holds x
+            # (σᵢ = 0 outside it) in plain floats, then evaluate only their terms. Same value.
+            x0, x1 = float(x[0]), float(x[1])
+            near = [
+                i
+                for i, ((p0, p1), r2s) in enumerate(zip(self._centres_list, self._reach2_list, strict=True))
+                if (x0 - p0) ** 2 + (x1 - p1) ** 2 < r2s
+            ]
+            if not near:
+                return np.zeros(2)
+            return np.array(self._point2(x0, x1, near))
         if x.ndim == 1 and self.radii.size:
-            # One state (the integrator's case): only the sets whose δ-shell contains x contribute
-            # (σᵢ = 0 outside it), so evaluate the full terms for those alone. Same value, ~10× cheaper.
+            # One state: only the sets whose δ-shell contains x contribute (σᵢ = 0 outside it),
+            # so evaluate the full terms for those alone. Same value, ~10× cheaper.
             q = x - self.centres
             d = np.einsum("ij,ij->i", q, q) - self.radii**2
             near = np.flatnonzero(d < self._shell)
             if near.size == 0:
                 return np.zeros_like(x)
+            if x.shape[0] == 2:
+                return np.array(self._point2(float(x[0]), float(x[1]), near.tolist()))
             return np.array(self._point(x.tolist(), near.tolist()))
         return np.sum(self.per_obstacle(x), axis=-2)
+
+    def _point2(self, x0: float, x1: float, near: list[int]) -> tuple[float, float]:
+        """:meth:`_point` for n = 2 with scalar arithmetic (the common case, about 3× faster)."""
+        g0, g1 = self._goal_list
+        e0, e1 = x0 - g0, x1 - g1
+        ee = e0 * e0 + e1 * e1
+        at_goal = ee == 0.0
+        e_norm = math.sqrt(ee)
+        h0, h1 = (e0, e1) if at_goal else (e0 / e_norm, e1 / e_norm)
+        f0, f1 = -h1, h0  # the +90° rotation of ê: the fixed ⊥ direction exactly on Mᵢ
+        out0 = out1 = 0.0
+        for i in near:
+            p0, p1 = self._centres_list[i]
+            r = self._radii_list[i]
+            q0, q1 = x0 - p0, x1 - p1
+            lam = 1.0 if at_goal else min(max((q0 * e0 + q1 * e1) / ee, 0.0), 1.0)  # eq. (28)
+            c = 2.0 * (1.0 - lam)
+            a0, a1 = c * (q0 - lam * e0), c * (q1 - lam * e1)  # eq. (30)
+            if 0.0 < lam < 1.0:
+                ge = a0 * h0 + a1 * h1
+                a0, a1 = a0 - ge * h0, a1 - ge * h1
+            r2 = r * r
+            qq = q0 * q0 + q1 * q1
+            d = qq - r2
+            sv = min(max(d / self._shell_list[i], 0.0), 1.0)
+            gain = (2.0 * sv**3 - 3.0 * sv**2 + 1.0) / max(d, _D_FLOOR * r2)
+            w0, w1 = self._w_list[i]
+            q_norm = math.sqrt(qq)
+            denom = q_norm * self._w_norm_list[i]
+            cos = (q0 * w0 + q1 * w1) / denom if denom > 0.0 else -1.0
+            qe = q0 * h0 + q1 * h1
+            v0, v1 = q0 - qe * h0, q1 - qe * h1
+            v_len = math.sqrt(v0 * v0 + v1 * v1)
+            s0, s1 = (f0, f1) if v_len <= 1e-9 * q_norm else (v0 / v_len, v1 / v_len)
+            se = s0 * h0 + s1 * h1
+            s0, s1 = s0 - se * h0, s1 - se * h1
+            s_len = math.sqrt(s0 * s0 + s1 * s1)
+            s0, s1 = (s0 / s_len, s1 / s_len) if s_len > 0.0 else (0.0, 0.0)
+            weight = 1.0 if cos > 1.0 - self.ray_tol else 0.0
+            if self.band:
+                b = math.acos(min(max(cos, -1.0), 1.0)) / self.band_angle
+                if abs(b) < 1.0:
+                    weight += (1.0 - b * b) ** 2
+            t0, t1 = a0 + weight * e_norm * s0, a1 + weight * e_norm * s1
+            along = t0 * h0 + t1 * h1
+            if along > 0.0:
+                t0, t1 = t0 - along * h0, t1 - along * h1
+            out0 += gain * t0
+            out1 += gain * t1
+        return out0, out1
 
     def _point(self, x: list[float], near: list[int]) -> list[float]:
         """:meth:`_terms` summed over ``near``, for one state, in plain floats (the integrator's hot path).
