@@ -242,7 +242,13 @@ def _check_avoid_conflicts(s: Schedule) -> None:
                     f"{v.region} is avoided on [{a.start}, {a.end}] but its visit "
                     f"(entry in [{_releases_text(v)}, {v.deadline}]) may fall in that window"
                 )
-            raise ScheduleError(reason, span=a.span, hint=f"the visit comes from the conjunct at {_where(v)}")
+            hint = f"the visit comes from the conjunct at {_where(v)}"
+            if not math.isinf(a.end.offset):
+                hint += (
+                    f"; give it a window that opens after {a.end} or closes before {a.start} "
+                    "(the planner has no wait mode to sit out an avoid window)"
+                )
+            raise ScheduleError(reason, span=a.span, hint=hint)
 
 
 def _releases_text(v: Visit) -> str:
