@@ -168,3 +168,18 @@ def test_random_sphere_worlds_satisfy_37_shaped_specs(first):
         if not (r.outcome == "done" and v.satisfied and v.robustness > 0 and r.min_clearance > 0):
             failures.append((seed, r.outcome, r.reason, v.robustness, r.min_clearance))
     assert failures == []
+
+
+@pytest.mark.parametrize("n", [3, 4])
+def test_random_worlds_in_higher_dimensions(n):
+    """Any n ≥ 2: the fixed normals of eq. (29) in n > 2 and the n-D circle task."""
+    from worlds import random_sphere_world
+
+    for seed in range(8):
+        w = random_sphere_world(seed, n=n)
+        _, r, v = run_world(w)
+        assert r.trajectory.dimension == n
+        assert r.outcome == "done" and v.satisfied and v.robustness > 0 and r.min_clearance > 0, (
+            seed,
+            r.reason,
+        )
