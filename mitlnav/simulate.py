@@ -54,6 +54,8 @@ class Run:
 
     ``outcome`` is ``"done"`` (the plan completed), ``"violated"`` (a deadline expired, a collision,
     the funnel was left) or ``"stalled"`` (a watchdog fired); ``reason`` says which and where.
+    ``notes`` are what the run found on the way (e.g. a phase override that breaks eq. 9); the
+    warnings before the run are :func:`preflight`'s (``api.plan`` collects them).
     """
 
     trajectory: Trajectory
@@ -66,7 +68,6 @@ class Run:
     peak_speed: float
     rhs_evaluations: int
     wall_time: float
-    warnings: tuple[str, ...] = ()
     notes: tuple[str, ...] = field(default=())
 
 
@@ -270,7 +271,6 @@ def simulate(h: HybridAutomaton, world: World, *, t_final: float) -> Run:
     opts = world.simulation
     started = _time.perf_counter()
     watch = _Watch(opts.max_rhs_evaluations, opts.max_wall_time, started)
-    warnings = preflight(h, world)
     all_sets = tuple(world.obstacles)
     radii = [b.ball.radius for b in world.regions.values()] + [
         o.ball.radius for o in world.obstacles.values()
@@ -512,6 +512,5 @@ def simulate(h: HybridAutomaton, world: World, *, t_final: float) -> Run:
         float(np.max(speed)) if len(speed) else 0.0,
         watch.evals,
         _time.perf_counter() - started,
-        warnings,
         tuple(notes),
     )
