@@ -255,8 +255,15 @@ class Attract:
     params: PhaseParameters
     t0: float = 0.0
 
+    _c0: float = field(init=False, repr=False, default=0.0)
+    _c1: float = field(init=False, repr=False, default=0.0)
+
     def __post_init__(self) -> None:
-        object.__setattr__(self, "centre", _as_points(self.centre).copy())
+        centre = _as_points(self.centre).copy()
+        object.__setattr__(self, "centre", centre)
+        if centre.shape == (2,):
+            object.__setattr__(self, "_c0", float(centre[0]))
+            object.__setattr__(self, "_c1", float(centre[1]))
 
     def xi(self, t: float, x: ArrayLike) -> Array:
         """ξ(t, x) = γ(x)/ρ(t) (eq. 10); shape (...,). Unclipped, so ξ ≥ 1 is visible."""
@@ -265,8 +272,16 @@ class Attract:
 
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
-        e = _as_points(x) - self.centre
         s = t - self.t0
+        if isinstance(x, np.ndarray) and x.shape == (2,) and isinstance(s, float):  # one 2-D state
+            p = self.params
+            e0, e1 = float(x[0]) - self._c0, float(x[1]) - self._c1
+            decay = (p.rho0 - p.rho_inf) * math.exp(-p.l * s)
+            rho = decay + p.rho_inf
+            xi1 = min((e0 * e0 + e1 * e1) / rho, XI_MAX)
+            g = -(p.k * -math.log1p(-xi1) + 0.5 * p.l * decay / rho)
+            return np.array((g * e0, g * e1))
+        e = _as_points(x) - self.centre
         if e.ndim == 1 and np.ndim(s) == 0:  # one state: the same formula in floats (hot path)
             p = self.params
             decay = (p.rho0 - p.rho_inf) * math.exp(-p.l * s)
@@ -680,6 +695,22 @@ class CircleTask:
 
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
+        if isinstance(x, np.ndarray) and x.shape == (2,):  # one 2-D state: the same law in floats
+            c0, c1 = self.centre.tolist()
+            e0, e1 = float(x[0]) - c0, float(x[1]) - c1
+            (u10, u11), (u20, u21) = self.u1.tolist(), self.u2.tolist()
+            a, b = e0 * u10 + e1 * u11, e0 * u20 + e1 * u21
+            p0, p1 = a * u10 + b * u20, a * u11 + b * u21
+            k = self.k_radial
+            o0, o1 = -k * (e0 - p0), -k * (e1 - p1)
+            rho = math.hypot(a, b)
+            if rho == 0.0:
+                return np.array((o0, o1))
+            sign = self.speed * (1.0 if self.clockwise else -1.0) / rho
+            rad = -k * (rho - self.radius) / rho
+            return np.array(
+                (sign * (b * u10 - a * u20) + rad * p0 + o0, sign * (b * u11 - a * u21) + rad * p1 + o1)
+            )
         e = _as_points(x) - self.centre
         a = e @ self.u1
         b = e @ self.u2
@@ -718,6 +749,10 @@ class ConvergeTask:
 
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
+        if isinstance(x, np.ndarray) and x.shape == (2,):  # one 2-D state: the same law in floats
+            e0, e1 = float(x[0]) - float(self.centre[0]), float(x[1]) - float(self.centre[1])
+            g = -self.gain / math.sqrt(max(math.hypot(e0, e1), self.core))
+            return np.array((g * e0, g * e1))
         e = _as_points(x) - self.centre
         norm = np.linalg.norm(e, axis=-1)
         # −k √‖e‖ ê = −k e/√‖e‖ outside the core, −k e/√core inside it

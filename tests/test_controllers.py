@@ -558,3 +558,16 @@ def test_single_state_fast_path_equals_the_vectorised_field(n):
     xs = rng.normal(size=(20, n)) * 3
     for x in xs:
         np.testing.assert_allclose(a(2.5, x), a(2.5, x[None, :])[0], rtol=1e-13, atol=1e-13)
+
+
+def test_task_laws_single_state_paths_equal_the_batch_code():
+    from mitlnav.controllers import CircleTask, ConvergeTask
+
+    rng = np.random.default_rng(7)
+    for direction in ("clockwise", "counterclockwise"):
+        task = CircleTask.at([1.0, -2.0], [1.6, -1.5], 2.0, direction)
+        for x in rng.normal(size=(50, 2)) * 2 + [1.0, -2.0]:
+            np.testing.assert_allclose(task(0.0, x), task(0.0, x[None, :])[0], rtol=1e-12, atol=1e-12)
+    conv = ConvergeTask(np.array([3.0, 4.0]), 0.94)
+    for x in [*(rng.normal(size=(50, 2)) + [3.0, 4.0]), np.array([3.0, 4.0]), np.array([3.0 + 1e-6, 4.0])]:
+        np.testing.assert_allclose(conv(0.0, x), conv(0.0, x[None, :])[0], rtol=1e-12, atol=1e-15)
