@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mitlnav.automaton import HybridAutomaton, build
 from mitlnav.decompose import Decomposition, decompose
@@ -22,6 +23,10 @@ from mitlnav.schedule import Schedule, schedule
 from mitlnav.syntax import Formula
 from mitlnav.trajectory import Trajectory
 from mitlnav.world import World, load_world
+
+if TYPE_CHECKING:  # scipy (simulate) and the monitor load only when a run or a check is asked for
+    from mitlnav.simulate import Run
+    from mitlnav.verdict import Verdict
 
 __all__ = [
     "Spec",
@@ -132,14 +137,14 @@ def simulation_horizon(p: Plan) -> float:
     return t if t > 0 else 1.0
 
 
-def run(p: Plan, world: World, *, t_final: float | None = None):  # noqa: ANN201 - Run (lazy import)
+def run(p: Plan, world: World, *, t_final: float | None = None) -> Run:
     """Simulate the plan's automaton in ``world`` to ``t_final`` (default: :func:`simulation_horizon`)."""
     from mitlnav.simulate import simulate
 
     return simulate(p.automaton, world, t_final=t_final if t_final is not None else simulation_horizon(p))
 
 
-def check(spec: Spec, traj: Trajectory, world: World):  # noqa: ANN201 - Verdict (lazy import)
+def check(spec: Spec, traj: Trajectory, world: World) -> Verdict:
     """Check a trajectory against the spec's *original* formula (exact dense-time semantics)."""
     from mitlnav.verdict import check as _check
 
