@@ -274,7 +274,10 @@ def _compact(names: tuple[str, ...]) -> str:
             stem, n = m.group(1), int(m.group(2))
             while j + 1 < len(items) and items[j + 1] == f"{stem}{n + (j + 1 - i)}":
                 j += 1
-        out.append(items[i] if j - i < 2 else f"{items[i]}..{items[j]}")
+        if j - i < 2:  # runs of one or two stay as they are
+            out.extend(items[i : j + 1])
+        else:
+            out.append(f"{items[i]}..{items[j]}")
         i = j + 1
     return ", ".join(out)
 

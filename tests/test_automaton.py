@@ -83,3 +83,12 @@ def test_validate_rejects_a_broken_graph(paper):
         HybridAutomaton(g, paper.initial).validate()
     with pytest.raises(AutomatonError, match="initial"):
         HybridAutomaton(paper.graph, "nowhere").validate()
+
+
+def test_compact_names_keep_every_set():
+    from mitlnav.automaton import _compact
+
+    assert _compact(("O1", "O2")) == "O1, O2"
+    assert _compact(("B", "O1", "O2", "O3", "X")) == "B, O1..O3, X"
+    assert _compact(("O1", "O3", "O4")) == "O1, O3, O4"
+    assert _compact(()) == ""
