@@ -127,9 +127,18 @@ def _lin(a: Array | float, b: Array | float, frac: Array | float) -> Array:
     a = np.asarray(a)
     b = np.asarray(b)
     f = np.asarray(frac)
+    if a.ndim == 0 or a.shape != b.shape or a.shape != f.shape:
+        with np.errstate(invalid="ignore"):
+            out = a + (b - a) * f
+        return np.where(f >= 1.0, b, np.where(a == b, a, out))
+    # the same arithmetic in place, on equal-shape arrays: (b - a) f + a, then the exact cases
     with np.errstate(invalid="ignore"):
-        out = a + (b - a) * f
-    return np.where(f >= 1.0, b, np.where(a == b, a, out))
+        out = np.subtract(b, a, dtype=float)
+        out *= f
+        out += a
+    np.copyto(out, a, where=a == b)
+    np.copyto(out, b, where=f >= 1.0)
+    return out
 
 
 def _make(t: Array, v: Array, a: Array, b: Array, tail: float | None) -> Signal:
@@ -236,15 +245,15 @@ def _resample(s: Signal, u: Array) -> tuple[Array, Array, Array]:
     on = s.t[k] == u
     m = len(s)
     ks = np.minimum(k, m - 2)
-    h = s.t[ks + 1] - s.t[ks]
-    frac = (u - s.t[ks]) / h
-    v = np.where(on, s.v[k], _lin(s.a[ks], s.b[ks], frac))
-    # sub-segment j = (u[j], u[j+1]) lies inside segment k[j] of s
-    kj = ks[:-1]
-    fa = frac[:-1]
-    fb = (u[1:] - s.t[kj]) / h[:-1]
-    a = _lin(s.a[kj], s.b[kj], fa)
-    b = _lin(s.a[kj], s.b[kj], fb)
+    t_lo = s.t[ks]
+    h = s.t[ks + 1] - t_lo
+    frac = (u - t_lo) / h
+    sa, sb = s.a[ks], s.b[ks]
+    v = _lin(sa, sb, frac)
+    # sub-segment j = (u[j], u[j+1]) lies inside segment k[j] of s: its start is the point value's line
+    a = v[:-1].copy()
+    b = _lin(sa[:-1], sb[:-1], (u[1:] - t_lo[:-1]) / h[:-1])
+    np.copyto(v, s.v[k], where=on)
     return v, a, b
 
 
@@ -390,23 +399,31 @@ def range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Arra
     out = np.full(lo.shape, -_INF)
     if lo.size == 0 or int(length.max()) <= 0:
         return out
-    # floor(log2 L) exactly: frexp gives L = m 2^e with m in [0.5, 1); empty queries get level -1
-    level = (np.frexp(np.maximum(length, 1).astype(float))[1] - 1).astype(np.int16)
-    level[length <= 0] = -1
-    order = np.argsort(level, kind="stable")  # radix sort on int16: linear
-    counts = np.bincount(level + 1, minlength=1)
-    cuts = np.concatenate(([0], np.cumsum(counts)))  # queries of level j: order[cuts[j+1]:cuts[j+2]]
+    top = int(length.max()).bit_length() - 1
+    # the queries on the top level (usually nearly all of them) are answered without sorting; the rest,
+    # sorted by level, on the way up. Every query uses the same table and blocks as a full level sort.
+    big = length >= (1 << top)
+    if bool(big.all()):
+        q_big = None
+        rest = np.empty(0, dtype=np.intp)
+    else:
+        q_big = np.flatnonzero(big)
+        rest = np.flatnonzero(~big & (length > 0))
+    # floor(log2 L) exactly: frexp gives L = m 2^e with m in [0.5, 1)
+    level = (np.frexp(length[rest].astype(float))[1] - 1).astype(np.int16)
+    order = rest[np.argsort(level, kind="stable")]  # radix sort on int16: linear
+    cuts = np.concatenate(([0], np.cumsum(np.bincount(level, minlength=top + 1))))
     table = values
-    j = 0
-    for target in range(len(counts) - 1):
-        q = order[cuts[target + 1] : cuts[target + 2]]
-        if q.size == 0:
-            continue
-        while j < target:
-            w = 1 << j
+    for j in range(top + 1):
+        if j:
+            w = 1 << (j - 1)
             table = np.maximum(table[:-w], table[w:])
-            j += 1
-        out[q] = np.maximum(table[lo[q]], table[hi[q] - (1 << target)])
+        q = order[cuts[j] : cuts[j + 1]]
+        if q.size:
+            out[q] = np.maximum(table[lo[q]], table[hi[q] - (1 << j)])
+    if q_big is None:
+        return np.maximum(table[lo], table[hi - (1 << top)])
+    out[q_big] = np.maximum(table[lo[q_big]], table[hi[q_big] - (1 << top)])
     return out
 
 
@@ -452,7 +469,6 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> Si
     fill = -_INF if s.tail is None else s.tail
     left, right = _limits(s, fill)
     peaks = np.maximum(np.maximum(left, right), s.v)
-    t0 = s.start
     if math.isinf(width):
         # value at the lower end p = t, then the peaks of every later breakpoint and the tail
         e_lo = Signal(s.t, np.maximum(s.v, right) if lo_closed else right, s.a, s.b, s.tail)
@@ -464,13 +480,10 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> Si
     # everything below lives on the event grid g: breakpoints t_k (leave the window) and
     # t_k - width (enter it); it holds the breakpoints of e_lo (t) and of e_hi (t - width) as well
     sk = s.t - width
-    g = _merge(s.t, sk[sk > t0])
-    kt = np.searchsorted(s.t, g, side="right") - 1  # s.t[kt] <= g
-    ks = np.searchsorted(sk, g, side="right") - 1  # sk[ks] <= g, i.e. t_ks <= g + width
-    on_s = sk[ks] == g
+    g, kt, on_t, ks, on_s = _window_grid(s.t, sk)
     # e_lo(g) = value at the lower end: y(g) (closed: max with y(g+)), y(g+) (open)
     lo_pts = np.maximum(s.v, right) if lo_closed else right
-    lo_v, lo_a, lo_b = _on_grid(s.t, lo_pts, s.a, s.b, g, kt, s.t[kt] == g, fill)
+    lo_v, lo_a, lo_b = _on_grid(s.t, lo_pts, s.a, s.b, g, kt, on_t, fill)
     # e_hi(g) = value at the upper end q = g + width: y(q) (closed: max with y(q-)), y(q-) (open)
     hi_pts = np.maximum(s.v, left) if hi_closed else left
     hi_v, hi_a, hi_b = _on_grid(sk, hi_pts, s.a, s.b, g, ks, on_s, fill)
@@ -487,6 +500,66 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> Si
     pts = np.insert(in_v, p.cut + 1, in_s[p.cut]) if p.cut.size else in_v
     q = _cross(p.t, v1, a1, b1, pts, seg, seg)
     return _make(q.t, np.maximum(q.fv, q.gv), np.maximum(q.fa, q.ga), np.maximum(q.fb, q.gb), s.tail)
+
+
+def _window_grid(
+    t: Array, sk: Array
+) -> tuple[Array, NDArray[np.intp], NDArray[np.bool_], NDArray[np.intp], NDArray[np.bool_]]:
+    """The event grid of a window: ``g`` = the sorted union of ``t`` and of ``sk = t - width`` after ``t[0]``.
+
+    Also returns ``kt = searchsorted(t, g, "right") - 1``, ``on_t = t[kt] == g``,
+    ``ks = searchsorted(sk, g, "right") - 1`` and ``on_s = sk[ks] == g``. Computed from one binary search
+    of ``sk`` in ``t`` (``t`` strictly increasing, ``sk`` non-decreasing and ``sk[0] <= t[0]``): a new
+    grid point ``sk[j]`` lands after the ``p_j`` times ``t < sk[j]`` and ``t_i`` after the new points with
+    ``p <= i``. Equal to the merge and two searches (:func:`_window_grid_reference`, tested equal).
+    """
+    n = t.shape[0]
+    j0 = int(np.searchsorted(sk, t[0], side="right"))  # sk[:j0] <= t0 < sk[j0:]
+    y = sk[j0:]
+    p = np.searchsorted(t, y, side="left")  # t[p-1] < y <= t[p]
+    hit = t[np.minimum(p, n - 1)] == y
+    hit &= p < n
+    if y.shape[0] > 1 and not bool(np.all(y[1:] > y[:-1])):
+        # rounding made some sk equal: a run of equal values is one grid point, found by its last index
+        first = np.flatnonzero(np.concatenate(([True], y[1:] != y[:-1])))
+        last = np.append(first[1:], y.shape[0]) - 1
+        keep = ~hit[first]
+        fresh, ks_y = first[keep], j0 + last[keep]
+    else:
+        fresh = np.flatnonzero(~hit)
+        ks_y = j0 + fresh
+    yk, pk = y[fresh], p[fresh]
+    nk = yk.shape[0]
+    ar = np.arange(n)
+    pos_t = ar + np.cumsum(np.bincount(pk, minlength=n + 1)[:n])
+    pos_y = pk + np.arange(nk)
+    total = n + nk
+    g = np.empty(total)
+    g[pos_t] = t
+    g[pos_y] = yk
+    kt = np.empty(total, dtype=np.intp)
+    kt[pos_t] = ar
+    kt[pos_y] = pk - 1
+    on_t = np.zeros(total, dtype=bool)
+    on_t[pos_t] = True
+    # sk <= t_i: the j0 values <= t0 and every y with p <= i (duplicates included)
+    ks_t = j0 - 1 + np.cumsum(np.bincount(p, minlength=n + 1)[:n])
+    ks = np.empty(total, dtype=np.intp)
+    ks[pos_t] = ks_t
+    ks[pos_y] = ks_y
+    on_s = np.ones(total, dtype=bool)
+    on_s[pos_t] = sk[ks_t] == t
+    return g, kt, on_t, ks, on_s
+
+
+def _window_grid_reference(
+    t: Array, sk: Array
+) -> tuple[Array, NDArray[np.intp], NDArray[np.bool_], NDArray[np.intp], NDArray[np.bool_]]:
+    """:func:`_window_grid` by a merge and two binary searches over the grid (the reference)."""
+    g = _merge(t, sk[sk > t[0]])
+    kt = np.searchsorted(t, g, side="right") - 1
+    ks = np.searchsorted(sk, g, side="right") - 1
+    return g, kt, t[kt] == g, ks, sk[ks] == g
 
 
 def _merge(x: Array, y: Array) -> Array:
@@ -520,13 +593,18 @@ def _on_grid(
     m = tk.shape[0]
     inside = k <= m - 2
     ki = np.minimum(k, m - 2)
-    h = tk[ki + 1] - tk[ki]
-    frac = np.clip((g - tk[ki]) / h, 0.0, 1.0)
-    v = np.where(on, pts[k], np.where(inside, _lin(a[ki], b[ki], frac), fill))
-    kj, inj = ki[:-1], inside[:-1]
-    fb = np.clip((g[1:] - tk[kj]) / h[:-1], 0.0, 1.0)
-    sa = np.where(inj, _lin(a[kj], b[kj], frac[:-1]), fill)
-    sb = np.where(inj, _lin(a[kj], b[kj], fb), fill)
+    t_lo = tk[ki]
+    h = tk[ki + 1] - t_lo
+    frac = np.clip((g - t_lo) / h, 0.0, 1.0)
+    ak, bk = a[ki], b[ki]
+    v = _lin(ak, bk, frac)
+    outside = ~inside[:-1]
+    sa = v[:-1].copy()
+    np.copyto(sa, fill, where=outside)
+    sb = _lin(ak[:-1], bk[:-1], np.clip((g[1:] - t_lo[:-1]) / h[:-1], 0.0, 1.0))
+    np.copyto(sb, fill, where=outside)
+    np.copyto(v, fill, where=~inside)
+    np.copyto(v, pts[k], where=on)
     return v, sa, sb
 
 
@@ -593,11 +671,6 @@ def always(s: Signal, lo: float, hi: float, lo_closed: bool = True, hi_closed: b
     return negate(eventually(negate(s), lo, hi, lo_closed, hi_closed))
 
 
-def _compose(l1: Array, h1: Array, l2: Array, h2: Array) -> tuple[Array, Array]:
-    """The clamp ``clip(clip(·, l1, h1), l2, h2)`` as ``clip(·, l, h)``."""
-    return np.minimum(h2, np.maximum(l2, l1)), np.minimum(h2, np.maximum(l2, h1))
-
-
 def _clip_scan(lo: Array, hi: Array, z0: float) -> Array:
     """Outputs of ``z_i = min(hi_i, max(lo_i, z_{i-1}))`` for i = 0..n-1 from ``z_{-1} = z0``, vectorised.
 
@@ -614,18 +687,24 @@ def _clip_scan(lo: Array, hi: Array, z0: float) -> Array:
     width = max(1, int(math.isqrt(n)))
     nb = -(-n // width)
     pad = nb * width - n
-    # identity clamps pad the last block
-    L = np.concatenate((lo, np.full(pad, -_INF))).reshape(nb, width)
-    H = np.concatenate((hi, np.full(pad, _INF))).reshape(nb, width)
+    # identity clamps pad the last block; column c of the blocks is row c here (contiguous)
+    L = np.concatenate((lo, np.full(pad, -_INF))).reshape(nb, width).T.copy()
+    H = np.concatenate((hi, np.full(pad, _INF))).reshape(nb, width).T.copy()
+    t1 = np.empty(nb)
+    t2 = np.empty(nb)
     for c in range(1, width):
-        L[:, c], H[:, c] = _compose(L[:, c - 1], H[:, c - 1], L[:, c], H[:, c])
-    z_in = np.empty(nb)
+        # compose clamp c after clamps 0..c-1: l = min(h_c, max(l_c, L)), h = min(h_c, max(l_c, H)), in place
+        np.maximum(L[c], L[c - 1], out=t1)
+        np.maximum(L[c], H[c - 1], out=t2)
+        np.minimum(H[c], t1, out=L[c])
+        np.minimum(H[c], t2, out=H[c])
+    z_in = []
     z = z0
-    for blk in range(nb):
-        z_in[blk] = z
-        z = min(H[blk, -1], max(L[blk, -1], z))
-    out = np.minimum(H, np.maximum(L, z_in[:, None]))
-    return out.reshape(-1)[:n]
+    for lt, ht in zip(L[-1].tolist(), H[-1].tolist(), strict=True):
+        z_in.append(z)
+        z = min(ht, max(lt, z))
+    out = np.minimum(H, np.maximum(L, np.array(z_in, dtype=float)[None, :]))
+    return out.T.reshape(-1)[:n]
 
 
 def _until_untimed(phi: Signal, psi: Signal, strict: bool) -> Signal:

@@ -161,3 +161,35 @@ def test_until_open_lower_bound_needs_a_later_witness() -> None:
     phi = sg.from_samples(t, np.array([2.0, 2.0, 2.0]))
     assert sg.until(phi, psi, 0, 1, True, True).at(0.0) == 1.0
     assert sg.until(phi, psi, 0, 1, False, True).at(0.0) == -INF
+
+
+@given(
+    steps=st.lists(st.sampled_from([0.125, 0.25, 0.5, 1.0, 1e-9, 3.0]), min_size=0, max_size=30),
+    width=st.sampled_from([0.0, 1e-10, 0.25, 0.5, 1.0, 2.75, 1e9]),
+    t0=st.sampled_from([0.0, 1e6, -3.5]),
+)
+def test_window_grid_equals_merge_and_search(steps: list[float], width: float, t0: float) -> None:
+    """The one-search event grid of a window equals the merge plus two binary searches (duplicates too)."""
+    t = t0 + np.cumsum(np.array([0.0, *steps]))
+    t = t[np.concatenate(([True], t[1:] > t[:-1]))]  # rounding at 1e6 may merge tiny steps
+    sk = t - width
+    got = sg._window_grid(t, sk)
+    want = sg._window_grid_reference(t, sk)
+    for x, y in zip(got, want, strict=True):
+        assert x.dtype == y.dtype
+        np.testing.assert_array_equal(x, y)
+
+
+@given(
+    vals=st.lists(st.sampled_from([-1.0, -0.0, 0.0, 2.0, -INF, INF]), min_size=1, max_size=70), data=st.data()
+)
+def test_range_max_sliding_windows_equal_lemire(vals: list[float], data: st.DataObject) -> None:
+    """Fixed-width windows truncated at the end (the top level answered without sorting) equal the wedge."""
+    n = len(vals)
+    w = data.draw(st.integers(1, n))
+    lo = np.arange(n)
+    hi = np.minimum(lo + w, n)
+    got = sg.range_max(np.array(vals), lo, hi)
+    assert got.tolist() == sg.sliding_max_lemire(vals, lo.tolist(), hi.tolist())
+    full = sg.range_max(np.array(vals), lo[: n - w + 1], hi[: n - w + 1])  # every query on one level
+    assert full.tolist() == sg.sliding_max_lemire(vals, lo[: n - w + 1].tolist(), hi[: n - w + 1].tolist())
