@@ -141,7 +141,7 @@ def _lin(a: Array | float, b: Array | float, frac: Array | float) -> Array:
     return out
 
 
-def _make(t: Array, v: Array, a: Array, b: Array, tail: float | None) -> Signal:
+def _make(t: Array, v: Array, a: Array, b: Array, tail: float | None, phantom: int = 0) -> Signal:
     """Build a signal, dropping breakpoints that rounding made non-increasing, and merging flat runs."""
     t = np.asarray(t, dtype=float)
     if t.shape[0] > 1 and not bool(np.all(t[1:] > t[:-1])):
@@ -153,10 +153,11 @@ def _make(t: Array, v: Array, a: Array, b: Array, tail: float | None) -> Signal:
         a2 = a[idx[:-1]]
         b2 = b[nxt[:-1] - 1]
         t, v, a, b = t[idx], v[idx], a2, b2
-    return _compact(Signal(t, np.asarray(v, dtype=float), np.asarray(a, float), np.asarray(b, float), tail))
+    sig = Signal(t, np.asarray(v, dtype=float), np.asarray(a, float), np.asarray(b, float), tail)
+    return _compact(sig, phantom=phantom)
 
 
-def _compact(s: Signal, passes: int = 3) -> Signal:
+def _compact(s: Signal, passes: int = 3, phantom: int = 0) -> Signal:
     """Remove interior breakpoints that carry no information: the signal is continuous there and the two
     adjacent pieces lie on one line — constant runs exactly (any length), sloped ones up to rounding
     (8 ulps) and only where neither neighbour goes in the same pass (collinearity within a tolerance is not
@@ -164,6 +165,10 @@ def _compact(s: Signal, passes: int = 3) -> Signal:
 
     Resampling onto a union grid and window shifts create many such points; dropping them keeps nested
     operators at O(n) breakpoints. A breakpoint that is a real kink or jump is never removed.
+
+    ``phantom``: the number of flat infinite interior points that a caller left out of ``s`` (see
+    :func:`_sup_window`). Such points are always dropped by the first pass and never decide another
+    point's fate, so they only count in the first pass's decision whether to go on.
     """
     for _ in range(passes):
         m = len(s)
@@ -193,8 +198,9 @@ def _compact(s: Signal, passes: int = 3) -> Signal:
         idx = np.flatnonzero(keep)
         # segment j of the result runs from idx[j] to idx[j+1]: the union of the pieces in between
         s = Signal(s.t[idx], s.v[idx], s.a[idx[:-1]], s.b[idx[1:] - 1], s.tail)
-        if dropped * 64 < m:  # another pass would thin a few chains only
+        if (dropped + phantom) * 64 < m + phantom:  # another pass would thin a few chains only
             return s
+        phantom = 0
     return s
 
 
@@ -457,7 +463,37 @@ def _limits(s: Signal, fill: float) -> tuple[Array, Array]:
     return left, right
 
 
-def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> Signal:
+def _thin_plus_inf(s: Signal) -> tuple[Signal, NDArray[np.bool_]] | None:
+    """``s`` without the interior points of its ``+inf`` runs (``+inf`` there and on both sides), or None
+    when there are few. Returns the thinned signal and the mask of the kept breakpoints."""
+    m = len(s)
+    if m < 3:
+        return None
+    with np.errstate(invalid="ignore"):
+        inner = (s.v[1:-1] == _INF) & (s.b[:-1] == _INF) & (s.a[1:] == _INF)
+    count = int(np.count_nonzero(inner))
+    if count * 8 < m:
+        return None
+    keep = np.ones(m, dtype=bool)
+    keep[1:-1] = ~inner
+    idx = np.flatnonzero(keep)
+    # the pieces between two kept points are +inf: the merged piece is +inf
+    return Signal(s.t[idx], s.v[idx], s.a[idx[:-1]], s.b[idx[1:] - 1], s.tail), keep
+
+
+def _grid_size(t: Array, sk: Array) -> int:
+    """``len`` of the event grid of :func:`_window_grid` (the distinct values of ``t`` and ``sk > t[0]``)."""
+    n = t.shape[0]
+    y = sk[int(np.searchsorted(sk, t[0], side="right")) :]
+    p = np.searchsorted(t, y, side="left")
+    fresh = t[np.minimum(p, n - 1)] != y
+    fresh |= p >= n
+    if y.shape[0] > 1:
+        fresh[1:] &= y[1:] != y[:-1]
+    return n + int(np.count_nonzero(fresh))
+
+
+def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool, thin: bool = True) -> Signal:
     """``z(t) = sup { s(t') : t' ∈ t + <0, width> }``, exact for PL signals with jumps.
 
     DFM 2013's decomposition, extended to one-sided limits: the sup over ``<p, q>`` is the max of the
@@ -465,7 +501,19 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> Si
     peaks ``max(s(t_k-), s(t_k), s(t_k+))`` of the breakpoints strictly inside ``(p, q)`` — a sliding
     maximum over monotone index windows (:func:`range_max`). The part of the window after ``T``
     contributes the tail (nothing when it is unknown).
+
+    ``thin``: a bounded window first drops the interior points of the ``+inf`` runs of ``s`` (a negated
+    task atom under ``G`` is ``+inf`` outside its activity). Every grid point they bring has ``+inf`` on
+    both sides in the result, so the exact result loses only flat ``+inf`` points, which the compaction
+    drops anyway; they are passed to it as phantoms, and the result is the same signal, bit for bit, as
+    without thinning (tested).
     """
+    grid_total = None
+    if thin and not math.isinf(width):
+        thinned = _thin_plus_inf(s)
+        if thinned is not None:
+            grid_total = _grid_size(s.t, s.t - width)
+            s = thinned[0]
     fill = -_INF if s.tail is None else s.tail
     left, right = _limits(s, fill)
     peaks = np.maximum(np.maximum(left, right), s.v)
@@ -499,7 +547,8 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> Si
     seg = np.repeat(in_s, 1 + np.bincount(p.cut, minlength=n - 1)) if p.cut.size else in_s
     pts = np.insert(in_v, p.cut + 1, in_s[p.cut]) if p.cut.size else in_v
     q = _cross(p.t, v1, a1, b1, pts, seg, seg)
-    return _make(q.t, np.maximum(q.fv, q.gv), np.maximum(q.fa, q.ga), np.maximum(q.fb, q.gb), s.tail)
+    phantom = 0 if grid_total is None else grid_total - n
+    return _make(q.t, np.maximum(q.fv, q.gv), np.maximum(q.fa, q.ga), np.maximum(q.fb, q.gb), s.tail, phantom)
 
 
 def _window_grid(

@@ -193,3 +193,69 @@ def test_range_max_sliding_windows_equal_lemire(vals: list[float], data: st.Data
     assert got.tolist() == sg.sliding_max_lemire(vals, lo.tolist(), hi.tolist())
     full = sg.range_max(np.array(vals), lo[: n - w + 1], hi[: n - w + 1])  # every query on one level
     assert full.tolist() == sg.sliding_max_lemire(vals, lo[: n - w + 1].tolist(), hi[: n - w + 1].tolist())
+
+
+def test_compaction_phantoms_stand_for_flat_infinite_points() -> None:
+    """``phantom=X`` gives the compaction of the signal with X more flat ``+inf`` points (the decision to
+    run a second pass counts them): a near-flat point next to a flat one goes in pass 2 only."""
+    eps = np.finfo(float).eps
+    kinks = 100
+    v = np.concatenate(([1 + 2 * eps, 1.0, 1.0, 1.0], (np.arange(kinks) % 2) * 3.0 + 5.0))
+    t = np.arange(v.shape[0], dtype=float)
+    for x in (0, 1, 10, 200):
+        # the same signal followed by a +inf run with x interior points
+        t2 = np.concatenate((t, t[-1] + 1 + np.arange(x + 2)))
+        v2 = np.concatenate((v, np.full(x + 2, INF)))
+        a2 = np.concatenate((v[:-1], [-7.0], np.full(x + 1, INF)))
+        b2 = np.concatenate((v[1:], [-7.0], np.full(x + 1, INF)))
+        orig = sg.Signal(t2, v2, a2, b2, None)
+        tr = np.concatenate((t, t2[[-x - 2, -1]]))
+        vr = np.concatenate((v, [INF, INF]))
+        thin = sg.Signal(
+            tr, vr, np.concatenate((v[:-1], [-7.0, INF])), np.concatenate((v[1:], [-7.0, INF])), None
+        )
+        want = sg._compact(orig)
+        got = sg._compact(thin, phantom=x)
+        for f in ("t", "v", "a", "b"):
+            np.testing.assert_array_equal(getattr(got, f), getattr(want, f))
+    assert 1.0 not in sg._compact(thin, phantom=200).t.tolist()  # pass 2 ran: the near-flat point went
+    assert 1.0 in sg._compact(thin).t.tolist()
+
+
+@st.composite
+def plus_inf_runs(draw: st.DrawFn) -> sg.Signal:
+    """A PL signal that is ``+inf`` outside a few closed runs (a negated task atom), with plateaus and ramps."""
+    n = draw(st.integers(2, 40))
+    steps = draw(st.lists(st.sampled_from([0.25, 0.5, 1.0, 0.3, 1e-3]), min_size=n - 1, max_size=n - 1))
+    t = np.cumsum(np.array([0.0, *steps]))
+    kind = draw(st.lists(st.sampled_from(["flat", "ramp", "curve", "int"]), min_size=n, max_size=n))
+    ints = draw(st.lists(st.integers(-2, 2), min_size=n, max_size=n))
+    v = np.array(
+        [{"flat": 1.0, "ramp": 0.37 * x + 0.1, "curve": math.sqrt(x + 1), "int": float(i)}[k]
+         for k, x, i in zip(kind, t, ints, strict=True)]
+    )  # fmt: skip
+    act = np.zeros(n, dtype=bool)
+    for lo, w in draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n)), min_size=1, max_size=3)):
+        act[lo : lo + w] = True
+    seg = act[:-1]
+    pts = act.copy()
+    pts[1:] |= seg
+    tail = draw(st.sampled_from([None, None, INF, -INF, 0.5]))
+    return sg.Signal(t, np.where(pts, v, INF), np.where(seg, v[:-1], INF), np.where(seg, v[1:], INF), tail)
+
+
+@given(
+    s=plus_inf_runs(),
+    width=st.sampled_from([1e-3, 0.3, 0.75, 1.0, 2.5, 7.0]),
+    lc=st.booleans(),
+    hc=st.booleans(),
+)
+def test_sup_window_thinning_changes_no_bit(s: sg.Signal, width: float, lc: bool, hc: bool) -> None:
+    """Dropping the interior of the ``+inf`` runs before a window gives the same signal, bit for bit."""
+    got = sg._sup_window(s, lc, width, hc)
+    want = sg._sup_window(s, lc, width, hc, thin=False)
+    for f in ("t", "v", "a", "b"):
+        x, y = getattr(got, f), getattr(want, f)
+        np.testing.assert_array_equal(x, y)
+        assert np.signbit(x).tolist() == np.signbit(y).tolist()
+    assert got.tail == want.tail
