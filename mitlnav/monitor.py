@@ -203,7 +203,8 @@ def robustness_at(
     """``robustness(phi, ...).at(t)``, computed without building the root's signal.
 
     ∧, ∨, ¬, → at the root combine the operands' values at ``t``; a ``◇``/``□`` at the root needs its
-    operand's signal but only one window (:func:`mitlnav.signal.window_value`). Same value, less work:
+    operand's signal but only one window (:func:`mitlnav.signal.window_value`); a ``U_<0,b>`` at ``t0`` only
+    the first value of its backward scan (:func:`mitlnav.signal.until_start_value`). Same value, less work:
     the verdict only ever needs the value at t0.
     """
     dom = _domain(atoms, domain)
@@ -228,6 +229,11 @@ def robustness_at(
         case Always(itv, arg):
             s = sg.negate(robustness(arg, atoms, mode, dom))
             return -sg.window_value(s, t, itv.lo, itv.hi, itv.lo_closed, itv.hi_closed)
+        case Until(lhs, itv, rhs) if itv.lo == 0:
+            f, g = robustness(lhs, atoms, mode, dom), robustness(rhs, atoms, mode, dom)
+            if t == f.start:  # at t0 with a zero lower bound: the clamp scan's first value
+                return sg.until_start_value(f, g, itv.hi, itv.lo_closed, itv.hi_closed)
+            return sg.until(f, g, itv.lo, itv.hi, itv.lo_closed, itv.hi_closed).at(t)
         case _:
             return robustness(phi, atoms, mode, dom).at(t)
 

@@ -24,6 +24,7 @@ import math
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Literal, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +43,7 @@ __all__ = [
     "always",
     "until",
     "window_value",
+    "until_start_value",
     "range_max",
     "sliding_max_lemire",
     "positive_set",
@@ -756,7 +758,11 @@ def _clip_scan(lo: Array, hi: Array, z0: float) -> Array:
     return out.T.reshape(-1)[:n]
 
 
-def _until_untimed(phi: Signal, psi: Signal, strict: bool) -> Signal:
+@overload
+def _until_untimed(phi: Signal, psi: Signal, strict: bool, start_only: Literal[False] = False) -> Signal: ...
+@overload
+def _until_untimed(phi: Signal, psi: Signal, strict: bool, start_only: Literal[True]) -> float: ...
+def _until_untimed(phi: Signal, psi: Signal, strict: bool, start_only: bool = False) -> Signal | float:
     """``ρ(φ U ψ)(t) = sup_{t' ≥ t} min(ψ(t'), inf_{[t,t']} φ)`` (non-strict, Def. 3), exact.
 
     With ``strict`` the witness must lie strictly after ``t`` (``U_(0,∞)``), used for open lower bounds.
@@ -765,6 +771,7 @@ def _until_untimed(phi: Signal, psi: Signal, strict: bool) -> Signal:
     (split ``sup_{t'≥t}`` at ``t_{k+1}``; lattice distributivity), and at a breakpoint
     ``z(t_k) = min(φ(t_k), max(ψ(t_k), z(t_k+)))``. The backward pass is a chain of clamps
     (:func:`_clip_scan`). The trace end is initialised from the tail (no witness after T if unknown).
+    ``start_only`` returns the value at ``t0`` only (the signal's ``v[0]``), without building the signal.
     """
     p = _pair(phi, psi)
     m = p.t.shape[0]
@@ -782,6 +789,11 @@ def _until_untimed(phi: Signal, psi: Signal, strict: bool) -> Signal:
         los.append(inter_lo)
         his.append(inter_hi)
     out = _clip_scan(np.concatenate(los), np.concatenate(his), z_tail)
+    if start_only:  # z at t0, as the signal below would have it (its point value at p.t[0])
+        if not strict:
+            return float(out[-1])
+        zplus0 = out[-2:-1] if m > 1 else np.array([z_tail])
+        return float(np.minimum(p.fv[:1], zplus0)[0])
     z_pt_rev = out[0::3]  # z at points m-1, m-2, ..., 0
     z_pt = z_pt_rev[::-1]
     if m > 1:
@@ -830,6 +842,19 @@ def until(
     if lo == 0:
         return shifted
     return minimum(always(phi, 0.0, lo), shifted)
+
+
+def until_start_value(
+    phi: Signal, psi: Signal, hi: float, lo_closed: bool = True, hi_closed: bool = True
+) -> float:
+    """``until(phi, psi, 0, hi, lo_closed, hi_closed).at(phi.start)``, the same float, without building the
+    Until signal: a root ``φ U_<0,hi> ψ`` only needs the clamp scan's value at ``t0`` and the window of ψ
+    at ``t0`` (the point values at ``t0`` of ``min`` and of a zero shift are those of the operands)."""
+    z0 = _until_untimed(phi, psi, strict=not lo_closed, start_only=True)
+    if math.isinf(hi):
+        return z0
+    w = _sup_window(psi, lo_closed, hi, hi_closed)
+    return float(np.minimum(w.v[:1], np.array([z0]))[0])
 
 
 # ------------------------------------------------------------------------------------------------ intervals

@@ -259,3 +259,36 @@ def test_sup_window_thinning_changes_no_bit(s: sg.Signal, width: float, lc: bool
         np.testing.assert_array_equal(x, y)
         assert np.signbit(x).tolist() == np.signbit(y).tolist()
     assert got.tail == want.tail
+
+
+@st.composite
+def jump_signals(draw: st.DrawFn, n: int) -> sg.Signal:
+    """PL signals with jumps and ±inf pieces on the grid 0..n-1 (integer values, so ties and ±0 occur)."""
+    vals = st.sampled_from([-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 2.0, -INF, INF])
+    v = np.array(draw(st.lists(vals, min_size=n, max_size=n)))
+    a = np.array(draw(st.lists(vals, min_size=n - 1, max_size=n - 1)))
+    b = np.array(draw(st.lists(vals, min_size=n - 1, max_size=n - 1)))
+    inf = ~(np.isfinite(a) & np.isfinite(b))
+    b[inf] = a[inf]  # an infinite piece is constant
+    return sg.Signal(np.arange(n, dtype=float), v, a, b, None)
+
+
+@given(
+    data=st.data(),
+    n=st.integers(2, 12),
+    hi=st.sampled_from([0.25, 1.0, 2.5, INF]),
+    lc=st.booleans(),
+    hc=st.booleans(),
+    tail=st.sampled_from([None, -INF, INF, 0.0]),
+)
+def test_until_start_value_equals_the_until_signal(
+    data: st.DataObject, n: int, hi: float, lc: bool, hc: bool, tail: float | None
+) -> None:
+    """The root shortcut for ``φ U_<0,b> ψ`` at t0 is the Until signal's value at t0, bit for bit."""
+    f = data.draw(jump_signals(n))
+    g = data.draw(jump_signals(n))
+    f, g = sg.Signal(f.t, f.v, f.a, f.b, tail), sg.Signal(g.t, g.v, g.a, g.b, tail)
+    got = sg.until_start_value(f, g, hi, lc, hc is True and not math.isinf(hi))
+    want = sg.until(f, g, 0.0, hi, lc, hc is True and not math.isinf(hi)).at(0.0)
+    assert got == want or (math.isnan(got) and math.isnan(want))
+    assert math.copysign(1, got) == math.copysign(1, want)
