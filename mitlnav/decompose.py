@@ -13,6 +13,7 @@ renames them ``tau1``, ``tau2``, … in schedule order, as the paper numbers the
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -308,7 +309,7 @@ class _Builder:
             release = _add(base, itv.lo, itv.lo_text)
             deadline = _add(base, itv.hi, itv.hi_text)
             hold_end = None
-            tag = rule if rule != "◇" else "◇"
+            tag = rule
             avoid_end = At(0.0, vid)
         else:
             assert isinstance(target, Always) and isinstance(target.arg, Prop)
@@ -377,8 +378,6 @@ def _diff_text(hi: float, ht: str | None, lo: float, lt: str | None) -> str | No
 
 
 def _suggest(name: str, kinds: Mapping[str, SetKind]) -> str | None:
-    import difflib
-
     close = difflib.get_close_matches(name, list(kinds), n=3)
     if close:
         return "did you mean " + " or ".join(repr(c) for c in close) + "?"
