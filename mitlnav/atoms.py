@@ -17,6 +17,7 @@ and build its robustness :class:`~mitlnav.signal.Signal`. Input: formula, :class
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import assert_never
 
@@ -36,6 +37,7 @@ __all__ = [
     "base_name",
     "ball_robustness",
     "atom_signals",
+    "atom_signals_of",
 ]
 
 TASK_SUFFIX = "^q"
@@ -92,20 +94,42 @@ def task_occurrences(phi: Formula, world: World) -> frozenset[str]:
 def ball_robustness(traj: Trajectory, center: tuple[float, ...], radius: float) -> np.ndarray:
     """``r − ‖x_i − c‖`` at every sample, shape (T,) (positive inside the closed ball)."""
     c = np.asarray(center, dtype=float)
-    d = traj.x - c
+    x = traj.x
+    if x.shape[1] == 2 and c.shape == (2,):
+        # the planar case column by column: dx² + dy², the same floats as the row-wise einsum below
+        # (two products and one sum; tested equal) without the (T, 2) temporary
+        dx = x[:, 0] - c[0]
+        dy = x[:, 1] - c[1]
+        dx *= dx
+        dy *= dy
+        dx += dy
+        np.sqrt(dx, out=dx)
+        return np.subtract(radius, dx, out=dx)
+    d = x - c
     return radius - np.sqrt(np.einsum("ij,ij->i", d, d))
 
 
-def _task_active(traj: Trajectory, region: str) -> tuple[np.ndarray, np.ndarray]:
+def _ball_robustness_reference(traj: Trajectory, center: tuple[float, ...], radius: float) -> np.ndarray:
+    """:func:`ball_robustness` in one row-wise formula (the reference of the planar fast path)."""
+    d = traj.x - np.asarray(center, dtype=float)
+    return radius - np.sqrt(np.einsum("ij,ij->i", d, d))
+
+
+class _Runs:
+    """The runs of equal mode labels of a trajectory, found once and shared by its task atoms."""
+
+    def __init__(self, traj: Trajectory) -> None:
+        labels = np.asarray(traj.mode, dtype=object)
+        self.starts = np.concatenate(([0], np.flatnonzero(labels[1:] != labels[:-1]) + 1))
+        self.lengths = np.diff(np.append(self.starts, labels.shape[0]))
+        self.parsed = [parse_mode_label(m) if m else None for m in labels[self.starts].tolist()]
+
+
+def _task_active(traj: Trajectory, region: str, runs: _Runs | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Activity of ``task:region`` at the samples (closed runs) and on the open segments between them."""
-    labels = np.asarray(traj.mode, dtype=object)
-    starts = np.concatenate(([0], np.flatnonzero(labels[1:] != labels[:-1]) + 1))
-    runs = np.diff(np.append(starts, labels.shape[0]))
-    flags = []
-    for m in labels[starts].tolist():
-        lab = parse_mode_label(m) if m else None
-        flags.append(lab is not None and lab.kind == "task" and lab.region == region)
-    is_task = np.repeat(np.array(flags, dtype=bool), runs)
+    runs = _Runs(traj) if runs is None else runs
+    flags = [lab is not None and lab.kind == "task" and lab.region == region for lab in runs.parsed]
+    is_task = np.repeat(np.array(flags, dtype=bool), runs.lengths)
     seg = is_task[:-1]
     pts = is_task.copy()
     pts[1:] |= is_task[:-1]  # a run is active up to and including the next run's first sample
@@ -122,11 +146,18 @@ def atom_signals(phi: Formula, traj: Trajectory, world: World) -> dict[str, Sign
     TrajectoryError
         A trajectory whose dimension differs from the world's.
     """
+    return atom_signals_of((phi,), traj, world)
+
+
+def atom_signals_of(formulas: Sequence[Formula], traj: Trajectory, world: World) -> dict[str, Signal]:
+    """:func:`atom_signals` of several formulas at once (the union; each atom built once, the mode runs
+    found once). Raises as :func:`atom_signals` on the formulas in turn."""
     if traj.dimension != world.dimension:
         raise TrajectoryError(f"the trajectory has dimension {traj.dimension}, the world {world.dimension}")
     labelled = any(traj.mode)
+    runs: _Runs | None = None
     out: dict[str, Signal] = {}
-    for node in _props(phi):
+    for node in (p for f in formulas for p in _props(f)):
         name = node.name
         if name in out:
             continue
@@ -145,7 +176,8 @@ def atom_signals(phi: Formula, traj: Trajectory, world: World) -> dict[str, Sign
         rho = ball_robustness(traj, ball.center, ball.radius)
         sig = from_samples(traj.t, rho)
         if name.endswith(TASK_SUFFIX) and labelled:
-            pts, seg = _task_active(traj, base)
+            runs = _Runs(traj) if runs is None else runs
+            pts, seg = _task_active(traj, base, runs)
             ninf = -np.inf
             sig = Signal(
                 sig.t,

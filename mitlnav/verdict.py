@@ -21,7 +21,7 @@ from typing import Any, assert_never
 
 import numpy as np
 
-from mitlnav.atoms import TASK_SUFFIX, atom_signals, base_name, tag_task_atoms
+from mitlnav.atoms import TASK_SUFFIX, atom_signals_of, base_name, tag_task_atoms
 from mitlnav.errors import Source as _Source
 from mitlnav.errors import SpecError
 from mitlnav.monitor import Completion, Evaluation, evaluate, satisfaction
@@ -208,9 +208,7 @@ def _check(phi: Formula, traj: Trajectory, world: World) -> Verdict:
     parts: list[tuple[Formula, str]] = [(c, "spec") for c in conjuncts(phi)]
     parts += [(Always(UNBOUNDED, Not(Prop(o))), "world obstacle") for o in extra]
     tagged = [tag_task_atoms(c, world) for c, _ in parts]
-    all_atoms: dict[str, Signal] = {}
-    for c in tagged:
-        all_atoms.update(atom_signals(c, traj, world))
+    all_atoms = atom_signals_of(tagged, traj, world)
     t0, end = float(traj.t[0]), float(traj.t[-1])
     ctx = _Ctx(all_atoms, (t0, end), traj, world, {})
     results = tuple(_conjunct(c, ct, origin, ctx) for (c, origin), ct in zip(parts, tagged, strict=True))

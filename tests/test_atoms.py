@@ -116,3 +116,19 @@ def test_dimension_mismatch_is_an_error() -> None:
     traj = Trajectory(np.array([0.0, 1.0]), np.zeros((2, 3)), ("", ""))
     with pytest.raises(TrajectoryError, match="dimension 3"):
         atom_signals(parse("F A", "<t>"), traj, WORLD)
+
+
+def test_planar_ball_robustness_equals_the_row_formula() -> None:
+    """The column-wise planar fast path gives the same floats as the row-wise einsum (and 3-D uses it)."""
+    from mitlnav.atoms import _ball_robustness_reference, ball_robustness
+
+    rng = np.random.default_rng(11)
+    for dim in (2, 3):
+        for scale in (1e-6, 1.0, 1e3):
+            n = 5000
+            x = rng.normal(size=(n, dim)) * scale
+            traj = Trajectory(np.arange(n, dtype=float), x, ("",) * n)
+            center = tuple(rng.normal(size=dim).tolist())
+            got = ball_robustness(traj, center, 1.5)
+            want = _ball_robustness_reference(traj, center, 1.5)
+            assert got.tobytes() == want.tobytes()
