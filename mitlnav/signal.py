@@ -179,14 +179,37 @@ def _compact(s: Signal, passes: int = 3, phantom: int = 0) -> Signal:
         v = s.v[1:-1]
         a0, b0, a1, b1 = s.a[:-1], s.b[:-1], s.a[1:], s.b[1:]
         with np.errstate(invalid="ignore", over="ignore"):
-            cont = (b0 == v) & (a1 == v)
-            flat = cont & (a0 == v) & (b1 == v)
-            t0, t1, t2 = s.t[:-2], s.t[1:-1], s.t[2:]
-            pred = a0 + (b1 - a0) * ((t1 - t0) / (t2 - t0))
-            tol = 8 * np.finfo(float).eps * (np.abs(a0) + np.abs(b1) + np.abs(v))
-            line = (
-                cont & ~flat & np.isfinite(v) & np.isfinite(a0) & np.isfinite(b1) & (np.abs(pred - v) <= tol)
-            )
+            cont = b0 == v
+            cont &= a1 == v
+            flat = a0 == v
+            flat &= b1 == v
+            flat &= cont
+            # the collinearity test, only where it can matter (continuous, not flat, all three finite);
+            # the same arithmetic as on the whole array: a0 + (b1 - a0) ((t1 - t0) / (t2 - t0))
+            line = cont & ~flat
+            line &= np.isfinite(v)
+            line &= np.isfinite(a0)
+            line &= np.isfinite(b1)
+            idx = np.flatnonzero(line)
+            if idx.shape[0] * 2 > line.shape[0]:
+                t0, t1, t2 = s.t[:-2], s.t[1:-1], s.t[2:]
+                pred = t1 - t0
+                pred /= t2 - t0
+                pred *= b1 - a0
+                pred += a0
+                pred -= v
+                np.abs(pred, out=pred)
+                tol = np.abs(a0)
+                tol += np.abs(b1)
+                tol += np.abs(v)
+                tol *= 8 * np.finfo(float).eps
+                line &= pred <= tol
+            elif idx.shape[0]:
+                ta, tb, tc = s.t[idx], s.t[idx + 1], s.t[idx + 2]
+                ai, bi, vi = a0[idx], b1[idx], v[idx]
+                pred = ai + (bi - ai) * ((tb - ta) / (tc - ta))
+                tol = 8 * np.finfo(float).eps * (np.abs(ai) + np.abs(bi) + np.abs(vi))
+                line[idx] = np.abs(pred - vi) <= tol
         cand = flat | line
         lonely = np.ones_like(line)
         lonely[1:] &= ~cand[:-1]
@@ -245,12 +268,18 @@ def negate(s: Signal) -> Signal:
 # ------------------------------------------------------------------------------------------------ resampling
 
 
-def _resample(s: Signal, u: Array) -> tuple[Array, Array, Array]:
-    """Point values and segment limits of ``s`` on a finer grid ``u`` (``u`` ⊇ ``s.t``, same ends)."""
+def _resample(
+    s: Signal, u: Array, k: NDArray[np.intp] | None = None, on: NDArray[np.bool_] | None = None
+) -> tuple[Array, Array, Array]:
+    """Point values and segment limits of ``s`` on a finer grid ``u`` (``u`` ⊇ ``s.t``, same ends).
+
+    ``k`` / ``on``: ``searchsorted(s.t, u, "right") - 1`` and ``s.t[k] == u`` when the caller has them.
+    """
     if u.shape == s.t.shape and bool(np.array_equal(u, s.t)):
         return s.v, s.a, s.b
-    k = np.searchsorted(s.t, u, side="right") - 1
-    on = s.t[k] == u
+    if k is None or on is None:
+        k = np.searchsorted(s.t, u, side="right") - 1
+        on = s.t[k] == u
     m = len(s)
     ks = np.minimum(k, m - 2)
     t_lo = s.t[ks]
@@ -310,23 +339,45 @@ def _cross(u: Array, fv: Array, fa: Array, fb: Array, gv: Array, ga: Array, gb: 
     j, lam, c = j[ok], lam[ok], c[ok]
     fc = _lin(fa[j], fb[j], lam)
     gc = _lin(ga[j], gb[j], lam)
+    # np.insert(·, j + 1, ·) on the points and segment starts, np.insert(·, j, ·) on the segment ends,
+    # with the target slots found once: the r-th crossing lands at j[r] + 1 + r (points), j[r] + r (ends)
+    r = np.arange(j.shape[0])
+    m = u.shape[0]
+    new_pt = np.zeros(m + j.shape[0], dtype=bool)
+    new_pt[j + 1 + r] = True
+    new_end = np.zeros(m - 1 + j.shape[0], dtype=bool)
+    new_end[j + r] = True
+    new_start = new_pt[:-1]  # segment k starts at point k: the same slots
+
+    def put(old: Array, val: Array, slot: NDArray[np.bool_]) -> Array:
+        out = np.empty(slot.shape[0], dtype=np.result_type(old, val))
+        out[slot] = val
+        out[~slot] = old
+        return out
+
     return _Pair(
-        np.insert(u, j + 1, c),
-        np.insert(fv, j + 1, fc),
-        np.insert(fa, j + 1, fc),
-        np.insert(fb, j, fc),
-        np.insert(gv, j + 1, gc),
-        np.insert(ga, j + 1, gc),
-        np.insert(gb, j, gc),
+        put(u, c, new_pt),
+        put(fv, fc, new_pt),
+        put(fa, fc, new_start),
+        put(fb, fc, new_end),
+        put(gv, gc, new_pt),
+        put(ga, gc, new_start),
+        put(gb, gc, new_end),
         j,
     )
 
 
 def _pair(f: Signal, g: Signal) -> _Pair:
     """Resample ``f`` and ``g`` onto a common grid and insert their crossing points (DFM 2013, §3)."""
-    u = _grid(f, g)
-    fv, fa, fb = _resample(f, u)
-    gv, ga, gb = _resample(g, u)
+    if f.t.shape == g.t.shape and bool(np.array_equal(f.t, g.t)):
+        u = f.t
+        return _cross(u, f.v, f.a, f.b, g.v, g.a, g.b)
+    if f.t[0] != g.t[0] or f.t[-1] != g.t[-1]:
+        raise ValueError(f"signals on different domains [{f.start}, {f.end}] and [{g.start}, {g.end}]")
+    # the union grid and both signals' positions on it from one binary search (= _grid + searches)
+    u, kf, on_f, kg, on_g = _window_grid(f.t, g.t)
+    fv, fa, fb = _resample(f, u, kf, on_f)
+    gv, ga, gb = _resample(g, u, kg, on_g)
     return _cross(u, fv, fa, fb, gv, ga, gb)
 
 

@@ -292,3 +292,26 @@ def test_until_start_value_equals_the_until_signal(
     want = sg.until(f, g, 0.0, hi, lc, hc is True and not math.isinf(hi)).at(0.0)
     assert got == want or (math.isnan(got) and math.isnan(want))
     assert math.copysign(1, got) == math.copysign(1, want)
+
+
+@given(
+    xs=st.lists(st.sampled_from([0.25, 0.5, 1.0, 0.1, 0.3]), min_size=0, max_size=15),
+    ys=st.lists(st.sampled_from([0.25, 0.5, 1.0, 0.2, 0.7]), min_size=0, max_size=15),
+)
+def test_union_grid_equals_union1d_and_searches(xs: list[float], ys: list[float]) -> None:
+    """``_pair``'s union grid of two signals on one domain: ``np.union1d`` and two binary searches."""
+    x = np.cumsum(np.array([0.0, *xs]))
+    y = np.cumsum(np.array([0.0, *ys]))
+    y = y * (x[-1] / y[-1]) if y[-1] > 0 else y
+    if y.shape[0] > 1 and x.shape[0] > 1:
+        y[-1] = x[-1]
+    if x.shape[0] == 1 or y.shape[0] == 1:
+        x, y = x[:1], y[:1]
+    y = y[np.concatenate(([True], y[1:] > y[:-1]))]
+    u, kx, on_x, ky, on_y = sg._window_grid(x, y)
+    want = np.union1d(x, y)
+    np.testing.assert_array_equal(u, want)
+    np.testing.assert_array_equal(kx, np.searchsorted(x, want, side="right") - 1)
+    np.testing.assert_array_equal(ky, np.searchsorted(y, want, side="right") - 1)
+    np.testing.assert_array_equal(on_x, x[kx] == want)
+    np.testing.assert_array_equal(on_y, y[ky] == want)
