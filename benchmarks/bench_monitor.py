@@ -1,7 +1,7 @@
 """Benchmark: checking the paper's formula (37) on synthetic trajectories of 10^3 .. 10^6 samples.
 
 Run: ``python benchmarks/bench_monitor.py [--sizes 1000 10000 ...] [--repeat 5] [--rtamt-max 10000]``.
-Prints a markdown table: the median wall time of
+Prints a markdown table (samples, mitlnav check, mitlnav robustness, rtamt, ratios): the median wall time of
 
 * ``robustness``: :func:`mitlnav.monitor.robustness` of (37) at region / obstacle atoms (no task modes),
 * ``check``: the whole :func:`mitlnav.verdict.check` (task atoms from the mode labels, Boolean interval
@@ -152,17 +152,29 @@ def main() -> None:
         rows.append((n, t_rob, rob, t_chk, verdict, t_rt, rt_val))
         print(f"  n = {n}: robustness {t_rob:.4f} s, check {t_chk:.4f} s, rtamt {t_rt}", file=sys.stderr)
     print(
-        "| samples | mitlnav robustness (s) | mitlnav check (s) | rtamt dense (s) | rtamt / robustness "
-        "| rtamt / check | ρ mitlnav | ρ rtamt | verdict |"
+        "| samples | mitlnav check (s) | mitlnav robustness (s) | rtamt dense (s) | rtamt / check "
+        "| rtamt / robustness | ρ mitlnav | ρ rtamt | verdict |"
     )
     print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
     for n, t_rob, rob, t_chk, verdict, t_rt, rt_val in rows:
         rt = f"{t_rt:.4f}" if t_rt is not None else "—"
-        r1 = f"{t_rt / t_rob:.1f}×" if t_rt is not None else "—"
-        r2 = f"{t_rt / t_chk:.1f}×" if t_rt is not None else "—"
+        r_chk = f"{t_rt / t_chk:.1f}×" if t_rt is not None else "—"
+        r_rob = f"{t_rt / t_rob:.1f}×" if t_rt is not None else "—"
         rv = f"{rt_val:.6f}" if rt_val is not None else "—"
         status = {True: "satisfied", False: "violated", None: "undecided"}[verdict.satisfied]
-        print(f"| {n:,} | {t_rob:.4f} | {t_chk:.4f} | {rt} | {r1} | {r2} | {rob:.6f} | {rv} | {status} |")
+        print(
+            f"| {n:,} | {t_chk:.4f} | {t_rob:.4f} | {rt} | {r_chk} | {r_rob} | {rob:.6f} | {rv} | {status} |"
+        )
+    print(
+        f"\nmedians of {args.repeat} runs ({max(3, args.repeat // 2)} at 10^6, at most 3 for rtamt); "
+        "growth from the smallest to the largest size: "
+        + (
+            f"check ×{rows[-1][3] / rows[0][3]:.0f}, robustness ×{rows[-1][1] / rows[0][1]:.0f} "
+            f"for ×{rows[-1][0] / rows[0][0]:.0f} samples"
+            if len(rows) > 1
+            else "—"
+        )
+    )
 
 
 if __name__ == "__main__":
