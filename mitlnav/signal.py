@@ -294,14 +294,6 @@ def _resample(
     return v, a, b
 
 
-def _grid(f: Signal, g: Signal) -> Array:
-    if f.t.shape == g.t.shape and bool(np.array_equal(f.t, g.t)):
-        return f.t
-    if f.t[0] != g.t[0] or f.t[-1] != g.t[-1]:
-        raise ValueError(f"signals on different domains [{f.start}, {f.end}] and [{g.start}, {g.end}]")
-    return np.union1d(f.t, g.t)
-
-
 @dataclass(frozen=True, slots=True)
 class _Pair:
     """Two signals on one grid with every crossing of their linear pieces inserted as a breakpoint.
@@ -516,9 +508,9 @@ def _limits(s: Signal, fill: float) -> tuple[Array, Array]:
     return left, right
 
 
-def _thin_plus_inf(s: Signal) -> tuple[Signal, NDArray[np.bool_]] | None:
+def _thin_plus_inf(s: Signal) -> Signal | None:
     """``s`` without the interior points of its ``+inf`` runs (``+inf`` there and on both sides), or None
-    when there are few. Returns the thinned signal and the mask of the kept breakpoints."""
+    when there are few."""
     m = len(s)
     if m < 3:
         return None
@@ -531,7 +523,7 @@ def _thin_plus_inf(s: Signal) -> tuple[Signal, NDArray[np.bool_]] | None:
     keep[1:-1] = ~inner
     idx = np.flatnonzero(keep)
     # the pieces between two kept points are +inf: the merged piece is +inf
-    return Signal(s.t[idx], s.v[idx], s.a[idx[:-1]], s.b[idx[1:] - 1], s.tail), keep
+    return Signal(s.t[idx], s.v[idx], s.a[idx[:-1]], s.b[idx[1:] - 1], s.tail)
 
 
 def _grid_size(t: Array, sk: Array) -> int:
@@ -566,7 +558,7 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool, thin:
         thinned = _thin_plus_inf(s)
         if thinned is not None:
             grid_total = _grid_size(s.t, s.t - width)
-            s = thinned[0]
+            s = thinned
     fill = -_INF if s.tail is None else s.tail
     left, right = _limits(s, fill)
     peaks = np.maximum(np.maximum(left, right), s.v)
