@@ -331,8 +331,33 @@ def _cross(u: Array, fv: Array, fa: Array, fb: Array, gv: Array, ga: Array, gb: 
     j, lam, c = j[ok], lam[ok], c[ok]
     fc = _lin(fa[j], fb[j], lam)
     gc = _lin(ga[j], gb[j], lam)
-    # np.insert(·, j + 1, ·) on the points and segment starts, np.insert(·, j, ·) on the segment ends,
-    # with the target slots found once: the r-th crossing lands at j[r] + 1 + r (points), j[r] + r (ends)
+    # np.insert(·, j + 1, ·) on the points and segment starts, np.insert(·, j, ·) on the segment ends
+    if j.shape[0] <= 64:
+        # a few crossings: copy the runs between them (memcpy speed)
+        cuts_pt = (j + 1).tolist()
+        cuts_end = j.tolist()
+
+        def put(old: Array, val: Array, cuts: list[int]) -> Array:
+            parts = []
+            prev = 0
+            for r, k in enumerate(cuts):
+                parts.append(old[prev:k])
+                parts.append(val[r : r + 1])
+                prev = k
+            parts.append(old[prev:])
+            return np.concatenate(parts)
+
+        return _Pair(
+            put(u, c, cuts_pt),
+            put(fv, fc, cuts_pt),
+            put(fa, fc, cuts_pt),
+            put(fb, fc, cuts_end),
+            put(gv, gc, cuts_pt),
+            put(ga, gc, cuts_pt),
+            put(gb, gc, cuts_end),
+            j,
+        )
+    # many: the target slots found once; the r-th crossing lands at j[r] + 1 + r (points), j[r] + r (ends)
     r = np.arange(j.shape[0])
     m = u.shape[0]
     new_pt = np.zeros(m + j.shape[0], dtype=bool)
@@ -341,20 +366,20 @@ def _cross(u: Array, fv: Array, fa: Array, fb: Array, gv: Array, ga: Array, gb: 
     new_end[j + r] = True
     new_start = new_pt[:-1]  # segment k starts at point k: the same slots
 
-    def put(old: Array, val: Array, slot: NDArray[np.bool_]) -> Array:
+    def put_mask(old: Array, val: Array, slot: NDArray[np.bool_]) -> Array:
         out = np.empty(slot.shape[0], dtype=np.result_type(old, val))
         out[slot] = val
         out[~slot] = old
         return out
 
     return _Pair(
-        put(u, c, new_pt),
-        put(fv, fc, new_pt),
-        put(fa, fc, new_start),
-        put(fb, fc, new_end),
-        put(gv, gc, new_pt),
-        put(ga, gc, new_start),
-        put(gb, gc, new_end),
+        put_mask(u, c, new_pt),
+        put_mask(fv, fc, new_pt),
+        put_mask(fa, fc, new_start),
+        put_mask(fb, fc, new_end),
+        put_mask(gv, gc, new_pt),
+        put_mask(ga, gc, new_start),
+        put_mask(gb, gc, new_end),
         j,
     )
 

@@ -315,3 +315,32 @@ def test_union_grid_equals_union1d_and_searches(xs: list[float], ys: list[float]
     np.testing.assert_array_equal(ky, np.searchsorted(y, want, side="right") - 1)
     np.testing.assert_array_equal(on_x, x[kx] == want)
     np.testing.assert_array_equal(on_y, y[ky] == want)
+
+
+@pytest.mark.parametrize("n", [3, 40, 400])
+def test_cross_inserts_like_np_insert(n: int) -> None:
+    """Both ways of placing the crossings (runs for a few, a slot mask for many) equal ``np.insert``."""
+    rng = np.random.default_rng(n)
+    u = np.cumsum(rng.uniform(0.1, 1.0, n))
+    f = sg.from_samples(u, rng.normal(size=n))
+    g = sg.from_samples(u, rng.normal(size=n))
+    p = sg._cross(u, f.v, f.a, f.b, g.v, g.a, g.b)
+    j = p.cut
+    assert j.size > 0
+    fc = p.fv[j + 1 + np.arange(j.size)]
+    gc = p.gv[j + 1 + np.arange(j.size)]
+    c = p.t[j + 1 + np.arange(j.size)]
+    want = (
+        np.insert(u, j + 1, c),
+        np.insert(f.v, j + 1, fc),
+        np.insert(f.a, j + 1, fc),
+        np.insert(f.b, j, fc),
+        np.insert(g.v, j + 1, gc),
+        np.insert(g.a, j + 1, gc),
+        np.insert(g.b, j, gc),
+    )
+    got = (p.t, p.fv, p.fa, p.fb, p.gv, p.ga, p.gb)
+    for x, y in zip(got, want, strict=True):
+        np.testing.assert_array_equal(x, y)
+    if n == 400:
+        assert j.size > 64  # the slot-mask path
