@@ -148,6 +148,8 @@ def check(spec: Spec, traj: Trajectory, world: World) -> Verdict:
     """Check a trajectory against the spec's *original* formula (exact dense-time semantics)."""
     from mitlnav.verdict import check as _check
 
+    if len(traj.t) < 2:
+        raise MitlError(f"a trajectory needs at least two samples to be checked, this one has {len(traj.t)}")
     try:
         return _check(spec.formula, traj, world, source_text=spec.source.text)
     except SpecError as e:
