@@ -19,6 +19,7 @@ from mitlnav.decompose import Decomposition, decompose
 from mitlnav.errors import MitlError, Source, SpecError
 from mitlnav.parser import parse
 from mitlnav.passes import conjuncts, horizon, normalize
+from mitlnav.preflight import preflight
 from mitlnav.schedule import Schedule, schedule
 from mitlnav.syntax import Formula
 from mitlnav.trajectory import Trajectory
@@ -114,8 +115,6 @@ def plan(spec: Spec, world: World | None = None) -> Plan:
         raise (e.with_source(spec.source) if e.source is None else e) from None
     warnings: tuple[str, ...] = ()
     if world is not None:
-        from mitlnav.simulate import preflight  # scipy only when a world is simulated
-
         warnings = preflight(h, world)
     return Plan(spec, normal, d, s, h, warnings)
 
