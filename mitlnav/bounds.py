@@ -12,16 +12,14 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from mitlnav.printer import number_text as printer_number_text
+
 __all__ = ["At", "ZERO", "INF", "number_text", "tau_text"]
 
 
 def number_text(v: float) -> str:
-    """Shortest text of a bound: ``3``, ``0.5``, ``∞``."""
-    if math.isinf(v):
-        return "∞"
-    if float(v).is_integer():
-        return str(int(v))
-    return repr(float(v))
+    """Shortest exact text of a bound, ``∞`` for infinity: ``3``, ``0.5``, ``∞``."""
+    return "∞" if math.isinf(v) else printer_number_text(v)
 
 
 def tau_text(event: str) -> str:

@@ -26,6 +26,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from mitlnav.errors import Source, SpecSyntaxError
+from mitlnav.printer import number_text
 from mitlnav.syntax import (
     Always,
     And,
@@ -353,10 +354,6 @@ class _Reporter:
 # ------------------------------------------------------------------------------------ tree -> AST
 
 
-def _fmt(v: float) -> str:
-    return str(int(v)) if v.is_integer() and abs(v) < 1e16 else repr(v)
-
-
 _Node = Tree[Token]  # lark's parse tree: rule nodes whose leaves are tokens
 
 
@@ -462,7 +459,7 @@ class _Builder:
         else:
             hi = self.bound(hi_expr, "upper")
         lb, rb = "[" if lo_closed else "(", "]" if hi_closed else ")"
-        shown = f"{lb}{_fmt(lo)}, {_fmt(hi) if math.isfinite(hi) else 'inf'}{rb}"
+        shown = f"{lb}{number_text(lo)}, {number_text(hi) if math.isfinite(hi) else 'inf'}{rb}"
         if hi == lo:
             if lo_closed and hi_closed:
                 self.report.fail(
@@ -480,7 +477,9 @@ class _Builder:
     def bound(self, node: _Node, which: str) -> float:
         value = self.expr(node)
         if value < 0:
-            self.report.fail(f"negative {which} bound {_fmt(value)}; time bounds must be >= 0", _span(node))
+            self.report.fail(
+                f"negative {which} bound {number_text(value)}; time bounds must be >= 0", _span(node)
+            )
         if not math.isfinite(value):
             self.report.fail(
                 f"{which} bound is too large to be a number", _span(node), "write 'inf' for no upper bound"
