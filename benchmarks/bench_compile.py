@@ -18,8 +18,9 @@ import sys
 import time
 from pathlib import Path
 
-from mitlnav import api, export
-from mitlnav.parser import parse
+from mitlnav import api
+from mitlnav.io import export
+from mitlnav.spec.parser import parse
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -3,8 +3,8 @@
 Run: ``python benchmarks/bench_monitor.py [--sizes 1000 10000 ...] [--repeat 5] [--rtamt-max 10000]``.
 Prints a markdown table (samples, mitlnav check, mitlnav robustness, rtamt, ratios): the median wall time of
 
-* ``robustness``: :func:`mitlnav.monitor.robustness` of (37) at region / obstacle atoms (no task modes),
-* ``check``: the whole :func:`mitlnav.verdict.check` (task atoms from the mode labels, Boolean interval
+* ``robustness``: :func:`mitlnav.check.monitor.robustness` of (37) at region / obstacle atoms (no task modes),
+* ``check``: the whole :func:`mitlnav.check.verdict.check` (task atoms from the mode labels, Boolean interval
   sets, pessimistic / optimistic completion, the synthetic world-obstacle conjuncts, explanations),
 * ``rtamt``: rtamt 0.4.10's dense-time offline monitor on the same formula and the same atom signals
   (rtamt reads them as steps, mitlnav as linear interpolation, so the values differ slightly),
@@ -26,13 +26,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mitlnav.atoms import ball_robustness  # noqa: E402
-from mitlnav.monitor import robustness  # noqa: E402
-from mitlnav.signal import from_samples  # noqa: E402
-from mitlnav.syntax import UNBOUNDED, Always, And, Eventually, Interval, Not, Prop, Until  # noqa: E402
+from mitlnav.check.atoms import ball_robustness  # noqa: E402
+from mitlnav.check.monitor import robustness  # noqa: E402
+from mitlnav.check.signals import from_samples  # noqa: E402
+from mitlnav.check.verdict import check  # noqa: E402
+from mitlnav.spec.syntax import UNBOUNDED, Always, And, Eventually, Interval, Not, Prop, Until  # noqa: E402
 from mitlnav.trajectory import Trajectory  # noqa: E402
-from mitlnav.verdict import check  # noqa: E402
-from mitlnav.world import Ball, Circle, Converge, Obstacle, Region, World  # noqa: E402
+from mitlnav.world.model import Ball, Circle, Converge, Obstacle, Region, World  # noqa: E402
 
 CENTERS = [[0, 5], [6, 3], [-6, 3], [0, -7], [6, -5], [-6, -5], [10, 0], [-10, 0], [3, -0.9], [-3, -0.9]]
 RADII = [3, 2, 2, 3, 2, 2, 2, 2, 2, 2]

@@ -19,7 +19,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from mitlnav import api
-from mitlnav.simulate import _flow_of
+from mitlnav.control.simulate import _flow_of
 
 ROOT = Path(__file__).resolve().parent.parent
 

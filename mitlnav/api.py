@@ -1,8 +1,8 @@
 """The public Python API: orchestration of the pipeline stages, nothing else.
 
 ``read_spec`` / ``parse_spec`` (text → :class:`Spec`), ``plan`` (Spec [+ World] → :class:`Plan`:
-normalise, decompose, schedule, build), ``run`` (Plan + World → :class:`~mitlnav.simulate.Run`)
-and ``check`` (Spec + Trajectory + World → :class:`~mitlnav.verdict.Verdict`, on the *original*
+normalise, decompose, schedule, build), ``run`` (Plan + World → :class:`~mitlnav.control.simulate.Run`)
+and ``check`` (Spec + Trajectory + World → :class:`~mitlnav.check.verdict.Verdict`, on the *original*
 formula). Errors that point into a spec get the spec's text attached here, so that every
 diagnostic can show the line and a caret.
 """
@@ -14,20 +14,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mitlnav.automaton import HybridAutomaton, build
-from mitlnav.decompose import Decomposition, decompose
 from mitlnav.errors import MitlError, Source, SpecError
-from mitlnav.parser import parse
-from mitlnav.passes import conjuncts, horizon, normalize
-from mitlnav.preflight import preflight
-from mitlnav.schedule import Schedule, schedule
-from mitlnav.syntax import Formula
+from mitlnav.plan.automaton import HybridAutomaton, build
+from mitlnav.plan.decompose import Decomposition, decompose
+from mitlnav.plan.preflight import preflight
+from mitlnav.plan.schedule import Schedule, schedule
+from mitlnav.spec.parser import parse
+from mitlnav.spec.passes import conjuncts, horizon, normalize
+from mitlnav.spec.syntax import Formula
 from mitlnav.trajectory import Trajectory
-from mitlnav.world import World, load_world
+from mitlnav.world.loader import load_world
+from mitlnav.world.model import World
 
 if TYPE_CHECKING:  # scipy (simulate) and the monitor load only when a run or a check is asked for
-    from mitlnav.simulate import Run
-    from mitlnav.verdict import Verdict
+    from mitlnav.check.verdict import Verdict
+    from mitlnav.control.simulate import Run
 
 __all__ = [
     "Spec",
@@ -138,14 +139,14 @@ def simulation_horizon(p: Plan) -> float:
 
 def run(p: Plan, world: World, *, t_final: float | None = None) -> Run:
     """Simulate the plan's automaton in ``world`` to ``t_final`` (default: :func:`simulation_horizon`)."""
-    from mitlnav.simulate import simulate
+    from mitlnav.control.simulate import simulate
 
     return simulate(p.automaton, world, t_final=t_final if t_final is not None else simulation_horizon(p))
 
 
 def check(spec: Spec, traj: Trajectory, world: World) -> Verdict:
     """Check a trajectory against the spec's *original* formula (exact dense-time semantics)."""
-    from mitlnav.verdict import check as _check
+    from mitlnav.check.verdict import check as _check
 
     if len(traj.t) < 2:
         raise MitlError(f"a trajectory needs at least two samples to be checked, this one has {len(traj.t)}")

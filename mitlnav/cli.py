@@ -108,7 +108,8 @@ def main() -> None:
 @_user_errors
 def compile_cmd(spec: Path, world: Path | None, fmt: str, output: Path | None, force: bool) -> None:
     """Parse SPEC, decompose it (eqs. 33, 35), schedule it and print the hybrid automaton."""
-    from mitlnav import api, export
+    from mitlnav import api
+    from mitlnav.io import export
 
     _output(output, force, (spec, *((world,) if world else ())))
     s = api.read_spec(spec)
@@ -169,12 +170,12 @@ def simulate_cmd(
     _warn(r.notes)
     verdict = api.check(spec, r.trajectory, w)
     if traj_out:
-        from mitlnav.trajio import write_csv
+        from mitlnav.io.trajio import write_csv
 
         write_csv(r.trajectory, traj_out)
     plots: list[Path] = []
     if plot_out:
-        from mitlnav.plot import plot_run
+        from mitlnav.io.plot import plot_run
 
         plots = plot_run(w, p.automaton, r, plot_out, force=force)
     if as_json:
@@ -227,7 +228,7 @@ def simulate_cmd(
 def check_cmd(world: Path, trajectory: Path, as_json: bool) -> None:
     """Check TRAJECTORY (CSV: t,x1,…,xn,mode) against WORLD's spec (exit 0 satisfied, 1 violated/undecided)."""
     from mitlnav import api
-    from mitlnav.trajio import read_csv
+    from mitlnav.io.trajio import read_csv
 
     w = api.load_world(world)
     spec = api.spec_of_world(w)

@@ -9,9 +9,7 @@ other exception is a bug and keeps its traceback.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from mitlnav.syntax import NO_SPAN, Span
+from mitlnav.source import NO_SPAN, Source, Span
 
 __all__ = [
     "MitlError",
@@ -25,14 +23,6 @@ __all__ = [
     "Source",
     "caret",
 ]
-
-
-@dataclass(frozen=True, slots=True)
-class Source:
-    """The text a diagnostic points into, and the name to show for it (a path or ``<string>``)."""
-
-    text: str
-    name: str = "<string>"
 
 
 def caret(text: str, line: int, column: int, width: int = 1) -> str:

@@ -1,4 +1,4 @@
-"""Task (Q) occurrences and atom signals (mitlnav.atoms)."""
+"""Task (Q) occurrences and atom signals (mitlnav.check.atoms)."""
 
 from __future__ import annotations
 
@@ -9,15 +9,15 @@ import pytest
 from hypothesis import given
 from strategies import formulas
 
-from mitlnav.atoms import TASK_SUFFIX, atom_signals, tag_task_atoms, task_occurrences
+from mitlnav.check.atoms import TASK_SUFFIX, atom_signals, tag_task_atoms, task_occurrences
+from mitlnav.check.monitor import satisfaction
 from mitlnav.errors import SpecError, TrajectoryError
-from mitlnav.monitor import satisfaction
-from mitlnav.parser import parse
-from mitlnav.passes import normalize, subformulas
-from mitlnav.printer import to_text
-from mitlnav.syntax import Formula, Prop
+from mitlnav.spec.parser import parse
+from mitlnav.spec.passes import normalize, subformulas
+from mitlnav.spec.printer import to_text
+from mitlnav.spec.syntax import Formula, Prop
 from mitlnav.trajectory import Trajectory
-from mitlnav.world import Ball, Circle, Converge, Obstacle, Region, World
+from mitlnav.world.model import Ball, Circle, Converge, Obstacle, Region, World
 
 WORLD = World(
     15.0,
@@ -120,7 +120,7 @@ def test_dimension_mismatch_is_an_error() -> None:
 
 def test_planar_ball_robustness_equals_the_row_formula() -> None:
     """The column-wise planar fast path gives the same floats as the row-wise einsum (and 3-D uses it)."""
-    from mitlnav.atoms import _ball_robustness_reference, ball_robustness
+    from mitlnav.check.atoms import _ball_robustness_reference, ball_robustness
 
     rng = np.random.default_rng(11)
     for dim in (2, 3):

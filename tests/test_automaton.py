@@ -6,7 +6,7 @@ import networkx as nx
 import pytest
 
 from mitlnav import api
-from mitlnav.automaton import AutomatonError, HybridAutomaton
+from mitlnav.plan.automaton import AutomatonError, HybridAutomaton
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +86,7 @@ def test_validate_rejects_a_broken_graph(paper):
 
 
 def test_compact_names_keep_every_set():
-    from mitlnav.automaton import _compact
+    from mitlnav.plan.automaton import _compact
 
     assert _compact(("O1", "O2")) == "O1, O2"
     assert _compact(("B", "O1", "O2", "O3", "X")) == "B, O1..O3, X"

@@ -73,7 +73,7 @@ def test_compile_formats_and_output_file(fmt, tmp_path):
     assert result.exit_code == 0, result.output
     text = out.read_text(encoding="utf-8")
     if fmt == "json":
-        assert json.loads(text)["schema"] == "mitlnav.automaton"
+        assert json.loads(text)["schema"] == "mitlnav.plan.automaton"
     else:
         assert text.startswith("digraph")
     again = runner.invoke(main, ["compile", "specs/paper.mitl", "--format", fmt, "-o", str(out)])

@@ -13,7 +13,7 @@ from hypothesis.extra.numpy import arrays
 from scipy.integrate import solve_ivp
 from worlds import random_sphere_world
 
-from mitlnav.controllers import (
+from mitlnav.control.fields import (
     XI_MAX,
     Attract,
     CircleTask,
@@ -29,7 +29,9 @@ from mitlnav.controllers import (
     phase_parameters,
     task_field,
 )
-from mitlnav.world import Ball, Circle, Converge, Hold, Phase, World, load_world, mode_delta
+from mitlnav.world.geometry import mode_delta
+from mitlnav.world.loader import load_world
+from mitlnav.world.model import Ball, Circle, Converge, Hold, Phase, World
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 PAPER = load_world(SPECS / "paper.yaml")
@@ -533,7 +535,7 @@ def test_paper_task_modes_keep_the_region_with_u_beta() -> None:
 @pytest.mark.parametrize("n", [2, 3, 5])
 def test_single_state_fast_path_equals_the_vectorised_field(n):
     """Repel's and Attract's one-state hot paths compute the same field as the batch code."""
-    from mitlnav.controllers import Attract, PhaseParameters
+    from mitlnav.control.fields import Attract, PhaseParameters
 
     rng = np.random.default_rng(n)
     worst = 0.0
@@ -561,7 +563,7 @@ def test_single_state_fast_path_equals_the_vectorised_field(n):
 
 
 def test_task_laws_single_state_paths_equal_the_batch_code():
-    from mitlnav.controllers import CircleTask, ConvergeTask
+    from mitlnav.control.fields import CircleTask, ConvergeTask
 
     rng = np.random.default_rng(7)
     for direction in ("clockwise", "counterclockwise"):

@@ -7,9 +7,9 @@ import math
 import pytest
 
 from mitlnav.api import parse_spec, plan
-from mitlnav.decompose import decompose
 from mitlnav.errors import ScheduleError, UnsupportedFormula
-from mitlnav.passes import normalize
+from mitlnav.plan.decompose import decompose
+from mitlnav.spec.passes import normalize
 
 PAPER = (
     "let ta = 3\nlet tb = 3\nlet tu = 10\nlet te = 22\n"

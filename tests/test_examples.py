@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from mitlnav import api, export
+from mitlnav import api
+from mitlnav.io import export
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 MITL = sorted(SPECS.glob("*.mitl"))

@@ -8,8 +8,9 @@ import subprocess
 
 import pytest
 
-from mitlnav import api, export
+from mitlnav import api
 from mitlnav.errors import MitlError
+from mitlnav.io import export
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +29,7 @@ def test_text_shows_decomposition_and_mode_table(paper):
 def test_json_round_trip(paper):
     text = export.to_json(paper)
     data = json.loads(text)
-    assert (data["schema"], data["version"]) == ("mitlnav.automaton", 1)
+    assert (data["schema"], data["version"]) == ("mitlnav.plan.automaton", 1)
     back = export.from_json(text)
     assert export.to_json(back) == text
     assert back.Q == paper.Q and back.x0 == paper.x0

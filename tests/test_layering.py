@@ -1,4 +1,4 @@
-"""One third-party owner per library (STYLE.md §3.1): imports stay in their modules."""
+"""The package's import graph: stages as subpackages, imports only downwards, one owner per library."""
 
 from __future__ import annotations
 
@@ -8,33 +8,90 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parent.parent / "mitlnav"
-OWNERS = {
-    "lark": {"parser"},
-    "click": {"cli"},
-    "scipy": {"simulate"},
-    "yaml": {"world"},
-    "matplotlib": {"plot"},
-    "networkx": {"schedule", "automaton", "export"},
+
+#: Stage order, lowest first. A module may import only from its own stage or from stages below it.
+#: ``source``, ``errors`` and ``trajectory`` are the shared base values; ``api`` and ``cli`` sit on top.
+RANK = {
+    "__init__": 0,
+    "source": 0,
+    "errors": 0,
+    "trajectory": 0,
+    "spec": 1,
+    "world": 2,
+    "plan": 3,
+    "control": 4,
+    "check": 5,
+    "io": 6,
+    "api": 7,
+    "cli": 8,
 }
 
+#: Third-party libraries and the modules (dotted, under mitlnav) allowed to import them.
+OWNERS = {
+    "lark": {"spec.parser"},
+    "click": {"cli"},
+    "scipy": {"control.simulate"},
+    "yaml": {"world.loader"},
+    "matplotlib": {"io.plot"},
+    "networkx": {"plan.schedule", "plan.automaton", "io.export"},
+}
 
-def imported_roots(path: Path) -> set[str]:
+MODULES = sorted(p for p in PKG.rglob("*.py"))
+
+
+def _dotted(path: Path) -> str:
+    return ".".join(path.relative_to(PKG).with_suffix("").parts)
+
+
+def _stage(dotted: str) -> str:
+    return dotted.split(".")[0]
+
+
+def imported(path: Path) -> set[str]:
+    """Every module name an ``import`` or ``from … import`` statement of ``path`` names (absolute)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    roots: set[str] = set()
+    names: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            roots.update(a.name.split(".")[0] for a in node.names)
+            names.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            roots.add(node.module.split(".")[0])
-    return roots
+            names.add(node.module)
+            if node.module == "mitlnav":
+                names.update(f"mitlnav.{a.name}" for a in node.names if not a.name.startswith("__"))
+    return names
 
 
-@pytest.mark.parametrize("path", sorted(PKG.glob("*.py")), ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", MODULES, ids=_dotted)
 def test_third_party_imports_stay_in_their_module(path):
-    roots = imported_roots(path)
+    roots = {n.split(".")[0] for n in imported(path)}
     for lib, owners in OWNERS.items():
         if lib in roots:
-            assert path.stem in owners, f"{path.name} imports {lib}"
+            assert _dotted(path) in owners, f"{_dotted(path)} imports {lib}"
+
+
+def test_every_module_belongs_to_a_stage():
+    for path in MODULES:
+        assert _stage(_dotted(path)) in RANK, f"{_dotted(path)} is in no stage of {sorted(RANK)}"
+
+
+@pytest.mark.parametrize("path", MODULES, ids=_dotted)
+def test_imports_run_only_downwards(path):
+    me = _stage(_dotted(path))
+    for name in imported(path):
+        if not name.startswith("mitlnav.") or name == "mitlnav":
+            continue
+        other = name.split(".")[1]
+        assert other in RANK, f"{_dotted(path)} imports unknown mitlnav.{other}"
+        assert RANK[other] <= RANK[me], (
+            f"{_dotted(path)} (stage {me}) imports mitlnav.{other}, a later stage: imports must run downwards"
+        )
+
+
+def test_no_module_shadows_the_standard_library():
+    import sys
+
+    for path in MODULES:
+        assert path.stem not in sys.stdlib_module_names or path.stem in {"__init__", "io"}, path
 
 
 def test_cli_start_up_does_not_import_the_heavy_libraries():

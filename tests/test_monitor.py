@@ -1,6 +1,6 @@
-"""Semantics of mitlnav.monitor against brute-force oracles written from the definitions.
+"""Semantics of mitlnav.check.monitor against brute-force oracles written from the definitions.
 
-Two oracles, both independent of mitlnav.signal:
+Two oracles, both independent of mitlnav.check.signals:
 
 * **Half-grid oracle (exact).** Signals are step functions with jumps on the integer grid: a value at
   every integer and a constant on every open cell ``(k, k+1)``; interval bounds are integers. Then every
@@ -24,11 +24,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 from strategies import formulas
 
-from mitlnav import signal as sg
+from mitlnav.check import signals as sg
+from mitlnav.check.monitor import evaluate, robustness, robustness_at, satisfaction, satisfied_at
 from mitlnav.errors import SpecError
-from mitlnav.monitor import evaluate, robustness, robustness_at, satisfaction, satisfied_at
-from mitlnav.passes import normalize
-from mitlnav.syntax import (
+from mitlnav.spec.passes import normalize
+from mitlnav.spec.syntax import (
     Always,
     And,
     Const,
@@ -447,7 +447,7 @@ def test_three_valued_evaluation_never_holds_the_last_value() -> None:
 
 
 def test_unknown_atom_names_the_atom_and_its_span() -> None:
-    from mitlnav.syntax import Span
+    from mitlnav.spec.syntax import Span
 
     phi = Eventually(Interval(0, 1), Prop("Z", span=Span(7, 8, 1, 8)))
     with pytest.raises(SpecError) as e:

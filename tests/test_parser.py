@@ -1,4 +1,4 @@
-"""Tests of mitlnav.parser: spellings, precedence, intervals, constants, spans and diagnostics."""
+"""Tests of mitlnav.spec.parser: spellings, precedence, intervals, constants, spans and diagnostics."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import time
 import pytest
 from lark import Lark
 
-from mitlnav import parser as parser_module
 from mitlnav.errors import SpecSyntaxError
-from mitlnav.parser import KEYWORDS, parse
-from mitlnav.syntax import (
+from mitlnav.spec import parser as parser_module
+from mitlnav.spec.parser import KEYWORDS, parse
+from mitlnav.spec.syntax import (
     UNBOUNDED,
     Always,
     And,
@@ -305,8 +305,8 @@ def test_span_of_a_node_on_line_3():
 
 
 def test_every_node_has_a_span():
-    from mitlnav.passes import subformulas
-    from mitlnav.syntax import NO_SPAN
+    from mitlnav.spec.passes import subformulas
+    from mitlnav.spec.syntax import NO_SPAN
 
     phi = parse(PAPER)
     for sub in subformulas(phi):
@@ -444,7 +444,7 @@ def test_deeply_nested_parentheses_are_an_error_not_a_crash():
 
 
 def test_a_thousand_conjuncts_parse_and_normalize_fast():
-    from mitlnav.passes import conjuncts, normalize
+    from mitlnav.spec.passes import conjuncts, normalize
 
     lines = [f"let t{i} = {i}" for i in range(1, 1001)]
     lines += [

@@ -1,4 +1,4 @@
-"""Tests of mitlnav.passes: the rewrite laws, meaning preserved, spans kept, horizon and queries."""
+"""Tests of mitlnav.spec.passes: the rewrite laws, meaning preserved, spans kept, horizon and queries."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from strategies import formulas, intervals
 
-from mitlnav.parser import parse
-from mitlnav.passes import (
+from mitlnav.spec.parser import parse
+from mitlnav.spec.passes import (
     PIPELINE,
     atoms,
     children,
@@ -24,8 +24,8 @@ from mitlnav.passes import (
     push_negations,
     subformulas,
 )
-from mitlnav.printer import to_text
-from mitlnav.syntax import (
+from mitlnav.spec.printer import to_text
+from mitlnav.spec.syntax import (
     UNBOUNDED,
     Always,
     And,
@@ -273,7 +273,7 @@ def test_rewrites_keep_spans():
 
 
 def test_every_node_keeps_a_span_through_normalize():
-    from mitlnav.syntax import NO_SPAN
+    from mitlnav.spec.syntax import NO_SPAN
 
     for s in subformulas(normalize(parse("!(a -> F (b & !c)) | !G !(d U e)"))):
         assert s.span != NO_SPAN

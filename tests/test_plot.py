@@ -9,8 +9,8 @@ import pytest
 
 from mitlnav import api
 from mitlnav.errors import MitlError
-from mitlnav.plot import distance_path, plot_run
-from mitlnav.world import world_from_mapping
+from mitlnav.io.plot import distance_path, plot_run
+from mitlnav.world.loader import world_from_mapping
 
 pytest.importorskip("matplotlib")
 
@@ -52,7 +52,7 @@ def figures(simulated, tmp_path_factory: pytest.TempPathFactory):
     """The figures of the 2-D run and of a 3-D run (starting off the x₁x₂ plane), with the axes' titles."""
     from matplotlib.figure import Figure
 
-    import mitlnav.plot
+    import mitlnav.io.plot
 
     out = tmp_path_factory.mktemp("figures")
     titles: dict[str, list[str]] = {}
@@ -68,7 +68,7 @@ def figures(simulated, tmp_path_factory: pytest.TempPathFactory):
     r3 = api.run(p3, w3)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(Figure, "savefig", spy)
-        mp.setattr(mitlnav.plot, "_DPI", 100)  # quicker than the 150 dpi of the committed figures
+        mp.setattr(mitlnav.io.plot, "_DPI", 100)  # quicker than the 150 dpi of the committed figures
         written = plot_run(w, p.automaton, r, out / "run.png")
         written3 = plot_run(w3, p3.automaton, r3, out / "run3.png")
     return {"2": written, "3": written3, "run3": r3, "titles": titles, "dir": out}
@@ -100,7 +100,7 @@ def test_mode_colours_are_drawn(figures) -> None:
     from matplotlib.colors import to_rgb
     from matplotlib.image import imread
 
-    from mitlnav.palette import mode_colour
+    from mitlnav.io.palette import mode_colour
 
     want = np.array(to_rgb(mode_colour("reach:A", 0)))
     for f in figures["2"]:
@@ -121,9 +121,9 @@ def test_distance_path() -> None:
 def test_refuses_to_overwrite_the_distance_figure(
     simulated, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import mitlnav.plot
+    import mitlnav.io.plot
 
-    monkeypatch.setattr(mitlnav.plot, "_DPI", 72)  # a quicker redraw; the figures are checked above
+    monkeypatch.setattr(mitlnav.io.plot, "_DPI", 72)  # a quicker redraw; the figures are checked above
     w, p, r = simulated
     out = tmp_path / "run.png"
     twin = distance_path(out)

@@ -1,4 +1,4 @@
-"""Tests of mitlnav.printer: canonical text, minimal parentheses, exact numbers, and the round trip."""
+"""Tests of mitlnav.spec.printer: canonical text, minimal parentheses, exact numbers, and the round trip."""
 
 from __future__ import annotations
 
@@ -10,9 +10,21 @@ from hypothesis import given
 from hypothesis import strategies as st
 from strategies import formulas, intervals, names
 
-from mitlnav.parser import parse
-from mitlnav.printer import interval_text, number_text, to_text
-from mitlnav.syntax import UNBOUNDED, Always, And, Const, Eventually, Implies, Interval, Not, Or, Prop, Until
+from mitlnav.spec.parser import parse
+from mitlnav.spec.printer import interval_text, number_text, to_text
+from mitlnav.spec.syntax import (
+    UNBOUNDED,
+    Always,
+    And,
+    Const,
+    Eventually,
+    Implies,
+    Interval,
+    Not,
+    Or,
+    Prop,
+    Until,
+)
 
 a, b, c, d = (Prop(n) for n in "abcd")
 

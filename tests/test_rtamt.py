@@ -30,9 +30,9 @@ from hypothesis import strategies as st
 from strategies import formulas
 from test_monitor import Oracle
 
-from mitlnav import signal as sg
-from mitlnav.monitor import evaluate, robustness
-from mitlnav.syntax import Always, And, Eventually, Formula, Implies, Interval, Not, Or, Prop, Until
+from mitlnav.check import signals as sg
+from mitlnav.check.monitor import evaluate, robustness
+from mitlnav.spec.syntax import Always, And, Eventually, Formula, Implies, Interval, Not, Or, Prop, Until
 
 rtamt = pytest.importorskip("rtamt")
 

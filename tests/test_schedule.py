@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 
 from mitlnav.api import parse_spec
-from mitlnav.decompose import decompose
 from mitlnav.errors import ScheduleError
-from mitlnav.passes import normalize
-from mitlnav.schedule import schedule
+from mitlnav.plan.decompose import decompose
+from mitlnav.plan.schedule import schedule
+from mitlnav.spec.passes import normalize
 
 
 def sched(text: str):

@@ -1,4 +1,4 @@
-"""Unit and property tests of mitlnav.signal: interval sets (Maler–Nickovic) and PL signals with jumps."""
+"""Unit and property tests of mitlnav.check.signals: interval sets (Maler–Nickovic) and PL signals with jumps."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from mitlnav import signal as sg
-from mitlnav.signal import IntervalSet
+from mitlnav.check import signals as sg
+from mitlnav.check.signals import IntervalSet
 
 INF = math.inf
 

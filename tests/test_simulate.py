@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from mitlnav import api
-from mitlnav.world import world_from_mapping
+from mitlnav.world.loader import world_from_mapping
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 

@@ -1,4 +1,4 @@
-"""Trajectory CSV files (mitlnav.trajio): exact round trip and one clear error per kind of bad file."""
+"""Trajectory CSV files (mitlnav.io.trajio): exact round trip and one clear error per kind of bad file."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from mitlnav.errors import TrajectoryError
+from mitlnav.io.trajio import read_csv, write_csv
 from mitlnav.trajectory import Trajectory
-from mitlnav.trajio import read_csv, write_csv
-from mitlnav.world import Ball, Circle, Region, World
+from mitlnav.world.model import Ball, Circle, Region, World
 
 WORLD = World(15.0, (0.0, 0.0), {"A": Region("A", Ball((0.0, 0.0), 1.0), Circle())}, {})
 

@@ -1,4 +1,4 @@
-"""Verdicts on the original formula: per conjunct, three-valued, explained (mitlnav.verdict)."""
+"""Verdicts on the original formula: per conjunct, three-valued, explained (mitlnav.check.verdict)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
+from mitlnav.check.verdict import check
 from mitlnav.errors import SpecError
-from mitlnav.parser import parse
+from mitlnav.spec.parser import parse
 from mitlnav.trajectory import Trajectory
-from mitlnav.verdict import check
-from mitlnav.world import Ball, Circle, Converge, Obstacle, Region, World
+from mitlnav.world.model import Ball, Circle, Converge, Obstacle, Region, World
 
 CENTERS = [[0, 5], [6, 3], [-6, 3], [0, -7], [6, -5], [-6, -5], [10, 0], [-10, 0], [3, -0.9], [-3, -0.9]]
 RADII = [3, 2, 2, 3, 2, 2, 2, 2, 2, 2]

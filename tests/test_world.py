@@ -11,20 +11,10 @@ import yaml
 from worlds import RAY_CLEARANCE_DEG, random_sphere_world
 
 from mitlnav.errors import WorldError
-from mitlnav.parser import KEYWORDS
-from mitlnav.world import (
-    MITL_KEYWORDS,
-    Ball,
-    Circle,
-    Converge,
-    Hold,
-    Phase,
-    check_mode_sets,
-    load_world,
-    mode_delta,
-    separation,
-    world_from_mapping,
-)
+from mitlnav.spec.parser import KEYWORDS
+from mitlnav.world.geometry import check_mode_sets, mode_delta, separation
+from mitlnav.world.loader import MITL_KEYWORDS, load_world, world_from_mapping
+from mitlnav.world.model import Ball, Circle, Converge, Hold, Phase
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 TABLE_I = [

@@ -1,6 +1,6 @@
 """Seeded random sphere worlds in which the paper's guarantees genuinely hold (tests only).
 
-``random_sphere_world(seed)`` returns a validated :class:`mitlnav.world.World` with a start, two
+``random_sphere_world(seed)`` returns a validated :class:`mitlnav.world.model.World` with a start, two
 goal regions A (circle or hold) and B (converge), obstacles O1..On and a formula shaped like the
 paper's (37). By construction:
 
@@ -24,7 +24,8 @@ import math
 
 import numpy as np
 
-from mitlnav.world import World, world_from_mapping
+from mitlnav.world.loader import world_from_mapping
+from mitlnav.world.model import World
 
 __all__ = ["random_sphere_world", "RAY_CLEARANCE_DEG"]
 

@@ -23,10 +23,10 @@ from functools import lru_cache
 
 import networkx as nx
 
-from mitlnav.bounds import At, tau_text
-from mitlnav.decompose import Avoid, Visit
 from mitlnav.errors import MitlError
-from mitlnav.schedule import Schedule
+from mitlnav.plan.bounds import At, tau_text
+from mitlnav.plan.decompose import Avoid, Visit
+from mitlnav.plan.schedule import Schedule
 
 __all__ = ["Flow", "Invariant", "Guard", "Reset", "Mode", "HybridAutomaton", "build", "AutomatonError"]
 

@@ -2,8 +2,8 @@
 
 Responsibility: the *shape* of a formula (paper Definition 2, extended with the derived
 operators of DESIGN.md) and the invariants of its intervals (Remark 3). No behaviour beyond
-those invariants lives here: parsing is in :mod:`mitlnav.parser`, printing in
-:mod:`mitlnav.printer`, rewrites in :mod:`mitlnav.passes`, meaning in :mod:`mitlnav.monitor`.
+those invariants lives here: parsing is in :mod:`mitlnav.spec.parser`, printing in
+:mod:`mitlnav.spec.printer`, rewrites in :mod:`mitlnav.spec.passes`, meaning in :mod:`mitlnav.check.monitor`.
 
 Spans are kept out of equality and hashing, so two parses of the same formula with different
 spacing compare equal and ``parse(to_text(phi)) == phi`` is a usable law.
@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+from mitlnav.source import NO_SPAN, Span
 
 __all__ = [
     "Span",
@@ -30,20 +32,8 @@ __all__ = [
     "Until",
     "Formula",
     "TEMPORAL",
+    "KEYWORDS",
 ]
-
-
-@dataclass(frozen=True, slots=True)
-class Span:
-    """A region of the source text: offsets ``[start, end)`` and the 1-based line and column of start."""
-
-    start: int
-    end: int
-    line: int
-    column: int
-
-
-NO_SPAN = Span(0, 0, 0, 0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -181,3 +171,9 @@ class Until:
 Formula = Prop | Const | Not | And | Or | Implies | Always | Eventually | Until
 
 TEMPORAL = (Always, Eventually, Until)
+
+
+KEYWORDS: frozenset[str] = frozenset(
+    "true false not and or implies F eventually G always U until let inf".split()
+)
+"""Words that are operators or keywords of the spec language, hence never names of regions or obstacles."""

@@ -4,7 +4,7 @@ Responsibility: the velocity fields of paper Section III and V — the prescribe
 attractor u_γ (eq. 15), the obstacle field u_β (eqs. 29–32), the task laws of Section V
 (circle, finite-time convergence, hold) and their sum (eq. 31) — and the choice of u_γ's
 parameters from eqs. (7)–(9) at a mode switch (algorithms.md §4.1). Input: geometry (centres,
-radii, :class:`mitlnav.world.Ball`) and parameters; output: frozen callables ``f(t, x) -> u``
+radii, :class:`mitlnav.world.model.Ball`) and parameters; output: frozen callables ``f(t, x) -> u``
 with ``x`` of shape ``(..., n)`` and ``u`` of the same shape (STYLE.md §3.9).
 
 No field ever returns NaN or inf. Where the paper's formulas leave their domain (ξ ≥ 1 in
@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mitlnav.world import Ball, Circle, Converge, Hold, Phase, Task
+from mitlnav.world.model import Ball, Circle, Converge, Hold, Phase, Task
 
 __all__ = [
     "Field",

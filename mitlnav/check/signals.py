@@ -3,7 +3,7 @@
 Responsibility: the two value types of the monitor and every operation on them that does not need
 the formula. Input: sample times and values (numpy arrays); output: :class:`Signal` (a robustness
 signal, Donzé–Ferrère–Maler CAV 2013) and :class:`IntervalSet` (a satisfaction signal,
-Maler–Nickovic FORMATS 2004). :mod:`mitlnav.monitor` maps formulas onto these operations.
+Maler–Nickovic FORMATS 2004). :mod:`mitlnav.check.monitor` maps formulas onto these operations.
 
 A :class:`Signal` on the domain ``[t0, T]`` is exact for piecewise-linear functions *with jumps*:
 a value at every breakpoint plus, on every open segment between breakpoints, a linear function given by

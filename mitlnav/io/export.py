@@ -1,9 +1,9 @@
 """Exports of a hybrid automaton: text (the paper's τ notation and a mode table), JSON, DOT.
 
 Responsibility: ``HybridAutomaton → str`` in three formats, and ``dict → HybridAutomaton`` for
-the JSON schema, which is versioned (``"schema": "mitlnav.automaton", "version": 1``) and
+the JSON schema, which is versioned (``"schema": "mitlnav.plan.automaton", "version": 1``) and
 documented in :data:`JSON_SCHEMA_DOC`. The DOT output colours modes as the trajectory plots do
-(:mod:`mitlnav.palette`), following the paper's Figs. 4–6.
+(:mod:`mitlnav.io.palette`), following the paper's Figs. 4–6.
 """
 
 from __future__ import annotations
@@ -15,19 +15,19 @@ from typing import Any
 
 import networkx as nx
 
-from mitlnav.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, Reset
-from mitlnav.bounds import At, tau_text
 from mitlnav.errors import MitlError
-from mitlnav.palette import mode_colour
+from mitlnav.io.palette import mode_colour
+from mitlnav.plan.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, Reset
+from mitlnav.plan.bounds import At, tau_text
 
 __all__ = ["to_text", "to_json", "to_dict", "from_dict", "from_json", "to_dot", "JSON_SCHEMA", "JSON_VERSION"]
 
-JSON_SCHEMA = "mitlnav.automaton"
+JSON_SCHEMA = "mitlnav.plan.automaton"
 JSON_VERSION = 1
 
 JSON_SCHEMA_DOC = """\
 {
-  "schema": "mitlnav.automaton", "version": 1,
+  "schema": "mitlnav.plan.automaton", "version": 1,
   "initial": str,                      # q0
   "dimension": int | null,             # n of X = R^n (null without a world)
   "x0": [float] | null,

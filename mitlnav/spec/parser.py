@@ -1,7 +1,7 @@
-"""Spec text -> :data:`~mitlnav.syntax.Formula`: grammar loading, parsing, and syntax diagnostics.
+"""Spec text -> :data:`~mitlnav.spec.syntax.Formula`: grammar loading, parsing, and syntax diagnostics.
 
 Responsibility: turn the text of a ``*.mitl`` spec (DESIGN.md, "Spec files") into the surface AST
-of :mod:`mitlnav.syntax`, with a source :class:`~mitlnav.syntax.Span` on every node and nothing
+of :mod:`mitlnav.spec.syntax`, with a source :class:`~mitlnav.spec.syntax.Span` on every node and nothing
 desugared. ``let`` constants are evaluated here, so intervals hold plain floats (and the bound's
 source text when it was not a plain number). Every problem with the text -- lark's lexer and parser
 errors as well as bad bounds -- becomes one :class:`~mitlnav.errors.SpecSyntaxError` that names the
@@ -26,8 +26,9 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from mitlnav.errors import Source, SpecSyntaxError
-from mitlnav.printer import number_text
-from mitlnav.syntax import (
+from mitlnav.spec.printer import number_text
+from mitlnav.spec.syntax import (
+    KEYWORDS,
     Always,
     And,
     Const,
@@ -54,7 +55,7 @@ def grammar_text() -> str:
     packaged = resources.files("mitlnav") / "grammar" / "mitl.lark"
     if packaged.is_file():
         return packaged.read_text(encoding="utf-8")
-    checkout = Path(__file__).resolve().parent.parent / "grammar" / "mitl.lark"
+    checkout = Path(__file__).resolve().parents[2] / "grammar" / "mitl.lark"
     return checkout.read_text(encoding="utf-8")
 
 
@@ -145,12 +146,6 @@ def _build(strict: bool = False) -> Lark:
 @cache
 def _lark() -> Lark:
     return _build()
-
-
-KEYWORDS: frozenset[str] = frozenset(
-    "true false not and or implies F eventually G always U until let inf".split()
-)
-"""Words that are operators or keywords, hence never names (checked against the grammar in tests)."""
 
 
 # ------------------------------------------------------------------------------------ diagnostics
@@ -548,7 +543,7 @@ def parse(text: str, source_name: str = "<string>") -> Formula:
     Returns
     -------
     Formula
-        The AST of :mod:`mitlnav.syntax`, every node with its source span; nothing desugared,
+        The AST of :mod:`mitlnav.spec.syntax`, every node with its source span; nothing desugared,
         constants evaluated into the intervals.
 
     Raises

@@ -18,9 +18,9 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from mitlnav.bounds import ZERO, At, number_text
 from mitlnav.errors import ScheduleError, UnsupportedFormula
-from mitlnav.syntax import (
+from mitlnav.plan.bounds import ZERO, At, number_text
+from mitlnav.spec.syntax import (
     NO_SPAN,
     Always,
     And,
@@ -392,7 +392,7 @@ def decompose(phi: Formula, kinds: Mapping[str, SetKind] | None = None) -> Decom
     Parameters
     ----------
     phi : Formula
-        The output of :func:`mitlnav.passes.normalize`.
+        The output of :func:`mitlnav.spec.passes.normalize`.
     kinds : mapping name -> "region" | "obstacle", optional
         The world's sets. Without it every name is taken to be a region (compile without a world).
 
@@ -405,7 +405,7 @@ def decompose(phi: Formula, kinds: Mapping[str, SetKind] | None = None) -> Decom
 
     Examples
     --------
-    >>> from mitlnav.syntax import Eventually, Interval, Prop
+    >>> from mitlnav.spec.syntax import Eventually, Interval, Prop
     >>> d = decompose(Eventually(Interval(0, 5), Prop("A")))
     >>> d.visits[0].region, str(d.visits[0].deadline)
     ('A', '5')

@@ -11,39 +11,11 @@ import math
 
 import numpy as np
 
-from mitlnav.automaton import HybridAutomaton
-from mitlnav.world import World, check_mode_sets, mode_delta
+from mitlnav.plan.automaton import HybridAutomaton
+from mitlnav.world.geometry import check_mode_sets, task_delta
+from mitlnav.world.model import World
 
-__all__ = ["preflight", "task_delta"]
-
-
-def task_delta(world: World, avoided: tuple[str, ...], goal: str) -> tuple[float, str | None]:
-    """δ of eq. (29) in a task mode, and a note when it differs from the world's δ.
-
-    Assumption 4 asks that the task keep the robot in its ball; u_β is added in task modes
-    (CDC Fig. 3) only to guard against obstacles, so its δ-shells are kept off the task's ball:
-    δ ≤ 0.9·(gap between the ball and the nearest avoided set). Without this the paper's task-A
-    circle, which passes 0.132 from O9 and O10, is squashed toward the centre (and with δ = 10
-    it is crushed onto the centre, where the circle law is singular).
-    """
-    delta = mode_delta(world, avoided, goal)
-    ball = world.ball(goal)
-    gaps = [
-        math.dist(ball.center, world.ball(n).center) - world.ball(n).radius - ball.radius
-        for n in avoided
-        if n != goal
-    ]
-    gaps = [g for g in gaps if g > 0]
-    if not gaps or delta <= 0.9 * min(gaps):
-        return delta, None
-    reduced = 0.9 * min(gaps)
-    note = None
-    if world.controller.delta is not None:
-        note = (
-            f"δ = {delta:g} reduced to {reduced:.4g} in the task mode at {goal}, so that no δ-shell "
-            f"reaches {goal}'s ball and u_β cannot bend the task (Assumption 4)"
-        )
-    return reduced, note
+__all__ = ["preflight"]
 
 
 def preflight(h: HybridAutomaton, world: World) -> tuple[str, ...]:

@@ -25,13 +25,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from mitlnav.automaton import HybridAutomaton, Mode
-from mitlnav.bounds import At, number_text
-from mitlnav.controllers import Attract, Repel, Sum, phase_parameters, task_field
+from mitlnav.control.fields import Attract, Repel, Sum, phase_parameters, task_field
 from mitlnav.errors import SimulationError
-from mitlnav.preflight import task_delta
+from mitlnav.plan.automaton import HybridAutomaton, Mode
+from mitlnav.plan.bounds import At, number_text
 from mitlnav.trajectory import Trajectory
-from mitlnav.world import World, mode_delta
+from mitlnav.world.geometry import mode_delta, task_delta
+from mitlnav.world.model import World
 
 __all__ = ["ModeRun", "Run", "simulate"]
 
@@ -56,7 +56,7 @@ class Run:
     ``outcome`` is ``"done"`` (the plan completed), ``"violated"`` (a deadline expired, a collision,
     the funnel was left) or ``"stalled"`` (a watchdog fired); ``reason`` says which and where.
     ``notes`` are what the run found on the way (e.g. a phase override that breaks eq. 9); the
-    warnings before the run are :func:`mitlnav.preflight.preflight`'s (``api.plan`` collects them).
+    warnings before the run are :func:`mitlnav.plan.preflight.preflight`'s (``api.plan`` collects them).
     """
 
     trajectory: Trajectory

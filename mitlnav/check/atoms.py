@@ -1,7 +1,7 @@
 """Atom robustness signals from a world and a trajectory, and the task (Q) occurrences of a formula.
 
 Responsibility: decide which occurrence of a name means what (region P atom, task Q atom, obstacle)
-and build its robustness :class:`~mitlnav.signal.Signal`. Input: formula, :class:`Trajectory`,
+and build its robustness :class:`~mitlnav.check.signals.Signal`. Input: formula, :class:`Trajectory`,
 :class:`World`; output: the formula with task occurrences renamed ``"A^q"`` and a dict name -> Signal.
 
 * Region and obstacle atoms (paper Def. 5, eq. 2): ``ρ = r − ‖x − c‖`` (positive inside), computed at
@@ -23,12 +23,12 @@ from typing import assert_never
 
 import numpy as np
 
+from mitlnav.check.signals import Signal, from_samples
 from mitlnav.errors import SpecError, TrajectoryError
-from mitlnav.passes import atoms as atom_names
-from mitlnav.signal import Signal, from_samples
-from mitlnav.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
+from mitlnav.spec.passes import atoms as atom_names
+from mitlnav.spec.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
 from mitlnav.trajectory import Trajectory, parse_mode_label
-from mitlnav.world import World
+from mitlnav.world.model import World
 
 __all__ = [
     "TASK_SUFFIX",

@@ -1,7 +1,7 @@
 """Figures of a run: the workspace with the trajectory (paper Fig. 5) and the distances to the goals (Fig. 6).
 
 Responsibility: ``World, HybridAutomaton, Run → two PNG files``. The trajectory is drawn one
-segment per mode stay, in the colour :func:`mitlnav.palette.mode_colour` gives that mode, so that
+segment per mode stay, in the colour :func:`mitlnav.io.palette.mode_colour` gives that mode, so that
 the figures agree with the DOT drawing of the automaton (paper Fig. 4). Matplotlib is imported
 lazily and used through its object-oriented API on an Agg canvas: no pyplot, no global state, no
 figure left open.
@@ -17,10 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from mitlnav.automaton import HybridAutomaton
 from mitlnav.errors import MitlError
-from mitlnav.palette import mode_colour
-from mitlnav.world import World
+from mitlnav.io.palette import mode_colour
+from mitlnav.plan.automaton import HybridAutomaton
+from mitlnav.world.model import World
 
 __all__ = ["plot_run", "distance_path"]
 
@@ -45,7 +45,7 @@ def plot_run(
         Geometry: workspace radius, start, regions and obstacles.
     automaton : HybridAutomaton
         The plan's automaton (mode colours and reach deadlines).
-    run : mitlnav.simulate.Run
+    run : mitlnav.control.simulate.Run
         The simulated run (trajectory, mode timeline, event times).
     path : Path
         The first figure's file; the second is :func:`distance_path` of it.

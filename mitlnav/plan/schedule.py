@@ -18,9 +18,9 @@ from dataclasses import dataclass, replace
 
 import networkx as nx
 
-from mitlnav.bounds import At, number_text
-from mitlnav.decompose import Avoid, Decomposition, Visit
 from mitlnav.errors import ScheduleError
+from mitlnav.plan.bounds import At, number_text
+from mitlnav.plan.decompose import Avoid, Decomposition, Visit
 
 __all__ = ["Schedule", "schedule", "Timing"]
 

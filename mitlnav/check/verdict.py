@@ -2,7 +2,7 @@
 
 Responsibility: split the original formula at its top-level ``∧``, add one ``G ¬O`` per world obstacle
 the spec does not name (obstacles are always checked, DESIGN.md), evaluate each conjunct exactly with
-:mod:`mitlnav.monitor` (Boolean on interval sets, robustness on PL signals, pessimistic / optimistic
+:mod:`mitlnav.check.monitor` (Boolean on interval sets, robustness on PL signals, pessimistic / optimistic
 completion of the unknown future), and explain each result in one line. Input: formula, trajectory,
 world; output: :class:`Verdict` (frozen), with :meth:`Verdict.to_json` and :meth:`Verdict.render`.
 
@@ -21,15 +21,15 @@ from typing import Any, assert_never
 
 import numpy as np
 
-from mitlnav.atoms import TASK_SUFFIX, atom_signals_of, base_name, tag_task_atoms
+from mitlnav.check.atoms import TASK_SUFFIX, atom_signals_of, base_name, tag_task_atoms
+from mitlnav.check.monitor import Completion, Evaluation, evaluate, satisfaction
+from mitlnav.check.signals import IntervalSet, Signal
 from mitlnav.errors import Source as _Source
 from mitlnav.errors import SpecError
-from mitlnav.monitor import Completion, Evaluation, evaluate, satisfaction
-from mitlnav.passes import atoms as atom_names
-from mitlnav.passes import conjuncts, horizon
-from mitlnav.printer import interval_text, number_text, to_text
-from mitlnav.signal import IntervalSet, Signal
-from mitlnav.syntax import (
+from mitlnav.spec.passes import atoms as atom_names
+from mitlnav.spec.passes import conjuncts, horizon
+from mitlnav.spec.printer import interval_text, number_text, to_text
+from mitlnav.spec.syntax import (
     UNBOUNDED,
     Always,
     And,
@@ -45,7 +45,7 @@ from mitlnav.syntax import (
     Until,
 )
 from mitlnav.trajectory import Trajectory
-from mitlnav.world import World
+from mitlnav.world.model import World
 
 __all__ = ["ConjunctVerdict", "Verdict", "check"]
 
@@ -59,7 +59,7 @@ class ConjunctVerdict:
     Attributes
     ----------
     text : str
-        The conjunct as printed by :func:`mitlnav.printer.to_text` (plus ``(world obstacle)``).
+        The conjunct as printed by :func:`mitlnav.spec.printer.to_text` (plus ``(world obstacle)``).
     span : Span
         Where it is in the spec (``NO_SPAN`` for a world obstacle).
     status : str

@@ -18,7 +18,7 @@ import numpy as np
 
 from mitlnav.errors import TrajectoryError
 from mitlnav.trajectory import Trajectory, parse_mode_label
-from mitlnav.world import World
+from mitlnav.world.model import World
 
 __all__ = ["read_csv", "write_csv"]
 

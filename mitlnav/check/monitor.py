@@ -1,7 +1,7 @@
 """Dense-time semantics of MITL formulas: Boolean satisfaction sets and robustness signals.
 
-Responsibility: map a :class:`~mitlnav.syntax.Formula` (the whole grammar, any nesting, every interval
-form) onto the exact operations of :mod:`mitlnav.signal`, given one robustness :class:`Signal` per atom
+Responsibility: map a :class:`~mitlnav.spec.syntax.Formula` (the whole grammar, any nesting, every interval
+form) onto the exact operations of :mod:`mitlnav.check.signals`, given one robustness :class:`Signal` per atom
 name. Input: formula, atom signals, the domain; output: an :class:`IntervalSet` (Maler–Nickovic 2004)
 and a robustness :class:`Signal` (Donzé–Ferrère–Maler 2013), or the three-valued :class:`Evaluation`
 at the start of the trace.
@@ -27,11 +27,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Literal, assert_never
 
-from mitlnav import signal as sg
+from mitlnav.check import signals as sg
+from mitlnav.check.signals import IntervalSet, Signal
 from mitlnav.errors import SpecError
-from mitlnav.passes import horizon
-from mitlnav.signal import IntervalSet, Signal
-from mitlnav.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
+from mitlnav.spec.passes import horizon
+from mitlnav.spec.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
 
 __all__ = [
     "Completion",
@@ -203,8 +203,8 @@ def robustness_at(
     """``robustness(phi, ...).at(t)``, computed without building the root's signal.
 
     ∧, ∨, ¬, → at the root combine the operands' values at ``t``; a ``◇``/``□`` at the root needs its
-    operand's signal but only one window (:func:`mitlnav.signal.window_value`); a ``U_<0,b>`` at ``t0`` only
-    the first value of its backward scan (:func:`mitlnav.signal.until_start_value`). Same value, less work:
+    operand's signal but only one window (:func:`mitlnav.check.signals.window_value`); a ``U_<0,b>`` at ``t0`` only
+    the first value of its backward scan (:func:`mitlnav.check.signals.until_start_value`). Same value, less work:
     the verdict only ever needs the value at t0.
     """
     dom = _domain(atoms, domain)

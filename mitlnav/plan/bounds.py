@@ -12,7 +12,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from mitlnav.printer import number_text as printer_number_text
+from mitlnav.spec.printer import number_text as printer_number_text
 
 __all__ = ["At", "ZERO", "INF", "number_text", "tau_text"]
 

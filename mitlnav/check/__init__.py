@@ -1,0 +1,1 @@
+"""Checking: exact dense-time signals, the MITL monitor, atoms and the verdict."""

@@ -1,0 +1,1 @@
+"""Input and output: automaton exports, trajectory files and figures."""

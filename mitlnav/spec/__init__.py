@@ -1,0 +1,1 @@
+"""The spec language: syntax tree, parser, printer and rewriting passes."""

@@ -1,0 +1,1 @@
+"""Worlds: value types, the YAML loader and sphere-world geometry."""

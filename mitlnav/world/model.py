@@ -1,0 +1,143 @@
+"""World value types: the workspace ball, obstacles, regions with their tasks, controller options.
+
+Responsibility: the immutable :class:`World` and the values it is made of (paper eq. 1–2,
+Defs. 5–6, Assumption 4). No loading (:mod:`mitlnav.world.loader`) and no geometry
+(:mod:`mitlnav.world.geometry`) here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = [
+    "Ball",
+    "Circle",
+    "Converge",
+    "Hold",
+    "Task",
+    "Region",
+    "Obstacle",
+    "Phase",
+    "ControllerOptions",
+    "SimulationOptions",
+    "World",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Ball:
+    """A closed ball ``{x : ‖x − center‖ ≤ radius}`` (paper eq. 2, Def. 5)."""
+
+    center: tuple[float, ...]
+    radius: float
+
+
+@dataclass(frozen=True, slots=True)
+class Circle:
+    """Task: circle the centre at the activation distance (Section V, task A)."""
+
+    speed: float = 2.0
+    direction: str = "clockwise"  # or "counterclockwise"
+
+
+@dataclass(frozen=True, slots=True)
+class Converge:
+    """Task: finite-time convergence to the centre, ``u = −k‖e‖^{-1/2} e`` (Section V, task B)."""
+
+    gain: float = 0.9428090415820634  # (2/3)√2, the paper's k_b
+
+
+@dataclass(frozen=True, slots=True)
+class Hold:
+    """Task: stay where the robot is (``u = 0`` plus obstacle fields)."""
+
+
+Task = Circle | Converge | Hold
+
+
+@dataclass(frozen=True, slots=True)
+class Region:
+    """A region proposition p ∈ P (Def. 5), with the task of its q ∈ Q (Def. 6, Assumption 4), if any."""
+
+    name: str
+    ball: Ball
+    task: Task | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Obstacle:
+    """An obstacle O_i (eq. 2): avoided in every mode, always checked."""
+
+    name: str
+    ball: Ball
+
+
+@dataclass(frozen=True, slots=True)
+class Phase:
+    """A per-region override of the u_γ parameters (eqs. 7–9), e.g. the CDC paper's values."""
+
+    rho0: float
+    rho_inf: float
+    l: float  # noqa: E741 - the paper's symbol
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerOptions:
+    """Controller parameters (DESIGN.md `controller:`); ``delta=None`` means auto = 0.9·r̄ per mode.
+
+    ``band`` switches on the widened Mᵢ band of algorithms.md F3 (see
+    :class:`mitlnav.control.fields.Repel`); it is on by default.
+    """
+
+    k: float = 1.0
+    delta: float | None = None
+    margin: float = 1e-3
+    phases: dict[str, Phase] = field(default_factory=dict)
+    band: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationOptions:
+    """Integrator settings and watchdogs (DESIGN.md `simulation:`)."""
+
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    max_step: float = 0.05
+    max_rhs_evaluations: int = 2_000_000
+    max_wall_time: float = 60.0
+
+
+@dataclass(frozen=True, slots=True)
+class World:
+    """A validated world: everything the planner, the simulator and the monitor need besides the formula.
+
+    ``formula_text`` is the spec's text and ``spec_name`` the name to show in diagnostics (the spec
+    file's path, or ``"<path>:formula"`` for an inline ``formula:``).
+    """
+
+    workspace_radius: float
+    start: tuple[float, ...]
+    regions: dict[str, Region]
+    obstacles: dict[str, Obstacle]
+    controller: ControllerOptions = field(default_factory=ControllerOptions)
+    simulation: SimulationOptions = field(default_factory=SimulationOptions)
+    formula_text: str = ""
+    spec_name: str = "<spec>"
+    path: Path | None = None
+
+    @property
+    def dimension(self) -> int:
+        """The workspace dimension n = len(start) >= 2."""
+        return len(self.start)
+
+    def ball(self, name: str) -> Ball:
+        """The ball of a region or an obstacle, by name."""
+        if name in self.regions:
+            return self.regions[name].ball
+        return self.obstacles[name].ball
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Every region and obstacle name, regions first, in file order."""
+        return (*self.regions, *self.obstacles)
