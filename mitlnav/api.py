@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mitlnav.errors import MitlError, Source, SpecError
+from mitlnav.files import SPEC_LIMIT, read_text
 from mitlnav.plan.automaton import HybridAutomaton, build
 from mitlnav.plan.decompose import Decomposition, decompose
 from mitlnav.plan.preflight import preflight
@@ -76,13 +77,7 @@ def parse_spec(text: str, name: str = "<string>") -> Spec:
 def read_spec(path: str | Path) -> Spec:
     """Read and parse a ``.mitl`` file."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MitlError(f"{p}: no such spec file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise MitlError(f"{p}: cannot read the spec: {e}") from None
-    return parse_spec(text, str(p))
+    return parse_spec(read_text(p, SPEC_LIMIT, what="spec file"), str(p))
 
 
 def spec_of_world(world: World) -> Spec:

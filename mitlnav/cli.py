@@ -1,74 +1,31 @@
 """The ``mitlnav`` command line: a thin shell over :mod:`mitlnav.api`.
 
-Responsibility: read arguments, call one API function, print. Exit codes (DESIGN.md): 0 ok or
-satisfied, 1 violated (or undecided), 2 bad input. Every :class:`~mitlnav.errors.MitlError` is
-printed as ``error: …`` on stderr with exit code 2; anything else is a bug and keeps its traceback.
-Files the user already has are never overwritten without ``--force``.
+Responsibility: read arguments, call the API, print. Exit codes: 0 ok or satisfied, 1 violated (or
+undecided), 2 bad input. Every :class:`~mitlnav.errors.MitlError` is printed once, by the command
+group, as ``error: …`` on stderr with exit code 2; anything else is a bug and keeps its traceback.
+Outputs are checked with :func:`mitlnav.files.check_outputs` against every input (the world, the spec
+it names) and each other before the work starts: files the user already has are never overwritten
+without ``--force``, an input never; they are written through a :class:`~mitlnav.files.Staging`, all
+or none. The run report is :mod:`mitlnav.io.report`'s.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import sys
-from collections.abc import Callable
-from functools import wraps
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, NoReturn
 
 import click
 
 from mitlnav import __version__
 from mitlnav.errors import MitlError
+from mitlnav.files import Staging, check_outputs
 
-F = TypeVar("F", bound=Callable[..., Any])
 
-
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     click.echo(f"error: {message}", err=True)
     sys.exit(2)
-
-
-def _user_errors(fn: F) -> F:
-    """Turn a MitlError into ``error: …`` and exit code 2 (never a traceback)."""
-
-    @wraps(fn)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return fn(*args, **kwargs)
-        except MitlError as e:
-            _fail(e.render())
-        except KeyboardInterrupt:  # pragma: no cover - interactive
-            click.echo("interrupted", err=True)
-            sys.exit(130)
-
-    return wrapper  # type: ignore[return-value]
-
-
-def _output(path: Path | None, force: bool, inputs: tuple[Path, ...] = ()) -> None:
-    """Refuse to overwrite an existing file (or an input) without --force."""
-    if path is None:
-        return
-    for p in inputs:
-        try:
-            if p.exists() and path.resolve() == p.resolve():
-                _fail(f"{path}: refusing to overwrite an input file")
-        except OSError:
-            pass
-    if path.exists() and not force:
-        _fail(f"{path}: file exists; pass --force to overwrite it")
-    if path.exists() and path.is_dir():
-        _fail(f"{path}: is a directory")
-    parent = path.parent
-    if not parent.exists():
-        _fail(f"{path}: folder {parent} does not exist")
-
-
-def _write(path: Path, text: str) -> None:
-    try:
-        path.write_text(text, encoding="utf-8")
-    except OSError as e:
-        _fail(f"{path}: cannot write: {e.strerror or e}")
 
 
 def _warn(lines: tuple[str, ...] | list[str]) -> None:
@@ -76,7 +33,17 @@ def _warn(lines: tuple[str, ...] | list[str]) -> None:
         click.echo(f"warning: {w}", err=True)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Commands(click.Group):
+    """The command group: every :class:`MitlError` a command raises is reported once, here, as exit 2."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except MitlError as e:
+            _fail(e.render())
+
+
+@click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="mitlnav")
 def main() -> None:
     """Plan, simulate and check robot missions written in MITL.
@@ -105,15 +72,15 @@ def main() -> None:
     "-o", "--output", type=click.Path(path_type=Path, dir_okay=False), help="Write here instead of stdout."
 )
 @click.option("--force", is_flag=True, help="Overwrite an existing output file.")
-@_user_errors
 def compile_cmd(spec: Path, world: Path | None, fmt: str, output: Path | None, force: bool) -> None:
     """Parse SPEC, decompose it (eqs. 33, 35), schedule it and print the hybrid automaton."""
     from mitlnav import api
     from mitlnav.io import export
 
-    _output(output, force, (spec, *((world,) if world else ())))
     s = api.read_spec(spec)
     w = api.load_world(world) if world else None
+    if output is not None:
+        check_outputs([output], [spec, *(w.source_files if w else ())], force=force)
     p = api.plan(s, w)
     _warn(p.warnings)
     if fmt == "text":
@@ -125,15 +92,12 @@ def compile_cmd(spec: Path, world: Path | None, fmt: str, output: Path | None, f
         text = export.to_json(p.automaton) + "\n"
     else:
         text = export.to_dot(p.automaton, name=spec.stem)
-    if output:
-        _write(output, text)
+    if output is not None:
+        with Staging() as st:
+            st.temp(output).write_text(text, encoding="utf-8")
         click.echo(f"wrote {output}", err=True)
     else:
         click.echo(text, nl=False)
-
-
-def _finite(v: float) -> float | str:
-    return v if math.isfinite(v) else ("inf" if v > 0 else "-inf")
 
 
 @main.command("simulate")
@@ -153,70 +117,42 @@ def _finite(v: float) -> float | str:
 )
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--force", is_flag=True, help="Overwrite existing output files.")
-@_user_errors
 def simulate_cmd(
     world: Path, traj_out: Path | None, plot_out: Path | None, as_json: bool, force: bool
 ) -> None:
     """Plan the world's spec, simulate it in the world and check the run (exit 0 satisfied, 1 violated)."""
     from mitlnav import api
+    from mitlnav.io.report import run_json, run_text
 
-    _output(traj_out, force, (world,))
-    _output(plot_out, force, (world,))
     w = api.load_world(world)
+    plots: list[Path] = []
+    if plot_out is not None:
+        from mitlnav.io.plot import distance_path
+
+        plots = [plot_out, distance_path(plot_out)]
+    outputs = ([traj_out] if traj_out is not None else []) + plots
+    check_outputs(outputs, w.source_files, force=force)
     spec = api.spec_of_world(w)
     p = api.plan(spec, w)
     _warn(p.warnings)
     r = api.run(p, w)
     _warn(r.notes)
     verdict = api.check(spec, r.trajectory, w)
-    if traj_out:
-        from mitlnav.io.trajio import write_csv
+    with Staging() as st:  # every output, or none: a failure leaves nothing behind
+        if traj_out is not None:
+            from mitlnav.io.trajio import write_csv
 
-        write_csv(r.trajectory, traj_out)
-    plots: list[Path] = []
-    if plot_out:
-        from mitlnav.io.plot import plot_run
+            write_csv(r.trajectory, st.temp(traj_out))
+        if plot_out is not None:
+            from mitlnav.io.plot import figure_format, write_figures
 
-        plots = plot_run(w, p.automaton, r, plot_out, force=force)
+            write_figures(w, p.automaton, r, st.temp(plots[0]), st.temp(plots[1]), figure_format(plot_out))
     if as_json:
-        out = verdict.to_json()
-        out.update(
-            {
-                "outcome": r.outcome,
-                "reason": r.reason,
-                "events": r.events,
-                "modes": [
-                    {"name": m.name, "start": m.start, "end": m.end, "event": m.event, "exit": m.exit}
-                    for m in r.modes
-                ],
-                "min_clearance": _finite(r.min_clearance),
-                "nearest_obstacle": r.nearest_obstacle,
-                "peak_speed": r.peak_speed,
-                "rhs_evaluations": r.rhs_evaluations,
-                "warnings": list(p.warnings) + list(r.notes),
-            }
-        )
-        click.echo(json.dumps(out, indent=2, ensure_ascii=False))
+        click.echo(json.dumps(run_json(r, verdict, p.warnings), indent=2, ensure_ascii=False))
     else:
-        click.echo(
-            f"{world}: simulated to T = {r.trajectory.duration:g} s ({len(r.trajectory.t)} samples, "
-            f"{r.rhs_evaluations} right-hand-side evaluations, {r.wall_time:.2f} s)"
-        )
-        click.echo("")
-        click.echo("  mode        start      end        event")
-        for m in r.modes:
-            ev = f"{m.event.replace('tau', 'τ')} = {r.events[m.event]:.4f}" if m.event else ""
-            click.echo(f"  {m.name:<10}  {m.start:9.4f}  {m.end:9.4f}  {ev:<16} {m.exit}")
-        click.echo("")
-        click.echo(f"  outcome: {r.outcome} ({r.reason})")
-        cl = f"{r.min_clearance:.4g}" + (f" (to {r.nearest_obstacle})" if r.nearest_obstacle else "")
-        click.echo(f"  minimum clearance to obstacles: {cl}")
-        click.echo(f"  peak speed: {r.peak_speed:.4g}")
-        click.echo("")
-        click.echo(verdict.render())
-        for f in (traj_out, *plots):
-            if f:
-                click.echo(f"wrote {f}", err=True)
+        click.echo(run_text(str(world), r, verdict))
+        for f in outputs:
+            click.echo(f"wrote {f}", err=True)
     sys.exit(0 if verdict.satisfied else 1)
 
 
@@ -224,7 +160,6 @@ def simulate_cmd(
 @click.argument("world", type=click.Path(path_type=Path, dir_okay=False))
 @click.argument("trajectory", type=click.Path(path_type=Path, dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-@_user_errors
 def check_cmd(world: Path, trajectory: Path, as_json: bool) -> None:
     """Check TRAJECTORY (CSV: t,x1,…,xn,mode) against WORLD's spec (exit 0 satisfied, 1 violated/undecided)."""
     from mitlnav import api

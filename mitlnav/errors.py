@@ -20,6 +20,7 @@ __all__ = [
     "WorldError",
     "TrajectoryError",
     "SimulationError",
+    "FileError",
     "Source",
     "caret",
 ]
@@ -149,3 +150,18 @@ class TrajectoryError(MitlError):
 
 class SimulationError(MitlError):
     """A run that cannot go on: a stall caught by a watchdog, a solver failure. Says when, where and why."""
+
+
+class FileError(MitlError):
+    """A file that cannot be read or written as asked: missing, too large, not text, an input given as output."""
+
+    def __init__(self, reason: str, *, path: str) -> None:
+        self.reason = reason
+        self.path = path
+        super().__init__(self.render())
+
+    def render(self) -> str:
+        return f"{self.path}: {self.reason}"
+
+    def __str__(self) -> str:
+        return self.render()

@@ -15,6 +15,7 @@ RANK = {
     "__init__": 0,
     "source": 0,
     "errors": 0,
+    "files": 0,
     "trajectory": 0,
     "spec": 1,
     "world": 2,

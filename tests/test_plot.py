@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +60,8 @@ def figures(simulated, tmp_path_factory: pytest.TempPathFactory):
     original = Figure.savefig
 
     def spy(self, fname, *args, **kwargs):
-        titles[Path(fname).name] = [ax.get_title() for ax in self.axes]
+        staged = re.fullmatch(r"\.(.+)\.[^.]+\.part", Path(fname).name)  # the temporary file of a target
+        titles[staged.group(1) if staged else Path(fname).name] = [ax.get_title() for ax in self.axes]
         return original(self, fname, *args, **kwargs)
 
     w, p, r = simulated

@@ -68,7 +68,7 @@ def test_bad_files_name_the_file_and_line(tmp_path: Path, text: str, reason: str
 
 
 def test_missing_file(tmp_path: Path) -> None:
-    with pytest.raises(TrajectoryError, match="cannot read"):
+    with pytest.raises(TrajectoryError, match="no such trajectory file"):
         read_csv(tmp_path / "nope.csv")
 
 

@@ -17,12 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from mitlnav.errors import MitlError
+from mitlnav.files import Staging, check_outputs
 from mitlnav.io.palette import mode_colour
 from mitlnav.plan.automaton import HybridAutomaton
 from mitlnav.world.model import World
 
-__all__ = ["plot_run", "distance_path"]
+__all__ = ["plot_run", "write_figures", "figure_format", "distance_path"]
 
 _REGION_BLUE = "#1f4fbf"
 _OBSTACLE_FILL = "#d9d9d9"
@@ -32,6 +32,15 @@ _DPI = 150
 def distance_path(path: Path) -> Path:
     """The second figure's file: ``fig.png`` → ``fig-distance.png``."""
     return path.with_name(path.stem + "-distance" + path.suffix)
+
+
+def figure_format(path: Path) -> str:
+    """The image format a file name asks for (its suffix when Matplotlib knows it, else PNG)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fmt = path.suffix[1:].lower()
+    return fmt if fmt in FigureCanvasAgg(Figure()).get_supported_filetypes() else "png"
 
 
 def plot_run(
@@ -59,41 +68,38 @@ def plot_run(
 
     Raises
     ------
-    MitlError
-        When a file exists and ``force`` is false, or a file cannot be written.
+    FileError
+        When a file exists and ``force`` is false, would replace the world or its spec, or cannot be
+        written (then neither file is left behind: both are written to temporary files first).
     """
     path = Path(path)
     paths = [path, distance_path(path)]
-    for p in paths:
-        if p.exists() and p.is_dir():
-            raise MitlError(f"{p}: is a directory")
-        if p.exists() and not force:
-            raise MitlError(f"{p}: file exists; pass --force to overwrite it")
-        if not p.parent.exists():
-            raise MitlError(f"{p}: folder {p.parent} does not exist")
+    check_outputs(paths, world.source_files, force=force)
+    with Staging() as st:
+        write_figures(world, automaton, run, st.temp(paths[0]), st.temp(paths[1]), figure_format(path))
+    return paths
 
+
+def write_figures(
+    world: World, automaton: HybridAutomaton, run: Any, workspace_file: Path, distance_file: Path, fmt: str
+) -> None:
+    """Draw the two figures into the given files (no checks: :func:`plot_run` and the CLI do them)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     colours = _mode_colours(automaton)
     painters = (_workspace_figure, _distance_figure)
-    for p, paint in zip(paths, painters, strict=True):
+    for p, paint in zip((workspace_file, distance_file), painters, strict=True):
         fig = Figure(figsize=(10.0, 7.4) if paint is _workspace_figure else (8.6, 6.0), layout="constrained")
         canvas = FigureCanvasAgg(fig)
         try:
             paint(fig, world, automaton, run, colours)
-            fmt = p.suffix[1:].lower()
-            if fmt not in canvas.get_supported_filetypes():
-                fmt = "png"
             # equal-aspect panels: a tight box keeps the titles and labels constrained layout misplaces
             tight = {"bbox_inches": "tight", "pad_inches": 0.08} if paint is _workspace_figure else {}
             fig.savefig(p, dpi=_DPI, format=fmt, **tight)
-        except OSError as e:
-            raise MitlError(f"{p}: cannot write: {e.strerror or e}") from None
         finally:
             fig.clear()
             del canvas, fig
-    return paths
 
 
 # -- shared pieces ---------------------------------------------------------------------------------

@@ -11,12 +11,14 @@ follow the convention of :mod:`mitlnav.trajectory` or names a region the world d
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 
 import numpy as np
 
-from mitlnav.errors import TrajectoryError
+from mitlnav.errors import FileError, TrajectoryError
+from mitlnav.files import TRAJECTORY_LIMIT, read_text, strict_float
 from mitlnav.trajectory import Trajectory, parse_mode_label
 from mitlnav.world.model import World
 
@@ -42,12 +44,13 @@ def read_csv(path: str | Path, world: World | None = None) -> Trajectory:
         With the file and the 1-based line of the problem (module docstring lists the checks).
     """
     name = str(path)
+    try:  # capped; a spreadsheet's BOM is dropped
+        text = read_text(path, TRAJECTORY_LIMIT, what="trajectory file")
+    except FileError as e:
+        raise TrajectoryError(e.reason, path=name) from None
     try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:  # -sig: tolerate a spreadsheet's BOM
-            rows = list(csv.reader(fh))
-    except OSError as e:
-        raise TrajectoryError(f"cannot read the file: {e.strerror or e}", path=name) from None
-    except (UnicodeDecodeError, csv.Error) as e:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as e:
         raise TrajectoryError(f"not a CSV text file ({e})", path=name) from None
     numbered = [(i + 1, r) for i, r in enumerate(rows) if r and any(c.strip() for c in r)]
     if not numbered:
@@ -83,7 +86,7 @@ def read_csv(path: str | Path, world: World | None = None) -> Trajectory:
         nums: list[float] = []
         for col, cell in zip(head[:-1], row[:-1], strict=True):
             try:
-                v = float(cell)
+                v = strict_float(cell)
             except ValueError:
                 raise TrajectoryError(
                     f"column {col}: {cell.strip()!r} is not a number", path=name, line=line

@@ -17,7 +17,8 @@ from typing import Any
 
 import yaml
 
-from mitlnav.errors import WorldError, caret
+from mitlnav.errors import FileError, WorldError, caret
+from mitlnav.files import SPEC_LIMIT, WORLD_LIMIT, read_text
 from mitlnav.spec.syntax import KEYWORDS as MITL_KEYWORDS
 from mitlnav.world.geometry import _dist, _norm
 from mitlnav.world.model import (
@@ -77,12 +78,12 @@ def load_world(path: str | os.PathLike[str]) -> World:
     """
     p = Path(path)
     shown = str(path)
+    if not os.path.lexists(p):
+        raise WorldError("world file not found", path=shown)
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise WorldError("world file not found", path=shown) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise WorldError(f"cannot read world file: {exc}", path=shown) from None
+        text = read_text(p, WORLD_LIMIT, what="world file")
+    except FileError as exc:
+        raise WorldError(exc.reason, path=shown) from None
     try:
         data = yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
     except yaml.MarkedYAMLError as exc:
@@ -192,7 +193,7 @@ class _Builder:
         for required in ("workspace", "start"):
             if required not in top:
                 raise self.fail(required, "missing (required)")
-        formula_text, spec_name = self.spec(top)
+        formula_text, spec_name, spec_path = self.spec(top)
         ws = self.mapping(top["workspace"], "workspace", ("radius",))
         if "radius" not in ws:
             raise self.fail("workspace.radius", "missing (required)")
@@ -223,31 +224,32 @@ class _Builder:
             formula_text=formula_text,
             spec_name=spec_name,
             path=world_path,
+            spec_path=spec_path,
         )
         self.geometry(world)
         return world
 
-    def spec(self, top: dict[str, Any]) -> tuple[str, str]:
+    def spec(self, top: dict[str, Any]) -> tuple[str, str, Path | None]:
         if "spec" in top and "formula" in top:
             raise self.fail("formula", "give either spec (a .mitl file) or formula (inline text), not both")
         if "formula" in top:
             text = top["formula"]
             if not isinstance(text, str) or not text.strip():
                 raise self.fail("formula", f"expected the text of a formula, got {_show(text)}")
-            return text, f"{self.shown}:formula"
+            return text, f"{self.shown}:formula", None
         if "spec" not in top:
             raise self.fail("spec", "missing: give spec (a .mitl file) or formula (inline text)")
         rel = top["spec"]
         if not isinstance(rel, str) or not rel.strip():
             raise self.fail("spec", f"expected a path to a .mitl file, got {_show(rel)}")
         resolved = Path(rel) if Path(rel).is_absolute() else self.base_dir / rel
+        if not resolved.exists():
+            raise self.fail("spec", f"spec file {str(resolved)!r} not found")
         try:
-            text = resolved.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise self.fail("spec", f"spec file {str(resolved)!r} not found") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise self.fail("spec", f"cannot read spec file {str(resolved)!r}: {exc}") from None
-        return text, _display_path(resolved)
+            text = read_text(resolved, SPEC_LIMIT)
+        except FileError as exc:
+            raise self.fail("spec", str(exc)) from None
+        return text, _display_path(resolved), resolved
 
     def regions(self, value: Any, n: int) -> dict[str, Region]:
         if value is None:

@@ -113,7 +113,8 @@ class World:
     """A validated world: everything the planner, the simulator and the monitor need besides the formula.
 
     ``formula_text`` is the spec's text and ``spec_name`` the name to show in diagnostics (the spec
-    file's path, or ``"<path>:formula"`` for an inline ``formula:``).
+    file's path, or ``"<path>:formula"`` for an inline ``formula:``); ``path`` and ``spec_path`` are the
+    files read (outputs must never replace them).
     """
 
     workspace_radius: float
@@ -125,6 +126,12 @@ class World:
     formula_text: str = ""
     spec_name: str = "<spec>"
     path: Path | None = None
+    spec_path: Path | None = None
+
+    @property
+    def source_files(self) -> tuple[Path, ...]:
+        """The files this world was read from: the world file and the spec file it names (if any)."""
+        return tuple(p for p in (self.path, self.spec_path) if p is not None)
 
     @property
     def dimension(self) -> int:

@@ -1,0 +1,69 @@
+"""The report of a simulated run: the mode timeline, the outcome and the verdict, as text or as JSON.
+
+Responsibility: ``Run, Verdict → str`` (what ``mitlnav simulate`` prints) and ``→ dict`` (what
+``mitlnav simulate --json`` prints). The run is the hybrid automaton's execution (paper Def. 4, Fig. 4):
+one line per mode stay, with the event time τ that ended a reach mode; the verdict is the check of the
+*original* formula on the trajectory. Non-finite numbers become the strings ``"inf"`` / ``"-inf"`` in JSON.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the run's type lives with scipy in control.simulate; only its fields are read here
+    from mitlnav.check.verdict import Verdict
+    from mitlnav.control.simulate import Run
+
+__all__ = ["json_number", "run_json", "run_text"]
+
+
+def json_number(v: float) -> float | str:
+    """``v`` when finite, else ``"inf"`` / ``"-inf"`` (JSON has no infinities)."""
+    return v if math.isfinite(v) else ("inf" if v > 0 else "-inf")
+
+
+def run_json(run: Run, verdict: Verdict, warnings: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The verdict's JSON object extended by the run: outcome, events, modes, clearance, speed, warnings.
+
+    ``warnings`` are the plan's (preflight) warnings; the run's own notes are appended to them.
+    """
+    out = verdict.to_json()
+    out.update(
+        {
+            "outcome": run.outcome,
+            "reason": run.reason,
+            "events": run.events,
+            "modes": [
+                {"name": m.name, "start": m.start, "end": m.end, "event": m.event, "exit": m.exit}
+                for m in run.modes
+            ],
+            "min_clearance": json_number(run.min_clearance),
+            "nearest_obstacle": run.nearest_obstacle,
+            "peak_speed": run.peak_speed,
+            "rhs_evaluations": run.rhs_evaluations,
+            "warnings": list(warnings) + list(run.notes),
+        }
+    )
+    return out
+
+
+def run_text(name: str, run: Run, verdict: Verdict) -> str:
+    """The human-readable report: a header line, the mode timeline, the outcome and the verdict."""
+    lines = [
+        f"{name}: simulated to T = {run.trajectory.duration:g} s ({len(run.trajectory.t)} samples, "
+        f"{run.rhs_evaluations} right-hand-side evaluations, {run.wall_time:.2f} s)",
+        "",
+        "  mode        start      end        event",
+    ]
+    for m in run.modes:
+        ev = f"{m.event.replace('tau', 'τ')} = {run.events[m.event]:.4f}" if m.event else ""
+        lines.append(f"  {m.name:<10}  {m.start:9.4f}  {m.end:9.4f}  {ev:<16} {m.exit}")
+    lines.append("")
+    lines.append(f"  outcome: {run.outcome} ({run.reason})")
+    cl = f"{run.min_clearance:.4g}" + (f" (to {run.nearest_obstacle})" if run.nearest_obstacle else "")
+    lines.append(f"  minimum clearance to obstacles: {cl}")
+    lines.append(f"  peak speed: {run.peak_speed:.4g}")
+    lines.append("")
+    lines.append(verdict.render())
+    return "\n".join(lines)
