@@ -18,18 +18,16 @@ from mitlnav.errors import MitlError, Source, SpecError
 from mitlnav.files import SPEC_LIMIT, read_text
 from mitlnav.plan.automaton import HybridAutomaton, build
 from mitlnav.plan.decompose import Decomposition, decompose
-from mitlnav.plan.preflight import preflight
 from mitlnav.plan.schedule import Schedule, schedule
 from mitlnav.spec.parser import parse
 from mitlnav.spec.passes import conjuncts, horizon, normalize
 from mitlnav.spec.syntax import Formula
-from mitlnav.trajectory import Trajectory
-from mitlnav.world.loader import load_world
 from mitlnav.world.model import World
 
-if TYPE_CHECKING:  # scipy (simulate) and the monitor load only when a run or a check is asked for
+if TYPE_CHECKING:  # numpy, scipy (simulate) and the monitor load only when a run or a check is asked for
     from mitlnav.check.verdict import Verdict
     from mitlnav.control.simulate import Run
+    from mitlnav.trajectory import Trajectory
 
 __all__ = [
     "Spec",
@@ -80,6 +78,13 @@ def read_spec(path: str | Path) -> Spec:
     return parse_spec(read_text(p, SPEC_LIMIT, what="spec file"), str(p))
 
 
+def load_world(path: str | Path) -> World:
+    """Read and validate a world file (YAML; loaded only by the commands that take a world)."""
+    from mitlnav.world.loader import load_world as _load_world
+
+    return _load_world(path)
+
+
 def spec_of_world(world: World) -> Spec:
     """The spec a world file names (``spec:`` or ``formula:``)."""
     return parse_spec(world.formula_text, world.spec_name)
@@ -111,6 +116,8 @@ def plan(spec: Spec, world: World | None = None) -> Plan:
         raise (e.with_source(spec.source) if e.source is None else e) from None
     warnings: tuple[str, ...] = ()
     if world is not None:
+        from mitlnav.plan.preflight import preflight  # numpy: only when a world is given
+
         warnings = preflight(h, world)
     return Plan(spec, normal, d, s, h, warnings)
 

@@ -86,7 +86,7 @@ def compile_cmd(spec: Path, world: Path | None, fmt: str, output: Path | None, f
     if fmt == "text":
         text = export.to_text(
             p.automaton,
-            title=f"{spec}: {len(p.schedule.visits)} visit(s), {p.automaton.graph.number_of_nodes()} modes",
+            title=f"{spec}: {len(p.schedule.visits)} visit(s), {len(p.automaton.Q)} modes",
         )
     elif fmt == "json":
         text = export.to_json(p.automaton) + "\n"

@@ -80,9 +80,9 @@ def test_validate_rejects_a_broken_graph(paper):
     g = paper.graph.copy()
     g.remove_edge("reach:A", "violated")
     with pytest.raises(AutomatonError, match="violation"):
-        HybridAutomaton(g, paper.initial).validate()
+        HybridAutomaton.from_graph(g, paper.initial).validate()
     with pytest.raises(AutomatonError, match="initial"):
-        HybridAutomaton(paper.graph, "nowhere").validate()
+        HybridAutomaton.from_graph(paper.graph, "nowhere").validate()
 
 
 def test_compact_names_keep_every_set():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import pytest
 from lark import Lark
@@ -58,6 +59,42 @@ def test_grammar_is_unambiguous():
 def test_runtime_parser_is_not_strict():
     """The runtime parser must work without interegular (STYLE.md §3.5)."""
     assert parser_module._lark().options.strict is False
+
+
+def test_prebuilt_tables_are_fresh():
+    """parser_tables.py was generated from this grammar by this lark (else it is silently bypassed).
+
+    Regenerate with ``python -m mitlnav.spec.parser > mitlnav/spec/parser_tables.py``.
+    """
+    from lark import __version__ as lark_version
+
+    from mitlnav.spec import parser_tables
+
+    assert parser_tables.GRAMMAR_SHA256 == parser_module.grammar_digest(), "grammar changed: regenerate"
+    assert parser_tables.LARK_VERSION == lark_version, "lark changed: regenerate parser_tables.py"
+
+
+def test_prebuilt_parser_equals_the_built_one():
+    """The parser loaded from the tables gives the same trees and the same errors as the grammar's."""
+    from lark.exceptions import UnexpectedInput
+
+    loaded, built = parser_module._lark(), parser_module._build()
+    texts = [p.read_text(encoding="utf-8") for p in sorted(Path("specs").glob("*.mitl"))]
+    texts += [
+        "F[0, 5] a & (b U(1, 2] c)",
+        "G[0, inf) !a -> F b",
+        "let t = 2\nF(0, t*3] p",
+        "F[0, 5 a",
+        "a & & b",
+    ]
+    for text in texts:
+        outcomes = []
+        for p in (loaded, built):
+            try:
+                outcomes.append(p.parse(text))
+            except UnexpectedInput as e:
+                outcomes.append((type(e).__name__, e.line, e.column))
+        assert outcomes[0] == outcomes[1], text
 
 
 def test_keywords_are_the_grammars_word_terminals():

@@ -13,8 +13,6 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-import networkx as nx
-
 from mitlnav.errors import MitlError
 from mitlnav.io.palette import mode_colour
 from mitlnav.plan.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, Reset
@@ -159,7 +157,8 @@ def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
             f"unsupported automaton version {data.get('version')!r} (this mitlnav reads {JSON_VERSION})"
         )
     try:
-        g: nx.DiGraph = nx.DiGraph()
+        modes: list[Mode] = []
+        edges: list[tuple[str, str, Guard, Reset]] = []
         for m in data["modes"]:
             f, inv = m["flow"], m["invariant"]
             mode = Mode(
@@ -171,7 +170,7 @@ def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
                 _unbound(m["start"]),
                 _unbound(m["end"]),
             )
-            g.add_node(mode.name, mode=mode)
+            modes.append(mode)
         for e in data["edges"]:
             gd = e["guard"]
             guard = Guard(
@@ -181,9 +180,10 @@ def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
                 tuple(b for b in (_unbound(x) for x in gd["not_before"]) if b is not None),
                 tuple(gd["sets"]),
             )
-            g.add_edge(e["source"], e["target"], guard=guard, reset=Reset(e["reset"]["event"]))
+            edges.append((str(e["source"]), str(e["target"]), guard, Reset(e["reset"]["event"])))
         h = HybridAutomaton(
-            g,
+            tuple(modes),
+            tuple(edges),
             data["initial"],
             data["dimension"],
             tuple(data["x0"]) if data["x0"] is not None else None,

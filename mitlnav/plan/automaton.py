@@ -1,13 +1,14 @@
 """The hybrid automaton of a schedule (paper Definition 4; Figs. 2–4).
 
-Responsibility: ``Schedule (+ World) → HybridAutomaton``, a frozen wrapper around a
-``networkx.DiGraph`` whose nodes are modes and whose edges are transitions, with the eleven-tuple
-``H = (Q, X, E, U, f, δ, Inv, guard, ρ, q0, x0)`` visible as properties. Modes carry *data*
+Responsibility: ``Schedule (+ World) → HybridAutomaton``, a frozen value holding its modes and
+transitions as plain tuples, with the eleven-tuple ``H = (Q, X, E, U, f, δ, Inv, guard, ρ, q0, x0)``
+visible as properties. The ``networkx.DiGraph`` view (``.graph``) is built on first access only, so
+that compiling a spec does not pay networkx's import. Modes carry *data*
 describing their controller terms (u_γ goal and deadline, u_β sets avoided, task), not callables:
 the controllers' parameters (eqs. 7–9) are computed by the simulator at each switch, from the
 time left, as the paper's values arise (algorithms §1.5 d).
 
-Graph schema (checked by :meth:`HybridAutomaton.validate`):
+Graph schema of ``.graph`` (the structure is checked by :meth:`HybridAutomaton.validate`):
 
 * node ``name`` with attribute ``mode`` (:class:`Mode`);
 * edge ``(q, q′)`` with attributes ``guard`` (:class:`Guard`) and ``reset`` (:class:`Reset`).
@@ -19,16 +20,28 @@ import math
 import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from functools import lru_cache
-
-import networkx as nx
+from functools import cached_property, lru_cache
+from typing import TYPE_CHECKING, Any
 
 from mitlnav.errors import MitlError
 from mitlnav.plan.bounds import At, tau_text
 from mitlnav.plan.decompose import Avoid, Visit
 from mitlnav.plan.schedule import Schedule
 
-__all__ = ["Flow", "Invariant", "Guard", "Reset", "Mode", "HybridAutomaton", "build", "AutomatonError"]
+if TYPE_CHECKING:  # networkx loads only when ``.graph`` is asked for
+    import networkx as nx
+
+__all__ = [
+    "Flow",
+    "Invariant",
+    "Guard",
+    "Reset",
+    "Mode",
+    "Transition",
+    "HybridAutomaton",
+    "build",
+    "AutomatonError",
+]
 
 
 class AutomatonError(MitlError):
@@ -138,15 +151,21 @@ class Mode:
     end: At | None = None
 
 
+#: One transition ``(q, q′, guard, reset)``.
+Transition = tuple[str, str, Guard, Reset]
+
+
 @dataclass(frozen=True)
 class HybridAutomaton:
-    """``H = (Q, X, E, U, f, δ, Inv, guard, ρ, q0, x0)`` (Definition 4) over a networkx graph.
+    """``H = (Q, X, E, U, f, δ, Inv, guard, ρ, q0, x0)`` (Definition 4).
 
-    ``decomposition`` and ``decomposition_numeric`` are the conjunction the automaton implements,
-    in the paper's τ notation (symbolic bounds and numbers).
+    ``mode_table`` lists the modes in execution order, ``transition_table`` the transitions
+    (grouped by source, in mode order). ``decomposition`` and ``decomposition_numeric`` are the
+    conjunction the automaton implements, in the paper's τ notation (symbolic bounds and numbers).
     """
 
-    graph: nx.DiGraph
+    mode_table: tuple[Mode, ...]
+    transition_table: tuple[Transition, ...]
     initial: str
     dimension: int | None = None
     start: tuple[float, ...] | None = None
@@ -154,11 +173,40 @@ class HybridAutomaton:
     decomposition_numeric: str = ""
     event_windows: Mapping[str, str] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        order = {m.name: i for i, m in enumerate(self.mode_table) if isinstance(m, Mode)}
+        grouped = sorted(self.transition_table, key=lambda e: order.get(e[0], len(order)))
+        object.__setattr__(self, "transition_table", tuple(grouped))
+        object.__setattr__(self, "_by_name", {m.name: m for m in self.mode_table if isinstance(m, Mode)})
+        out: dict[str, list[tuple[str, Guard, Reset]]] = {}
+        for u, v, g, r in self.transition_table:
+            out.setdefault(u, []).append((v, g, r))
+        object.__setattr__(self, "_out", out)
+
+    @classmethod
+    def from_graph(cls, graph: nx.DiGraph, initial: str, **rest: Any) -> HybridAutomaton:
+        """An automaton from a graph of the schema above (the inverse of ``.graph``)."""
+        modes = tuple(d.get("mode") for _, d in graph.nodes(data=True))
+        edges = tuple((str(u), str(v), d.get("guard"), d.get("reset")) for u, v, d in graph.edges(data=True))
+        return cls(modes, edges, initial, **rest)  # type: ignore[arg-type]
+
+    @cached_property
+    def graph(self) -> nx.DiGraph:
+        """The automaton as a ``networkx.DiGraph``, built once on first access (copy it before changing it)."""
+        import networkx as nx
+
+        g: nx.DiGraph = nx.DiGraph()
+        for m in self.mode_table:
+            g.add_node(m.name, mode=m)
+        for u, v, gd, r in self.transition_table:
+            g.add_edge(u, v, guard=gd, reset=r)
+        return g
+
     # -- the eleven-tuple --------------------------------------------------------------------
     @property
     def Q(self) -> tuple[str, ...]:  # noqa: N802 - the paper's symbol
         """Modes, in execution order."""
-        return tuple(self.graph.nodes)
+        return tuple(m.name for m in self.mode_table)
 
     @property
     def X(self) -> str:  # noqa: N802
@@ -168,7 +216,7 @@ class HybridAutomaton:
     @property
     def E(self) -> tuple[str, ...]:  # noqa: N802
         """Events: the entry events τᵢ, then the clock and violation events."""
-        events = [d["reset"].event for *_, d in self.graph.edges(data=True) if d["reset"].event]
+        events = [r.event for *_, r in self.transition_table if r.event]
         return tuple(events) + ("elapsed", "violation")
 
     @property
@@ -182,22 +230,28 @@ class HybridAutomaton:
 
     def delta(self, q: str, event: str) -> str:
         """The discrete transition function δ(q, e) (event: an edge's guard kind or its τ)."""
-        for _, target, d in self.graph.out_edges(q, data=True):
-            if event in (d["guard"].kind, d["reset"].event):
-                return str(target)
+        for target, g, r in self.successors(q):
+            if event in (g.kind, r.event):
+                return target
         raise KeyError(f"no transition from {q} on {event}")
 
     def Inv(self, q: str) -> Invariant:  # noqa: N802
         """The invariant (domain) of mode q."""
         return self.mode(q).invariant
 
+    def _edge(self, q: str, target: str) -> tuple[Guard, Reset]:
+        for v, g, r in self.successors(q):
+            if v == target:
+                return g, r
+        raise KeyError(f"no transition {q} → {target}")
+
     def guard(self, q: str, target: str) -> Guard:
         """guard(q, q′)."""
-        return self.graph.edges[q, target]["guard"]
+        return self._edge(q, target)[0]
 
     def rho(self, q: str, target: str) -> Reset:
         """The reset ρ(q, q′)."""
-        return self.graph.edges[q, target]["reset"]
+        return self._edge(q, target)[1]
 
     @property
     def q0(self) -> str:
@@ -209,40 +263,51 @@ class HybridAutomaton:
 
     # -- access --------------------------------------------------------------------------------
     def mode(self, q: str) -> Mode:
-        return self.graph.nodes[q]["mode"]
+        by_name: dict[str, Mode] = self._by_name  # type: ignore[attr-defined]
+        return by_name[q]
 
     def modes(self) -> Iterator[Mode]:
-        for q in self.graph.nodes:
-            yield self.mode(q)
+        yield from self.mode_table
 
     def transitions(self) -> Iterator[tuple[str, str, Guard, Reset]]:
-        for u, v, d in self.graph.edges(data=True):
-            yield str(u), str(v), d["guard"], d["reset"]
+        yield from self.transition_table
 
     def successors(self, q: str) -> list[tuple[str, Guard, Reset]]:
-        return [(str(v), d["guard"], d["reset"]) for _, v, d in self.graph.out_edges(q, data=True)]
+        out: dict[str, list[tuple[str, Guard, Reset]]] = self._out  # type: ignore[attr-defined]
+        return list(out.get(q, ()))
 
     def validate(self) -> None:
-        """Check the graph schema and the structure of Figs. 2–4.
+        """Check the schema and the structure of Figs. 2–4.
 
-        The initial mode exists; every edge has a guard and a reset; every mode has a flow and
-        invariant; every reach mode has exactly one entry guard and one violation edge; every mode
-        but the terminal ones can reach ``done``; events are unique.
+        Every mode is a :class:`Mode` with a unique name; the initial mode exists; every transition
+        joins two modes, once, with a guard and a reset; every reach mode has exactly one entry
+        guard and one violation edge; every mode but the terminal ones can reach ``done``; events
+        are unique.
         """
-        g = self.graph
-        if self.initial not in g:
+        names: set[str] = set()
+        for m in self.mode_table:
+            if not isinstance(m, Mode):
+                raise AutomatonError(f"mode {m!r} is not a valid mode")
+            if m.name in names:
+                raise AutomatonError(f"mode {m.name!r} is listed twice")
+            names.add(m.name)
+        if self.initial not in names:
             raise AutomatonError(f"initial mode {self.initial!r} is not a mode")
-        for q, d in g.nodes(data=True):
-            m = d.get("mode")
-            if not isinstance(m, Mode) or m.name != q:
-                raise AutomatonError(f"node {q!r} has no valid mode attribute")
-        for u, v, d in g.edges(data=True):
-            if not isinstance(d.get("guard"), Guard) or not isinstance(d.get("reset"), Reset):
+        pairs: set[tuple[str, str]] = set()
+        for u, v, g, r in self.transition_table:
+            if u not in names or v not in names:
+                raise AutomatonError(f"edge {u} → {v} joins an unknown mode")
+            if not isinstance(g, Guard) or not isinstance(r, Reset):
                 raise AutomatonError(f"edge {u} → {v} lacks a guard or a reset")
-        events = [d["reset"].event for *_, d in g.edges(data=True) if d["reset"].event]
+            if (u, v) in pairs:
+                raise AutomatonError(f"edge {u} → {v} is listed twice")
+            pairs.add((u, v))
+        events = [r.event for *_, r in self.transition_table if r.event]
         if len(events) != len(set(events)):
             raise AutomatonError(f"events are not unique: {events}")
-        can_finish = nx.ancestors(g, "done") if "done" in g else set()
+        if "done" not in names or "violated" not in names:
+            raise AutomatonError("the automaton needs a done and a violated mode")
+        can_finish = _ancestors(self.transition_table, "done")
         for m in self.modes():
             out = self.successors(m.name)
             if m.kind == "reach":
@@ -257,8 +322,22 @@ class HybridAutomaton:
                 raise AutomatonError(f"mode {m.name} cannot reach done")
             if m.kind in ("done", "violated") and out:
                 raise AutomatonError(f"terminal mode {m.name} has outgoing edges")
-        if "done" not in g or "violated" not in g:
-            raise AutomatonError("the automaton needs a done and a violated mode")
+
+
+def _ancestors(edges: tuple[Transition, ...], target: str) -> set[str]:
+    """Modes from which ``target`` can be reached (``target`` itself excluded, as networkx's ``ancestors``)."""
+    into: dict[str, list[str]] = {}
+    for u, v, *_ in edges:
+        into.setdefault(v, []).append(u)
+    seen: set[str] = set()
+    stack = [target]
+    while stack:
+        for u in into.get(stack.pop(), ()):
+            if u not in seen:
+                seen.add(u)
+                stack.append(u)
+    seen.discard(target)
+    return seen
 
 
 @lru_cache(maxsize=256)
@@ -311,7 +390,7 @@ def build(
     dimension, start : optional
         X = ℝⁿ and x0, when a world is known.
     """
-    g: nx.DiGraph = nx.DiGraph()
+    edges: list[Transition] = []
     seen: dict[str, int] = {}
     chain: list[tuple[Mode, Visit]] = []
     prev_end: At = At(0.0)
@@ -345,47 +424,33 @@ def build(
             prev_end = v.hold_end
     done = Mode("done", "done", Flow(), Invariant(), None, prev_end, None)
     violated = Mode("violated", "violated", Flow(), Invariant(), None, None, None)
-    for m, _ in chain:
-        g.add_node(m.name, mode=m)
-    g.add_node("done", mode=done)
-    g.add_node("violated", mode=violated)
+    modes = (*(m for m, _ in chain), done, violated)
     for i, (m, v) in enumerate(chain):
         nxt = chain[i + 1][0].name if i + 1 < len(chain) else "done"
         if m.kind == "reach":
-            g.add_edge(
-                m.name,
-                nxt,
-                guard=Guard(
-                    "enter",
-                    v.region,
-                    not_before=tuple(
-                        b
-                        for b in _effective_releases(s, v)
-                        if m.start is None or not s.surely_before(b, m.start)
-                    ),
+            enter = Guard(
+                "enter",
+                v.region,
+                not_before=tuple(
+                    b for b in _effective_releases(s, v) if m.start is None or not s.surely_before(b, m.start)
                 ),
-                reset=Reset(v.id),
             )
-            g.add_edge(
-                m.name,
-                "violated",
-                guard=Guard("violation", time=v.deadline, sets=m.invariant.free_of),
-                reset=Reset(),
+            edges.append((m.name, nxt, enter, Reset(v.id)))
+            edges.append(
+                (m.name, "violated", Guard("violation", time=v.deadline, sets=m.invariant.free_of), Reset())
             )
         else:
             assert m.end is not None
-            g.add_edge(m.name, nxt, guard=Guard("elapsed", time=m.end), reset=Reset())
+            edges.append((m.name, nxt, Guard("elapsed", time=m.end), Reset()))
             if m.invariant.free_of:
-                g.add_edge(
-                    m.name, "violated", guard=Guard("violation", sets=m.invariant.free_of), reset=Reset()
-                )
+                edges.append((m.name, "violated", Guard("violation", sets=m.invariant.free_of), Reset()))
     initial = chain[0][0].name if chain else "done"
     symbolic, numeric = _decomposition_text(s, obstacles)
     windows = {
         v.id: f"first entry into {v.region} in [{', '.join(str(b) for b in _effective_releases(s, v))}, {v.deadline}]"
         for v in s.visits
     }
-    h = HybridAutomaton(g, initial, dimension, start, symbolic, numeric, windows)
+    h = HybridAutomaton(modes, tuple(edges), initial, dimension, start, symbolic, numeric, windows)
     h.validate()
     return h
 

@@ -1,6 +1,6 @@
 """Scheduling of the decomposed tasks: precedence DAG, earliest-deadline order, event-anchored windows.
 
-Responsibility: ``Decomposition → Schedule``. Builds a networkx DAG of visits whose edges are the
+Responsibility: ``Decomposition → Schedule``. Builds a DAG of visits whose edges are the
 precedences the formula implies (a window anchored to another visit's τ; a region avoided until
 another visit's τ, eq. 35), orders it topologically with earliest-deadline-first tie-breaking
 (Jackson's rule, exact for unbounded inputs and zero release times, algorithms §5.2), renames
@@ -12,15 +12,19 @@ needed), so the checks are necessary conditions on the timing, not on the geomet
 
 from __future__ import annotations
 
+import heapq
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
-
-import networkx as nx
+from functools import cached_property
+from typing import TYPE_CHECKING
 
 from mitlnav.errors import ScheduleError
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.plan.decompose import Avoid, Decomposition, Visit
+
+if TYPE_CHECKING:  # networkx loads only when ``Schedule.dag`` is asked for
+    import networkx as nx
 
 __all__ = ["Schedule", "schedule", "Timing"]
 
@@ -43,16 +47,29 @@ class Schedule:
         In order; ``visits[i].id == f"tau{i+1}"``.
     avoids : tuple of Avoid
         With event references renamed.
-    dag : networkx.DiGraph
-        Nodes are event names (with attribute ``visit``); an edge u → v means v's visit comes after u's.
+    precedences : tuple of (u, v, why)
+        The DAG's edges between event names: v's visit comes after u's; ``why`` is ``"anchor"``
+        (v's window is anchored to u's τ) or ``"precedence"`` (eq. 35).
     timing : mapping event -> Timing
         Earliest / latest entry times, used to decide which avoids are active in which mode.
     """
 
     visits: tuple[Visit, ...]
     avoids: tuple[Avoid, ...]
-    dag: nx.DiGraph
+    precedences: tuple[tuple[str, str, str], ...]
     timing: Mapping[str, Timing]
+
+    @cached_property
+    def dag(self) -> nx.DiGraph:
+        """The precedence DAG as a ``networkx.DiGraph`` (nodes: event names with attribute ``visit``)."""
+        import networkx as nx
+
+        g: nx.DiGraph = nx.DiGraph()
+        for i, v in enumerate(self.visits):
+            g.add_node(v.id, visit=v, index=i)
+        for u, v2, why in self.precedences:
+            g.add_edge(u, v2, why=why)
+        return g
 
     def earliest(self, b: At) -> float:
         """Earliest absolute value of a bound."""
@@ -125,14 +142,13 @@ def schedule(d: Decomposition) -> Schedule:
         at the same time; the error points at the conjunct concerned.
     """
     visits = {v.id: v for v in d.visits}
-    dag: nx.DiGraph = nx.DiGraph()
-    for i, v in enumerate(d.visits):
-        dag.add_node(v.id, visit=v, index=i)
+    index = {v.id: i for i, v in enumerate(d.visits)}
+    edges: dict[tuple[str, str], str] = {}  # insertion-ordered; a repeated edge keeps its last reason
     # precedence 1: a window anchored to another visit's event (nested ◇_I (p ∧ ψ))
     for v in d.visits:
         for b in (*v.releases, v.deadline, v.hold_end):
             if b is not None and b.event is not None and b.event != v.id:
-                dag.add_edge(b.event, v.id, why="anchor")
+                edges[(b.event, v.id)] = "anchor"
     # precedence 2 (eq. 35): p avoided until another visit's τ (+hold) ⇒ every visit of p comes after
     extra_release: dict[str, list[At]] = {}
     for a in d.avoids:
@@ -141,12 +157,15 @@ def schedule(d: Decomposition) -> Schedule:
         first = a.end.event
         for v in d.visits:
             if v.region == a.region and v.id != first:
-                dag.add_edge(first, v.id, why="precedence")
+                edges[(first, v.id)] = "precedence"
                 extra_release.setdefault(v.id, []).append(a.end)
-    if not nx.is_directed_acyclic_graph(dag):
-        cycle = nx.find_cycle(dag)
-        names = " → ".join(visits[u].region for u, _ in cycle) + f" → {visits[cycle[0][0]].region}"
-        first = visits[cycle[0][0]]
+    succ: dict[str, list[str]] = {vid: [] for vid in visits}
+    for u, w in edges:
+        succ[u].append(w)
+    cycle = _find_cycle(list(visits), succ)
+    if cycle:
+        names = " → ".join(visits[u].region for u in cycle) + f" → {visits[cycle[0]].region}"
+        first = visits[cycle[0]]
         raise ScheduleError(
             f"the precedences form a cycle ({names}): no order of the visits satisfies them all",
             span=first.span,
@@ -155,12 +174,12 @@ def schedule(d: Decomposition) -> Schedule:
         k: (replace(v, releases=v.releases + tuple(extra_release[k])) if k in extra_release else v)
         for k, v in visits.items()
     }
-    latest_guess = _latest_guess(visits, dag)
+    latest_guess = _latest_guess(visits, _topological(list(visits), succ, lambda vid: (0.0, index[vid])))
 
     def key(vid: str) -> tuple[float, int]:
-        return (latest_guess[vid], dag.nodes[vid]["index"])
+        return (latest_guess[vid], index[vid])
 
-    order = list(nx.lexicographical_topological_sort(dag, key=key))
+    order = _topological(list(visits), succ, key)
     names = {vid: f"tau{i + 1}" for i, vid in enumerate(order)}
     renamed: list[Visit] = []
     for vid in order:
@@ -175,19 +194,65 @@ def schedule(d: Decomposition) -> Schedule:
             )
         )
     avoids = tuple(replace(a, start=_rename(a.start, names), end=_rename(a.end, names)) for a in d.avoids)
-    dag2: nx.DiGraph = nx.relabel_nodes(dag, names, copy=True)
-    for v in renamed:
-        dag2.nodes[v.id]["visit"] = v
+    precedences = tuple((names[u], names[w], why) for (u, w), why in edges.items())
     timing = _timing(renamed)
-    s = Schedule(tuple(renamed), avoids, dag2, timing)
+    s = Schedule(tuple(renamed), avoids, precedences, timing)
     _check_avoid_conflicts(s)
     return s
 
 
-def _latest_guess(visits: Mapping[str, Visit], dag: nx.DiGraph) -> dict[str, float]:
+def _find_cycle(nodes: list[str], succ: Mapping[str, list[str]]) -> list[str]:
+    """The nodes of one cycle of the graph, in order (empty when it is acyclic): depth-first search."""
+    state: dict[str, int] = {}  # 1 on the current path, 2 finished
+    for root in nodes:
+        if root in state:
+            continue
+        path: list[str] = [root]
+        state[root] = 1
+        stack: list[tuple[str, int]] = [(root, 0)]
+        while stack:
+            u, i = stack[-1]
+            if i < len(succ[u]):
+                stack[-1] = (u, i + 1)
+                w = succ[u][i]
+                if state.get(w) == 1:
+                    return path[path.index(w) :]
+                if w not in state:
+                    state[w] = 1
+                    path.append(w)
+                    stack.append((w, 0))
+            else:
+                state[u] = 2
+                path.pop()
+                stack.pop()
+    return []
+
+
+def _topological(
+    nodes: list[str], succ: Mapping[str, list[str]], key: Callable[[str], tuple[float, int]]
+) -> list[str]:
+    """Topological order of a DAG, smallest ``key`` first among the ready nodes (Kahn's algorithm)."""
+    indegree = {u: 0 for u in nodes}
+    for u in nodes:
+        for w in succ[u]:
+            indegree[w] += 1
+    ready = [(key(u), u) for u in nodes if indegree[u] == 0]
+    heapq.heapify(ready)
+    order: list[str] = []
+    while ready:
+        _, u = heapq.heappop(ready)
+        order.append(u)
+        for w in succ[u]:
+            indegree[w] -= 1
+            if indegree[w] == 0:
+                heapq.heappush(ready, (key(w), w))
+    return order
+
+
+def _latest_guess(visits: Mapping[str, Visit], order: list[str]) -> dict[str, float]:
     """Latest entry of each visit with anchored deadlines resolved through their anchors' latest times."""
     out: dict[str, float] = {}
-    for vid in nx.topological_sort(dag):
+    for vid in order:
         dl = visits[vid].deadline
         out[vid] = dl.offset + (out.get(dl.event, 0.0) if dl.event and dl.event != vid else 0.0)
     return out
