@@ -19,7 +19,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from mitlnav import api
-from mitlnav.control.simulate import _flow_of
+from mitlnav.control.flows import mode_field
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -71,7 +71,7 @@ def main() -> None:
     p = api.plan(api.spec_of_world(w), w)
     r = api.run(p, w)
     mode = p.automaton.mode("reach:A")
-    field, _ = _flow_of(mode, w, 0.0, np.asarray(w.start, dtype=float), {})
+    field = mode_field(mode, w, 0.0, np.asarray(w.start, dtype=float), {}).field
     mask = np.array([m == "reach:A" for m in r.trajectory.mode])
     xs = r.trajectory.x[mask]
     ts = r.trajectory.t[mask]

@@ -22,15 +22,23 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from mitlnav.control.fields import Attract, Repel, Sum, phase_parameters, task_field
+from mitlnav.control.fields import Attract
+from mitlnav.control.flows import (
+    Collision,
+    EnterRegion,
+    LeaveFunnel,
+    LeaveWorkspace,
+    ModeEvent,
+    ModeField,
+    mode_field,
+)
 from mitlnav.errors import SimulationError
 from mitlnav.plan.automaton import HybridAutomaton, Mode
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.trajectory import Trajectory
-from mitlnav.world.geometry import mode_delta, task_delta
 from mitlnav.world.model import World
 
 __all__ = ["ModeRun", "Run", "simulate"]
@@ -115,43 +123,6 @@ class _Watch:
             )
 
 
-def _avoided_balls(world: World, names: tuple[str, ...]) -> list[Any]:
-    return [world.ball(n) for n in names]
-
-
-def _flow_of(mode: Mode, world: World, t0: float, x0: Array, events: dict[str, float]) -> tuple[Any, Any]:
-    """The vector field of ``mode`` entered at (t0, x0), and its u_γ part (or None)."""
-    fl = mode.flow
-    goal = fl.goal
-    attract = None
-    parts: list[Any] = []
-    if mode.kind == "reach":
-        assert fl.attract is not None and fl.deadline is not None
-        ball = world.ball(fl.attract)
-        time_left = fl.deadline.resolve(events) - t0
-        c = world.controller
-        params = phase_parameters(
-            x0, ball, time_left, k=c.k, margin=c.margin, override=c.phases.get(fl.attract)
-        )
-        attract = Attract(np.asarray(ball.center, dtype=float), params, t0)
-        parts.append(attract)
-    elif mode.kind == "task":
-        assert fl.task is not None
-        region = world.regions[fl.task]
-        parts.append(task_field(region.task, np.asarray(region.ball.center, dtype=float), x0))
-    if fl.avoid and goal is not None:
-        centre = np.asarray(world.ball(goal).center, dtype=float)
-        delta = (
-            mode_delta(world, fl.avoid, goal) if mode.kind != "task" else task_delta(world, fl.avoid, goal)[0]
-        )
-        parts.append(
-            Repel.around(
-                centre, _avoided_balls(world, fl.avoid), delta, band=world.controller.band, names=fl.avoid
-            )
-        )
-    return Sum(*parts), attract
-
-
 def _clearances(world: World, names: tuple[str, ...], x: Array) -> Array:
     """‖x − pᵢ‖ − rᵢ for each named set, shape (..., m)."""
     if not names:
@@ -189,14 +160,285 @@ def _resample(sol: Any, t_steps: Array, ds: float, dt_max: float) -> tuple[Array
     return t, sol.sol(t).T
 
 
-def simulate(h: HybridAutomaton, world: World, *, t_final: float) -> Run:
-    """Run the automaton from ``world.start`` until ``t_final`` (the formula's horizon or the plan's end).
+# ---------------------------------------------------------------------------------------------------
+# One mode: integrate until a terminal event, the time limit or a stall
+
+
+@dataclass(frozen=True, slots=True)
+class _Segment:
+    """What one integration of a mode produced: samples, the event that ended it (or None), a stall."""
+
+    t: Array
+    x: Array
+    fired: str | None = None
+    stall: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class _Step:
+    """One stay in a mode: its samples (possibly none), where it left, and what happened next."""
+
+    run: ModeRun
+    next: str
+    t_end: float
+    x_end: Array
+    t: Array | None = None
+    x: Array | None = None
+    event: tuple[str, float] | None = None
+    outcome: tuple[str, str] | None = None
+    notes: tuple[str, ...] = ()
+
+
+@dataclass
+class _Context:
+    """What every mode step of one run shares: the plan, the world, the watchdog and the sampling."""
+
+    h: HybridAutomaton
+    world: World
+    watch: _Watch
+    t_final: float
+    ds: float
+    dt_max: float
+    events: dict[str, float]
+
+
+def _events_of(
+    world: World, mode: Mode, attract: Attract | None, guard: EnterRegion | None
+) -> list[ModeEvent]:
+    """The terminal events of a mode, in the order their exits are reported."""
+    out: list[ModeEvent] = [guard] if guard is not None else []
+    if mode.flow.avoid:
+        balls = [world.ball(n) for n in mode.flow.avoid]
+        out.append(
+            Collision(
+                np.array([b.center for b in balls], dtype=float),
+                np.array([b.radius for b in balls], dtype=float),
+            )
+        )
+    out.append(LeaveWorkspace(world.workspace_radius))
+    if attract is not None:
+        out.append(LeaveFunnel(attract))
+    return out
+
+
+def _integrate(
+    ctx: _Context, mode: Mode, t: float, x: Array, t_limit: float, flow: ModeField, events: list[ModeEvent]
+) -> _Segment:
+    """Integrate ``flow`` from (t, x) to ``t_limit`` or the first terminal event, RK45 with dense output."""
+    opts = ctx.world.simulation
+    watch = ctx.watch
+    f = flow.field
+
+    def rhs(tt: float, xx: Array) -> Array:
+        watch.tick(tt, xx)
+        return f(tt, xx)
+
+    def solve(t_end: float, fun: Any) -> Any:
+        return solve_ivp(
+            fun,
+            (t, t_end),
+            x,
+            method="RK45",
+            rtol=opts.rtol,
+            atol=opts.atol,
+            max_step=opts.max_step,
+            dense_output=True,
+            events=events,
+        )
+
+    if not t_limit > t:
+        return _Segment(np.array([t]), x[None, :])
+    try:
+        sol = solve(t_limit, rhs)
+    except _Stall as stalled:
+        # Replay, without the watchdog, up to the last time progress was normal, so that the
+        # trace keeps the path that led into the stall; then end at the stall point.
+        t_ok = min(stalled.t_ok, stalled.t)
+        if t_ok > t:
+            replay = solve(t_ok, f)
+            tt, xx = _resample(replay, replay.t, ctx.ds, ctx.dt_max)
+        else:
+            tt, xx = np.array([t]), x[None, :]
+        if stalled.t > tt[-1] and stalled.x is not None and np.all(np.isfinite(stalled.x)):
+            tt, xx = np.append(tt, stalled.t), np.vstack([xx, stalled.x])
+        return _Segment(tt, xx, stall=stalled.why)
+    if sol.status < 0:
+        raise SimulationError(
+            f"the integrator failed in mode {mode.name} at t = {sol.t[-1]:.6g}: {sol.message}"
+        )
+    tt, xx = _resample(sol, sol.t, ctx.ds, ctx.dt_max)
+    fired = None
+    if sol.status == 1:
+        fired = next((ev.name for ev, te in zip(events, sol.t_events, strict=True) if len(te)), None)
+    return _Segment(tt, xx, fired)
+
+
+def _field_at(mode: Mode, ctx: _Context, t: float, x: Array) -> ModeField:
+    try:
+        return mode_field(mode, ctx.world, t, x, ctx.events)
+    except ValueError as e:
+        raise SimulationError(f"mode {mode.name} at t = {t:.6g}: {e}") from None
+
+
+def _ended(ctx: _Context, mode: Mode, t0: float, seg: _Segment, flow: ModeField) -> _Step | None:
+    """The step for a segment that ended by a stall, a collision, the workspace or the funnel; else None."""
+    q = mode.name
+    t, x = float(seg.t[-1]), np.asarray(seg.x[-1], dtype=float)
+    notes = tuple(f"mode {q}: {w}" for w in flow.notes)
+    if seg.stall is not None:
+        reason = (
+            f"stalled in mode {q} at t = {t:.4g} s, x = {np.round(x, 4).tolist()}: {seg.stall}; "
+            f"nearest sets: {_nearest(ctx.world, x)}"
+        )
+        run = ModeRun(q, t0, t, None, reason)
+        return _Step(run, "violated", t, x, seg.t, seg.x, outcome=("stalled", reason), notes=notes)
+    if seg.fired in ("collision", "workspace", "funnel"):
+        detail = {
+            "collision": f"entered an avoided set: {_nearest(ctx.world, x, 1)}",
+            "workspace": "left the workspace",
+            "funnel": "left the prescribed-performance funnel (ξ ≥ 1)",
+        }[seg.fired]
+        run = ModeRun(q, t0, t, None, detail)
+        reason = f"{q} at t = {t:.4g} s: {detail}"
+        return _Step(run, "violated", t, x, seg.t, seg.x, outcome=("violated", reason), notes=notes)
+    return None
+
+
+def _reach_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
+    """A reach mode: u_γ toward the region until the guard fires (τᵢ := t) or the deadline expires."""
+    q = mode.name
+    ((tgt, guard, reset),) = [(s, g, r) for s, g, r in ctx.h.successors(q) if g.kind == "enter"]
+    events = ctx.events
+    deadline = mode.flow.deadline.resolve(events) if mode.flow.deadline else math.inf
+    release = max([b.resolve(events) for b in guard.not_before] + [-math.inf])
+    ball = ctx.world.ball(guard.region or "")
+    enter = EnterRegion(
+        np.asarray(ball.center, dtype=float), ball.radius * (1.0 - ctx.world.controller.margin), release
+    )
+    # Guard already true on entry: fire at once (zero dwell). The tolerance admits a robot left
+    # exactly on the guard sphere by the previous mode (a circle task runs at that radius).
+    if enter(t, x) >= -1e-9 * max(1.0, ball.radius):
+        run = ModeRun(q, t, t, reset.event, f"already in {guard.region} on entry")
+        return _Step(run, tgt, t, x, event=(reset.event or "", t))
+    if deadline <= t:
+        run = ModeRun(q, t, t, None, "deadline expired on entry")
+        reason = f"{mode.name}: deadline t = {number_text(deadline)} s passed on entry"
+        return _Step(run, "violated", t, x, outcome=("violated", reason))
+    flow = _field_at(mode, ctx, t, x)
+    seg = _integrate(
+        ctx,
+        mode,
+        t,
+        x,
+        min(deadline, ctx.t_final + 1e3),
+        flow,
+        _events_of(ctx.world, mode, flow.attract, enter),
+    )
+    ended = _ended(ctx, mode, t, seg, flow)
+    if ended is not None:
+        return ended
+    t_exit, x_exit = float(seg.t[-1]), np.asarray(seg.x[-1], dtype=float)
+    notes = tuple(f"mode {q}: {w}" for w in flow.notes)
+    if seg.fired == "enter":
+        run = ModeRun(q, t, t_exit, reset.event, f"entered {guard.region}")
+        return _Step(run, tgt, t_exit, x_exit, seg.t, seg.x, event=(reset.event or "", t_exit), notes=notes)
+    run = ModeRun(q, t, t_exit, None, "deadline expired")
+    reason = f"{mode.name}: {mode.region} not entered by its deadline t = {number_text(t_exit)} s"
+    return _Step(run, "violated", t_exit, x_exit, seg.t, seg.x, outcome=("violated", reason), notes=notes)
+
+
+def _task_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
+    """A task mode: the region's task law until the clock guard t ≥ τ + d fires."""
+    q = mode.name
+    ((tgt, guard, _),) = [(s, g, r) for s, g, r in ctx.h.successors(q) if g.kind == "elapsed"]
+    end_at: At = guard.time  # type: ignore[assignment]
+    if end_at.is_infinite:
+        t_limit = max(ctx.t_final, t)
+    else:
+        # The clock guard t ≥ τ + d fires a hair after τ + d (1e-9 relative): the task is then
+        # active on the whole closed window [τ, τ + d] whatever the rounding of τ + d in the
+        # monitor, so □_[0,d] q holds with the region's margin, not by a floating-point tie.
+        end = end_at.resolve(ctx.events)
+        t_limit = end + 1e-9 * max(1.0, abs(end))
+    flow = _field_at(mode, ctx, t, x)
+    seg = _integrate(ctx, mode, t, x, t_limit, flow, _events_of(ctx.world, mode, None, None))
+    ended = _ended(ctx, mode, t, seg, flow)
+    if ended is not None:
+        return ended
+    t_exit, x_exit = float(seg.t[-1]), np.asarray(seg.x[-1], dtype=float)
+    return _Step(ModeRun(q, t, t_exit, None, "task completed"), tgt, t_exit, x_exit, seg.t, seg.x)
+
+
+#: The step of each mode kind that moves; ``done`` and ``violated`` hold position to the end.
+_STEPS = {"reach": _reach_step, "task": _task_step}
+_IDLE = ("done", "violated")
+
+
+# ---------------------------------------------------------------------------------------------------
+# Stitching the modes' samples into one trajectory, and the run's statistics
+
+
+class _Stitch:
+    """Collects the modes' samples; a mode's first sample replaces the previous mode's last one."""
+
+    def __init__(self) -> None:
+        self.ts: list[Array] = []
+        self.xs: list[Array] = []
+        self.labels: list[str] = []
+
+    def add(self, name: str, tt: Array, xx: Array) -> None:
+        if not np.all(np.isfinite(xx)):
+            bad = int(np.argmax(~np.all(np.isfinite(xx), axis=1)))
+            raise SimulationError(
+                f"non-finite state in mode {name} at t = {tt[bad]:.6g}: the integrator diverged"
+            )
+        if self.ts and len(tt) and self.ts[-1][-1] >= tt[0]:
+            # drop the previous mode's last sample at the switch: the new mode starts there
+            self.ts[-1], self.xs[-1] = self.ts[-1][:-1], self.xs[-1][:-1]
+            del self.labels[-1]
+        self.ts.append(tt)
+        self.xs.append(xx)
+        self.labels.extend([name] * len(tt))
+
+    def trajectory(self, events: dict[str, float]) -> Trajectory:
+        t_all = np.concatenate(self.ts)
+        x_all = np.vstack(self.xs)
+        keep = np.concatenate([[True], np.diff(t_all) > 0])
+        lab = tuple(np.asarray(self.labels, dtype=object)[keep].tolist())
+        return Trajectory(t_all[keep], x_all[keep], lab, dict(events))
+
+
+def _idle_samples(t: float, t_end: float, x: Array) -> tuple[Array, Array]:
+    """A constant position from t to t_end: two samples (start and end) suffice, whatever the horizon."""
+    tt = np.array([t, t_end]) if t_end > t else np.array([t])
+    return tt, np.repeat(x[None, :], len(tt), axis=0)
+
+
+def _statistics(world: World, traj: Trajectory) -> tuple[float, str | None, float]:
+    """Minimum clearance to the obstacles (and which), and the peak speed on finite differences."""
+    names = tuple(world.obstacles)
+    cl = _clearances(world, names, traj.x)
+    if cl.shape[-1]:
+        i_t, i_o = np.unravel_index(np.argmin(cl), cl.shape)
+        min_cl, nearest = float(cl[i_t, i_o]), names[int(i_o)]
+    else:
+        min_cl, nearest = math.inf, None
+    dt = np.diff(traj.t)
+    speed = np.linalg.norm(np.diff(traj.x, axis=0), axis=1) / np.where(dt > 0, dt, np.inf)
+    return min_cl, nearest, float(np.max(speed)) if len(speed) else 0.0
+
+
+def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t_final: float) -> Run:
+    """Run the automaton from ``x0`` (default ``world.start``) until ``t_final`` (the formula's horizon
+    or the plan's end).
 
     Parameters
     ----------
     h : HybridAutomaton
     world : World
         Geometry, tasks, controller and integrator options.
+    x0 : array_like, shape (n,), optional
+        The start state; ``world.start`` when omitted.
     t_final : float
         End of the simulated trace; the final ``done`` (or ``violated``) mode holds position until then.
 
@@ -207,247 +449,53 @@ def simulate(h: HybridAutomaton, world: World, *, t_final: float) -> Run:
     """
     opts = world.simulation
     started = _time.perf_counter()
-    watch = _Watch(opts.max_rhs_evaluations, opts.max_wall_time, started)
-    all_sets = tuple(world.obstacles)
     radii = [b.ball.radius for b in world.regions.values()] + [
         o.ball.radius for o in world.obstacles.values()
     ]
-    ds = max(1e-3, min(radii) / 25.0) if radii else 0.05
-    dt_max = min(opts.max_step, 0.05)
-    margin = world.controller.margin
-
-    events: dict[str, float] = {}
-    ts: list[Array] = []
-    xs: list[Array] = []
-    labels: list[str] = []
+    ctx = _Context(
+        h,
+        world,
+        _Watch(opts.max_rhs_evaluations, opts.max_wall_time, started),
+        t_final,
+        ds=max(1e-3, min(radii) / 25.0) if radii else 0.05,
+        dt_max=min(opts.max_step, 0.05),
+        events={},
+    )
+    x = np.array(world.start if x0 is None else x0, dtype=float)
+    if x.shape != (world.dimension,) or not np.all(np.isfinite(x)):
+        raise SimulationError(f"start state {x.tolist()} is not a finite point of R^{world.dimension}")
+    stitch = _Stitch()
     timeline: list[ModeRun] = []
     notes: list[str] = []
     t = 0.0
-    x = np.asarray(world.start, dtype=float)
     q = h.initial
     outcome, reason = "done", "every task completed"
-
-    def record(name: str, tt: Array, xx: Array) -> None:
-        if not np.all(np.isfinite(xx)):
-            bad = int(np.argmax(~np.all(np.isfinite(xx), axis=1)))
-            raise SimulationError(
-                f"non-finite state in mode {name} at t = {tt[bad]:.6g}: the integrator diverged"
-            )
-        if ts and len(tt) and ts[-1][-1] >= tt[0]:
-            # drop the previous mode's last sample at the switch: the new mode starts there
-            ts[-1], xs[-1] = ts[-1][:-1], xs[-1][:-1]
-            del labels[-1]
-        ts.append(tt)
-        xs.append(xx)
-        labels.extend([name] * len(tt))
-
-    while True:
-        mode = h.mode(q)
-        if mode.kind in ("done", "violated"):
-            t_end = max(t_final, t)
-            tt = (
-                np.linspace(t, t_end, max(2, int(math.ceil((t_end - t) / 0.5)) + 1))
-                if t_end > t
-                else np.array([t])
-            )
-            record(q, tt, np.repeat(x[None, :], len(tt), axis=0))
-            timeline.append(ModeRun(q, t, t_end, None, "end of the trace"))
-            break
-        succ = {g.kind: (tgt, g, r) for tgt, g, r in h.successors(q)}
-        t_mode_start = t
-        # -- the mode's time limit and guard ---------------------------------------------------
-        if mode.kind == "reach":
-            tgt, guard, reset = succ["enter"]
-            deadline = mode.flow.deadline.resolve(events) if mode.flow.deadline else math.inf
-            release = max([b.resolve(events) for b in guard.not_before] + [-math.inf])
-            ball = world.ball(guard.region or "")
-            centre = np.asarray(ball.center, dtype=float)
-            r_guard = ball.radius * (1.0 - margin)
-
-            def inside(
-                tt: float, xx: Array, c: Array = centre, rg: float = r_guard, rel: float = release
-            ) -> float:
-                return min(rg - float(np.linalg.norm(xx - c)), tt - rel)
-
-            # Guard already true on entry: fire at once (zero dwell). The tolerance admits a robot left
-            # exactly on the guard sphere by the previous mode (a circle task runs at that radius).
-            if inside(t, x) >= -1e-9 * max(1.0, ball.radius):
-                events[reset.event or ""] = t
-                timeline.append(ModeRun(q, t, t, reset.event, f"already in {guard.region} on entry"))
-                q = tgt
-                continue
-            if deadline <= t:
-                timeline.append(ModeRun(q, t, t, None, "deadline expired on entry"))
-                outcome, reason = (
-                    "violated",
-                    f"{mode.name}: deadline t = {number_text(deadline)} s passed on entry",
-                )
-                q = "violated"
-                continue
-            t_limit = min(deadline, t_final + 1e3)
-        else:
-            tgt, guard, reset = succ["elapsed"]
-            end_at: At = guard.time  # type: ignore[assignment]
-            if end_at.is_infinite:
-                t_limit = max(t_final, t)
-            else:
-                # The clock guard t ≥ τ + d fires a hair after τ + d (1e-9 relative): the task is then
-                # active on the whole closed window [τ, τ + d] whatever the rounding of τ + d in the
-                # monitor, so □_[0,d] q holds with the region's margin, not by a floating-point tie.
-                end = end_at.resolve(events)
-                t_limit = end + 1e-9 * max(1.0, abs(end))
-            inside = None  # type: ignore[assignment]
-        avoided = mode.flow.avoid
-        try:
-            field_, attract = _flow_of(mode, world, t, x, events)
-        except ValueError as e:
-            raise SimulationError(f"mode {mode.name} at t = {t:.6g}: {e}") from None
-        for w in getattr(attract.params, "warnings", ()) if attract is not None else ():
-            notes.append(f"mode {mode.name}: {w}")
-
-        def rhs(tt: float, xx: Array, f: Any = field_) -> Array:
-            watch.tick(tt, xx)
-            return f(tt, xx)
-
-        ev: list[Any] = []
-        if inside is not None:
-            e_in = lambda tt, xx, g=inside: g(tt, xx)  # noqa: E731
-            e_in.terminal, e_in.direction = True, 1.0
-            ev.append(e_in)
-        if avoided:
-            av_c = np.array([world.ball(n).center for n in avoided], dtype=float)
-            av_r = np.array([world.ball(n).radius for n in avoided], dtype=float)
-
-            def e_hit(tt: float, xx: Array, c: Array = av_c, r: Array = av_r) -> float:
-                return float(np.min(np.linalg.norm(xx - c, axis=1) - r))
-
-            e_hit.terminal, e_hit.direction = True, -1.0  # type: ignore[attr-defined]
-            ev.append(e_hit)
-
-        def e_out(tt: float, xx: Array) -> float:
-            return world.workspace_radius - float(np.linalg.norm(xx))
-
-        e_out.terminal, e_out.direction = True, -1.0  # type: ignore[attr-defined]
-        ev.append(e_out)
-        if attract is not None:
-
-            def e_funnel(tt: float, xx: Array, a: Attract = attract) -> float:
-                return (1.0 - 1e-9) - float(a.xi(tt, xx))
-
-            e_funnel.terminal, e_funnel.direction = True, -1.0  # type: ignore[attr-defined]
-            ev.append(e_funnel)
-        stalled: _Stall | None = None
-        sol = None
-
-        def solve(t_end: float, f: Any, t: float = t, x: Array = x, ev: list[Any] = ev) -> Any:
-            return solve_ivp(
-                f,
-                (t, t_end),
-                x,
-                method="RK45",
-                rtol=opts.rtol,
-                atol=opts.atol,
-                max_step=opts.max_step,
-                dense_output=True,
-                events=ev,
-            )
-
-        if t_limit > t:
-            try:
-                sol = solve(t_limit, rhs)
-            except _Stall as s:
-                stalled = s
-            if sol is not None and sol.status < 0:
-                raise SimulationError(
-                    f"the integrator failed in mode {mode.name} at t = {sol.t[-1]:.6g}: {sol.message}"
-                )
-        if stalled is not None:
-            # Replay, without the watchdog, up to the last time progress was normal, so that the
-            # trace keeps the path that led into the stall; then end at the stall point.
-            t_ok = min(stalled.t_ok, stalled.t)
-            if t_ok > t:
-                replay = solve(t_ok, field_)
-                tt, xx = _resample(replay, replay.t, ds, dt_max)
-            else:
-                tt, xx = np.array([t]), x[None, :]
-            if stalled.t > tt[-1] and stalled.x is not None and np.all(np.isfinite(stalled.x)):
-                tt, xx = np.append(tt, stalled.t), np.vstack([xx, stalled.x])
-            record(q, tt, xx)
-            t, x = float(tt[-1]), np.asarray(xx[-1], dtype=float)
-            outcome = "stalled"
-            reason = (
-                f"stalled in mode {mode.name} at t = {t:.4g} s, x = {np.round(x, 4).tolist()}: {stalled.why}; "
-                f"nearest sets: {_nearest(world, x)}"
-            )
-            timeline.append(ModeRun(q, t_mode_start, t, None, reason))
-            q = "violated"
-            continue
-        if sol is None:
-            tt_rec, xx_rec = np.array([t]), x[None, :]
-            t_exit = t
-        else:
-            tt_rec, xx_rec = _resample(sol, sol.t, ds, dt_max)
-            t_exit = float(sol.t[-1])
-        record(q, tt_rec, xx_rec)
-        x = np.asarray(xx_rec[-1], dtype=float)
-        fired = None
-        if sol is not None and sol.status == 1:
-            for i, te in enumerate(sol.t_events):
-                if len(te):
-                    fired = i
-                    break
-        t = t_exit
-        names = ["enter"] if inside is not None else []
-        names += ["collision"] if avoided else []
-        names += ["workspace", "funnel"] if attract is not None else ["workspace"]
-        what = names[fired] if fired is not None else None
-        if what == "enter":
-            events[reset.event or ""] = t
-            timeline.append(ModeRun(q, t_mode_start, t, reset.event, f"entered {guard.region}"))
-            q = tgt
-        elif what is None:
-            if mode.kind == "reach":
-                timeline.append(ModeRun(q, t_mode_start, t, None, "deadline expired"))
-                outcome = "violated"
-                reason = f"{mode.name}: {mode.region} not entered by its deadline t = {number_text(t)} s"
-                q = "violated"
-            else:
-                timeline.append(ModeRun(q, t_mode_start, t, None, "task completed"))
-                q = tgt
-        else:
-            detail = {
-                "collision": f"entered an avoided set: {_nearest(world, x, 1)}",
-                "workspace": "left the workspace",
-                "funnel": "left the prescribed-performance funnel (ξ ≥ 1)",
-            }[what]
-            timeline.append(ModeRun(q, t_mode_start, t, None, detail))
-            outcome, reason = "violated", f"{mode.name} at t = {t:.4g} s: {detail}"
-            q = "violated"
-
-    t_all = np.concatenate(ts)
-    x_all = np.vstack(xs)
-    keep = np.concatenate([[True], np.diff(t_all) > 0])
-    t_all, x_all = t_all[keep], x_all[keep]
-    lab = tuple(np.asarray(labels, dtype=object)[keep].tolist())
-    traj = Trajectory(t_all, x_all, lab, dict(events))
-    cl = _clearances(world, all_sets, x_all)
-    if cl.shape[-1]:
-        i_t, i_o = np.unravel_index(np.argmin(cl), cl.shape)
-        min_cl, nearest = float(cl[i_t, i_o]), all_sets[int(i_o)]
-    else:
-        min_cl, nearest = math.inf, None
-    dt = np.diff(t_all)
-    speed = np.linalg.norm(np.diff(x_all, axis=0), axis=1) / np.where(dt > 0, dt, np.inf)
+    while (mode := h.mode(q)).kind not in _IDLE:
+        step = _STEPS[mode.kind](ctx, mode, t, x)
+        if step.t is not None and step.x is not None:
+            stitch.add(q, step.t, step.x)
+        timeline.append(step.run)
+        notes.extend(step.notes)
+        if step.event is not None:
+            ctx.events[step.event[0]] = step.event[1]
+        if step.outcome is not None:
+            outcome, reason = step.outcome
+        t, x, q = step.t_end, step.x_end, step.next
+    t_end = max(t_final, t)
+    stitch.add(q, *_idle_samples(t, t_end, x))
+    timeline.append(ModeRun(q, t, t_end, None, "end of the trace"))
+    traj = stitch.trajectory(ctx.events)
+    min_cl, nearest, peak = _statistics(world, traj)
     return Run(
         traj,
         tuple(timeline),
-        dict(events),
+        dict(ctx.events),
         outcome,
         reason,
         min_cl,
         nearest,
-        float(np.max(speed)) if len(speed) else 0.0,
-        watch.evals,
+        peak,
+        ctx.watch.evals,
         _time.perf_counter() - started,
         tuple(notes),
     )

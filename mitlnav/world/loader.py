@@ -22,14 +22,17 @@ from mitlnav.files import SPEC_LIMIT, WORLD_LIMIT, read_text
 from mitlnav.spec.syntax import KEYWORDS as MITL_KEYWORDS
 from mitlnav.world.geometry import _dist, _norm
 from mitlnav.world.model import (
+    DEFAULT_MARGIN,
     Ball,
     Circle,
     ControllerOptions,
     Converge,
+    Disturbance,
     Hold,
     Obstacle,
     Phase,
     Region,
+    Robot,
     SimulationOptions,
     Task,
     World,
@@ -117,7 +120,22 @@ def world_from_mapping(
     return _Builder(shown, Path(base_dir)).build(data, world_path)
 
 
-_TOP_KEYS = ("spec", "formula", "workspace", "start", "regions", "obstacles", "controller", "simulation")
+_TOP_KEYS = (
+    "spec",
+    "formula",
+    "workspace",
+    "start",
+    "regions",
+    "obstacles",
+    "robot",
+    "margin",
+    "controller",
+    "simulation",
+)
+_ROBOT_KEYS = ("radius", "max_speed", "model", "lookahead", "max_turn_rate")
+_ROBOT_MODELS = ("single_integrator", "unicycle")
+_DISTURBANCE_KEYS = ("bound", "kind", "seed", "direction")
+_DISTURBANCE_KINDS = ("random", "constant")
 _TASK_KINDS = ("circle", "converge", "hold")
 
 
@@ -213,7 +231,9 @@ class _Builder:
                     raise self.fail(key, f"name {nm!r} is already used in {seen[nm]} (names must be unique)")
                 seen[nm] = section
         controller = self.controller(top.get("controller"), regions)
-        simulation = self.simulation(top.get("simulation"))
+        simulation = self.simulation(top.get("simulation"), n)
+        robot = self.robot(top.get("robot"), n)
+        margin = self.number(top.get("margin", DEFAULT_MARGIN), "margin", positive=True)
         world = World(
             workspace_radius=r_w,
             start=start,
@@ -221,6 +241,8 @@ class _Builder:
             obstacles=obstacles,
             controller=controller,
             simulation=simulation,
+            robot=robot,
+            margin=margin,
             formula_text=formula_text,
             spec_name=spec_name,
             path=world_path,
@@ -362,10 +384,10 @@ class _Builder:
             phases[nm] = Phase(rho0, rho_inf, lam)
         return ControllerOptions(k=k, delta=delta, margin=margin, phases=phases, band=band)
 
-    def simulation(self, value: Any) -> SimulationOptions:
+    def simulation(self, value: Any, n: int) -> SimulationOptions:
         if value is None:
             return SimulationOptions()
-        keys = ("rtol", "atol", "max_step", "max_rhs_evaluations", "max_wall_time")
+        keys = ("rtol", "atol", "max_step", "max_rhs_evaluations", "max_wall_time", "disturbance")
         body = self.mapping(value, "simulation", keys)
         d = SimulationOptions()
         return SimulationOptions(
@@ -378,7 +400,57 @@ class _Builder:
             max_wall_time=self.number(
                 body.get("max_wall_time", d.max_wall_time), "simulation.max_wall_time", positive=True
             ),
+            disturbance=self.disturbance(body.get("disturbance"), n),
         )
+
+    def disturbance(self, value: Any, n: int) -> Disturbance | None:
+        if value is None:
+            return None
+        key = "simulation.disturbance"
+        body = self.mapping(value, key, _DISTURBANCE_KEYS)
+        if "bound" not in body:
+            raise self.fail(f"{key}.bound", "missing (required): the largest ‖w(t)‖, in m/s")
+        bound = self.number(body["bound"], f"{key}.bound", nonneg=True)
+        kind = body.get("kind", "random")
+        if kind not in _DISTURBANCE_KINDS:
+            raise self.fail(f"{key}.kind", _unknown(str(kind), _DISTURBANCE_KINDS, what="disturbance kind"))
+        seed = body.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise self.fail(f"{key}.seed", f"expected a non-negative integer, got {_show(seed)}")
+        direction = None
+        if "direction" in body:
+            if kind != "constant":
+                raise self.fail(f"{key}.direction", "a direction applies to kind: constant only")
+            direction = self.vector(body["direction"], f"{key}.direction", n)
+            length = _norm(direction)
+            if not length > 0.0:
+                raise self.fail(f"{key}.direction", "expected a non-zero vector")
+            direction = tuple(c / length for c in direction)
+        return Disturbance(bound, "constant" if kind == "constant" else "random", seed, direction)
+
+    def robot(self, value: Any, n: int) -> Robot:
+        if value is None:
+            return Robot()
+        body = self.mapping(value, "robot", _ROBOT_KEYS)
+        d = Robot()
+        radius = self.number(body.get("radius", d.radius), "robot.radius", nonneg=True)
+        max_speed = None
+        if body.get("max_speed") is not None:
+            max_speed = self.number(body["max_speed"], "robot.max_speed", positive=True)
+        model = body.get("model", d.model)
+        if model not in _ROBOT_MODELS:
+            raise self.fail("robot.model", _unknown(str(model), _ROBOT_MODELS, what="robot model"))
+        unicycle = model == "unicycle"
+        if unicycle and n != 2:
+            raise self.fail("robot.model", f"a unicycle needs a 2-D world (start has {n} coordinates)")
+        for only in ("lookahead", "max_turn_rate"):
+            if only in body and not unicycle:
+                raise self.fail(f"robot.{only}", f"{only} applies to model: unicycle only")
+        lookahead = self.number(body.get("lookahead", d.lookahead), "robot.lookahead", positive=True)
+        turn = None
+        if body.get("max_turn_rate") is not None:
+            turn = self.number(body["max_turn_rate"], "robot.max_turn_rate", positive=True)
+        return Robot(radius, max_speed, "unicycle" if unicycle else "single_integrator", lookahead, turn)
 
     # -- geometry ---------------------------------------------------------------------------------
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 __all__ = [
     "Ball",
@@ -20,9 +21,24 @@ __all__ = [
     "Obstacle",
     "Phase",
     "ControllerOptions",
+    "Robot",
+    "RobotModel",
+    "Disturbance",
+    "DisturbanceKind",
     "SimulationOptions",
     "World",
+    "DEFAULT_MARGIN",
+    "DEFAULT_LOOKAHEAD",
 ]
+
+#: The robustness (metres) a plan must guarantee when the world file does not ask for another.
+DEFAULT_MARGIN = 1e-3
+
+#: ℓ of the unicycle's near-identity diffeomorphism when ``robot.lookahead`` is not given.
+DEFAULT_LOOKAHEAD = 0.1
+
+RobotModel = Literal["single_integrator", "unicycle"]
+DisturbanceKind = Literal["random", "constant"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,14 +114,53 @@ class ControllerOptions:
 
 
 @dataclass(frozen=True, slots=True)
+class Robot:
+    """The robot's body and kinematics (world file ``robot:``).
+
+    ``radius`` is the body's (obstacles and avoided sets are inflated by it, the workspace
+    deflated); ``max_speed`` bounds ‖u‖ (``None``: unbounded); ``model`` is ``single_integrator``
+    (ẋ = u, any dimension) or ``unicycle`` (ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω, 2-D), whose point ℓ =
+    ``lookahead`` ahead of the axle follows the vector field, with |ω| ≤ ``max_turn_rate``
+    (``None``: unbounded).
+    """
+
+    radius: float = 0.0
+    max_speed: float | None = None
+    model: RobotModel = "single_integrator"
+    lookahead: float = DEFAULT_LOOKAHEAD
+    max_turn_rate: float | None = None
+
+    @property
+    def is_unicycle(self) -> bool:
+        """True for the differential-drive model (state x, y, θ)."""
+        return self.model == "unicycle"
+
+
+@dataclass(frozen=True, slots=True)
+class Disturbance:
+    """A bounded additive disturbance w(t), ‖w(t)‖ ≤ ``bound``, on the velocity (``simulation.disturbance``).
+
+    ``random``: a seeded smooth signal (a sum of random sinusoids scaled so that ‖w‖ ≤ bound);
+    ``constant``: a drift of magnitude ``bound`` along ``direction`` (a unit vector; ``None`` means a
+    direction drawn from ``seed``).
+    """
+
+    bound: float
+    kind: DisturbanceKind = "random"
+    seed: int = 0
+    direction: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True, slots=True)
 class SimulationOptions:
-    """Integrator settings and watchdogs (DESIGN.md `simulation:`)."""
+    """Integrator settings, watchdogs and the disturbance (world file `simulation:`)."""
 
     rtol: float = 1e-8
     atol: float = 1e-10
     max_step: float = 0.05
     max_rhs_evaluations: int = 2_000_000
     max_wall_time: float = 60.0
+    disturbance: Disturbance | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,7 +169,8 @@ class World:
 
     ``formula_text`` is the spec's text and ``spec_name`` the name to show in diagnostics (the spec
     file's path, or ``"<path>:formula"`` for an inline ``formula:``); ``path`` and ``spec_path`` are the
-    files read (outputs must never replace them).
+    files read (outputs must never replace them). ``robot`` is the body and its kinematics; ``margin``
+    (metres, > 0) is the robustness every plan must guarantee.
     """
 
     workspace_radius: float
@@ -123,6 +179,8 @@ class World:
     obstacles: dict[str, Obstacle]
     controller: ControllerOptions = field(default_factory=ControllerOptions)
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
+    robot: Robot = field(default_factory=Robot)
+    margin: float = DEFAULT_MARGIN
     formula_text: str = ""
     spec_name: str = "<spec>"
     path: Path | None = None

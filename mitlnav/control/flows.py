@@ -1,0 +1,156 @@
+"""What a mode of the hybrid automaton does in a world: its vector field and its terminal events.
+
+Responsibility: ``Mode, World, (t0, x0), τ's → ModeField`` — the flow of Def. 4 built at the
+mode's entry, u_γ + Σu_β in reach modes (eq. 31) and u_ψ + Σu_β in task modes (CDC Fig. 3), with
+u_γ's parameters chosen from eqs. (7)–(9) for the time left — and the small event objects that
+end a mode (guard entered, collision, workspace left, funnel left), as zero-crossing functions
+``g(t, x)`` with the ``terminal`` / ``direction`` attributes an ODE solver reads. No integrator
+here, so a batch engine can reuse both without scipy.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mitlnav.control.fields import Attract, Field, Repel, Sum, phase_parameters, task_field
+from mitlnav.plan.automaton import Mode
+from mitlnav.world.geometry import mode_delta, task_delta
+from mitlnav.world.model import World
+
+__all__ = [
+    "ModeField",
+    "mode_field",
+    "ModeEvent",
+    "EnterRegion",
+    "Collision",
+    "LeaveWorkspace",
+    "LeaveFunnel",
+]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class ModeField:
+    """The flow of one mode entered at (t0, x0): the composed field and its u_γ part (None outside reach).
+
+    ``notes`` are violations of eqs. (7)–(9) found when a phase override was checked.
+    """
+
+    field: Field
+    attract: Attract | None = None
+    notes: tuple[str, ...] = ()
+
+
+def mode_field(mode: Mode, world: World, t0: float, x0: Array, events: Mapping[str, float]) -> ModeField:
+    """The vector field of ``mode`` entered at time ``t0`` in state ``x0``, given the realised τ's.
+
+    Reach modes: u_γ (eq. 15) with parameters from eqs. (7)–(9) for the deadline's time left,
+    plus u_β (eqs. 29–32) of the mode's avoided sets; task modes: the region's task law plus u_β
+    with the task-mode δ (Assumption 4).
+
+    Raises
+    ------
+    ValueError
+        When the deadline has already passed (eq. 9 needs a positive time left).
+    """
+    fl = mode.flow
+    goal = fl.goal
+    attract = None
+    parts: list[Field] = []
+    if mode.kind == "reach":
+        assert fl.attract is not None and fl.deadline is not None
+        ball = world.ball(fl.attract)
+        time_left = fl.deadline.resolve(dict(events)) - t0
+        c = world.controller
+        params = phase_parameters(
+            x0, ball, time_left, k=c.k, margin=c.margin, override=c.phases.get(fl.attract)
+        )
+        attract = Attract(np.asarray(ball.center, dtype=float), params, t0)
+        parts.append(attract)
+    elif mode.kind == "task":
+        assert fl.task is not None
+        region = world.regions[fl.task]
+        parts.append(task_field(region.task, np.asarray(region.ball.center, dtype=float), x0))
+    if fl.avoid and goal is not None:
+        centre = np.asarray(world.ball(goal).center, dtype=float)
+        delta = (
+            mode_delta(world, fl.avoid, goal) if mode.kind != "task" else task_delta(world, fl.avoid, goal)[0]
+        )
+        parts.append(
+            Repel.around(
+                centre, [world.ball(n) for n in fl.avoid], delta, band=world.controller.band, names=fl.avoid
+            )
+        )
+    notes = tuple(attract.params.warnings) if attract is not None else ()
+    return ModeField(Sum(*parts), attract, notes)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Terminal events: g(t, x) crosses zero in ``direction`` when the mode must end
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ModeEvent:
+    """A terminal zero-crossing event of a mode; ``name`` says which exit it is."""
+
+    terminal: ClassVar[bool] = True
+    direction: ClassVar[float] = -1.0
+    name: ClassVar[str] = ""
+
+    def __call__(self, t: float, x: Array) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class EnterRegion(ModeEvent):
+    """The reach guard: ‖x − c‖ ≤ r_guard and t ≥ release (the ``not_before`` bounds); positive inside."""
+
+    direction: ClassVar[float] = 1.0
+    name: ClassVar[str] = "enter"
+    centre: Array
+    r_guard: float
+    release: float = -math.inf
+
+    def __call__(self, t: float, x: Array) -> float:
+        return min(self.r_guard - float(np.linalg.norm(x - self.centre)), t - self.release)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Collision(ModeEvent):
+    """The smallest clearance ‖x − pᵢ‖ − rᵢ to the mode's avoided sets; ≤ 0 is a collision."""
+
+    name: ClassVar[str] = "collision"
+    centres: Array
+    radii: Array
+
+    def __call__(self, t: float, x: Array) -> float:
+        return float(np.min(np.linalg.norm(x - self.centres, axis=1) - self.radii))
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class LeaveWorkspace(ModeEvent):
+    """r_W − ‖x‖; ≤ 0 means the robot left the workspace ball."""
+
+    name: ClassVar[str] = "workspace"
+    radius: float
+
+    def __call__(self, t: float, x: Array) -> float:
+        return self.radius - float(np.linalg.norm(x))
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class LeaveFunnel(ModeEvent):
+    """(1 − 1e-9) − ξ(t, x) for u_γ's funnel (eq. 10); ≤ 0 means the funnel was left (Prop. 2 broken)."""
+
+    name: ClassVar[str] = "funnel"
+    attract: Attract
+
+    def __call__(self, t: float, x: Array) -> float:
+        return (1.0 - 1e-9) - float(self.attract.xi(t, x))
