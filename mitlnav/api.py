@@ -123,7 +123,7 @@ def plan(spec: Spec, world: World | None = None) -> Plan:
 
 
 def simulation_horizon(p: Plan) -> float:
-    """How long to simulate: the formula's horizon (algorithms §2.1), or the plan's end when that is later.
+    """How long to simulate: the formula's horizon (docs/semantics.md §5), or the plan's end when that is later.
 
     Unbounded parts (``G ¬O``) have an infinite horizon; they are then checked on [0, T] with T the
     largest finite horizon of the conjuncts, or the plan's latest end.

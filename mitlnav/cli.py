@@ -1,6 +1,6 @@
 """The ``mitlnav`` command line: a thin shell over :mod:`mitlnav.api`.
 
-Responsibility: read arguments, call the API, print. Exit codes: 0 ok or satisfied, 1 violated (or
+Responsibility: read arguments, call the API, print. Exit codes (docs/design.md §6): 0 ok or satisfied, 1 violated (or
 undecided), 2 bad input. Every :class:`~mitlnav.errors.MitlError` is printed once, by the command
 group, as ``error: …`` on stderr with exit code 2; anything else is a bug and keeps its traceback.
 Outputs are checked with :func:`mitlnav.files.check_outputs` against every input (the world, the spec

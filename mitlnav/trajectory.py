@@ -5,7 +5,7 @@ monitor. Mode labels follow one convention, shared by the simulator, the CSV for
 monitor's task (Q) atoms: ``"reach:A"``, ``"task:A"``, ``"done"``, ``"violated"``, optionally with a
 ``#k`` suffix (``"reach:A#2"``) when a region is visited more than once; ``""`` means unknown.
 A label at sample i holds on ``[t_i, t_{i+1})``; a mode that starts at ``t_s`` and is followed by
-another at ``t_e`` is *active* on the closed interval ``[t_s, t_e]`` (DESIGN.md, Semantics).
+another at ``t_e`` is *active* on the closed interval ``[t_s, t_e]`` (docs/semantics.md §2).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 # Section V of Mavridis et al. (CDC 2019): formula (37) in the sphere world of Table I.
 #
-# Start: the paper gives none (it is only an asterisk in Fig. 5; algorithms.md §1.5 c). We use
-# [-4, 11] (algorithms.md §6.9): in free space and well away from every ray M_i of eq. (29).
+# Start: the paper gives none (it is only an asterisk in Fig. 5; docs/paper.md §5). We use
+# [-4, 11]: in free space and well away from every ray M_i of eq. (29).
 # Its angle to the nearest ray is 33.7° (M_O1) for goal A = [0, 0] and 37.9° (M_O1) for goal
 # B = [3, 4]; starts such as [0, -12] (on M_O4 for goal A) or [-12, 6] (on M_O3) would sit on
 # the measure-zero set where only the perpendicular term of eq. (29) repels.
@@ -24,7 +24,7 @@ obstacles:                         # Table I: all ten (the text's "J = {1,...,5}
   O9: {center: [3, -0.9], radius: 2}
   O10: {center: [-3, -0.9], radius: 2}
 controller:
-  k: 1                             # the paper never states k; k = 1 as in algorithms.md §1.6
+  k: 1                             # the paper never states k (docs/paper.md §5)
   # delta: the paper's δ = 10 violates Prop. 5, which needs 0 < δ < r̄, and r̄ = 0.4602 for
   # Table I (binding pair O2–O9). auto = 0.9·min(r̄, clearance of the goal centre) per mode;
   # for goal B that is 0.9 · 0.1623 (x_b = [3, 4] is 0.1623 from O1's surface).

@@ -98,7 +98,7 @@ def test_region_and_obstacle_robustness_is_radius_minus_distance() -> None:
     sigs = atom_signals(parse("F B | G !O1", "<t>"), traj, WORLD)
     assert sigs["B"].v.tolist() == pytest.approx([2 - 5.0, 2 - math.hypot(3, 5)])
     assert sigs["O1"].v.tolist() == [3 - 5.0, 3 - 4.0]
-    # linear in time between samples, not the distance of the interpolated position (DESIGN.md)
+    # linear in time between samples, not the distance of the interpolated position (docs/semantics.md §1)
     assert sigs["O1"].at(0.5) == pytest.approx(-1.5)
 
 

@@ -30,7 +30,7 @@ def test_fig4_flows(paper):
     b = paper.f("reach:B")
     assert (b.attract, b.deadline.offset, b.avoid) == ("B", 22.0, obstacles)
     tb = paper.f("task:B")
-    assert (tb.task, tb.avoid) == ("B", obstacles)  # u_β in task modes too (algorithms §1.5 l)
+    assert (tb.task, tb.avoid) == ("B", obstacles)  # u_β in task modes too (docs/paper.md §4)
 
 
 def test_fig4_guards_events_and_violations(paper):

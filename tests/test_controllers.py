@@ -76,7 +76,7 @@ def test_beta_is_the_squared_distance_to_the_segment(n: int) -> None:
 
 @pytest.mark.parametrize("n", [2, 3, 5])
 def test_grad_beta_eq30_equals_central_differences(n: int) -> None:
-    """Eq. (30) is the true gradient of β (algorithms.md §1.3, property 1)."""
+    """Eq. (30) is the true gradient of β (docs/numerics.md §5)."""
     rng = np.random.default_rng(100 + n)
     h = 1e-6
     checked = {"λ=0": 0, "0<λ<1": 0, "λ=1": 0}
@@ -99,7 +99,7 @@ def test_grad_beta_eq30_equals_central_differences(n: int) -> None:
 
 
 def test_grad_beta_vanishes_on_the_ray_and_the_perpendicular_term_acts_there() -> None:
-    """On Mᵢ, βᵢ = 0 and ∇βᵢ = 0: only the ⊥ term of eq. (29) repels (algorithms.md F3)."""
+    """On Mᵢ, βᵢ = 0 and ∇βᵢ = 0: only the ⊥ term of eq. (29) repels (docs/paper.md §8)."""
     field = paper_repel("A", band=False)
     x = np.array([0.0, -7.0 - 3.0 - 0.1])  # behind O4 as seen from x_a = 0: on M_O4
     i = list(PAPER.obstacles).index("O4")
@@ -276,7 +276,7 @@ def test_rho_and_alpha() -> None:
 
 
 # ---------------------------------------------------------------------------------------------------
-# parameters (eqs. 7–9, algorithms.md §4.1)
+# parameters (eqs. 7–9, docs/numerics.md §4)
 
 
 @given(
@@ -302,7 +302,7 @@ def test_phase_parameters_satisfy_eqs_7_to_9(
 
 
 def test_cdc_override_for_a_passes_with_tau_7() -> None:
-    """ln(270)/7 = 0.79977 ≤ 0.8: the CDC's l_A is eq. (9) with τ = t_u − t_a = 7 (algorithms.md §1.5 d)."""
+    """ln(270)/7 = 0.79977 ≤ 0.8: the CDC's l_A is eq. (9) with τ = t_u − t_a = 7 (docs/paper.md §5)."""
     a = PAPER.ball("A")
     assert math.log(270.0) / 7.0 == pytest.approx(0.79977, abs=1e-5)
     p = phase_parameters(PAPER.start, a, 7.0, k=1.0, margin=1e-3, override=Phase(270.0, 1e-9, 0.8))
@@ -331,7 +331,7 @@ def test_no_time_left_is_an_error(tau: float) -> None:
 
 
 def test_controller_bound_bounds_u_gamma_along_the_run() -> None:
-    """(kε₀ + ᾱ/2)√ρ0 bounds ‖u_γ‖ (algorithms.md §4.3), and is reached at t = 0 when ξ₀ is large."""
+    """(kε₀ + ᾱ/2)√ρ0 bounds ‖u_γ‖ (docs/numerics.md §4), and is reached at t = 0 when ξ₀ is large."""
     x0 = np.array([6.0, -8.0])
     p = phase_parameters(x0, Ball((0.0, 0.0), 1.0), 5.0, k=1.0, margin=1e-3)
     f = Attract(np.zeros(2), p)
@@ -385,7 +385,7 @@ def test_circle_task_corrects_radial_drift() -> None:
 
 
 def test_converge_task_arrives_in_finite_time() -> None:
-    """−k_b√‖e‖ê from ‖e‖ = 2 with k_b = (2/3)√2 arrives in 2√2/k_b = 3 s = t_b (algorithms.md §1.5 n)."""
+    """−k_b√‖e‖ê from ‖e‖ = 2 with k_b = (2/3)√2 arrives in 2√2/k_b = 3 s = t_b (docs/paper.md §5)."""
     task = ConvergeTask(np.array([3.0, 4.0]), 2.0 / 3.0 * math.sqrt(2.0))
     x0 = np.array([3.0, 6.0])
     np.testing.assert_allclose(task(0.0, x0), [0.0, -task.gain * math.sqrt(2.0)])
@@ -493,7 +493,7 @@ def test_funnel_reaches_the_goal_in_time_without_collision(seed: int, n: int) ->
 
 @pytest.mark.parametrize("start", [[0.0, -12.0], [-12.0, 6.0]])
 def test_band_keeps_clearance_from_a_ray_start(start: list[float]) -> None:
-    """A start ON a ray (M_O4 / M_O3 for goal A, algorithms.md F3) neither collides nor stalls.
+    """A start ON a ray (M_O4 / M_O3 for goal A, docs/paper.md §8) neither collides nor stalls.
 
     This is the measurement behind the default ``band=True``: the band keeps the clearance an order
     of magnitude above the paper's field (no band) with fewer right-hand-side evaluations.

@@ -296,7 +296,7 @@ def test_sign_of_robustness_with_task_shaped_jumps(phi: Formula, data: st.DataOb
 def test_windows_on_continuous_signals_equal_dense_grid_oracle(
     f: sg.Signal, lo: int, w: float, flags: tuple[bool, bool]
 ) -> None:
-    """F and G over continuous PL signals: exact at grid times; open and closed ends agree (DESIGN.md)."""
+    """F and G over continuous PL signals: exact at grid times; open and closed ends agree (docs/semantics.md §4)."""
     t = np.round(f.t * 4) / 4  # breakpoints on the quarter grid
     keep = np.concatenate(([True], t[1:] > t[:-1]))
     f = sg.from_samples(t[keep], f.v[keep])

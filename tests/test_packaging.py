@@ -10,5 +10,5 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_loaded_grammar_is_the_checked_in_grammar():
-    """STYLE.md 'Packaging a top-level grammar': wheel copy or checkout copy, never a stale one."""
+    """docs/design.md §2: the wheel's copy or the checkout's copy, never a stale one."""
     assert grammar_text() == (ROOT / "grammar" / "mitl.lark").read_text(encoding="utf-8")

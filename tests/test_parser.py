@@ -57,7 +57,7 @@ def test_grammar_is_unambiguous():
 
 
 def test_runtime_parser_is_not_strict():
-    """The runtime parser must work without interegular (STYLE.md §3.5)."""
+    """The runtime parser must work without interegular (docs/design.md §2)."""
     assert parser_module._lark().options.strict is False
 
 

@@ -285,7 +285,7 @@ def test_every_node_keeps_a_span_through_normalize():
 def test_horizon_of_the_paper_formula():
     phi = parse(PAPER)
     bounded = And(phi.args[:2])
-    assert horizon(bounded) == 28.0  # t_e + 2 t_b (algorithms §2.1)
+    assert horizon(bounded) == 28.0  # t_e + 2 t_b (docs/semantics.md §5)
     assert horizon(phi.args[0]) == 28.0 and horizon(phi.args[1]) == 13.0
     assert horizon(phi) == math.inf  # G !O1 is unbounded ...
     assert horizon(phi, unbounded_safety=True) == 28.0  # ... and only checkable on [0, T]

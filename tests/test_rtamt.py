@@ -5,10 +5,10 @@ agrees with us to 1e-9 — on a restricted domain, and the random cross-check st
 
 * **Piecewise-constant signals.** rtamt reads samples ``[t_k, v_k]`` as a right-continuous step function
   (``intersection.py`` takes the min/max of the current samples and inserts no crossing points), not as the
-  linear interpolation mitlnav uses for atoms (DESIGN.md). We feed both the same steps: value ``v_k`` at
+  linear interpolation mitlnav uses for atoms (docs/semantics.md §1). We feed both the same steps: value ``v_k`` at
   ``t_k`` and on ``(t_k, t_{k+1})``.
 * **Completion by holding the last value.** rtamt appends ``[inf, last value]`` to every signal
-  (``intersection.py``, "Finitary interpretation"). mitlnav never does that by itself (algorithms §2.2);
+  (``intersection.py``, "Finitary interpretation"). mitlnav never does that by itself (docs/semantics.md §7);
   we reproduce it with the ``"given"`` completion and a tail equal to the last value.
 * **Closed intervals only** (rtamt supports only ``[a, b]``, issue #53), unbounded ones from 0 only.
 * **Dyadic times and bounds** (multiples of 1/4, exact in binary floating point). With decimal bounds
@@ -160,7 +160,7 @@ def test_rtamt_decimal_bounds_sliver_is_wrong() -> None:
 
 
 def test_rtamt_holds_the_last_value_and_invents_a_witness() -> None:
-    """rtamt pads every signal with its last value up to infinity (algorithms §2.2: never do that).
+    """rtamt pads every signal with its last value up to infinity (docs/semantics.md §7: never do that).
 
     G[0,5] p on a 2 s trace: rtamt reports a satisfied robustness 1; nothing is known about p on (2, 5], so
     mitlnav's verdict is undecided (finite-trace value 1, pessimistic -inf). F[3,4] p on the same trace:
@@ -181,8 +181,9 @@ def test_rtamt_holds_the_last_value_and_invents_a_witness() -> None:
 
 def test_rtamt_reads_samples_as_steps_not_linear_interpolation() -> None:
     """p sampled -1 at t=0 and 1 at t=2. rtamt's dense time holds -1 on [0, 2): F[0,0.5] p = -1 at 0.
-    DESIGN.md interpolates atoms linearly in time: p(0.5) = -0.5, so mitlnav gives -0.5. (DESIGN.md calls
-    linear interpolation "the Breach / rtamt convention"; for rtamt 0.4.10's dense-time monitor it is not.)
+    mitlnav interpolates atoms linearly in time (docs/semantics.md §1): p(0.5) = -0.5, so it gives -0.5.
+    (Linear interpolation is often called "the Breach / rtamt convention"; for rtamt 0.4.10's dense-time
+    monitor it is not.)
     """
     phi = Eventually(Interval(0, 0.5), Prop("p"))
     out = rtamt_robustness(phi, [0.0, 2.0], {"p": [-1.0, 1.0]})
@@ -195,7 +196,7 @@ def test_rtamt_reads_samples_as_steps_not_linear_interpolation() -> None:
 
 def test_rtamt_issue_210_is_the_strict_until_reading() -> None:
     """rtamt issue #210: ``(x < 0.5) until[0,1] (x >= 0.5)`` on a step 0 -> 1 at 0.5; rtamt gives -0.5 and the
-    reporter expects +0.5. Under the paper's non-strict Until (Def. 3, DESIGN.md) the left side must also
+    reporter expects +0.5. Under the paper's non-strict Until (Def. 3, docs/semantics.md §3) the left side must also
     hold at the witness t' = 0.5, where x < 0.5 is false: -0.5 is right, and mitlnav agrees with rtamt.
     (+0.5 is the strict reading, φ on [t, t').)"""
     t = [0.0, 0.5]

@@ -1,4 +1,4 @@
-"""Scheduling: order, event names, consistency checks (algorithms §5)."""
+"""Scheduling: order, event names, consistency checks (docs/design.md §5)."""
 
 from __future__ import annotations
 

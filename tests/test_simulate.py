@@ -89,7 +89,7 @@ def test_papers_delta_10_warns_and_still_behaves():
 
 
 def test_start_on_a_ray_neither_collides_nor_stalls():
-    """Paper world, start [0, −12] lies on M_4 for goal A (algorithms §1.5 c)."""
+    """Paper world, start [0, −12] lies on M_4 for goal A (docs/paper.md §5)."""
     w = paper_world(start=[0, -12])
     p, r, v = run_world(w)
     assert r.outcome == "done"

@@ -74,7 +74,7 @@ def test_paper_cdc_world_has_the_cdc_phases() -> None:
 
 
 def test_paper_start_is_well_away_from_every_ray() -> None:
-    """algorithms.md §6.9: the example's start must not lie near an Mᵢ ray for goal A or B."""
+    """docs/paper.md §5: the example's start must not lie near an Mᵢ ray for goal A or B."""
     w = load_world(SPECS / "paper.yaml")
     for goal in ("A", "B"):
         g = w.ball(goal).center
@@ -245,7 +245,7 @@ def test_missing_world_file_and_empty_file(tmp_path: Path) -> None:
 
 
 def test_separation_of_table_i() -> None:
-    """algorithms.md §1.4: r̄ = (√24.21 − 4)/2 = 0.460183, binding O2–O9 (mirror O3–O10)."""
+    """docs/paper.md §1: r̄ = (√24.21 − 4)/2 = 0.460183, binding O2–O9 (mirror O3–O10)."""
     w = load_world(SPECS / "paper.yaml")
     sep = separation({n: o.ball for n, o in w.obstacles.items()}, w.workspace_radius)
     assert sep.r_bar == pytest.approx((math.sqrt(24.21) - 4.0) / 2.0, abs=1e-12)
@@ -282,7 +282,7 @@ def test_auto_delta_is_inside_r_bar_and_keeps_goal_centres_out_of_shells() -> No
     w = load_world(SPECS / "paper.yaml")
     obstacles = list(w.obstacles)
     assert mode_delta(w, obstacles, "A") == pytest.approx(0.9 * 0.4601829200285086)
-    # x_b = [3, 4] is √10 − 3 = 0.1623 from O1's surface (algorithms.md §1.4)
+    # x_b = [3, 4] is √10 − 3 = 0.1623 from O1's surface (docs/paper.md §1)
     assert mode_delta(w, obstacles, "B") == pytest.approx(0.9 * (math.sqrt(10.0) - 3.0))
     assert check_mode_sets(w, obstacles, "A") == []
     assert not any("δ" in m for m in check_mode_sets(w, obstacles, "B"))

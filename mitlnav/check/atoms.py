@@ -5,7 +5,7 @@ and build its robustness :class:`~mitlnav.check.signals.Signal`. Input: formula,
 :class:`World`; output: the formula with task occurrences renamed ``"A^q"`` and a dict name -> Signal.
 
 * Region and obstacle atoms (paper Def. 5, eq. 2): ``ρ = r − ‖x − c‖`` (positive inside), computed at
-  the samples and interpolated linearly in time (DESIGN.md Semantics; the Breach / rtamt convention).
+  the samples and interpolated linearly in time (docs/semantics.md §1; the Breach convention).
 * Task atoms (Def. 6): an occurrence of a region that has a task, in positive polarity (after
   ``normalize``: not under ``¬``, not in the left side of ``→``, not inside a negated Until) and under at
   least one ``G`` (``□``, or ``◇`` under an odd number of negations). It holds where the region does

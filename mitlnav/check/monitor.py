@@ -6,13 +6,13 @@ name. Input: formula, atom signals, the domain; output: an :class:`IntervalSet` 
 and a robustness :class:`Signal` (Donzé–Ferrère–Maler 2013), or the three-valued :class:`Evaluation`
 at the start of the trace.
 
-Semantics (DESIGN.md, Semantics; paper Def. 3): an atom holds where its robustness is ``>= 0`` (closed
+Semantics (docs/semantics.md §1–§4; paper Def. 3): an atom holds where its robustness is ``>= 0`` (closed
 balls); ``φ U_I ψ`` holds at t iff some ``t' ∈ t + I`` has ψ and φ holds on all of ``[t, t']``
 (non-strict, closed); ``◇_I φ = ⊤ U_I φ``, ``□_I φ = ¬◇_I ¬φ``; general negation. Robustness:
 ``-ρ`` for ¬, min/max for ∧/∨, sup/inf over the window for ◇/□,
 ``sup_{t'∈t+I} min(ρψ(t'), inf_{[t,t']} ρφ)`` for U.
 
-The end of the trace is never padded by holding the last value (algorithms §2.2). Three completions
+The end of the trace is never padded by holding the last value (docs/semantics.md §7). Three completions
 of the unknown future ``(T, ∞)`` are computed: ``"finite"`` (windows truncated to ``[t0, T]``, the
 finite-trace semantics), ``"low"`` (every atom false / ``-inf`` after T in positive position, so the
 formula gets its least possible value) and ``"high"`` (the opposite). Negation swaps low and high.
@@ -279,7 +279,7 @@ class Evaluation:
 
     ``finite`` / ``robustness`` use the finite-trace semantics (windows truncated to the trace);
     ``pessimistic`` / ``optimistic`` (and ``low`` / ``high`` robustness) complete the unknown future
-    after T in the worst / best way (algorithms §2.2 "End of trace"; Deshmukh et al. RV 2015).
+    after T in the worst / best way (docs/semantics.md §7; Deshmukh et al. RV 2015).
     ``decided`` is true when both completions agree; then every one of them equals ``finite``.
     """
 
@@ -309,7 +309,7 @@ def evaluate(
 ) -> Evaluation:
     """Evaluate ``phi`` at ``t0`` with the finite, pessimistic and optimistic completions.
 
-    When the trace covers the horizon (``T - t0 >= hrz(φ)``, algorithms §2.1) the value at ``t0`` does
+    When the trace covers the horizon (``T - t0 >= hrz(φ)``, docs/semantics.md §5) the value at ``t0`` does
     not depend on the future, and one evaluation serves all three. ``memo``: see :func:`satisfaction`.
     """
     memo = {} if memo is None else memo

@@ -8,11 +8,11 @@ Maler–Nickovic FORMATS 2004). :mod:`mitlnav.check.monitor` maps formulas onto 
 A :class:`Signal` on the domain ``[t0, T]`` is exact for piecewise-linear functions *with jumps*:
 a value at every breakpoint plus, on every open segment between breakpoints, a linear function given by
 its two one-sided limits. That is what task (Q) atoms need (region robustness on the closed activity
-interval, ``-inf`` elsewhere, DESIGN.md Semantics) and what open window ends need (``sup`` over
+interval, ``-inf`` elsewhere, docs/semantics.md §2) and what open window ends need (``sup`` over
 ``(a, b)`` only sees one-sided limits at ``a`` and ``b``). Values may be ``±inf``; an infinite value on a
 segment is constant there. ``tail`` is the value on ``(T, ∞)``: ``None`` means the future is unknown and
 windows are truncated to the trace (finite-trace semantics); a number is a completion of the trace, used
-for the pessimistic / optimistic verdicts (algorithms §2.2 "End of trace"). Never hold the last value.
+for the pessimistic / optimistic verdicts (docs/semantics.md §7). Never hold the last value.
 
 An :class:`IntervalSet` is a sorted tuple of disjoint, maximal intervals with open/closed ends (degenerate
 ``[t, t]`` allowed) inside ``[t0, end]``, where ``end`` is ``T`` (truncated) or ``inf`` (completed trace).
@@ -232,7 +232,7 @@ def _compact(s: Signal, passes: int = 3, phantom: int = 0) -> Signal:
 def from_samples(t: NDArray[np.float64], values: NDArray[np.float64], tail: float | None = None) -> Signal:
     """The continuous signal that interpolates ``values`` linearly in time between samples ``t``.
 
-    This is the DESIGN.md convention for atom robustness: computed at the samples, interpolated linearly.
+    This is the convention for atom robustness (docs/semantics.md §1): computed at the samples, interpolated linearly.
     """
     t = np.asarray(t, dtype=float)
     v = np.asarray(values, dtype=float)
@@ -897,7 +897,7 @@ def until(
     Donzé's rewrite for the non-strict Until, with the inf split at ``t + lo``:
     ``ρ = min(ρ(□_[0,lo] φ), shift_lo(min(ρ(◇_<0,hi-lo> ψ), ρ(φ U_<0,∞) ψ)))``, where ``U_(0,∞)``
     (open lower bound) asks for a witness strictly after the shifted origin. Valid because the inf of φ
-    over ``[t, t']`` is non-increasing in ``t'`` (algorithms §2.3); for a closed lower bound this is
+    over ``[t, t']`` is non-increasing in ``t'`` (docs/semantics.md §6); for a closed lower bound this is
     ``◇_I ψ ∧ □_[0,lo](φ U ψ)``.
     """
     fill = -_INF if phi.tail is None else min(phi.tail, psi.tail if psi.tail is not None else -_INF)

@@ -1,14 +1,14 @@
 """The verdict of a trajectory against the *original* formula: per conjunct, three-valued, explained.
 
 Responsibility: split the original formula at its top-level ``∧``, add one ``G ¬O`` per world obstacle
-the spec does not name (obstacles are always checked, DESIGN.md), evaluate each conjunct exactly with
+the spec does not name (obstacles are always checked, docs/semantics.md §1), evaluate each conjunct exactly with
 :mod:`mitlnav.check.monitor` (Boolean on interval sets, robustness on PL signals, pessimistic / optimistic
 completion of the unknown future), and explain each result in one line. Input: formula, trajectory,
 world; output: :class:`Verdict` (frozen), with :meth:`Verdict.to_json` and :meth:`Verdict.render`.
 
 Status of a conjunct: ``satisfied`` / ``violated`` when both completions of the future after T agree;
 ``holds on [t0, T]`` when they do not, the finite-trace semantics holds and what is left open is only an
-unbounded safety obligation (DESIGN.md: "unbounded G is reported as holding on [0, T]"; counted as
+unbounded safety obligation (docs/semantics.md §7: unbounded G is reported as holding on [0, T]; counted as
 satisfied); ``undecided`` otherwise (the trace is shorter than the conjunct's horizon).
 """
 
@@ -110,7 +110,7 @@ class ConjunctVerdict:
 class Verdict:
     """The verdict of a trajectory: overall (``satisfied`` is None when undecided) and per conjunct.
 
-    ``horizon`` is ``hrz(φ)`` (algorithms §2.1; ``inf`` with an unbounded ``G``); ``decision_horizon`` the
+    ``horizon`` is ``hrz(φ)`` (docs/semantics.md §5; ``inf`` with an unbounded ``G``); ``decision_horizon`` the
     trace length after which only unbounded safety obligations remain open (they are checked on [t0, T]).
     """
 

@@ -3,9 +3,9 @@
 Responsibility: the velocity fields of paper Section III and V — the prescribed-performance
 attractor u_γ (eq. 15), the obstacle field u_β (eqs. 29–32), the task laws of Section V
 (circle, finite-time convergence, hold) and their sum (eq. 31) — and the choice of u_γ's
-parameters from eqs. (7)–(9) at a mode switch (algorithms.md §4.1). Input: geometry (centres,
+parameters from eqs. (7)–(9) at a mode switch (docs/numerics.md §4). Input: geometry (centres,
 radii, :class:`mitlnav.world.model.Ball`) and parameters; output: frozen callables ``f(t, x) -> u``
-with ``x`` of shape ``(..., n)`` and ``u`` of the same shape (STYLE.md §3.9).
+with ``x`` of shape ``(..., n)`` and ``u`` of the same shape, broadcasting over the leading axes.
 
 No field ever returns NaN or inf. Where the paper's formulas leave their domain (ξ ≥ 1 in
 eq. 11, dᵢ ≤ 0 in eq. 29, x = x_d) the fields use a finite extension and expose the quantity
@@ -49,7 +49,7 @@ Field = Callable[[float, Array], Array]
 XI_MAX = 1.0 - 1e-12
 
 # dᵢ is floored at _D_FLOOR·rᵢ² inside eq. (29): a clearance of about 5e-13·rᵢ, well below the
-# 1e-10 closest approaches the prototype saw (algorithms.md F3), so the floor never acts in a
+# 1e-10 closest approaches of the literal field near a ray Mᵢ (docs/numerics.md §6), so the floor never acts in a
 # run that stays in free space, and inside an obstacle the push stays finite.
 _D_FLOOR = 1e-12
 
@@ -67,8 +67,8 @@ def fixed_normal(direction: ArrayLike) -> Array:
     """A unit vector normal to ``direction`` (shape (n,), n ≥ 2), fixed and deterministic.
 
     In 2-D the +90° rotation of the unit direction; in n > 2 Gram–Schmidt of the standard basis
-    vector along the smallest ``|component|`` of ``direction`` (algorithms.md §1.3, "n > 2 and
-    the perpendicular"). A zero direction gives the first basis vector orthogonal to e₁, i.e. e₂.
+    vector along the smallest ``|component|`` of ``direction`` (docs/numerics.md §5,
+    "the perpendicular"). A zero direction gives the first basis vector orthogonal to e₁, i.e. e₂.
     """
     w = _as_points(direction)
     norm = float(np.linalg.norm(w))
@@ -169,7 +169,7 @@ def phase_parameters(
 ) -> PhaseParameters:
     """u_γ's parameters for a reach of ``ball`` by ``time_left`` from ``x_start`` (eqs. 7–9).
 
-    Computed at the switch, from the time left (algorithms.md §4.1), aiming at
+    Computed at the switch, from the time left (docs/numerics.md §4), aiming at
     ``r′ = r(1 − margin)`` so that the guard (fired at r′) keeps positive robustness:
 
     * ρ0 = max(γ₀/ξ0, (1 + κ)r′²), so ξ(0) ≤ ξ0 = 0.5 keeps the barrier far from stiffness (eq. 7);
@@ -215,7 +215,7 @@ def phase_parameters(
 
 
 def controller_bound(params: PhaseParameters, x0: ArrayLike, centre: ArrayLike | None = None) -> float:
-    """The tight a-priori bound (kε₀ + ᾱ/2)·√ρ0 on ‖u_γ‖ along the run (algorithms.md §4.3).
+    """The tight a-priori bound (kε₀ + ᾱ/2)·√ρ0 on ‖u_γ‖ along the run (docs/numerics.md §4).
 
     ε₀ = ε(γ(x₀)/ρ0) and ᾱ = α(0) = l(ρ0 − ρ∞)/ρ0. Tighter than the paper's (23), which has ᾱ
     where ᾱ/2 suffices; it bounds u_γ only, never u_γ + u_β (u_β has no a-priori bound).
@@ -318,13 +318,13 @@ class Repel:
       :func:`fixed_normal`, precomputed per (obstacle, goal) and projected orthogonal to ê. Off
       the exact ray but inside the tolerance ŝᵢ = v̂ (the side x is on): a fixed sign would push
       half of the tolerance cone back across the ray. Either way ŝᵢ ⊥ (x − x_d), so
-      u_β·(x − x_d) ≤ 0 holds to rounding everywhere (algorithms.md §1.3, property 2).
-    * ``band`` (default **on**) adds the widened band of algorithms.md F3: inside the cone of
+      u_β·(x − x_d) ≤ 0 holds to rounding everywhere (docs/numerics.md §5).
+    * ``band`` (default **on**) adds the widened band of docs/numerics.md §5: inside the cone of
       half-angle θ = ``band_angle`` (0.2 rad) around Mᵢ, bump(angle/θ)·σᵢ/dᵢ·‖x − x_d‖·ŝᵢ. It is
       orthogonal to x − x_d (γ is untouched, so Prop. 2's funnel is kept) and (x − pᵢ)·v̂ ≥ 0 (dᵢ
       is not decreased). Measured on Table I with goal A (k = 1, RK45, rtol 1e-8, δ auto): from
       [0, −12] (on M_O4) the closest approach is 2e-10 without the band and 1.5e-3 with θ = 0.2
-      (1.5e-4 with F3's θ = 0.05), with 7694 against 2546 right-hand-side calls; from [−12, 6]
+      (1.5e-4 with θ = 0.05), with 7694 against 2546 right-hand-side calls; from [−12, 6]
       (on M_O3) 1e-9 against 3.2e-3 (3332 against 1454 calls). Starts more than θ off every ray
       are unaffected (the paper's start [−4, 11] is 33° off). Without it, βᵢ → 0 near the
       ray and only the measure-zero ⊥ term repels, so the robot is pushed in until dᵢ ~ βᵢ.
@@ -732,7 +732,7 @@ class ConvergeTask:
     """Finite-time convergence to ``centre``: u = −k_b √‖e‖ ê (Section V, task B).
 
     From distance d it arrives in 2√d/k_b (so the paper's k_b = (2/3)√2 takes 3 s from ‖e‖ = 2).
-    The law is continuous but not Lipschitz at e = 0 (algorithms §3.2): its Jacobian grows like
+    The law is continuous but not Lipschitz at e = 0 (docs/numerics.md §7): its Jacobian grows like
     k_b/(2√‖e‖), so after arrival an explicit integrator chatters around the centre with ever
     smaller steps. Inside the tiny ball ‖e‖ < ``core`` (default 0.1 mm) it is continued by the
     linear law −k_b e/√core, which is Lipschitz (rate k_b/√core) and agrees on the sphere

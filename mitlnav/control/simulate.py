@@ -7,7 +7,7 @@ reach modes and u_ψ + Σu_β in task modes (eq. 31, CDC Fig. 3). Guards are che
 too (a guard already true fires at once, with zero dwell); a reach mode that runs out of time
 switches to ``violated`` (deadline expiry); a collision, leaving the workspace or leaving the
 funnel (ξ ≥ 1) does too. Watchdogs on right-hand-side evaluations, on progress of simulated
-time and on wall time turn a stall (the Zeno-like trap of algorithms §1.5 e) into a ``violated``
+time and on wall time turn a stall (the Zeno-like trap of docs/paper.md §2, docs/numerics.md §3) into a ``violated``
 outcome that names the time, the mode and the nearest sets, never a hang. No NaN reaches the
 trajectory: every state is checked.
 
@@ -86,7 +86,7 @@ class _Stall(Exception):
 
 
 class _Watch:
-    """Counts right-hand-side evaluations and watches progress and wall time (algorithms §3.4)."""
+    """Counts right-hand-side evaluations and watches progress and wall time (docs/numerics.md §3)."""
 
     def __init__(self, max_evals: int, max_wall: float, started: float) -> None:
         self.evals = 0

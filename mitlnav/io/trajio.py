@@ -1,4 +1,4 @@
-"""Trajectory CSV files: ``t,x1,…,xn,mode`` (DESIGN.md, Command line).
+"""Trajectory CSV files: ``t,x1,…,xn,mode`` (docs/design.md §7).
 
 Responsibility: read and write :class:`~mitlnav.trajectory.Trajectory` values as CSV. Input: a path
 (and optionally the world, to check the dimension and the mode names); output: a Trajectory, or a file.

@@ -6,7 +6,7 @@ visible as properties. The ``networkx.DiGraph`` view (``.graph``) is built on fi
 that compiling a spec does not pay networkx's import. Modes carry *data*
 describing their controller terms (u_γ goal and deadline, u_β sets avoided, task), not callables:
 the controllers' parameters (eqs. 7–9) are computed by the simulator at each switch, from the
-time left, as the paper's values arise (algorithms §1.5 d).
+time left, as the paper's values arise (docs/paper.md §5, docs/numerics.md §4).
 
 Graph schema of ``.graph`` (the structure is checked by :meth:`HybridAutomaton.validate`):
 

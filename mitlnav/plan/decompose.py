@@ -1,7 +1,7 @@
 """Decomposition of a normalised MITL conjunction into timed reach / hold / avoid tasks.
 
 Responsibility: ``Formula → Decomposition`` using the paper's identities as *sufficient*
-conditions (algorithms §1.5 f): eq. (33) for reach-and-hold ``◇_I □_J q``, eq. (35) for
+conditions (docs/paper.md §3): eq. (33) for reach-and-hold ``◇_I □_J q``, eq. (35) for
 precedence ``¬p₂ U_I p₁`` and ``¬p₂ U_I □_J q`` (the nested form inside (37)), plus stays
 ``□_[a,b] p``, windowed avoids ``□_I ¬p`` and nested reaches ``◇_I (p ∧ ψ)`` whose windows are
 anchored to the event time τ at which p is entered (Remark 4). A formula outside this fragment

@@ -1,6 +1,6 @@
 """Checks before a run: where the paper's guarantees do not hold for a plan in a world.
 
-Responsibility: ``HybridAutomaton, World → warnings`` (DESIGN.md, World files), and the δ of the
+Responsibility: ``HybridAutomaton, World → warnings`` (docs/design.md §4), and the δ of the
 task modes that those warnings and the simulator share. Pure geometry: no integrator, so
 ``mitlnav compile --world`` does not load scipy.
 """
@@ -19,7 +19,7 @@ __all__ = ["preflight"]
 
 
 def preflight(h: HybridAutomaton, world: World) -> tuple[str, ...]:
-    """Warnings before a run (DESIGN.md): per mode, the sets avoided at once and δ against r̄ (Prop. 5),
+    """Warnings before a run (docs/design.md §4): per mode, the sets avoided at once and δ against r̄ (Prop. 5),
     goals in δ-shells, and a start on a ray Mᵢ of eq. (29)."""
     by_text: dict[str, list[str]] = {}
     for m in h.modes():

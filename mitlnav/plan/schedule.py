@@ -3,7 +3,7 @@
 Responsibility: ``Decomposition → Schedule``. Builds a DAG of visits whose edges are the
 precedences the formula implies (a window anchored to another visit's τ; a region avoided until
 another visit's τ, eq. 35), orders it topologically with earliest-deadline-first tie-breaking
-(Jackson's rule, exact for unbounded inputs and zero release times, algorithms §5.2), renames
+(Jackson's rule, exact for unbounded inputs and zero release times, docs/design.md §5), renames
 the events τ1, τ2, … in that order, and checks consistency: cycles, a hold longer than its
 window, deadlines that contradict each other, an avoided region that must be visited.
 Travel is assumed to take arbitrarily little time (the PPC of eq. 15 can be made as fast as
@@ -133,7 +133,7 @@ def _rename(b: At, names: Mapping[str, str]) -> At:
 
 
 def schedule(d: Decomposition) -> Schedule:
-    """Order the visits and anchor their windows (Section IV-D; algorithms §5).
+    """Order the visits and anchor their windows (Section IV-D; docs/design.md §5).
 
     Raises
     ------

@@ -1,6 +1,6 @@
 """Spec text -> :data:`~mitlnav.spec.syntax.Formula`: grammar loading, parsing, and syntax diagnostics.
 
-Responsibility: turn the text of a ``*.mitl`` spec (DESIGN.md, "Spec files") into the surface AST
+Responsibility: turn the text of a ``*.mitl`` spec (docs/design.md §3) into the surface AST
 of :mod:`mitlnav.spec.syntax`, with a source :class:`~mitlnav.spec.syntax.Span` on every node and nothing
 desugared. ``let`` constants are evaluated here, so intervals hold plain floats (and the bound's
 source text when it was not a plain number). Every problem with the text -- lark's lexer and parser

@@ -1,6 +1,6 @@
 """Pure rewrites and queries over :data:`~mitlnav.spec.syntax.Formula`.
 
-Responsibility: the named passes between parsing and decomposition (DESIGN.md pipeline,
+Responsibility: the named passes between parsing and decomposition (docs/design.md §1,
 ``normalize``) and the small queries later stages need (``conjuncts``, ``horizon``, ``atoms``,
 ``subformulas``). Every function takes a formula and returns a new value; nothing is mutated.
 Rewrites rebuild nodes with :func:`dataclasses.replace`, so a node keeps its source span, and a
@@ -241,7 +241,7 @@ def conjuncts(phi: Formula) -> tuple[Formula, ...]:
 
 
 def horizon(phi: Formula, *, unbounded_safety: bool = False) -> float:
-    """How long a run must be for ``phi`` to be decided at time 0 (algorithms §2.1).
+    """How long a run must be for ``phi`` to be decided at time 0 (docs/semantics.md §5).
 
     ``hrz(p) = 0``, ``hrz(!a) = hrz(a)``, ``hrz`` of ``& | ->`` is the max over the operands,
     ``hrz(F_<a,b> x) = hrz(G_<a,b> x) = b + hrz(x)``, ``hrz(x U_<a,b> y) = b + max(hrz x, hrz y)``;
@@ -253,8 +253,8 @@ def horizon(phi: Formula, *, unbounded_safety: bool = False) -> float:
     unbounded_safety : bool
         If True, an unbounded ``G_[a, inf)`` in positive position (or ``F_[a, inf)`` under an odd
         number of negations) counts as ``a + hrz(x)`` instead of ``inf``: such a safety obligation
-        can only ever be checked on ``[0, T]`` (DESIGN.md: "unbounded G is reported as holding on
-        [0, T]"), so it does not lengthen the run. Unbounded ``F`` and ``U`` stay ``inf``.
+        can only ever be checked on ``[0, T]`` (docs/semantics.md §7: unbounded G is reported as holding on
+        [0, T]), so it does not lengthen the run. Unbounded ``F`` and ``U`` stay ``inf``.
 
     Examples
     --------

@@ -1,7 +1,7 @@
 """The MITL abstract syntax tree: frozen, slotted dataclasses with source spans.
 
 Responsibility: the *shape* of a formula (paper Definition 2, extended with the derived
-operators of DESIGN.md) and the invariants of its intervals (Remark 3). No behaviour beyond
+operators of docs/design.md §3) and the invariants of its intervals (Remark 3). No behaviour beyond
 those invariants lives here: parsing is in :mod:`mitlnav.spec.parser`, printing in
 :mod:`mitlnav.spec.printer`, rewrites in :mod:`mitlnav.spec.passes`, meaning in :mod:`mitlnav.check.monitor`.
 
@@ -109,7 +109,7 @@ class Const:
 
 @dataclass(frozen=True, slots=True)
 class Not:
-    """Negation ``¬φ`` (general negation, algorithms §1.5 h)."""
+    """Negation ``¬φ`` (general negation, docs/semantics.md §3)."""
 
     arg: Formula
     span: Span = _span_field()

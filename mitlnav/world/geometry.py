@@ -103,7 +103,7 @@ def mode_delta(world: World, avoided: Sequence[str], goal: str | None = None) ->
 
     Auto (``delta: auto``) is ``0.9·min(r̄, c_goal)`` where r̄ is the separation of the avoided
     family (Prop. 5) and ``c_goal`` the clearance of the goal centre from the avoided sets, so
-    that the goal lies outside every δ-shell (algorithms.md §6.3). Where avoided sets overlap
+    that the goal lies outside every δ-shell (docs/numerics.md §5). Where avoided sets overlap
     (r̄ ≤ 0, the paper's B against O1/O2), no δ satisfies Prop. 5; the smallest positive
     pairwise bound is used instead so the run can still go ahead (``check_mode_sets`` warns).
     Falls back to ``0.9·r_W/2`` when nothing is avoided.
@@ -127,7 +127,7 @@ def check_mode_sets(world: World, avoided: Sequence[str], goal: str | None = Non
 
     Checks, in order: avoided sets that overlap (the sphere-world Assumption 2 fails for the
     family), ``δ ≥ r̄`` (Prop. 5; names the binding pair), the goal centre inside an avoided
-    set or its δ-shell (u_β then acts at x_d, where ∇β is discontinuous, algorithms §1.3), and
+    set or its δ-shell (u_β then acts at x_d, where ∇β is discontinuous, docs/numerics.md §5), and
     the goal region overlapping an avoided set. Returns plain strings; the caller prints them.
     """
     balls = _avoided_balls(world, avoided)

@@ -71,7 +71,7 @@ _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _constru
 
 
 def load_world(path: str | os.PathLike[str]) -> World:
-    """Read and validate a world file (DESIGN.md, World files).
+    """Read and validate a world file (docs/design.md §4).
 
     Raises
     ------

@@ -100,9 +100,9 @@ class Phase:
 
 @dataclass(frozen=True, slots=True)
 class ControllerOptions:
-    """Controller parameters (DESIGN.md `controller:`); ``delta=None`` means auto = 0.9·r̄ per mode.
+    """Controller parameters (docs/design.md §4, ``controller:``); ``delta=None`` means auto = 0.9·r̄ per mode.
 
-    ``band`` switches on the widened Mᵢ band of algorithms.md F3 (see
+    ``band`` switches on the widened Mᵢ band of docs/numerics.md §5 (see
     :class:`mitlnav.control.fields.Repel`); it is on by default.
     """
 
@@ -153,7 +153,7 @@ class Disturbance:
 
 @dataclass(frozen=True, slots=True)
 class SimulationOptions:
-    """Integrator settings, watchdogs and the disturbance (world file `simulation:`)."""
+    """Integrator settings, watchdogs and the disturbance (world file ``simulation:``, docs/design.md §4)."""
 
     rtol: float = 1e-8
     atol: float = 1e-10
