@@ -1,7 +1,7 @@
 """The ``mitlnav`` command line: a thin shell over :mod:`mitlnav.api`.
 
-Responsibility: read arguments, call the API, print. Exit codes (docs/design.md §6): 0 ok or satisfied, 1 violated (or
-undecided), 2 bad input. Every :class:`~mitlnav.errors.MitlError` is printed once, by the command
+Responsibility: read arguments, call the API, print. Exit codes (docs/design.md §6): 0 ok or
+satisfied, 1 violated (or undecided), 2 bad input. Every :class:`~mitlnav.errors.MitlError` is printed once, by the command
 group, as ``error: …`` on stderr with exit code 2; anything else is a bug and keeps its traceback.
 Outputs are checked with :func:`mitlnav.files.check_outputs` against every input (the world, the spec
 it names) and each other before the work starts: files the user already has are never overwritten
