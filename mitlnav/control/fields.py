@@ -40,6 +40,14 @@ __all__ = [
     "task_field",
     "fixed_normal",
     "XI_MAX",
+    "PhaseArrays",
+    "phase_parameters_batch",
+    "attract_batch",
+    "attract_xi_batch",
+    "circle_plane_batch",
+    "circle_batch",
+    "converge_batch",
+    "repel_pairs",
 ]
 
 Array = NDArray[np.float64]
@@ -813,3 +821,186 @@ def task_field(task: Task | None, centre: ArrayLike, x_activation: ArrayLike) ->
         case Hold() | None:
             return HoldTask()
     raise TypeError(f"unknown task {task!r}")  # pragma: no cover
+
+
+# ---------------------------------------------------------------------------------------------------
+# Batch variants: many starts at once, each with its own phase (the batch engine, control/batch.py)
+
+
+@dataclass(frozen=True, slots=True)
+class PhaseArrays:
+    """:class:`PhaseParameters` for many starts at once: ρ0, ρ∞, l of shape (N,) and one gain k (eqs. 6–9)."""
+
+    rho0: Array
+    rho_inf: Array
+    l: Array  # noqa: E741 - the paper's symbol
+    k: float
+
+
+def phase_parameters_batch(
+    x_start: Array,
+    ball: Ball,
+    time_left: Array,
+    *,
+    k: float,
+    margin: float,
+    override: Phase | None = None,
+    xi0: float = 0.5,
+    kappa: float = 1.0,
+    c_inf: float = 1e-2,
+    slack: float = 1e-2,
+) -> PhaseArrays:
+    """:func:`phase_parameters` for starts ``x_start`` of shape (N, n) with ``time_left`` of shape (N,).
+
+    The same formulas (eqs. 7–9) element by element; an ``override`` is broadcast as given. The
+    per-start checks of an override (``PhaseParameters.warnings``) are not made here.
+
+    Raises
+    ------
+    ValueError
+        If some ``time_left ≤ 0`` or ``k ≤ 0`` (as :func:`phase_parameters`).
+    """
+    tl = np.asarray(time_left, dtype=np.float64)
+    if not np.all(tl > 0.0):
+        raise ValueError(
+            f"time_left = {float(np.min(tl)):g} ≤ 0: the deadline for reaching the ball at "
+            f"{tuple(ball.center)} has already passed, so no u_γ can meet it (eq. 9 needs τ > 0)"
+        )
+    if not k > 0.0:
+        raise ValueError(f"k = {k:g}: the gain of u_γ must be positive (eq. 15)")
+    if override is not None:
+        ones = np.ones(tl.shape)
+        return PhaseArrays(
+            float(override.rho0) * ones, float(override.rho_inf) * ones, float(override.l) * ones, float(k)
+        )
+    e = _as_points(x_start) - np.asarray(ball.center, dtype=np.float64)
+    gamma0 = np.sum(e * e, axis=-1)
+    r2 = (ball.radius * (1.0 - margin)) ** 2
+    rho0 = np.maximum(gamma0 / xi0, (1.0 + kappa) * r2)
+    rho_inf = np.full(tl.shape, c_inf * r2)
+    lam = (1.0 + slack) * np.log((rho0 - rho_inf) / (r2 - rho_inf)) / tl
+    return PhaseArrays(rho0, rho_inf, lam, float(k))
+
+
+def attract_xi_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Array) -> Array:
+    """ξ = ‖x − x_d‖²/ρ(t − t0) (eq. 10) per start; ``t``, ``t0`` of shape (N,), ``x`` of shape (N, n)."""
+    e = x - centre
+    rho = (p.rho0 - p.rho_inf) * np.exp(-p.l * (t - t0)) + p.rho_inf
+    return np.sum(e * e, axis=-1) / rho
+
+
+def attract_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Array) -> Array:
+    """u_γ of eq. (15) per start, each with its own phase (ρ0, ρ∞, l, t0): the formula of :class:`Attract`."""
+    e = x - centre
+    decay = (p.rho0 - p.rho_inf) * np.exp(-p.l * (t - t0))
+    rho = decay + p.rho_inf
+    xi = np.minimum(np.sum(e * e, axis=-1) / rho, XI_MAX)
+    gain = p.k * -np.log1p(-xi) + 0.5 * p.l * decay / rho
+    return -gain[:, None] * e
+
+
+def circle_plane_batch(centre: Array, x_activation: Array) -> tuple[Array, Array, Array]:
+    """d_a, u₁, u₂ of :meth:`CircleTask.at` for many activations ``x_activation`` (N, n): (N,), (N, n), (N, n)."""
+    offset = x_activation - centre
+    d_a = np.linalg.norm(offset, axis=-1)
+    n = centre.shape[-1]
+    u1 = np.where((d_a > 0.0)[:, None], offset / np.where(d_a > 0.0, d_a, 1.0)[:, None], np.eye(n)[0])
+    u2 = np.array([fixed_normal(u) for u in u1]).reshape(u1.shape)
+    return d_a, u1, u2
+
+
+def circle_batch(
+    centre: Array,
+    speed: Array,
+    sign: Array,
+    radius: Array,
+    u1: Array,
+    u2: Array,
+    x: Array,
+    k_radial: float = 1.0,
+) -> Array:
+    """The circle law of :class:`CircleTask` per start, each with its own centre, speed, direction
+    (``sign`` +1 clockwise, −1 counterclockwise), plane (u₁, u₂) and radius d_a; shapes (N, n) / (N,)."""
+    e = x - centre
+    a = np.sum(e * u1, axis=-1)
+    b = np.sum(e * u2, axis=-1)
+    in_plane = a[:, None] * u1 + b[:, None] * u2
+    rho = np.hypot(a, b)
+    safe = np.where(rho > 0.0, rho, 1.0)
+    tangent = sign[:, None] * (b[:, None] * u1 - a[:, None] * u2) / safe[:, None]
+    radial = -k_radial * ((rho - radius) / safe)[:, None] * in_plane
+    out_of_plane = -k_radial * (e - in_plane)
+    u = speed[:, None] * tangent + radial + out_of_plane
+    return np.where((rho > 0.0)[:, None], u, out_of_plane)
+
+
+def converge_batch(centre: Array, gain: Array, x: Array, core: float = 1e-4) -> Array:
+    """The finite-time law of :class:`ConvergeTask` per start (own centre and gain k_b)."""
+    e = x - centre
+    norm = np.sqrt(np.sum(e * e, axis=-1))
+    return -(gain / np.sqrt(np.maximum(norm, core)))[:, None] * e
+
+
+def repel_pairs(
+    x: Array,
+    goal: Array,
+    centre: Array,
+    radius: Array,
+    shell: Array,
+    normal: Array,
+    *,
+    band: bool = True,
+    band_angle: float = 0.2,
+    ray_tol: float = 1e-9,
+) -> Array:
+    """The terms u_βᵢ of eq. (29) for pairs (state, avoided ball), one per row: x, goal x_d, centre pᵢ,
+    normal nᵢ of shape (P, n), radius rᵢ and shell δᵢ = δ(δ + 2rᵢ) of shape (P,).
+
+    The arithmetic of :meth:`Repel.per_obstacle` term by term (tests check they agree), for the
+    batch engine, whose starts in different modes have different goals and δ.
+    """
+    n = x.shape[-1]
+    e = x - goal
+    q = x - centre
+    ee = np.sum(e * e, axis=-1)
+    at_goal = ee == 0.0
+    qe = np.sum(q * e, axis=-1)
+    lam = np.clip(np.where(at_goal, 1.0, qe / np.where(at_goal, 1.0, ee)), 0.0, 1.0)  # eq. (28)
+    lam_ = lam[:, None]
+    grad = 2.0 * (1.0 - lam_) * (q - lam_ * e)  # eq. (30)
+    e_norm = np.sqrt(ee)
+    e_hat = e / np.where(at_goal, 1.0, e_norm)[:, None]
+    interior = (lam > 0.0) & (lam < 1.0)
+    grad = grad - np.where(interior[:, None], np.sum(grad * e_hat, axis=-1)[:, None] * e_hat, 0.0)
+    r2 = radius**2
+    d = np.sum(q * q, axis=-1) - r2
+    s = np.clip(d / shell, 0.0, 1.0)
+    sigma = 2.0 * s**3 - 3.0 * s**2 + 1.0
+    gain = sigma / np.maximum(d, _D_FLOOR * r2)
+    w = centre - goal
+    w_norm = np.sqrt(np.sum(w * w, axis=-1))
+    q_norm = np.sqrt(np.sum(q * q, axis=-1))
+    denom = q_norm * w_norm
+    cos = np.where(denom > 0.0, np.sum(q * w, axis=-1) / np.where(denom > 0.0, denom, 1.0), -1.0)
+    on_ray = cos > 1.0 - ray_tol
+    if n == 2:
+        fixed = _rot90(e_hat)
+    else:
+        nrm = normal - np.sum(normal * e_hat, axis=-1)[:, None] * e_hat
+        nrm_len = np.sqrt(np.sum(nrm * nrm, axis=-1))[:, None]
+        fixed = np.where(nrm_len > 0.0, nrm / np.where(nrm_len > 0.0, nrm_len, 1.0), 0.0)
+    v = q - np.sum(q * e_hat, axis=-1)[:, None] * e_hat
+    v_len = np.sqrt(np.sum(v * v, axis=-1))
+    tiny = v_len <= 1e-9 * q_norm
+    side = np.where(tiny[:, None], fixed, v / np.where(tiny, 1.0, v_len)[:, None])
+    side = side - np.sum(side * e_hat, axis=-1)[:, None] * e_hat
+    side_len = np.sqrt(np.sum(side * side, axis=-1))[:, None]
+    side = np.where(side_len > 0.0, side / np.where(side_len > 0.0, side_len, 1.0), 0.0)
+    weight = np.where(on_ray, 1.0, 0.0)
+    if band:
+        angle = np.arccos(np.clip(cos, -1.0, 1.0))
+        weight = weight + _bump(angle / band_angle)
+    total = grad + (weight * e_norm)[:, None] * side
+    along = np.sum(total * e_hat, axis=-1)
+    total = total - np.maximum(along, 0.0)[:, None] * e_hat
+    return gain[:, None] * total

@@ -1,0 +1,155 @@
+"""The batch engine against the ``solve_ivp`` reference, and the batch fields against the single-run ones."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mitlnav import api
+from mitlnav.control.batch import simulate_batch
+from mitlnav.control.fields import (
+    Attract,
+    CircleTask,
+    ConvergeTask,
+    PhaseArrays,
+    Repel,
+    attract_batch,
+    attract_xi_batch,
+    circle_batch,
+    circle_plane_batch,
+    converge_batch,
+    phase_parameters,
+    phase_parameters_batch,
+    repel_pairs,
+)
+from mitlnav.world.model import Ball
+
+SPECS = Path(__file__).resolve().parent.parent / "specs"
+
+coord = st.floats(-14.0, 14.0, allow_nan=False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(coord, coord), min_size=1, max_size=12), st.floats(0.05, 2.0), st.booleans())
+def test_repel_pairs_sum_to_the_repel_field(points, delta, band):
+    w = api.load_world(SPECS / "paper.yaml")
+    balls = [o.ball for o in w.obstacles.values()]
+    goal = np.array([3.0, 4.0])
+    rep = Repel.around(goal, balls, delta, band=band)
+    x = np.array(points, dtype=float)
+    rows, cols = np.meshgrid(np.arange(len(x)), np.arange(len(balls)), indexing="ij")
+    rows, cols = rows.ravel(), cols.ravel()
+    terms = repel_pairs(
+        x[rows],
+        np.repeat(goal[None, :], rows.size, axis=0),
+        rep.centres[cols],
+        rep.radii[cols],
+        rep._shell[cols],
+        rep.normals[cols],
+        band=band,
+    )
+    got = np.zeros_like(x)
+    np.add.at(got, rows, terms)
+    want = np.array([rep(0.0, xi) for xi in x])
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(coord, coord), min_size=1, max_size=8), st.floats(0.5, 12.0), st.floats(0.0, 5.0))
+def test_batch_attract_and_tasks_equal_the_single_run_fields(points, time_left, s):
+    ball = Ball((0.0, 0.0), 1.0)
+    x = np.array(points, dtype=float)
+    pb = phase_parameters_batch(x, ball, np.full(len(x), time_left), k=1.0, margin=1e-3)
+    for i, xi in enumerate(x):
+        p = phase_parameters(xi, ball, time_left, k=1.0, margin=1e-3)
+        assert (pb.rho0[i], pb.rho_inf[i], pb.l[i]) == pytest.approx((p.rho0, p.rho_inf, p.l), rel=1e-14)
+        a = Attract(np.zeros(2), p, 1.0)
+        one = PhaseArrays(pb.rho0[i : i + 1], pb.rho_inf[i : i + 1], pb.l[i : i + 1], 1.0)
+        got = attract_batch(np.zeros(2), one, np.array([1.0]), np.array([1.0 + s]), xi[None, :])[0]
+        np.testing.assert_allclose(got, a(1.0 + s, xi), rtol=1e-12, atol=1e-12)
+        xi_b = attract_xi_batch(np.zeros(2), one, np.array([1.0]), np.array([1.0 + s]), xi[None, :])[0]
+        assert xi_b == pytest.approx(float(a.xi(1.0 + s, xi)), rel=1e-12)
+    centre = np.array([0.5, -0.5])
+    d_a, u1, u2 = circle_plane_batch(centre, x)
+    for i, xi in enumerate(x):
+        for direction, sign in (("clockwise", 1.0), ("counterclockwise", -1.0)):
+            c = CircleTask.at(centre, xi, 2.0, direction)
+            y = xi + np.array([0.1, 0.2])
+            got = circle_batch(
+                centre,
+                np.array([2.0]),
+                np.array([sign]),
+                d_a[i : i + 1],
+                u1[i : i + 1],
+                u2[i : i + 1],
+                y[None, :],
+            )[0]
+            np.testing.assert_allclose(got, c(0.0, y), rtol=1e-12, atol=1e-12)
+        conv = ConvergeTask(centre, 0.9)
+        got = converge_batch(centre, np.array([0.9]), xi[None, :])[0]
+        np.testing.assert_allclose(got, conv(0.0, xi), rtol=1e-12, atol=1e-12)
+
+
+def _plan(path):
+    w = api.load_world(path)
+    p = api.plan(api.spec_of_world(w), w)
+    return w, p, api.simulation_horizon(p)
+
+
+def _agree(b, ref):
+    assert b.outcome == ref.outcome, (b.reason, ref.reason)
+    assert b.events.keys() == ref.events.keys()
+    for k, v in ref.events.items():
+        assert abs(b.events[k] - v) < 1e-6
+    assert b.min_clearance == pytest.approx(ref.min_clearance, abs=1e-6)
+    assert b.nearest_obstacle == ref.nearest_obstacle
+    assert b.peak_speed == pytest.approx(ref.peak_speed, rel=1e-4)
+    assert b.rhs_evaluations == ref.rhs_evaluations
+    assert [m.name for m in b.modes] == [m.name for m in ref.modes]
+    for m, r in zip(b.modes, ref.modes, strict=True):
+        assert (m.start, m.end) == pytest.approx((r.start, r.end), abs=1e-6)
+        assert m.event == r.event
+
+
+def test_paper_world_starts_agree_with_the_reference():
+    """The paper's start, the B/O2 trap [12, 8] (a stall) and the M₄ ray [0, −12], run together."""
+    w, p, T = _plan(SPECS / "paper.yaml")
+    starts = [w.start, (12.0, 8.0), (0.0, -12.0), (-13.0, -2.0), (9.0, -9.0)]
+    runs = simulate_batch(p.automaton, w, np.array(starts), t_final=T)
+    outcomes = []
+    for s, b in zip(starts, runs, strict=True):
+        ref = api.run(p, dataclasses.replace(w, start=tuple(s)))
+        _agree(b, ref)
+        outcomes.append(b.outcome)
+        assert b.start == pytest.approx(s)
+        assert np.all(np.diff(b.trajectory.t) > 0)
+    assert "stalled" in outcomes and "done" in outcomes
+    assert runs[1].cause == "stalled" and "nearest sets: B" in runs[1].reason
+
+
+@pytest.mark.parametrize("name", ["chain", "fig3", "patrol", "space", "stay", "window_avoid"])
+def test_spec_worlds_agree_with_the_reference(name):
+    w, p, T = _plan(SPECS / f"{name}.yaml")
+    b = simulate_batch(p.automaton, w, np.array([w.start]), t_final=T)[0]
+    ref = api.run(p, w)
+    _agree(b, ref)
+    # the same resampling of the dense output (a chord at a rounding tie may add one sample)
+    assert abs(len(b.trajectory.t) - len(ref.trajectory.t)) <= 2
+    spans, ref_spans = b.trajectory.mode_spans(), ref.trajectory.mode_spans()
+    assert [s[0] for s in spans] == [s[0] for s in ref_spans]
+    np.testing.assert_allclose([s[1:] for s in spans], [s[1:] for s in ref_spans], atol=1e-6)
+
+
+def test_a_start_is_independent_of_its_batch():
+    """Lockstep must not couple starts: a run alone and among others is bit-identical."""
+    w, p, T = _plan(SPECS / "paper.yaml")
+    alone = simulate_batch(p.automaton, w, np.array([(-13.0, -2.0)]), t_final=T)[0]
+    among = simulate_batch(p.automaton, w, np.array([w.start, (-13.0, -2.0), (0.0, -12.0)]), t_final=T)[1]
+    assert alone.events == among.events
+    assert np.array_equal(alone.trajectory.x, among.trajectory.x)
+    assert alone.rhs_evaluations == among.rhs_evaluations
