@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +26,7 @@ from mitlnav.control.fields import (
     phase_parameters_batch,
     repel_pairs,
 )
+from mitlnav.control.simulate import simulate
 from mitlnav.world.model import Ball
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
@@ -123,7 +123,7 @@ def test_paper_world_starts_agree_with_the_reference():
     runs = simulate_batch(p.automaton, w, np.array(starts), t_final=T)
     outcomes = []
     for s, b in zip(starts, runs, strict=True):
-        ref = api.run(p, dataclasses.replace(w, start=tuple(s)))
+        ref = simulate(p.automaton, w, x0=s, t_final=T)
         _agree(b, ref)
         outcomes.append(b.outcome)
         assert b.start == pytest.approx(s)

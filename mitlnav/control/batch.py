@@ -589,16 +589,12 @@ class _Engine:
                 self._start(run, kind)
 
     def _terminal(self, idx: IntArray, name: str) -> None:
-        """done / violated: hold the position until the end of the trace."""
+        """done / violated: hold the position until the end of the trace (sampled at its start and end)."""
         lab = self.index[name]
         for i in idx.tolist():
             t = float(self.t[i])
             t_end = max(self.t_final, t)
-            tt = (
-                np.linspace(t, t_end, max(2, int(math.ceil((t_end - t) / 0.5)) + 1))
-                if t_end > t
-                else np.array([t])
-            )
+            tt = np.array([t, t_end]) if t_end > t else np.array([t])  # constant: two samples suffice
             self.sample(
                 np.full(len(tt), i), tt, np.repeat(self.y[i][None, :], len(tt), axis=0), np.full(len(tt), lab)
             )
