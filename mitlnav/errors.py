@@ -37,8 +37,18 @@ def caret(text: str, line: int, column: int, width: int = 1) -> str:
     line = min(max(line, 1), len(lines))
     src = lines[line - 1].expandtabs(1)
     column = max(column, 1)
+    if len(src) > _WINDOW:  # a long line: show a window around the column, not the whole line
+        first = max(0, min(column - 1 - _WINDOW // 2, len(src) - _WINDOW))
+        left = "…" if first > 0 else ""
+        right = "…" if first + _WINDOW < len(src) else ""
+        src = left + src[first : first + _WINDOW] + right
+        column = column - first + len(left)
     width = max(1, min(width, max(1, len(src) - column + 1)))
     return f"  {src}\n  {' ' * (column - 1)}{'^' * width}"
+
+
+#: The widest source line a diagnostic shows; longer lines are cut around the caret.
+_WINDOW = 100
 
 
 class MitlError(Exception):

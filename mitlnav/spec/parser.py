@@ -603,16 +603,34 @@ def parse(text: str, source_name: str = "<string>") -> Formula:
         tree = _lark().parse(text)
     except UnexpectedInput as e:
         report.from_lark(e)
-    try:
-        return _Builder(report).spec(tree)
-    except RecursionError:
-        raise SpecSyntaxError(
-            "formula nested too deeply",
-            source=report.source,
-            line=1,
-            column=1,
-            hint="split it into conjuncts",
-        ) from None
+    _check_nesting(tree, report)
+    return _Builder(report).spec(tree)
+
+
+#: The deepest nesting of operators a spec may use (formula operators and arithmetic, parentheses free).
+#: Every later stage (passes, decomposition, monitor) accepts formulas this deep; ``tests`` check it.
+MAX_NESTING = 100
+
+_NESTING_KINDS = frozenset(
+    {"not_", "and_", "or_", "implies", "eventually", "always", "until", "neg", "add", "sub", "mul", "div"}
+)
+
+
+def _check_nesting(tree: Tree[Token], report: _Reporter) -> None:
+    """Refuse a parse tree nested deeper than :data:`MAX_NESTING` operators (an explicit stack, no recursion)."""
+    stack: list[tuple[Tree[Token], int]] = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if node.data in _NESTING_KINDS:
+            depth += 1
+            if depth > MAX_NESTING:
+                span = _span(node)
+                report.fail(
+                    f"nested deeper than {MAX_NESTING} operators",
+                    Span(span.start, span.start + 1, span.line, span.column),
+                    "split the formula into conjuncts, or name parts of an arithmetic bound with 'let'",
+                )
+        stack.extend((c, depth) for c in node.children if isinstance(c, Tree))
 
 
 if __name__ == "__main__":  # pragma: no cover - the generator of parser_tables.py

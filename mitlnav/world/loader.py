@@ -11,6 +11,8 @@ import difflib
 import math
 import os
 import re
+import reprlib
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -44,11 +46,97 @@ _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _NUMERIC = re.compile(r"\s*[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)(e[-+]?[0-9]+)?\s*", re.IGNORECASE)
 
 
-class _Loader(yaml.SafeLoader):
-    """A safe loader that rejects duplicate keys (PyYAML silently keeps the last one)."""
+#: The deepest nesting of YAML collections a world file may use (a world needs five levels).
+MAX_YAML_DEPTH = 64
+#: The most YAML nodes a world file may compose, each alias counted as the nodes it repeats.
+MAX_YAML_NODES = 1_000_000
+#: Integers longer than this are not read as numbers (no float holds them; Python caps int parsing).
+_MAX_INT_DIGITS = 400
 
 
-def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+class _TooLarge(str):
+    """The text of an integer too large for a float; the schema check reports it."""
+
+
+class _Limits(yaml.composer.Composer):
+    """A composer that caps the nesting depth and the node count, aliases expanded (billion laughs).
+
+    The count is kept while composing: every alias adds the size of the subtree it repeats, so a file
+    of nine nested levels of nine aliases is refused after a million nodes instead of after 9⁹.
+    """
+
+    def _start_limits(self) -> None:
+        self._depth = 0
+        self._nodes = 0
+        self._sizes: dict[int, int] = {}
+
+    def _count(self, n: int, mark: Any) -> None:
+        self._nodes += n
+        if self._nodes > MAX_YAML_NODES:
+            raise yaml.composer.ComposerError(
+                None,
+                None,
+                f"more than {MAX_YAML_NODES:,} values (aliases counted as what they repeat); "
+                "a world file that large, or an alias bomb, is refused",
+                mark,
+            )
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            node: yaml.Node = super().compose_node(parent, index)
+            self._count(self._sizes.get(id(node), 1), event.start_mark)
+            return node
+        self._depth += 1
+        if self._depth > MAX_YAML_DEPTH:
+            raise yaml.composer.ComposerError(
+                None,
+                None,
+                f"nesting deeper than {MAX_YAML_DEPTH} levels of lists and mappings",
+                event.start_mark,
+            )
+        before = self._nodes
+        self._count(1, event.start_mark)
+        node = super().compose_node(parent, index)
+        self._depth -= 1
+        if getattr(event, "anchor", None) is not None:
+            self._sizes[id(node)] = self._nodes - before
+        return node
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> Any:
+    digits = sum(c.isdigit() for c in str(node.value))
+    if digits > _MAX_INT_DIGITS:
+        return _TooLarge(node.value)
+    return yaml.SafeLoader.construct_yaml_int(loader, node)
+
+
+if hasattr(
+    yaml, "CSafeLoader"
+):  # libyaml parses; composing (with the limits) and constructing stay in Python
+    from yaml._yaml import CParser
+
+    class _Loader(_Limits, CParser, yaml.constructor.SafeConstructor, yaml.resolver.Resolver):  # type: ignore[misc]
+        """libyaml's parser, the limits' composer, the safe constructor; duplicate keys rejected."""
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
+            yaml.composer.Composer.__init__(self)
+            self._start_limits()
+
+else:  # pragma: no cover - PyYAML without libyaml
+
+    class _Loader(_Limits, yaml.SafeLoader):  # type: ignore[no-redef]
+        """The pure-Python safe loader with the limits' composer; duplicate keys rejected."""
+
+        def __init__(self, stream: str) -> None:
+            yaml.SafeLoader.__init__(self, stream)
+            self._start_limits()
+
+
+def _construct_mapping(loader: Any, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
     seen: dict[Any, yaml.Node] = {}
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
@@ -60,14 +148,15 @@ def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = Fal
             raise yaml.constructor.ConstructorError(
                 "while constructing a mapping",
                 node.start_mark,
-                f"duplicate key {key!r}",
+                f"duplicate key {_show(key)}",
                 key_node.start_mark,
             )
         seen[key] = key_node
-    return loader.construct_mapping(node, deep=deep)
+    return loader.construct_mapping(node, deep=deep)  # type: ignore[no-any-return]
 
 
 _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 
 
 def load_world(path: str | os.PathLike[str]) -> World:
@@ -163,12 +252,22 @@ class _Builder:
         return value
 
     def number(self, value: Any, key: str, *, positive: bool = False, nonneg: bool = False) -> float:
-        if isinstance(value, str):
+        if isinstance(value, str) and not isinstance(value, _TooLarge):
             # PyYAML (YAML 1.1) reads 1e-9 without a dot as a string; accept it as a number.
             if _NUMERIC.fullmatch(value):
                 value = float(value)
+        kind = "a positive number" if positive else "a non-negative number" if nonneg else "a number"
+        if isinstance(value, _TooLarge) or (
+            isinstance(value, int) and not isinstance(value, bool) and abs(value) > sys.float_info.max
+        ):
+            raise self.fail(
+                key, f"{_show(value)} is too large: numbers must be finite floats (|x| < 1.8e308)"
+            )
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            kind = "a positive number" if positive else "a non-negative number" if nonneg else "a number"
+            if isinstance(value, float) and math.isinf(value):
+                raise self.fail(
+                    key, f"expected {kind}, got {_show(value)} (numbers must be finite, |x| < 1.8e308)"
+                )
             raise self.fail(key, f"expected {kind}, got {_show(value)}")
         v = float(value)
         if positive and not v > 0.0:
@@ -496,12 +595,25 @@ def _unknown(key: str, allowed: Sequence[str], *, what: str = "key") -> str:
     return msg
 
 
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxtuple, _SHORT.maxdict = 2, 4, 4, 3
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 50, 50, 40
+
+
 def _show(value: Any) -> str:
+    """A short, bounded rendering of a YAML value for a message (never the whole of a large value)."""
     if value is None:
         return "nothing"
+    if isinstance(value, _TooLarge):
+        digits = sum(c.isdigit() for c in value)
+        return f"{value[:12]}… (an integer of {digits} digits)"
+    if isinstance(value, bool):
+        return repr(value)
+    if isinstance(value, int) and value.bit_length() > 160:
+        return f"{str(value)[:12]}… (an integer of {len(str(value))} digits)"
     if isinstance(value, float) and value.is_integer():
         return repr(int(value)) if abs(value) < 1e15 else repr(value)
-    text = repr(value)
+    text = _SHORT.repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 
