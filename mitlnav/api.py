@@ -10,6 +10,7 @@ diagnostic can show the line and a caret.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -25,6 +26,9 @@ from mitlnav.spec.syntax import Formula
 from mitlnav.world.model import World
 
 if TYPE_CHECKING:  # numpy, scipy (simulate) and the monitor load only when a run or a check is asked for
+    from numpy.typing import ArrayLike
+
+    from mitlnav.check.atoms import Interpolation
     from mitlnav.check.verdict import Verdict
     from mitlnav.control.simulate import Run
     from mitlnav.trajectory import Trajectory
@@ -39,6 +43,7 @@ __all__ = [
     "plan",
     "run",
     "check",
+    "trajectory_of",
     "simulation_horizon",
 ]
 
@@ -146,13 +151,75 @@ def run(p: Plan, world: World, *, t_final: float | None = None) -> Run:
     return simulate(p.automaton, world, t_final=t_final if t_final is not None else simulation_horizon(p))
 
 
-def check(spec: Spec, traj: Trajectory, world: World) -> Verdict:
-    """Check a trajectory against the spec's *original* formula (exact dense-time semantics)."""
-    from mitlnav.check.verdict import check as _check
+def check(
+    spec: Spec,
+    traj: Trajectory | ArrayLike,
+    x: ArrayLike | World | None = None,
+    world: World | None = None,
+    mode: Sequence[str] | None = None,
+    *,
+    interpolation: Interpolation = "geometric",
+) -> Verdict:
+    """Check a trajectory against the spec's *original* formula (exact dense-time semantics).
 
+    Two forms: ``check(spec, traj, world)`` with a :class:`~mitlnav.trajectory.Trajectory`, and
+    ``check(spec, t, x, world, mode=None)`` with arrays (or data-frame columns): times ``t`` of shape
+    (T,), strictly increasing, positions ``x`` of shape (T, n), and optional mode labels. A trace may
+    start at any ``t[0]``; it is checked from there. ``interpolation``: see
+    :func:`mitlnav.check.verdict.check`.
+
+    Raises
+    ------
+    MitlError
+        Arrays of the wrong shape, times that do not increase, non-finite values, fewer than two samples.
+    """
+    from mitlnav.check.verdict import check as _check
+    from mitlnav.trajectory import Trajectory as _Trajectory
+
+    if isinstance(traj, _Trajectory):
+        if world is None and isinstance(x, World):
+            world = x
+        elif x is not None:
+            raise MitlError("check(spec, traj, world): a Trajectory comes without separate positions")
+    else:
+        if isinstance(x, World) or x is None:
+            raise MitlError("check(spec, t, x, world): the positions x are missing")
+        traj = trajectory_of(traj, x, mode)
+    if world is None:
+        raise MitlError("check needs the world the spec's names refer to")
     if len(traj.t) < 2:
         raise MitlError(f"a trajectory needs at least two samples to be checked, this one has {len(traj.t)}")
     try:
-        return _check(spec.formula, traj, world, source_text=spec.source.text)
+        return _check(spec.formula, traj, world, source_text=spec.source.text, interpolation=interpolation)
     except SpecError as e:
         raise (e.with_source(spec.source) if e.source is None else e) from None
+
+
+def trajectory_of(t: ArrayLike, x: ArrayLike, mode: Sequence[str] | None = None) -> Trajectory:
+    """A :class:`~mitlnav.trajectory.Trajectory` from arrays, with the checks a log file gets."""
+    import numpy as np
+
+    from mitlnav.trajectory import Trajectory as _Trajectory
+    from mitlnav.trajectory import parse_mode_label
+
+    try:
+        ta = np.asarray(t, dtype=float)
+        xa = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise MitlError(f"times and positions must be numbers: {e}") from None
+    if xa.ndim == 1:
+        xa = xa.reshape(-1, 1)
+    if ta.ndim != 1 or xa.ndim != 2 or xa.shape[0] != ta.shape[0]:
+        raise MitlError(f"t must have shape (T,) and x shape (T, n); got t {ta.shape} and x {xa.shape}")
+    if not (bool(np.isfinite(ta).all()) and bool(np.isfinite(xa).all())):
+        raise MitlError("times and positions must be finite (no NaN or infinity)")
+    if ta.shape[0] > 1 and not bool(np.all(ta[1:] > ta[:-1])):
+        k = int(np.argmin(ta[1:] > ta[:-1])) + 1
+        raise MitlError(f"times must increase: t[{k}] = {ta[k]!r} after t[{k - 1}] = {ta[k - 1]!r}")
+    labels = ("",) * ta.shape[0] if mode is None else tuple("" if m is None else str(m) for m in mode)
+    if len(labels) != ta.shape[0]:
+        raise MitlError(f"{len(labels)} mode labels for {ta.shape[0]} samples")
+    for m in set(labels):
+        if m and parse_mode_label(m) is None:
+            raise MitlError(f"mode {m!r} is not a mode name (reach:R, task:R, done, violated, or empty)")
+    return _Trajectory(ta, xa, labels)

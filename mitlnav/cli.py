@@ -13,14 +13,17 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, NoReturn, TypeVar
 
 import click
 
 from mitlnav import __version__
 from mitlnav.errors import MitlError
 from mitlnav.files import Staging, check_outputs
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 
 def _fail(message: str) -> NoReturn:
@@ -107,7 +110,7 @@ def compile_cmd(spec: Path, world: Path | None, fmt: str, output: Path | None, f
     "-t",
     "traj_out",
     type=click.Path(path_type=Path, dir_okay=False),
-    help="Write the trajectory CSV.",
+    help="Write the trajectory (CSV; Parquet for .parquet / .pq).",
 )
 @click.option(
     "--plot",
@@ -140,9 +143,9 @@ def simulate_cmd(
     verdict = api.check(spec, r.trajectory, w)
     with Staging() as st:  # every output, or none: a failure leaves nothing behind
         if traj_out is not None:
-            from mitlnav.io.trajio import write_csv
+            from mitlnav.io.trajio import is_parquet, write_trajectory
 
-            write_csv(r.trajectory, st.temp(traj_out))
+            write_trajectory(r.trajectory, st.temp(traj_out), parquet=is_parquet(traj_out))
         if plot_out is not None:
             from mitlnav.io.plot import figure_format, write_figures
 
@@ -156,22 +159,89 @@ def simulate_cmd(
     sys.exit(0 if verdict.satisfied else 1)
 
 
+def _log_options(fn: F) -> F:
+    """The options that say how to read a robot's log (shared by ``check`` and ``monitor``)."""
+    for opt in reversed(
+        [
+            click.option("--time", "time_col", metavar="COL", help="The time column (default t)."),
+            click.option(
+                "--position",
+                "position_cols",
+                metavar="COL,COL[,COL]",
+                help="The position columns, in order (default x1..xn).",
+            ),
+            click.option(
+                "--mode",
+                "mode_col",
+                metavar="COL",
+                help="The mode column (default: mode, when the log has one; '' for none).",
+            ),
+            click.option(
+                "--time-scale",
+                type=float,
+                default=1.0,
+                show_default=True,
+                help="Seconds per time unit, e.g. 1e-9 for nanosecond stamps.",
+            ),
+            click.option(
+                "--interpolation",
+                type=click.Choice(["geometric", "robustness"]),
+                default="geometric",
+                show_default=True,
+                help="Between samples: straight-line motion (exact crossings), or linear robustness.",
+            ),
+        ]
+    ):
+        fn = opt(fn)
+    return fn
+
+
+def _columns(time_col: str | None, position_cols: str | None, mode_col: str | None, time_scale: float) -> Any:
+    from mitlnav.io.trajio import Columns
+
+    pos = None
+    if position_cols is not None:
+        pos = tuple(c.strip() for c in position_cols.split(","))
+        if not all(pos):
+            _fail(f"--position {position_cols!r}: name every column, separated by commas")
+    return Columns(time=time_col or "t", position=pos, mode=mode_col, time_scale=time_scale)
+
+
 @main.command("check")
 @click.argument("world", type=click.Path(path_type=Path, dir_okay=False))
 @click.argument("trajectory", type=click.Path(path_type=Path, dir_okay=False))
+@_log_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-def check_cmd(world: Path, trajectory: Path, as_json: bool) -> None:
-    """Check TRAJECTORY (CSV: t,x1,…,xn,mode) against WORLD's spec (exit 0 satisfied, 1 violated/undecided)."""
+def check_cmd(
+    world: Path,
+    trajectory: Path,
+    time_col: str | None,
+    position_cols: str | None,
+    mode_col: str | None,
+    time_scale: float,
+    interpolation: str,
+    as_json: bool,
+) -> None:
+    """Check TRAJECTORY (CSV or Parquet log) against WORLD's spec (exit 0 satisfied, 1 violated/undecided).
+
+    \b
+    The log's header is t,x1,...,xn[,mode] unless mapped, e.g. for a ROS topic dump:
+      mitlnav check world.yaml pose.csv --time %time --time-scale 1e-9 \\
+        --position field.pose.position.x,field.pose.position.y
+    Other columns are ignored. A log that starts at t0 != 0 is checked from t0.
+    """
     from mitlnav import api
-    from mitlnav.io.trajio import read_csv
+    from mitlnav.io.trajio import read_trajectory
 
     w = api.load_world(world)
     spec = api.spec_of_world(w)
-    traj = read_csv(trajectory, w)
-    verdict = api.check(spec, traj, w)
+    cols = _columns(time_col, position_cols, mode_col, time_scale)
+    traj = read_trajectory(trajectory, w, cols)
+    verdict = api.check(spec, traj, w, interpolation=interpolation)  # type: ignore[arg-type]
     if as_json:
         click.echo(json.dumps(verdict.to_json(), indent=2, ensure_ascii=False))
     else:
+        _warn(verdict.notes)
         click.echo(verdict.render())
     sys.exit(0 if verdict.satisfied else 1)
 

@@ -95,7 +95,7 @@ def test_without_mode_labels_a_task_atom_is_its_region() -> None:
 
 def test_region_and_obstacle_robustness_is_radius_minus_distance() -> None:
     traj = Trajectory(np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.0, 9.0]]), ("", ""))
-    sigs = atom_signals(parse("F B | G !O1", "<t>"), traj, WORLD)
+    sigs = atom_signals(parse("F B | G !O1", "<t>"), traj, WORLD, "robustness")
     assert sigs["B"].v.tolist() == pytest.approx([2 - 5.0, 2 - math.hypot(3, 5)])
     assert sigs["O1"].v.tolist() == [3 - 5.0, 3 - 4.0]
     # linear in time between samples, not the distance of the interpolated position (docs/semantics.md §1)

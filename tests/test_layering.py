@@ -35,6 +35,7 @@ OWNERS = {
     "yaml": {"world.loader"},
     "matplotlib": {"io.plot"},
     "networkx": {"plan.schedule", "plan.automaton", "io.export"},
+    "pyarrow": {"io.trajio"},
 }
 
 MODULES = sorted(p for p in PKG.rglob("*.py"))

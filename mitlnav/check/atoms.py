@@ -5,7 +5,14 @@ and build its robustness :class:`~mitlnav.check.signals.Signal`. Input: formula,
 :class:`World`; output: the formula with task occurrences renamed ``"A^q"`` and a dict name -> Signal.
 
 * Region and obstacle atoms (paper Def. 5, eq. 2): ``ρ = r − ‖x − c‖`` (positive inside), computed at
-  the samples and interpolated linearly in time (docs/semantics.md §1; the Breach convention).
+  the samples and interpolated linearly in time (docs/semantics.md §1; the Breach / rtamt convention).
+  With ``interpolation="geometric"`` (the default of :func:`atom_signals_of`) the robot is taken to move
+  in a straight line between samples: :func:`refine` first inserts, on every segment, its exact
+  crossings of every sphere and its closest approach to every centre. Between two consecutive points of
+  the refined trace ``ρ`` is concave and has no zero, so its sign is that of the linear interpolation
+  (the Boolean verdict is exact for piecewise-linear motion), and every extremum of ``ρ`` on a segment
+  is a point of the trace (the robustness is exact at every extremum). ``"robustness"`` keeps the
+  samples as they are.
 * Task atoms (Def. 6): an occurrence of a region that has a task, in positive polarity (after
   ``normalize``: not under ``¬``, not in the left side of ``→``, not inside a negated Until) and under at
   least one ``G`` (``□``, or ``◇`` under an odd number of negations). It holds where the region does
@@ -18,17 +25,18 @@ and build its robustness :class:`~mitlnav.check.signals.Signal`. Input: formula,
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
-from typing import assert_never
+from dataclasses import dataclass, replace
+from typing import Literal, assert_never
 
 import numpy as np
+from numpy.typing import NDArray
 
 from mitlnav.check.signals import Signal, from_samples
 from mitlnav.errors import SpecError, TrajectoryError
 from mitlnav.spec.passes import atoms as atom_names
 from mitlnav.spec.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
 from mitlnav.trajectory import Trajectory, parse_mode_label
-from mitlnav.world.model import World
+from mitlnav.world.model import Ball, World
 
 __all__ = [
     "TASK_SUFFIX",
@@ -38,7 +46,13 @@ __all__ = [
     "ball_robustness",
     "atom_signals",
     "atom_signals_of",
+    "Interpolation",
+    "Refined",
+    "refine",
+    "coarse_sampling",
 ]
+
+Interpolation = Literal["geometric", "robustness"]
 
 TASK_SUFFIX = "^q"
 """Suffix of a renamed task occurrence; ``^`` cannot appear in a spec's names."""
@@ -115,6 +129,135 @@ def _ball_robustness_reference(traj: Trajectory, center: tuple[float, ...], radi
     return radius - np.sqrt(np.einsum("ij,ij->i", d, d))
 
 
+@dataclass(frozen=True, eq=False)
+class Refined:
+    """A trajectory with the geometric events of its segments inserted (see :func:`refine`).
+
+    ``crossings[k]`` are the inserted times at which the segment crosses ``balls[k]``'s sphere
+    (``ρ = 0`` there exactly); ``inserted`` counts the points added.
+    """
+
+    traj: Trajectory
+    balls: tuple[Ball, ...]
+    crossings: tuple[NDArray[np.float64], ...]
+    inserted: int
+
+
+def _segment_events(
+    x0: NDArray[np.float64], d: NDArray[np.float64], dd: NDArray[np.float64], ball: Ball
+) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.bool_]]:
+    """Segments k and fractions s ∈ (0, 1) of the crossings of the sphere and the closest approach to c.
+
+    On segment k the position is ``x0[k] + s d[k]``; ``‖x − c‖² = pp + 2 s pd + s² dd`` is a quadratic
+    in s: its roots at ``r²`` are the crossings, its vertex ``s* = −pd / dd`` the closest approach.
+    Returns (segment, fraction, is_crossing).
+    """
+    c = np.asarray(ball.center, dtype=float)
+    p = x0 - c
+    pd = np.einsum("ij,ij->i", p, d)
+    pp = np.einsum("ij,ij->i", p, p)
+    moving = dd > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_star = np.where(moving, -pd / np.where(moving, dd, 1.0), -1.0)
+        closest = np.flatnonzero((s_star > 0) & (s_star < 1))
+        # crossings: dd s² + 2 pd s + (pp − r²) = 0, the stable form of the two roots
+        q0 = pp - ball.radius * ball.radius
+        disc = pd * pd - dd * q0
+        cand = np.flatnonzero(moving & (disc > 0))
+        sq = np.sqrt(disc[cand])
+        pdc = pd[cand]
+        q = -(pdc + np.copysign(sq, pdc))
+        r1 = q / dd[cand]
+        r2 = np.where(q != 0, q0[cand] / np.where(q != 0, q, 1.0), -1.0)
+    segs = [closest, cand, cand]
+    fracs = [s_star[closest], r1, r2]
+    kinds = [np.zeros(closest.shape, bool), np.ones(cand.shape, bool), np.ones(cand.shape, bool)]
+    k = np.concatenate(segs)
+    s = np.concatenate(fracs)
+    is_cross = np.concatenate(kinds)
+    inside = (s > 0) & (s < 1)
+    return k[inside], s[inside], is_cross[inside]
+
+
+def refine(traj: Trajectory, balls: Sequence[Ball]) -> Refined:
+    """Insert each segment's crossings of every sphere and its closest approach to every centre.
+
+    The robot moves in a straight line between samples (piecewise-linear motion); the mode label of an
+    inserted point is that of the segment's first sample. Points that fall on a sample (or on another
+    inserted point) in floating point are not added twice.
+    """
+    t, x = traj.t, traj.x
+    if len(t) < 2 or not balls:
+        return Refined(traj, tuple(balls), tuple(np.empty(0) for _ in balls), 0)
+    x0 = x[:-1]
+    d = x[1:] - x0
+    dd = np.einsum("ij,ij->i", d, d)
+    ks: list[NDArray[np.intp]] = []
+    ss: list[NDArray[np.float64]] = []
+    cross_of: list[NDArray[np.bool_]] = []
+    owner: list[NDArray[np.intp]] = []
+    for j, ball in enumerate(balls):
+        k, s, c = _segment_events(x0, d, dd, ball)
+        ks.append(k)
+        ss.append(s)
+        cross_of.append(c)
+        owner.append(np.full(k.shape, j, dtype=np.intp))
+    k = np.concatenate(ks)
+    s = np.concatenate(ss)
+    if k.size == 0:
+        return Refined(traj, tuple(balls), tuple(np.empty(0) for _ in balls), 0)
+    dt = t[1:] - t[:-1]
+    tn = t[k] + s * dt[k]
+    ok = (tn > t[k]) & (tn < t[k + 1])
+    order = np.lexsort((tn, k))
+    order = order[ok[order]]
+    k, tn, s = k[order], tn[order], s[order]
+    own = np.concatenate(owner)[order]
+    is_cross = np.concatenate(cross_of)[order]
+    first = np.ones(tn.shape, bool)
+    first[1:] = tn[1:] > tn[:-1]  # same segment and same float time: one point
+    xk = x0[k] + s[:, None] * d[k]
+    at = k[first] + 1
+    t_new = np.insert(t, at, tn[first])
+    x_new = np.insert(x, at, xk[first], axis=0)
+    if any(traj.mode):
+        labels = np.asarray(traj.mode, dtype=object)
+        modes: tuple[str, ...] = tuple(np.insert(labels, at, labels[k[first]]).tolist())
+    else:
+        modes = ("",) * t_new.shape[0]
+    crossings = tuple(tn[is_cross & (own == j)] for j in range(len(balls)))
+    refined = Trajectory(t_new, x_new, modes, traj.events)
+    return Refined(refined, tuple(balls), crossings, int(first.sum()))
+
+
+def coarse_sampling(
+    traj: Trajectory, balls: Sequence[tuple[str, Ball]], interpolation: Interpolation = "geometric"
+) -> str | None:
+    """A warning when a step between samples is longer than the radius of the smallest set, else None.
+
+    A robot can then cross or skip a set between two samples; the check takes the motion between samples
+    to be a straight line (``geometric``) or the robustness to be linear (``robustness``).
+    """
+    if len(traj.t) < 2 or not balls:
+        return None
+    step = np.sqrt(np.einsum("ij,ij->i", np.diff(traj.x, axis=0), np.diff(traj.x, axis=0)))
+    name, small = min(balls, key=lambda nb: nb[1].radius)
+    k = int(np.argmax(step))
+    if step[k] <= small.radius:
+        return None
+    n = int(np.count_nonzero(step > small.radius))
+    return (
+        f"the sampling is coarse for the geometry: {n} step{'s' if n != 1 else ''} between samples "
+        f"{'are' if n != 1 else 'is'} longer than the radius {small.radius:g} of {name} (the longest, "
+        f"{float(step[k]):.3g}, from t = {float(traj.t[k]):.6g} to {float(traj.t[k + 1]):.6g} s); the check "
+        + (
+            "takes the motion between samples to be a straight line"
+            if interpolation == "geometric"
+            else "takes each robustness to be linear between samples and can miss a pass through a set"
+        )
+    )
+
+
 class _Runs:
     """The runs of equal mode labels of a trajectory, found once and shared by its task atoms."""
 
@@ -136,8 +279,13 @@ def _task_active(traj: Trajectory, region: str, runs: _Runs | None = None) -> tu
     return pts, seg
 
 
-def atom_signals(phi: Formula, traj: Trajectory, world: World) -> dict[str, Signal]:
+def atom_signals(
+    phi: Formula, traj: Trajectory, world: World, interpolation: Interpolation = "geometric"
+) -> dict[str, Signal]:
     """Robustness signals for every atom name of ``phi`` (task occurrences already renamed ``A^q``).
+
+    ``interpolation``: ``"geometric"`` (straight-line motion between samples, see the module
+    docstring) or ``"robustness"`` (ρ at the samples, linear in time between them).
 
     Raises
     ------
@@ -146,26 +294,24 @@ def atom_signals(phi: Formula, traj: Trajectory, world: World) -> dict[str, Sign
     TrajectoryError
         A trajectory whose dimension differs from the world's.
     """
-    return atom_signals_of((phi,), traj, world)
+    return atom_signals_of((phi,), traj, world, interpolation)
 
 
-def atom_signals_of(formulas: Sequence[Formula], traj: Trajectory, world: World) -> dict[str, Signal]:
-    """:func:`atom_signals` of several formulas at once (the union; each atom built once, the mode runs
-    found once). Raises as :func:`atom_signals` on the formulas in turn."""
-    if traj.dimension != world.dimension:
-        raise TrajectoryError(f"the trajectory has dimension {traj.dimension}, the world {world.dimension}")
-    labelled = any(traj.mode)
-    runs: _Runs | None = None
-    out: dict[str, Signal] = {}
+def atom_balls(formulas: Sequence[Formula], world: World) -> dict[str, Ball]:
+    """The ball of every atom name of ``formulas``, in order of first occurrence (task names included).
+
+    Raises :class:`SpecError` (with the atom's span) for a name the world does not define.
+    """
+    out: dict[str, Ball] = {}
     for node in (p for f in formulas for p in _props(f)):
         name = node.name
         if name in out:
             continue
         base = base_name(name)
         if base in world.regions:
-            ball = world.regions[base].ball
+            out[name] = world.regions[base].ball
         elif base in world.obstacles:
-            ball = world.obstacles[base].ball
+            out[name] = world.obstacles[base].ball
         else:
             known = sorted([*world.regions, *world.obstacles])
             raise SpecError(
@@ -173,7 +319,39 @@ def atom_signals_of(formulas: Sequence[Formula], traj: Trajectory, world: World)
                 span=node.span,
                 hint=f"known names: {', '.join(known)}" if known else None,
             )
+    return out
+
+
+def atom_signals_of(
+    formulas: Sequence[Formula],
+    traj: Trajectory,
+    world: World,
+    interpolation: Interpolation = "geometric",
+) -> dict[str, Signal]:
+    """:func:`atom_signals` of several formulas at once (the union; each atom built once, the mode runs
+    found once), on the trace refined by :func:`refine` when ``interpolation`` is ``"geometric"``.
+    Raises as :func:`atom_signals` on the formulas in turn."""
+    if traj.dimension != world.dimension:
+        raise TrajectoryError(f"the trajectory has dimension {traj.dimension}, the world {world.dimension}")
+    balls = atom_balls(formulas, world)
+    zeros: dict[Ball, NDArray[np.float64]] = {}
+    if interpolation == "geometric":
+        distinct = list(dict.fromkeys(balls.values()))
+        ref = refine(traj, distinct)
+        traj = ref.traj
+        zeros = {b: c for b, c in zip(ref.balls, ref.crossings, strict=True) if c.size}
+    elif interpolation != "robustness":
+        raise ValueError(f"unknown interpolation {interpolation!r}")
+    labelled = any(traj.mode)
+    runs: _Runs | None = None
+    out: dict[str, Signal] = {}
+    for name, ball in balls.items():
+        base = base_name(name)
         rho = ball_robustness(traj, ball.center, ball.radius)
+        if ball in zeros:  # the inserted crossings are on the sphere: ρ = 0 there, not a rounding of it
+            z = zeros[ball]
+            idx = np.minimum(np.searchsorted(traj.t, z), traj.t.shape[0] - 1)
+            rho[idx[traj.t[idx] == z]] = 0.0
         sig = from_samples(traj.t, rho)
         if name.endswith(TASK_SUFFIX) and labelled:
             runs = _Runs(traj) if runs is None else runs

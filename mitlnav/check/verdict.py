@@ -21,7 +21,15 @@ from typing import Any, assert_never
 
 import numpy as np
 
-from mitlnav.check.atoms import TASK_SUFFIX, atom_signals_of, base_name, tag_task_atoms
+from mitlnav.check.atoms import (
+    TASK_SUFFIX,
+    Interpolation,
+    atom_balls,
+    atom_signals_of,
+    base_name,
+    coarse_sampling,
+    tag_task_atoms,
+)
 from mitlnav.check.monitor import Completion, Evaluation, evaluate, satisfaction
 from mitlnav.check.signals import IntervalSet, Signal
 from mitlnav.errors import Source as _Source
@@ -121,6 +129,8 @@ class Verdict:
     start: float
     duration: float
     conjuncts: tuple[ConjunctVerdict, ...]
+    interpolation: str = "geometric"
+    notes: tuple[str, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict: ``satisfied``, ``robustness`` (at t0), ``horizon``, ``decision_horizon``, ``conjuncts``.
@@ -135,6 +145,8 @@ class Verdict:
             "decision_horizon": _num(self.decision_horizon),
             "start": self.start,
             "duration": self.duration,
+            "interpolation": self.interpolation,
+            "notes": list(self.notes),
             "conjuncts": [c.to_json() for c in self.conjuncts],
         }
 
@@ -175,7 +187,14 @@ def _t(v: float) -> str:
     return f"{v:.2f}"
 
 
-def check(phi: Formula, traj: Trajectory, world: World, *, source_text: str | None = None) -> Verdict:
+def check(
+    phi: Formula,
+    traj: Trajectory,
+    world: World,
+    *,
+    source_text: str | None = None,
+    interpolation: Interpolation = "geometric",
+) -> Verdict:
     """Check ``traj`` against the original formula ``phi`` in ``world`` (exact dense-time semantics).
 
     Parameters
@@ -188,6 +207,10 @@ def check(phi: Formula, traj: Trajectory, world: World, *, source_text: str | No
         Regions (with tasks) and obstacles; every obstacle is checked, named in ``phi`` or not.
     source_text : str, optional
         The spec's text, so that errors can show the line and a caret.
+    interpolation : {"geometric", "robustness"}
+        Between samples the robot moves in a straight line (``"geometric"``: crossings and closest
+        approaches inserted, :func:`mitlnav.check.atoms.refine`), or each atom's robustness is linear
+        in time (``"robustness"``, the Breach / rtamt convention).
 
     Raises
     ------
@@ -195,21 +218,32 @@ def check(phi: Formula, traj: Trajectory, world: World, *, source_text: str | No
         An atom that the world does not define (with its span).
     """
     try:
-        return _check(phi, traj, world)
+        return _check(phi, traj, world, interpolation)
     except SpecError as e:
         if source_text is not None and e.source is None:
             raise e.with_source(_Source(source_text, world.spec_name)) from None
         raise
 
 
-def _check(phi: Formula, traj: Trajectory, world: World) -> Verdict:
+def _check(phi: Formula, traj: Trajectory, world: World, interpolation: Interpolation) -> Verdict:
     named = atom_names(phi)
     extra = [o for o in world.obstacles if o not in named]
     parts: list[tuple[Formula, str]] = [(c, "spec") for c in conjuncts(phi)]
     parts += [(Always(UNBOUNDED, Not(Prop(o))), "world obstacle") for o in extra]
     tagged = [tag_task_atoms(c, world) for c, _ in parts]
-    all_atoms = atom_signals_of(tagged, traj, world)
+    all_atoms = atom_signals_of(tagged, traj, world, interpolation)
     t0, end = float(traj.t[0]), float(traj.t[-1])
+    notes: list[str] = []
+    if t0 != 0.0:
+        notes.append(
+            f"the trace starts at t0 = {number_text(t0)} s, not 0: the formula is checked from its first "
+            "sample (every window is relative to t0)"
+        )
+    coarse = coarse_sampling(
+        traj, [(base_name(n), b) for n, b in atom_balls(tagged, world).items()], interpolation
+    )
+    if coarse is not None:
+        notes.append(coarse)
     ctx = _Ctx(all_atoms, (t0, end), traj, world, {})
     results = tuple(_conjunct(c, ct, origin, ctx) for (c, origin), ct in zip(parts, tagged, strict=True))
     sat: bool | None
@@ -220,7 +254,17 @@ def _check(phi: Formula, traj: Trajectory, world: World) -> Verdict:
     else:
         sat = None
     rob = min((r.robustness for r in results), default=math.inf)
-    return Verdict(sat, rob, horizon(phi), horizon(phi, unbounded_safety=True), t0, end, results)
+    return Verdict(
+        sat,
+        rob,
+        horizon(phi),
+        horizon(phi, unbounded_safety=True),
+        t0,
+        end,
+        results,
+        interpolation,
+        tuple(notes),
+    )
 
 
 @dataclass(frozen=True)
@@ -386,7 +430,8 @@ def _explain_obstacle(
                 f"obstacle {name} entered at t = {_t(first)} s; deepest {_fmt(-clearance[k])} inside at t = {_t(t[k])} s"
             ),
         )
-    return None, None, f"obstacle {name}: minimum clearance {clearance[k]:.3g} at t = {t[k]:.3g} s"
+    when = f"{t[k]:.3g}" if abs(t[k]) < 1e3 else _t(t[k])
+    return None, None, f"obstacle {name}: minimum clearance {clearance[k]:.3g} at t = {when} s"
 
 
 def _explain_until(

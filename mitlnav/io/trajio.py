@@ -1,11 +1,22 @@
-"""Trajectory CSV files: ``t,x1,…,xn,mode`` (docs/design.md §7).
+"""Trajectory files: CSV and Parquet logs, as robots write them (docs/design.md §7).
 
-Responsibility: read and write :class:`~mitlnav.trajectory.Trajectory` values as CSV. Input: a path
-(and optionally the world, to check the dimension and the mode names); output: a Trajectory, or a file.
-Every problem in a file is a :class:`~mitlnav.errors.TrajectoryError` that names the file and the line:
-an empty file, a bad header, missing or extra columns, a non-numeric, NaN or infinite cell, time that does
-not increase, fewer than two samples, a dimension that differs from the world's, a mode name that does not
+Responsibility: read and write :class:`~mitlnav.trajectory.Trajectory` values. Input: a path, a
+:class:`Columns` mapping (which column is the time, which are the position, which, if any, the mode;
+a time scale for integer stamps) and optionally the world (to check the dimension and the mode names);
+output: a Trajectory, or a file. The default mapping is mitlnav's own ``t,x1,…,xn[,mode]``; any other
+header is mapped with ``Columns`` (the CLI's ``--time``, ``--position``, ``--mode``, ``--time-scale``),
+and columns not named are ignored.
+
+Reading runs on Arrow's C parser (pyarrow). A file it rejects — or one that fails a check afterwards —
+is read again by :func:`_read_csv_lines`, a line-by-line reader whose only job is to say exactly
+*what* is wrong and *where*; it is also the authority: a file it accepts is read as it reads it.
+Every problem is a :class:`~mitlnav.errors.TrajectoryError` that names the file and the line (the row,
+for Parquet): an empty file, a header without the named columns, missing or extra cells, a cell that
+is not a decimal number (``5_0`` and ``0x10`` are not), NaN or infinite values, time that does not
+increase, fewer than two samples, a dimension that differs from the world's, a mode name that does not
 follow the convention of :mod:`mitlnav.trajectory` or names a region the world does not have.
+
+This is the only module that imports pyarrow.
 """
 
 from __future__ import annotations
@@ -13,124 +24,498 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from mitlnav.errors import FileError, TrajectoryError
-from mitlnav.files import TRAJECTORY_LIMIT, read_text, strict_float
+from mitlnav.files import TRAJECTORY_LIMIT, read_bytes, strict_float
 from mitlnav.trajectory import Trajectory, parse_mode_label
 from mitlnav.world.model import World
 
-__all__ = ["read_csv", "write_csv"]
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+__all__ = [
+    "Columns",
+    "read_trajectory",
+    "read_csv",
+    "read_parquet",
+    "write_trajectory",
+    "write_csv",
+    "write_parquet",
+    "is_parquet",
+]
+
+PARQUET_SUFFIXES = (".parquet", ".pq")
+_INTEGER = re.compile(r"\s*[-+]?[0-9]+\s*\Z")
 
 
-def _header(n: int) -> list[str]:
-    return ["t", *(f"x{i}" for i in range(1, n + 1)), "mode"]
+def is_parquet(path: str | Path) -> bool:
+    """Whether ``path`` names a Parquet file (by its suffix: ``.parquet`` or ``.pq``)."""
+    return Path(path).suffix.lower() in PARQUET_SUFFIXES
 
 
-def read_csv(path: str | Path, world: World | None = None) -> Trajectory:
-    """Read a trajectory CSV with header ``t,x1,…,xn,mode`` (``mode`` empty when unknown).
+@dataclass(frozen=True, slots=True)
+class Columns:
+    """Which columns of a log hold what.
+
+    Attributes
+    ----------
+    time : str
+        The time column (default ``t``).
+    position : tuple of str, optional
+        The position columns, in order (default ``x1, …, xn``: all such columns, or the world's n).
+    mode : str, optional
+        The mode column; by default ``mode`` when the header has it. ``""`` ignores any mode column.
+    time_scale : float
+        Seconds per time unit (``1e-9`` for nanosecond stamps). Integer stamps are differenced
+        exactly (as integers) before scaling, so 19-digit nanosecond stamps lose nothing.
+    """
+
+    time: str = "t"
+    position: tuple[str, ...] | None = None
+    mode: str | None = None
+    time_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.time_scale) and self.time_scale > 0):
+            raise TrajectoryError(f"the time scale must be a positive number, not {self.time_scale!r}")
+        if self.position is not None and len(set(self.position)) != len(self.position):
+            raise TrajectoryError(f"a position column is named twice: {','.join(self.position)}")
+
+
+@dataclass(frozen=True, slots=True)
+class _Layout:
+    """The columns resolved against a header: indices and names."""
+
+    time: int
+    position: tuple[int, ...]
+    mode: int | None
+    names: tuple[str, ...]
+
+
+def _resolve(head: Sequence[str], cols: Columns, world: World | None, where: str, line: int) -> _Layout:
+    """Find the named columns in a header (or say which is missing, and how to name it)."""
+    names = tuple(head)
+    shown = ",".join(names)
+    index: dict[str, int] = {}
+    for i, name in enumerate(names):
+        index.setdefault(name, i)
+
+    def find(name: str, what: str, option: str) -> int:
+        if name not in index:
+            raise TrajectoryError(
+                f"bad header {shown!r}: no {what} column {name!r} "
+                f"(expected 't,x1,...,xn[,mode]', or name the columns with {option})",
+                path=where,
+                line=line,
+            )
+        return index[name]
+
+    t = find(cols.time, "time", "--time COL")
+    if cols.position is not None:
+        pos = tuple(find(p, "position", "--position COL,COL[,COL]") for p in cols.position)
+    else:
+        n = 0
+        while f"x{n + 1}" in index:
+            n += 1
+        if n == 0:
+            raise TrajectoryError(
+                f"bad header {shown!r}: no position columns x1..xn "
+                "(expected 't,x1,...,xn[,mode]', or name them with --position COL,COL[,COL])",
+                path=where,
+                line=line,
+            )
+        pos = tuple(index[f"x{i}"] for i in range(1, n + 1))
+    if world is not None and len(pos) != world.dimension:
+        cols_text = ",".join(names[i] for i in pos)
+        raise TrajectoryError(
+            f"the trajectory has {len(pos)} coordinates ({cols_text}), the world has dimension {world.dimension}",
+            path=where,
+            line=line,
+        )
+    if cols.mode == "":
+        mode = None
+    elif cols.mode is not None:
+        mode = find(cols.mode, "mode", "--mode COL")
+    else:
+        mode = index.get("mode")
+    used = [t, *pos, *(() if mode is None else (mode,))]
+    if len(set(used)) != len(used):
+        raise TrajectoryError(
+            f"bad header {shown!r}: one column is named for two roles", path=where, line=line
+        )
+    return _Layout(t, pos, mode, names)
+
+
+# ------------------------------------------------------------------------------------------ checks shared
+
+
+def _check_mode(mode: str, regions: set[str] | None, where: str, line: int | None) -> None:
+    label = parse_mode_label(mode)
+    if label is None:
+        raise TrajectoryError(
+            f"mode {mode!r} is not a mode name (expected reach:R, task:R, done or violated, "
+            "optionally with #k for the k-th visit, or empty)",
+            path=where,
+            line=line,
+        )
+    if regions is not None and label.region is not None and label.region not in regions:
+        known = ", ".join(sorted(regions)) or "none"
+        raise TrajectoryError(
+            f"mode {mode!r} names region {label.region!r}, which the world does not have (regions: {known})",
+            path=where,
+            line=line,
+        )
+
+
+def _times(stamps: NDArray[Any], scale: float) -> NDArray[np.float64]:
+    """Seconds from stamps: integers are differenced exactly before scaling (so 1.7e18 ns keeps its ns)."""
+    if stamps.dtype.kind in "iu" and stamps.shape[0]:
+        s0 = int(stamps[0])
+        rel = (stamps - stamps[0]).astype(np.float64)
+        return np.float64(s0 * scale) + rel * scale if scale != 1.0 else np.float64(s0) + rel
+    t = stamps.astype(np.float64)
+    return t * scale if scale != 1.0 else t
+
+
+def _too_few(n: int, where: str, line: int | None) -> TrajectoryError:
+    return TrajectoryError(
+        f"{n} sample{'s' if n != 1 else ''}: a trajectory needs at least 2", path=where, line=line
+    )
+
+
+# ------------------------------------------------------------------------------------------ CSV, careful
+
+
+def _read_csv_lines(text: str, cols: Columns, world: World | None, where: str) -> Trajectory:
+    """The line-by-line CSV reader: every check, cell by cell, with the line of the first problem.
+
+    The authority for what a valid file is; :func:`read_csv` uses it whenever the C parser or a
+    vectorised check rejects a file, so every error names the right line.
+    """
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as e:
+        raise TrajectoryError(f"not a CSV text file ({e})", path=where) from None
+    numbered = [(i + 1, r) for i, r in enumerate(rows) if r and any(c.strip() for c in r)]
+    if not numbered:
+        raise TrajectoryError("empty file: expected a header 't,x1,...,xn[,mode]' and samples", path=where)
+    line0, head = numbered[0]
+    head = [c.strip() for c in head]
+    lay = _resolve(head, cols, world, where, line0)
+    regions = set(world.regions) if world is not None else None
+    width = len(head)
+    stamps: list[int | float] = []
+    xs: list[list[float]] = []
+    modes: list[str] = []
+    integer = cols.time_scale != 1.0  # integer stamps (nanoseconds) are kept exact when scaled
+    prev: tuple[int | float, str] | None = None
+    for line, row in numbered[1:]:
+        if len(row) != width:
+            what = "missing" if len(row) < width else "extra"
+            raise TrajectoryError(
+                f"{what} columns: {len(row)} cells, the header has {width} ({','.join(head)})",
+                path=where,
+                line=line,
+            )
+        nums: list[float] = []
+        for i in (lay.time, *lay.position):
+            cell = row[i]
+            try:
+                v = strict_float(cell)
+            except ValueError:
+                raise TrajectoryError(
+                    f"column {head[i]}: {cell.strip()!r} is not a number", path=where, line=line
+                ) from None
+            if not math.isfinite(v):
+                raise TrajectoryError(
+                    f"column {head[i]}: {cell.strip()!r} is not finite", path=where, line=line
+                )
+            nums.append(v)
+        cell = row[lay.time].strip()
+        stamp: int | float = nums[0]
+        if integer and _INTEGER.match(cell):
+            stamp = int(cell)  # exact: compared and differenced as integers
+        else:
+            integer = False
+        if prev is not None and stamp <= prev[0]:
+            name = head[lay.time]
+            raise TrajectoryError(
+                f"time does not increase: {name} = {cell} after {name} = {prev[1]}", path=where, line=line
+            )
+        prev = (stamp, cell)
+        mode = row[lay.mode].strip() if lay.mode is not None else ""
+        if mode:
+            _check_mode(mode, regions, where, line)
+        stamps.append(stamp)
+        xs.append(nums[1:])
+        modes.append(mode)
+    if len(stamps) < 2:
+        raise _too_few(len(stamps), where, line0)
+    arr = np.asarray(stamps, dtype=np.int64 if integer else np.float64)
+    t = _times(arr, cols.time_scale)
+    if not bool(np.all(t[1:] > t[:-1])):
+        k = int(np.flatnonzero(~(t[1:] > t[:-1]))[0]) + 1
+        raise TrajectoryError(
+            f"time does not increase after scaling by {cols.time_scale:g}: two samples fall on t = {float(t[k])!r} "
+            "(a float holds about 16 digits: the stamps are too close for their size)",
+            path=where,
+            line=numbered[1 + k][0],
+        )
+    return Trajectory(t, np.asarray(xs, dtype=float).reshape(len(stamps), len(lay.position)), tuple(modes))
+
+
+# ------------------------------------------------------------------------------------------ CSV, fast
+
+
+class _Rejected(Exception):
+    """The fast path cannot take this file as it is: let the careful reader say why."""
+
+
+def _header_split(data: bytes) -> tuple[int, bytes, memoryview]:
+    """Line number of the first non-blank line, that line, and the bytes after it (not copied)."""
+    pos, line = 0, 1
+    while pos < len(data):
+        end = data.find(b"\n", pos)
+        stop = len(data) if end < 0 else end + 1
+        if data[pos:stop].strip(b" \t\r\n,"):
+            return line, data[pos:stop], memoryview(data)[stop:]
+        pos, line = stop, line + 1
+    return line, b"", memoryview(b"")
+
+
+def _fast_csv(data: bytes, cols: Columns, world: World | None, where: str) -> Trajectory:
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    line0, head_bytes, body = _header_split(data)
+    if not head_bytes or b'"' in head_bytes:
+        raise _Rejected  # empty, or a quoted header: the careful reader decides
+    head = [c.strip() for c in head_bytes.decode("utf-8").rstrip("\r\n").split(",")]
+    lay = _resolve(head, cols, world, where, line0)
+    names = [f"c{i}" for i in range(len(head))]
+    wanted = {lay.time: "t", **{p: "x" for p in lay.position}}
+    if lay.mode is not None:
+        wanted[lay.mode] = "mode"
+    types: dict[str, pa.DataType] = {names[i]: pa.float64() for i in lay.position}
+    if lay.mode is not None:
+        types[names[lay.mode]] = pa.string()
+    time_types = [pa.int64(), pa.float64()] if cols.time_scale != 1.0 else [pa.float64()]
+    table = None
+    for tt in time_types:
+        try:
+            table = pacsv.read_csv(
+                pa.py_buffer(body),
+                read_options=pacsv.ReadOptions(column_names=names, use_threads=True),
+                parse_options=pacsv.ParseOptions(newlines_in_values=False),
+                convert_options=pacsv.ConvertOptions(
+                    column_types={**types, names[lay.time]: tt},
+                    include_columns=[names[i] for i in wanted],
+                    null_values=[],
+                    strings_can_be_null=False,
+                    quoted_strings_can_be_null=False,
+                ),
+            )
+            break
+        except (pa.ArrowInvalid, pa.ArrowNotImplementedError, UnicodeDecodeError):
+            continue
+    if table is None:
+        raise _Rejected
+    return _from_table(table, lay, names, cols, world, where, None)
+
+
+def _from_table(
+    table: pa.Table,
+    lay: _Layout,
+    names: Sequence[str],
+    cols: Columns,
+    world: World | None,
+    where: str,
+    rows_are_lines: int | None,
+) -> Trajectory:
+    """Vectorised checks and conversion; raises ``_Rejected`` (CSV) or a row-numbered error (Parquet)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    n = table.num_rows
+
+    def fail(reason: str, row: int | None) -> TrajectoryError:
+        if rows_are_lines is None:
+            raise _Rejected
+        return TrajectoryError(
+            reason + (f" (row {row + 1})" if row is not None else ""), path=where, line=None
+        )
+
+    if n < 2:
+        raise fail(f"{n} sample{'s' if n != 1 else ''}: a trajectory needs at least 2", None)
+    stamps = table.column(names[lay.time])
+    if stamps.null_count:
+        raise fail(f"column {lay.names[lay.time]}: an empty cell", _first_null(stamps))
+    st = stamps.to_numpy()
+    if st.dtype.kind not in "iuf":
+        raise fail(f"column {lay.names[lay.time]} is not numeric", None)
+    if st.dtype.kind == "f" and not bool(np.all(np.isfinite(st))):
+        raise fail(f"column {lay.names[lay.time]}: a value is not finite", int(np.argmin(np.isfinite(st))))
+    t = _times(st, cols.time_scale)
+    x = np.empty((n, len(lay.position)), dtype=np.float64)
+    for j, i in enumerate(lay.position):
+        c = table.column(names[i])
+        if c.null_count:
+            raise fail(f"column {lay.names[i]}: an empty cell", _first_null(c))
+        v = c.to_numpy()
+        if v.dtype.kind not in "iuf":
+            raise fail(f"column {lay.names[i]} is not numeric", None)
+        x[:, j] = v
+    bad = ~np.isfinite(x).all(axis=1)
+    if bool(bad.any()):
+        k = int(np.argmax(bad))
+        raise fail(f"a position is not finite: {x[k].tolist()}", k)
+    inc = t[1:] > t[:-1]
+    if not bool(inc.all()):
+        k = int(np.argmin(inc)) + 1
+        raise fail(f"time does not increase: t = {float(t[k])!r} after t = {float(t[k - 1])!r}", k)
+    modes: tuple[str, ...]
+    if lay.mode is None:
+        modes = ("",) * n
+    else:
+        mc = table.column(names[lay.mode])
+        if mc.null_count:
+            mc = mc.fill_null("")
+        if pa.types.is_dictionary(mc.type):
+            mc = mc.cast(pa.string())
+        if not pa.types.is_string(mc.type) and not pa.types.is_large_string(mc.type):
+            raise fail(f"column {lay.names[lay.mode]} is not text", None)
+        enc = pc.dictionary_encode(mc).combine_chunks()
+        uniques = [str(u).strip() for u in enc.dictionary.to_pylist()]
+        regions = set(world.regions) if world is not None else None
+        codes = enc.indices.to_numpy()
+        for u, label in enumerate(uniques):
+            if label:
+                try:
+                    _check_mode(label, regions, where, None)
+                except TrajectoryError as e:
+                    raise fail(e.reason, int(np.argmax(codes == u))) from None
+        modes = tuple(np.asarray(uniques, dtype=object)[codes].tolist())
+    return Trajectory(t, x, modes)
+
+
+def _first_null(c: Any) -> int:
+    import pyarrow.compute as pc
+
+    return int(pc.index(pc.is_null(c), True).as_py())
+
+
+def read_csv(path: str | Path, world: World | None = None, columns: Columns | None = None) -> Trajectory:
+    """Read a trajectory CSV (header ``t,x1,…,xn[,mode]``, or any header mapped by ``columns``).
 
     Parameters
     ----------
     path : str or Path
     world : World, optional
         When given, the dimension n must be the world's and every mode's region must be one of its regions.
+    columns : Columns, optional
+        Which columns hold the time, the position and the mode (default ``t``, ``x1…xn``, ``mode``).
 
     Raises
     ------
     TrajectoryError
         With the file and the 1-based line of the problem (module docstring lists the checks).
     """
-    name = str(path)
-    try:  # capped; a spreadsheet's BOM is dropped
-        text = read_text(path, TRAJECTORY_LIMIT, what="trajectory file")
+    where = str(path)
+    cols = columns or Columns()
+    try:  # capped, so /dev/zero or a runaway log fails at once
+        data = read_bytes(path, TRAJECTORY_LIMIT, what="trajectory file")
     except FileError as e:
-        raise TrajectoryError(e.reason, path=name) from None
+        raise TrajectoryError(e.reason, path=where) from None
+    if data.startswith(b"\xef\xbb\xbf"):  # a spreadsheet's byte-order mark
+        data = data[3:]
     try:
-        rows = list(csv.reader(io.StringIO(text, newline="")))
-    except csv.Error as e:
-        raise TrajectoryError(f"not a CSV text file ({e})", path=name) from None
-    numbered = [(i + 1, r) for i, r in enumerate(rows) if r and any(c.strip() for c in r)]
-    if not numbered:
-        raise TrajectoryError("empty file: expected a header 't,x1,...,xn,mode' and samples", path=name)
-    line0, head = numbered[0]
-    head = [c.strip() for c in head]
-    n = len(head) - 2
-    if n < 1 or head != _header(n):
+        return _fast_csv(data, cols, world, where)
+    except (_Rejected, UnicodeDecodeError):
+        pass
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
         raise TrajectoryError(
-            f"bad header {','.join(head)!r}: expected 't,x1,...,xn,mode' (e.g. 't,x1,x2,mode')",
-            path=name,
-            line=line0,
-        )
-    if world is not None and n != world.dimension:
-        raise TrajectoryError(
-            f"the trajectory has {n} coordinates (x1..x{n}), the world has dimension {world.dimension}",
-            path=name,
-            line=line0,
-        )
-    regions = set(world.regions) if world is not None else None
-    t: list[float] = []
-    xs: list[list[float]] = []
-    modes: list[str] = []
-    width = n + 2
-    for line, row in numbered[1:]:
-        if len(row) != width:
-            what = "missing" if len(row) < width else "extra"
-            raise TrajectoryError(
-                f"{what} columns: {len(row)} cells, the header has {width} ({','.join(head)})",
-                path=name,
-                line=line,
-            )
-        nums: list[float] = []
-        for col, cell in zip(head[:-1], row[:-1], strict=True):
-            try:
-                v = strict_float(cell)
-            except ValueError:
-                raise TrajectoryError(
-                    f"column {col}: {cell.strip()!r} is not a number", path=name, line=line
-                ) from None
-            if not math.isfinite(v):
-                raise TrajectoryError(f"column {col}: {cell.strip()!r} is not finite", path=name, line=line)
-            nums.append(v)
-        mode = row[-1].strip()
-        if mode:
-            label = parse_mode_label(mode)
-            if label is None:
-                raise TrajectoryError(
-                    f"mode {mode!r} is not a mode name (expected reach:R, task:R, done or violated, "
-                    "optionally with #k for the k-th visit, or empty)",
-                    path=name,
-                    line=line,
-                )
-            if regions is not None and label.region is not None and label.region not in regions:
-                known = ", ".join(sorted(regions)) or "none"
-                raise TrajectoryError(
-                    f"mode {mode!r} names region {label.region!r}, which the world does not have (regions: {known})",
-                    path=name,
-                    line=line,
-                )
-        if t and nums[0] <= t[-1]:
-            raise TrajectoryError(
-                f"time does not increase: t = {nums[0]!r} after t = {t[-1]!r}", path=name, line=line
-            )
-        t.append(nums[0])
-        xs.append(nums[1:])
-        modes.append(mode)
-    if len(t) < 2:
-        raise TrajectoryError(
-            f"{len(t)} sample{'s' if len(t) != 1 else ''}: a trajectory needs at least 2",
-            path=name,
-            line=line0,
-        )
-    return Trajectory(np.asarray(t), np.asarray(xs).reshape(len(t), n), tuple(modes))
+            f"not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded", path=where, line=line
+        ) from None
+    return _read_csv_lines(text, cols, world, where)
+
+
+# ------------------------------------------------------------------------------------------ Parquet
+
+
+def read_parquet(path: str | Path, world: World | None = None, columns: Columns | None = None) -> Trajectory:
+    """Read a Parquet log (same columns and checks as :func:`read_csv`; errors name the row)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    where = str(path)
+    cols = columns or Columns()
+    try:
+        data = read_bytes(path, TRAJECTORY_LIMIT, what="trajectory file")
+    except FileError as e:
+        raise TrajectoryError(e.reason, path=where) from None
+    try:
+        pf = pq.ParquetFile(pa.BufferReader(data))
+        head = list(pf.schema_arrow.names)
+    except (pa.ArrowException, OSError, ValueError) as e:
+        raise TrajectoryError(f"not a Parquet file ({e})", path=where) from None
+    lay = _resolve(head, cols, world, where, 1)
+    wanted = sorted({lay.time, *lay.position, *(() if lay.mode is None else (lay.mode,))})
+    try:
+        table = pf.read(columns=[head[i] for i in wanted])
+    except (pa.ArrowException, OSError, ValueError) as e:
+        raise TrajectoryError(f"cannot read the Parquet file ({e})", path=where) from None
+    return _from_table(table, lay, head, cols, world, where, 0)
+
+
+def read_trajectory(
+    path: str | Path, world: World | None = None, columns: Columns | None = None
+) -> Trajectory:
+    """Read a log: Parquet for ``.parquet`` / ``.pq``, CSV otherwise."""
+    return (read_parquet if is_parquet(path) else read_csv)(path, world, columns)
+
+
+# ------------------------------------------------------------------------------------------ writing
+
+
+def _header(n: int) -> list[str]:
+    return ["t", *(f"x{i}" for i in range(1, n + 1)), "mode"]
 
 
 def write_csv(traj: Trajectory, path: str | Path) -> None:
-    """Write ``traj`` as ``t,x1,…,xn,mode``; numbers in ``repr`` form, so reading back is exact."""
+    """Write ``traj`` as ``t,x1,…,xn,mode``; numbers in shortest round-trip form, so reading back is exact."""
+    n = traj.dimension
     with open(path, "w", newline="", encoding="utf-8") as fh:
+        fh.write(",".join(_header(n)) + "\n")
         w = csv.writer(fh, lineterminator="\n")
-        w.writerow(_header(traj.dimension))
-        for ti, xi, mi in zip(traj.t.tolist(), traj.x.tolist(), traj.mode, strict=True):
-            w.writerow([repr(ti), *(repr(v) for v in xi), mi])
+        cells = [traj.t.tolist(), *(traj.x[:, j].tolist() for j in range(n))]
+        for row, mode in zip(zip(*cells, strict=True), traj.mode, strict=True):
+            w.writerow([*map(repr, row), mode])
+
+
+def write_parquet(traj: Trajectory, path: str | Path) -> None:
+    """Write ``traj`` as a Parquet table with columns ``t, x1…xn, mode`` (float64, float64…, string)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    arrays = {"t": pa.array(traj.t), **{f"x{j + 1}": pa.array(traj.x[:, j]) for j in range(traj.dimension)}}
+    arrays["mode"] = pa.array(list(traj.mode), type=pa.string())
+    pq.write_table(pa.table(arrays), str(path))
+
+
+def write_trajectory(traj: Trajectory, path: str | Path, *, parquet: bool | None = None) -> None:
+    """Write a log: Parquet for ``.parquet`` / ``.pq`` (or when ``parquet``), CSV otherwise."""
+    if parquet if parquet is not None else is_parquet(path):
+        write_parquet(traj, path)
+    else:
+        write_csv(traj, path)
