@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from mitlnav.frozen import FrozenDict
+
 __all__ = ["Trajectory", "ModeLabel", "parse_mode_label", "MODE_KINDS"]
 
 MODE_KINDS = ("reach", "task", "done", "violated")
@@ -86,7 +88,7 @@ class Trajectory:
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "x", x)
         object.__setattr__(self, "mode", tuple(self.mode))
-        object.__setattr__(self, "events", dict(self.events))
+        object.__setattr__(self, "events", FrozenDict(self.events))
 
     @property
     def dimension(self) -> int:

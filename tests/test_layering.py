@@ -16,6 +16,7 @@ RANK = {
     "source": 0,
     "errors": 0,
     "files": 0,
+    "frozen": 0,
     "trajectory": 0,
     "spec": 1,
     "world": 2,

@@ -76,6 +76,10 @@ class Signal:
     b: Array
     tail: float | None = None
 
+    def __post_init__(self) -> None:
+        for arr in (self.t, self.v, self.a, self.b):
+            arr.setflags(write=False)
+
     @property
     def start(self) -> float:
         """The domain start ``t0``."""

@@ -24,8 +24,9 @@ from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING, Any
 
 from mitlnav.errors import MitlError
+from mitlnav.frozen import FrozenDict
 from mitlnav.plan.bounds import At, tau_text
-from mitlnav.plan.decompose import Avoid, Visit
+from mitlnav.plan.decompose import Visit
 from mitlnav.plan.schedule import Schedule
 
 if TYPE_CHECKING:  # networkx loads only when ``.graph`` is asked for
@@ -172,16 +173,23 @@ class HybridAutomaton:
     decomposition: str = ""
     decomposition_numeric: str = ""
     event_windows: Mapping[str, str] = field(default_factory=dict)
+    by_name: Mapping[str, Mode] = field(init=False, repr=False, compare=False)
+    out_edges: Mapping[str, tuple[tuple[str, Guard, Reset], ...]] = field(
+        init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         order = {m.name: i for i, m in enumerate(self.mode_table) if isinstance(m, Mode)}
         grouped = sorted(self.transition_table, key=lambda e: order.get(e[0], len(order)))
         object.__setattr__(self, "transition_table", tuple(grouped))
-        object.__setattr__(self, "_by_name", {m.name: m for m in self.mode_table if isinstance(m, Mode)})
+        object.__setattr__(self, "event_windows", FrozenDict(self.event_windows))
+        object.__setattr__(
+            self, "by_name", FrozenDict({m.name: m for m in self.mode_table if isinstance(m, Mode)})
+        )
         out: dict[str, list[tuple[str, Guard, Reset]]] = {}
         for u, v, g, r in self.transition_table:
             out.setdefault(u, []).append((v, g, r))
-        object.__setattr__(self, "_out", out)
+        object.__setattr__(self, "out_edges", FrozenDict({u: tuple(es) for u, es in out.items()}))
 
     @classmethod
     def from_graph(cls, graph: nx.DiGraph, initial: str, **rest: Any) -> HybridAutomaton:
@@ -192,7 +200,7 @@ class HybridAutomaton:
 
     @cached_property
     def graph(self) -> nx.DiGraph:
-        """The automaton as a ``networkx.DiGraph``, built once on first access (copy it before changing it)."""
+        """The automaton as a frozen ``networkx.DiGraph``, built once on first access (copy it to change it)."""
         import networkx as nx
 
         g: nx.DiGraph = nx.DiGraph()
@@ -200,7 +208,7 @@ class HybridAutomaton:
             g.add_node(m.name, mode=m)
         for u, v, gd, r in self.transition_table:
             g.add_edge(u, v, guard=gd, reset=r)
-        return g
+        return nx.freeze(g)
 
     # -- the eleven-tuple --------------------------------------------------------------------
     @property
@@ -263,8 +271,7 @@ class HybridAutomaton:
 
     # -- access --------------------------------------------------------------------------------
     def mode(self, q: str) -> Mode:
-        by_name: dict[str, Mode] = self._by_name  # type: ignore[attr-defined]
-        return by_name[q]
+        return self.by_name[q]
 
     def modes(self) -> Iterator[Mode]:
         yield from self.mode_table
@@ -273,8 +280,7 @@ class HybridAutomaton:
         yield from self.transition_table
 
     def successors(self, q: str) -> list[tuple[str, Guard, Reset]]:
-        out: dict[str, list[tuple[str, Guard, Reset]]] = self._out  # type: ignore[attr-defined]
-        return list(out.get(q, ()))
+        return list(self.out_edges.get(q, ()))
 
     def validate(self) -> None:
         """Check the schema and the structure of Figs. 2–4.
@@ -457,27 +463,15 @@ def build(
 
 def _avoided(s: Schedule, start: At, end: At, obstacles: tuple[str, ...]) -> tuple[str, ...]:
     """Sets avoided in a mode spanning [start, end]: world obstacles plus every avoid window that may overlap."""
-    forever, windowed = _split_avoids(s)
     names: dict[str, None] = {}
-    for a in windowed:
+    for a in s.windowed_avoids:
         if not (s.surely_before(end, a.start) or s.surely_before(a.end, start)):
             names.setdefault(a.region)
-    for n in forever:
+    for n in s.permanent_avoids:
         names.setdefault(n)
     regions = [n for n in names if n not in obstacles]
     rest = [n for n in names if n in obstacles] + [o for o in obstacles if o not in names]
     return tuple(regions + sorted(rest, key=_natural))
-
-
-def _split_avoids(s: Schedule) -> tuple[tuple[str, ...], tuple[Avoid, ...]]:
-    """Avoids on [0, ∞) (every mode) and the windowed ones (modes that may overlap), computed once."""
-    cached = getattr(s, "_avoid_split", None)
-    if cached is None:
-        forever = tuple(a.region for a in s.avoids if a.start == At(0.0) and a.end.is_infinite)
-        windowed = tuple(a for a in s.avoids if not (a.start == At(0.0) and a.end.is_infinite))
-        cached = (forever, windowed)
-        object.__setattr__(s, "_avoid_split", cached)
-    return cached
 
 
 def _natural(name: str) -> tuple[str, int]:

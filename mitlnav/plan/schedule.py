@@ -15,11 +15,12 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import TYPE_CHECKING
 
 from mitlnav.errors import ScheduleError
+from mitlnav.frozen import FrozenDict
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.plan.decompose import Avoid, Decomposition, Visit
 
@@ -52,16 +53,39 @@ class Schedule:
         (v's window is anchored to u's τ) or ``"precedence"`` (eq. 35).
     timing : mapping event -> Timing
         Earliest / latest entry times, used to decide which avoids are active in which mode.
+
+    Derived on construction (read-only, not compared): ``positions`` (event -> index in ``visits``),
+    ``origin_separations`` (:meth:`separation` from time 0), ``permanent_avoids`` (regions avoided on [0, ∞), in every mode) and
+    ``windowed_avoids`` (the others).
     """
 
     visits: tuple[Visit, ...]
     avoids: tuple[Avoid, ...]
     precedences: tuple[tuple[str, str, str], ...]
     timing: Mapping[str, Timing]
+    positions: Mapping[str, int] = field(init=False, repr=False, compare=False)
+    origin_separations: Mapping[str, float] = field(init=False, repr=False, compare=False)
+    permanent_avoids: tuple[str, ...] = field(init=False, repr=False, compare=False)
+    windowed_avoids: tuple[Avoid, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        forever = [a.start == At(0.0) and a.end.is_infinite for a in self.avoids]
+        object.__setattr__(self, "timing", FrozenDict(self.timing))
+        object.__setattr__(
+            self, "permanent_avoids", tuple(a.region for a, f in zip(self.avoids, forever, strict=True) if f)
+        )
+        object.__setattr__(
+            self, "windowed_avoids", tuple(a for a, f in zip(self.avoids, forever, strict=True) if not f)
+        )
+        object.__setattr__(self, "positions", FrozenDict({v.id: i for i, v in enumerate(self.visits)}))
+        object.__setattr__(self, "origin_separations", FrozenDict(self._forward(None, 0, len(self.visits))))
 
     @cached_property
     def dag(self) -> nx.DiGraph:
-        """The precedence DAG as a ``networkx.DiGraph`` (nodes: event names with attribute ``visit``)."""
+        """The precedence DAG as a frozen ``networkx.DiGraph`` (nodes: event names with attribute ``visit``).
+
+        Built on first access only (so that planning does not load networkx); copy it to change it.
+        """
         import networkx as nx
 
         g: nx.DiGraph = nx.DiGraph()
@@ -69,7 +93,7 @@ class Schedule:
             g.add_node(v.id, visit=v, index=i)
         for u, v2, why in self.precedences:
             g.add_edge(u, v2, why=why)
-        return g
+        return nx.freeze(g)
 
     def earliest(self, b: At) -> float:
         """Earliest absolute value of a bound."""
@@ -82,10 +106,6 @@ class Schedule:
     def end_of(self, v: Visit) -> At:
         """When the visit's hold ends (its entry τ when there is no hold)."""
         return v.hold_end if v.hold_end is not None else At(0.0, v.id)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_index", {v.id: i for i, v in enumerate(self.visits)})
-        object.__setattr__(self, "_sep", {})
 
     def surely_before(self, a: At, b: At) -> bool:
         """Whether ``a ≤ b`` in every run that follows the schedule.
@@ -103,26 +123,36 @@ class Schedule:
     def separation(self, first: str | None, second: str) -> float:
         """The largest c with ``τ_second ≥ τ_first + c`` in every run (``first=None``: absolute time 0).
 
-        A longest path over the difference constraints given by :meth:`lower_bounds`, memoised;
-        ``-inf`` when no chain of bounds links the two.
+        A longest path over the difference constraints given by :meth:`lower_bounds` (``-inf`` when no
+        chain of bounds links the two). Bounds only look back in schedule order, so the path runs
+        forward from ``first`` to ``second``; from time 0 it is the table ``origin_separations``, built
+        on construction, otherwise one forward pass over the visits between the two.
         """
-        memo: dict[str | None, dict[str, float]] = self._sep  # type: ignore[attr-defined]
-        if first not in memo:  # one forward pass in schedule order: bounds only look back
-            row: dict[str, float] = {}
-            for v in self.visits:
-                best = -math.inf
-                for lb in self.lower_bounds(v.id):
-                    if lb.event == first:
-                        best = max(best, lb.offset)
-                    elif lb.event is not None and lb.event in row:
-                        best = max(best, row[lb.event] + lb.offset)
-                row[v.id] = best
-            memo[first] = row
-        return memo[first].get(second, -math.inf)
+        if first is None:
+            return self.origin_separations.get(second, -math.inf)
+        i, j = self.positions.get(first), self.positions.get(second)
+        if i is None or j is None or j <= i:
+            return -math.inf
+        return self._forward(first, i + 1, j + 1).get(second, -math.inf)
+
+    def _forward(self, first: str | None, lo: int, hi: int) -> dict[str, float]:
+        """``separation(first, v)`` for the visits ``v`` at positions ``lo ≤ i < hi``."""
+        row: dict[str, float] = {}
+        for i in range(lo, hi):
+            best = -math.inf
+            for lb in self._lower_bounds_at(i):
+                if lb.event == first:
+                    best = max(best, lb.offset)
+                elif lb.event is not None and lb.event in row:
+                    best = max(best, row[lb.event] + lb.offset)
+            row[self.visits[i].id] = best
+        return row
 
     def lower_bounds(self, event: str) -> tuple[At, ...]:
         """Bounds that the entry time ``event`` is never below: its releases and the previous visit's end."""
-        i = self._index[event]  # type: ignore[attr-defined]
+        return self._lower_bounds_at(self.positions[event])
+
+    def _lower_bounds_at(self, i: int) -> tuple[At, ...]:
         v = self.visits[i]
         prev = (self.end_of(self.visits[i - 1]),) if i > 0 else ()
         return tuple(v.releases) + prev

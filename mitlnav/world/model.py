@@ -7,9 +7,12 @@ Defs. 5–6, Assumption 4). No loading (:mod:`mitlnav.world.loader`) and no geom
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
+
+from mitlnav.frozen import FrozenDict
 
 __all__ = [
     "Ball",
@@ -109,8 +112,11 @@ class ControllerOptions:
     k: float = 1.0
     delta: float | None = None
     margin: float = 1e-3
-    phases: dict[str, Phase] = field(default_factory=dict)
+    phases: Mapping[str, Phase] = field(default_factory=dict)
     band: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "phases", FrozenDict(self.phases))
 
 
 @dataclass(frozen=True, slots=True)
@@ -175,8 +181,8 @@ class World:
 
     workspace_radius: float
     start: tuple[float, ...]
-    regions: dict[str, Region]
-    obstacles: dict[str, Obstacle]
+    regions: Mapping[str, Region]
+    obstacles: Mapping[str, Obstacle]
     controller: ControllerOptions = field(default_factory=ControllerOptions)
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
     robot: Robot = field(default_factory=Robot)
@@ -185,6 +191,10 @@ class World:
     spec_name: str = "<spec>"
     path: Path | None = None
     spec_path: Path | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "regions", FrozenDict(self.regions))
+        object.__setattr__(self, "obstacles", FrozenDict(self.obstacles))
 
     @property
     def source_files(self) -> tuple[Path, ...]:
