@@ -31,6 +31,7 @@ if TYPE_CHECKING:  # numpy, scipy (simulate) and the monitor load only when a ru
     from mitlnav.check.atoms import Interpolation
     from mitlnav.check.verdict import Verdict
     from mitlnav.control.simulate import Run
+    from mitlnav.plan.guidance import Approach
     from mitlnav.trajectory import Trajectory
 
 __all__ = [
@@ -58,7 +59,11 @@ class Spec:
 
 @dataclass(frozen=True)
 class Plan:
-    """Everything ``compile`` derives from a spec: normal form, tasks, schedule and automaton."""
+    """Everything ``compile`` derives from a spec: normal form, tasks, schedule and automaton.
+
+    ``guidance`` lists the reach modes split into legs through via-points (docs/guidance.md);
+    ``guidance_notes`` says, per guided mode, why and along which route.
+    """
 
     spec: Spec
     normalized: Formula
@@ -66,6 +71,11 @@ class Plan:
     schedule: Schedule
     automaton: HybridAutomaton
     warnings: tuple[str, ...] = ()
+    guidance: tuple[Approach, ...] = ()
+
+    @property
+    def guidance_notes(self) -> tuple[str, ...]:
+        return tuple(a.describe() for a in self.guidance)
 
 
 def parse_spec(text: str, name: str = "<string>") -> Spec:
@@ -101,11 +111,14 @@ def _kinds(world: World) -> dict[str, str]:
     return kinds
 
 
-def plan(spec: Spec, world: World | None = None) -> Plan:
+def plan(spec: Spec, world: World | None = None, *, guide: bool = True) -> Plan:
     """Normalise, decompose (eqs. 33, 35), schedule and build the hybrid automaton (Def. 4).
 
-    With a world, names are checked against it, its obstacles are avoided in every mode and the
-    preflight warnings (Prop. 5 separation per mode, δ against r̄) are collected.
+    With a world, names are checked against it, its obstacles are avoided in every mode, the
+    preflight warnings (Prop. 5 separation per mode, δ against r̄) are collected, and reach modes
+    whose straight approach would be trapped are guided through via-points
+    (:func:`mitlnav.plan.guidance.refine`; a trapped mode with no free route is refused).
+    ``guide=False`` keeps the paper's automaton as built (for comparisons).
     """
     try:
         normal = normalize(spec.formula)
@@ -120,11 +133,15 @@ def plan(spec: Spec, world: World | None = None) -> Plan:
     except SpecError as e:
         raise (e.with_source(spec.source) if e.source is None else e) from None
     warnings: tuple[str, ...] = ()
+    guided: tuple[Approach, ...] = ()
     if world is not None:
+        from mitlnav.plan.guidance import refine
         from mitlnav.plan.preflight import preflight  # numpy: only when a world is given
 
         warnings = preflight(h, world)
-    return Plan(spec, normal, d, s, h, warnings)
+        if guide:
+            h, guided = refine(h, world)
+    return Plan(spec, normal, d, s, h, warnings, guided)
 
 
 def simulation_horizon(p: Plan) -> float:

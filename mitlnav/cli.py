@@ -36,6 +36,11 @@ def _warn(lines: tuple[str, ...] | list[str]) -> None:
         click.echo(f"warning: {w}", err=True)
 
 
+def _guided(lines: tuple[str, ...]) -> None:
+    for g in lines:
+        click.echo(f"guidance: {g}", err=True)
+
+
 class _Commands(click.Group):
     """The command group: every :class:`MitlError` a command raises is reported once, here, as exit 2."""
 
@@ -86,6 +91,7 @@ def compile_cmd(spec: Path, world: Path | None, fmt: str, output: Path | None, f
         check_outputs([output], [spec, *(w.source_files if w else ())], force=force)
     p = api.plan(s, w)
     _warn(p.warnings)
+    _guided(p.guidance_notes)
     if fmt == "text":
         text = export.to_text(
             p.automaton,
@@ -138,6 +144,7 @@ def simulate_cmd(
     spec = api.spec_of_world(w)
     p = api.plan(spec, w)
     _warn(p.warnings)
+    _guided(p.guidance_notes)
     r = api.run(p, w)
     _warn(r.notes)
     verdict = api.check(spec, r.trajectory, w)

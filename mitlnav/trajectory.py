@@ -3,7 +3,8 @@
 Responsibility: the one immutable value that flows from the simulator (or a robot's log) to the
 monitor. Mode labels follow one convention, shared by the simulator, the CSV format and the
 monitor's task (Q) atoms: ``"reach:A"``, ``"task:A"``, ``"done"``, ``"violated"``, optionally with a
-``#k`` suffix (``"reach:A#2"``) when a region is visited more than once; ``""`` means unknown.
+``#k`` suffix (``"reach:A#2"``) when a region is visited more than once, and an ``@k`` suffix for
+the k-th leg of a guided reach (``"reach:A@1"``, docs/guidance.md); ``""`` means unknown.
 A label at sample i holds on ``[t_i, t_{i+1})``; a mode that starts at ``t_s`` and is followed by
 another at ``t_e`` is *active* on the closed interval ``[t_s, t_e]`` (docs/semantics.md §2).
 """
@@ -25,26 +26,36 @@ MODE_KINDS = ("reach", "task", "done", "violated")
 
 @dataclass(frozen=True, slots=True)
 class ModeLabel:
-    """A parsed mode name: its kind, the region it concerns (if any) and the visit number."""
+    """A parsed mode name: its kind, the region it concerns (if any), the visit number and the leg
+    of a guided reach (0: not a leg)."""
 
     kind: str
     region: str | None = None
     visit: int = 1
+    leg: int = 0
 
 
 def parse_mode_label(name: str) -> ModeLabel | None:
     """Parse a mode name per the convention above; ``None`` when it does not follow it.
 
     >>> parse_mode_label("task:A#2")
-    ModeLabel(kind='task', region='A', visit=2)
+    ModeLabel(kind='task', region='A', visit=2, leg=0)
     >>> parse_mode_label("done")
-    ModeLabel(kind='done', region=None, visit=1)
+    ModeLabel(kind='done', region=None, visit=1, leg=0)
+    >>> parse_mode_label("reach:B@2")
+    ModeLabel(kind='reach', region='B', visit=1, leg=2)
     """
     if name in ("done", "violated"):
         return ModeLabel(name)
     kind, sep, rest = name.partition(":")
     if not sep or kind not in ("reach", "task") or not rest:
         return None
+    rest, at, leg = rest.partition("@")
+    if at:
+        if kind != "reach" or not leg.isdigit() or int(leg) < 1:
+            return None
+        label = parse_mode_label(f"{kind}:{rest}")
+        return None if label is None else ModeLabel(label.kind, label.region, label.visit, int(leg))
     region, hash_, visit = rest.partition("#")
     if not region.isidentifier():
         return None

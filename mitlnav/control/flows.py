@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from mitlnav.control.fields import Attract, Field, Repel, Sum, phase_parameters, task_field
 from mitlnav.plan.automaton import Mode
 from mitlnav.world.geometry import mode_delta, task_delta
-from mitlnav.world.model import World
+from mitlnav.world.model import Ball, World
 
 __all__ = [
     "ModeField",
@@ -48,12 +48,16 @@ class ModeField:
     notes: tuple[str, ...] = ()
 
 
-def mode_field(mode: Mode, world: World, t0: float, x0: Array, events: Mapping[str, float]) -> ModeField:
+def mode_field(
+    mode: Mode, world: World, t0: float, x0: Array, events: Mapping[str, float], *, via_radius: float = 0.0
+) -> ModeField:
     """The vector field of ``mode`` entered at time ``t0`` in state ``x0``, given the realised τ's.
 
     Reach modes: u_γ (eq. 15) with parameters from eqs. (7)–(9) for the deadline's time left,
     plus u_β (eqs. 29–32) of the mode's avoided sets; task modes: the region's task law plus u_β
-    with the task-mode δ (Assumption 4).
+    with the task-mode δ (Assumption 4). Legs of a guided reach (docs/guidance.md): u_γ to the
+    via-point, a ball of the arrive guard's ``radius``, by the leg's share of the deadline, plus
+    u_β with x_d the via-point; a flow's ``delta`` overrides the δ of eq. (29).
 
     Raises
     ------
@@ -74,15 +78,25 @@ def mode_field(mode: Mode, world: World, t0: float, x0: Array, events: Mapping[s
         )
         attract = Attract(np.asarray(ball.center, dtype=float), params, t0)
         parts.append(attract)
+    elif mode.kind == "leg":
+        assert fl.via is not None and fl.deadline is not None
+        ball = Ball(fl.via, via_radius)
+        c = world.controller
+        params = phase_parameters(x0, ball, fl.leg_deadline(dict(events)) - t0, k=c.k, margin=c.margin)
+        attract = Attract(np.asarray(fl.via, dtype=float), params, t0)
+        parts.append(attract)
     elif mode.kind == "task":
         assert fl.task is not None
         region = world.regions[fl.task]
         parts.append(task_field(region.task, np.asarray(region.ball.center, dtype=float), x0))
-    if fl.avoid and goal is not None:
-        centre = np.asarray(world.ball(goal).center, dtype=float)
-        delta = (
-            mode_delta(world, fl.avoid, goal) if mode.kind != "task" else task_delta(world, fl.avoid, goal)[0]
-        )
+    if fl.avoid and (goal is not None or fl.via is not None):
+        centre = np.asarray(fl.via if fl.via is not None else world.ball(goal or "").center, dtype=float)
+        if fl.delta is not None:
+            delta = fl.delta
+        elif mode.kind == "task":
+            delta = task_delta(world, fl.avoid, goal or "")[0]
+        else:
+            delta = mode_delta(world, fl.avoid, goal)
         parts.append(
             Repel.around(
                 centre, [world.ball(n) for n in fl.avoid], delta, band=world.controller.band, names=fl.avoid

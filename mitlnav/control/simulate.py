@@ -273,9 +273,9 @@ def _integrate(
     return _Segment(tt, xx, fired)
 
 
-def _field_at(mode: Mode, ctx: _Context, t: float, x: Array) -> ModeField:
+def _field_at(mode: Mode, ctx: _Context, t: float, x: Array, via_radius: float = 0.0) -> ModeField:
     try:
-        return mode_field(mode, ctx.world, t, x, ctx.events)
+        return mode_field(mode, ctx.world, t, x, ctx.events, via_radius=via_radius)
     except ValueError as e:
         raise SimulationError(f"mode {mode.name} at t = {t:.6g}: {e}") from None
 
@@ -347,6 +347,43 @@ def _reach_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
     return _Step(run, "violated", t_exit, x_exit, seg.t, seg.x, outcome=("violated", reason), notes=notes)
 
 
+def _leg_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
+    """A leg of a guided reach: u_γ to the via-point until it arrives or the leg's deadline expires."""
+    q = mode.name
+    ((tgt, guard, _),) = [(s, g, r) for s, g, r in ctx.h.successors(q) if g.kind == "arrive"]
+    assert guard.point is not None
+    deadline = mode.flow.leg_deadline(ctx.events)
+    arrive = EnterRegion(np.asarray(guard.point, dtype=float), guard.radius)
+    if arrive(t, x) >= 0.0:
+        return _Step(ModeRun(q, t, t, None, "already at the via-point on entry"), tgt, t, x)
+    if deadline <= t:
+        run = ModeRun(q, t, t, None, "leg deadline expired on entry")
+        reason = f"{q}: the leg's deadline t = {deadline:.4g} s passed on entry"
+        return _Step(run, "violated", t, x, outcome=("violated", reason))
+    flow = _field_at(mode, ctx, t, x, guard.radius)
+    seg = _integrate(
+        ctx,
+        mode,
+        t,
+        x,
+        min(deadline, ctx.t_final + 1e3),
+        flow,
+        _events_of(ctx.world, mode, flow.attract, arrive),
+    )
+    ended = _ended(ctx, mode, t, seg, flow)
+    if ended is not None:
+        return ended
+    t_exit, x_exit = float(seg.t[-1]), np.asarray(seg.x[-1], dtype=float)
+    notes = tuple(f"mode {q}: {w}" for w in flow.notes)
+    if seg.fired == "enter":
+        return _Step(
+            ModeRun(q, t, t_exit, None, "at the via-point"), tgt, t_exit, x_exit, seg.t, seg.x, notes=notes
+        )
+    run = ModeRun(q, t, t_exit, None, "leg deadline expired")
+    reason = f"{q}: via-point {list(guard.point)} not reached by the leg's deadline t = {t_exit:.4g} s"
+    return _Step(run, "violated", t_exit, x_exit, seg.t, seg.x, outcome=("violated", reason), notes=notes)
+
+
 def _task_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
     """A task mode: the region's task law until the clock guard t ≥ τ + d fires."""
     q = mode.name
@@ -370,7 +407,7 @@ def _task_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
 
 
 #: The step of each mode kind that moves; ``done`` and ``violated`` hold position to the end.
-_STEPS = {"reach": _reach_step, "task": _task_step}
+_STEPS = {"reach": _reach_step, "leg": _leg_step, "task": _task_step}
 _IDLE = ("done", "violated")
 
 

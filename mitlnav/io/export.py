@@ -32,13 +32,16 @@ JSON_SCHEMA_DOC = """\
   "decomposition": str,                # symbolic, paper's tau notation
   "decomposition_numeric": str,
   "events": {tau: str},                # tau name -> when it happens
-  "modes": [{"name", "kind": reach|task|done|violated, "region",
-             "flow": {"attract", "deadline": Bound|null, "task", "avoid": [str]},
-             "invariant": {"until": Bound|null, "free_of": [str]},
+  "modes": [{"name", "kind": reach|leg|task|done|violated, "region",
+             "flow": {"attract", "deadline": Bound|null, "task", "avoid": [str],
+                      # only on guided modes (docs/guidance.md):
+                      "via"?: [float], "share"?: float, "origin"?: Bound, "delta"?: float},
+             "invariant": {"until": Bound|null, "free_of": [str], "until_text"?: str},
              "start": Bound|null, "end": Bound|null}],
   "edges": [{"source", "target",
-             "guard": {"kind": enter|elapsed|violation, "region", "time": Bound|null,
-                       "not_before": [Bound], "sets": [str]},
+             "guard": {"kind": enter|elapsed|violation|arrive, "region", "time": Bound|null,
+                       "not_before": [Bound], "sets": [str],
+                       "point"?: [float], "radius"?: float, "time_text"?: str},   # legs only
              "reset": {"event": str|null}}]
 }
 Bound = {"offset": float | "inf", "event": str | null, "text": str | null}   # event + offset
@@ -94,6 +97,16 @@ def _unbound(d: Mapping[str, Any] | None) -> At | None:
     return At(off, d.get("event"), d.get("text"))
 
 
+def _guided_flow(f: Flow) -> dict[str, Any]:
+    """The optional flow keys of a guided mode (a leg's via-point and share, a δ override)."""
+    out: dict[str, Any] = {}
+    if f.via is not None:
+        out.update(via=list(f.via), share=f.share, origin=_bound(f.origin))
+    if f.delta is not None:
+        out["delta"] = f.delta
+    return out
+
+
 def to_dict(h: HybridAutomaton) -> dict[str, Any]:
     """The automaton as plain data (schema :data:`JSON_SCHEMA_DOC`)."""
     modes = []
@@ -108,8 +121,13 @@ def to_dict(h: HybridAutomaton) -> dict[str, Any]:
                     "deadline": _bound(m.flow.deadline),
                     "task": m.flow.task,
                     "avoid": list(m.flow.avoid),
+                    **_guided_flow(m.flow),
                 },
-                "invariant": {"until": _bound(m.invariant.until), "free_of": list(m.invariant.free_of)},
+                "invariant": {
+                    "until": _bound(m.invariant.until),
+                    "free_of": list(m.invariant.free_of),
+                    **({"until_text": m.invariant.until_text} if m.invariant.until_text is not None else {}),
+                },
                 "start": _bound(m.start),
                 "end": _bound(m.end),
             }
@@ -124,6 +142,8 @@ def to_dict(h: HybridAutomaton) -> dict[str, Any]:
                 "time": _bound(g.time),
                 "not_before": [_bound(b) for b in g.not_before],
                 "sets": list(g.sets),
+                **({"point": list(g.point), "radius": g.radius} if g.point is not None else {}),
+                **({"time_text": g.time_text} if g.time_text is not None else {}),
             },
             "reset": {"event": r.event},
         }
@@ -164,8 +184,17 @@ def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
             mode = Mode(
                 m["name"],
                 m["kind"],
-                Flow(f["attract"], _unbound(f["deadline"]), f["task"], tuple(f["avoid"])),
-                Invariant(_unbound(inv["until"]), tuple(inv["free_of"])),
+                Flow(
+                    f["attract"],
+                    _unbound(f["deadline"]),
+                    f["task"],
+                    tuple(f["avoid"]),
+                    tuple(float(v) for v in f["via"]) if f.get("via") is not None else None,
+                    float(f.get("share", 1.0)),
+                    _unbound(f.get("origin")),
+                    float(f["delta"]) if f.get("delta") is not None else None,
+                ),
+                Invariant(_unbound(inv["until"]), tuple(inv["free_of"]), inv.get("until_text")),
                 m["region"],
                 _unbound(m["start"]),
                 _unbound(m["end"]),
@@ -179,6 +208,9 @@ def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
                 _unbound(gd["time"]),
                 tuple(b for b in (_unbound(x) for x in gd["not_before"]) if b is not None),
                 tuple(gd["sets"]),
+                tuple(float(v) for v in gd["point"]) if gd.get("point") is not None else None,
+                float(gd.get("radius", 0.0)),
+                gd.get("time_text"),
             )
             edges.append((str(e["source"]), str(e["target"]), guard, Reset(e["reset"]["event"])))
         h = HybridAutomaton(
@@ -228,7 +260,7 @@ def to_dot(h: HybridAutomaton, *, name: str = "mitlnav") -> str:
         if m.kind in ("reach", "task"):
             order += 1
         label = f"{m.name}\\nẋ = {_dot_escape(m.flow.describe())}\\n{_dot_escape(m.invariant.describe())}"
-        font = "white" if m.kind in ("reach", "task", "violated") else "black"
+        font = "white" if m.kind in ("reach", "leg", "task", "violated") else "black"
         lines.append(
             f'  "{_dot_escape(m.name)}" [label="{label}", fillcolor="{colour}", fontcolor="{font}"];'
         )

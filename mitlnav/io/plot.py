@@ -137,7 +137,18 @@ def _mode_legend(run: Any, colours: dict[str, str]) -> list[tuple[Any, str]]:
 
     drawn = set(run.trajectory.mode)
     entries: list[tuple[Any, str]] = []
+    legs: list[Any] = []  # consecutive legs of one guided reach share one entry
     for m in run.modes:
+        stem, at, _ = m.name.partition("@")
+        if at:
+            legs.append(m)
+            continue
+        if legs:
+            first, last = legs[0], legs[-1]
+            handle = Line2D([], [], color=_colour(colours, first.name), lw=2.2)
+            text = f"{stem}@1–{last.name.rpartition('@')[2]}  [{first.start:.2f}, {last.end:.2f}] s"
+            entries.append((handle, text))
+            legs = []
         span = f"[{m.start:.2f}, {m.end:.2f}] s"
         if m.name not in drawn:
             span += ", zero dwell"
@@ -267,6 +278,22 @@ def _workspace_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colo
         lines.append(f"projection onto the $(x_1, x_2)$ plane of $\\mathbb{{R}}^{n}$")
     lines.append(second)
     ax.set_title("\n".join(lines), fontsize=11)
+    vias = [m for m in h.modes() if m.kind == "leg" and m.flow.via is not None]
+    for m in vias:
+        assert m.flow.via is not None
+        vx, vy = m.flow.via[0], m.flow.via[1]
+        ax.plot(
+            [vx], [vy], marker="D", ms=4.5, color=_colour(colours, m.name), mec="black", mew=0.6, zorder=9
+        )
+        ax.annotate(
+            m.name.rpartition("@")[2],
+            (vx, vy),
+            xytext=(4, 4),
+            textcoords="offset points",
+            fontsize=7.5,
+            color="#202020",
+            zorder=9,
+        )
 
     for k, q in enumerate(zooms):
         z = fig.add_subplot(gs[k + 1, 1])
@@ -285,6 +312,16 @@ def _workspace_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colo
         (
             Line2D([], [], ls="none", marker="o", ms=6, color=_colour(colours, final), mec="black"),
             f"final state (t = {traj.duration:g} s)",
+        ),
+        *(
+            [
+                (
+                    Line2D([], [], ls="none", marker="D", ms=5, color="#808080", mec="black"),
+                    "via-points (guided legs)",
+                )
+            ]
+            if vias
+            else []
         ),
         (Patch(fc=_REGION_BLUE, alpha=0.3, ec=_REGION_BLUE), "goal regions (balls)"),
         (Patch(fc=_OBSTACLE_FILL, ec="black"), "obstacles"),
@@ -342,14 +379,14 @@ def _deadlines(h: HybridAutomaton, events: dict[str, float]) -> list[tuple[str, 
     """``(mode, bound text, time)`` for each reach mode whose deadline resolves with the run's events."""
     out: list[tuple[str, str, float]] = []
     for m in h.modes():
-        if m.kind != "reach" or m.flow.deadline is None:
+        if m.kind not in ("reach", "leg") or m.flow.deadline is None:
             continue
         try:
-            t = float(m.flow.deadline.resolve(events))
+            t = float(m.flow.leg_deadline(events) if m.kind == "leg" else m.flow.deadline.resolve(events))
         except KeyError:
             continue
         if math.isfinite(t):
-            out.append((m.name, str(m.flow.deadline), t))
+            out.append((m.name, m.flow.by_text() if m.kind == "leg" else str(m.flow.deadline), t))
     return out
 
 
@@ -401,7 +438,10 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
         top = max(float(np.max(d)) if len(d) else 1.0, r) * 1.06
         ax.set_ylim(0.0, top)
         for mode, _, td in deadlines:
-            ax.axvline(td, color=_colour(colours, mode), lw=1.2, ls="--", zorder=3)
+            leg = "@" in mode  # a guided leg's deadline: thinner, dotted
+            ax.axvline(
+                td, color=_colour(colours, mode), lw=0.8 if leg else 1.2, ls=":" if leg else "--", zorder=3
+            )
         for _, te in events:
             ax.axvline(te, zorder=3, **event_style)
         ax.set_ylabel(rf"$\|x(t) - x_{{{q}}}\|$ [m]")
@@ -412,6 +452,8 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
     # short names of the marked times on a top axis, so no label sits on the curves
     marks: dict[float, tuple[list[str], str]] = {}
     for mode, text, td in deadlines:
+        if "@" in mode:  # legs are listed in the legend only
+            continue
         label = f"{td:g} s" if _is_number(text) else _math(text)
         marks.setdefault(round(td, 9), ([], _colour(colours, mode)))[0].append(label)
     for ev, te in events:
@@ -435,7 +477,17 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
 
     entries = _mode_legend(run, colours)
     entries.append((Line2D([], [], color=_REGION_BLUE, lw=1.1, ls=":"), "region radius $r_q$"))
+    leg_times: dict[str, list[float]] = {}
+    for mode, _, td in deadlines:
+        if "@" in mode:
+            leg_times.setdefault(mode.partition("@")[0], []).append(td)
+    for mode, times in leg_times.items():
+        text = ", ".join(f"{v:.3g}" for v in times)
+        handle = Line2D([], [], color=_colour(colours, mode), lw=0.8, ls=":")
+        entries.append((handle, f"leg deadlines of {mode}@1–{len(times)}: {text} s"))
     for mode, text, td in deadlines:
+        if "@" in mode:
+            continue
         bound = f"{td:g} s" if _is_number(text) else f"{_math(text)} = {td:.4g} s"
         entries.append(
             (Line2D([], [], color=_colour(colours, mode), lw=1.2, ls="--"), f"deadline of {mode}: {bound}")

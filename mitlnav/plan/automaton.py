@@ -56,21 +56,55 @@ class Flow:
     ``attract`` is the region u_γ drives to by ``deadline``; ``task`` the region whose task u_ψ runs;
     ``avoid`` the sets u_β keeps the robot out of, with x_d the mode's goal or task centre.
     All empty means ``ẋ = 0``.
+
+    A *leg* of a guided approach (``via`` set) attracts to the point ``via`` instead of a region,
+    by ``origin + share·(deadline − origin)``: its share of the approach's time budget, from the
+    approach's start ``origin`` to the region's ``deadline``, in proportion to the route length
+    (docs/guidance.md). ``delta`` overrides the δ of eq. (29) for u_β (guided approaches keep the
+    shells off the route).
     """
 
     attract: str | None = None
     deadline: At | None = None
     task: str | None = None
     avoid: tuple[str, ...] = ()
+    via: tuple[float, ...] | None = None
+    share: float = 1.0
+    origin: At | None = None
+    delta: float | None = None
 
     @property
     def goal(self) -> str | None:
-        """The x_d of the mode's u_β terms."""
+        """The x_d of the mode's u_β terms (a region; a leg's x_d is ``via``)."""
         return self.attract or self.task
+
+    def leg_deadline(self, events: Mapping[str, float]) -> float:
+        """A leg's deadline ``origin + share·(deadline − origin)`` for the realised τ's."""
+        assert self.deadline is not None
+        end = self.deadline.resolve(events)
+        if self.origin is None or self.share >= 1.0:
+            return end
+        o = self.origin.resolve(events)
+        return o + self.share * (end - o)
+
+    def by_text(self, numeric: bool = False) -> str:
+        """The deadline as text: the region's bound, or a leg's share of the approach's budget."""
+        if self.deadline is None:
+            return "∞"
+        if self.via is None or self.origin is None or self.share >= 1.0:
+            return self.deadline.numeric() if numeric else str(self.deadline)
+        o, d = self.origin, self.deadline
+        if o.event == d.event:  # the same clock: one bound
+            value = f"{o.offset + self.share * (d.offset - o.offset):.4g}"
+            return value if o.event is None else f"{tau_text(o.event)}+{value}"
+        ot, dt = (o.numeric(), d.numeric()) if numeric else (str(o), str(d))
+        return f"{ot} + {self.share:.3g}·({dt} − {ot})"
 
     def describe(self, numeric: bool = False) -> str:
         terms = []
-        if self.attract:
+        if self.via is not None:
+            terms.append(f"u_γ({point_text(self.via)}, by {self.by_text(numeric)})")
+        elif self.attract:
             by = self.deadline.numeric() if (numeric and self.deadline) else str(self.deadline)
             terms.append(f"u_γ({self.attract}, by {by})")
         if self.task:
@@ -82,14 +116,19 @@ class Flow:
 
 @dataclass(frozen=True, slots=True)
 class Invariant:
-    """Inv(q): ``t ≤ until`` (when set), x outside every set in ``free_of``, x inside the workspace."""
+    """Inv(q): ``t ≤ until`` (when set), x outside every set in ``free_of``, x inside the workspace.
+
+    ``until_text`` replaces ``until`` for a leg, whose deadline is a share of its approach's budget."""
 
     until: At | None = None
     free_of: tuple[str, ...] = ()
+    until_text: str | None = None
 
     def describe(self, numeric: bool = False) -> str:
         parts = []
-        if self.until is not None and not self.until.is_infinite:
+        if self.until_text is not None:
+            parts.append(f"t ≤ {self.until_text}")
+        elif self.until is not None and not self.until.is_infinite:
             parts.append(f"t ≤ {self.until.numeric() if numeric else self.until}")
         if self.free_of:
             parts.append(f"x ∉ {_compact(self.free_of)}")
@@ -102,7 +141,8 @@ class Guard:
 
     kinds: ``"enter"`` (‖x − c‖ ≤ r(1 − margin) and t ≥ every bound in ``not_before``; Fig. 2),
     ``"elapsed"`` (t ≥ ``time``: the task's clock reached its duration), ``"violation"`` (the
-    deadline ``time`` expired, or x entered one of ``sets`` or left the workspace).
+    deadline ``time`` expired, or x entered one of ``sets`` or left the workspace), ``"arrive"``
+    (a leg's via-point: ‖x − ``point``‖ ≤ ``radius``).
     """
 
     kind: str
@@ -110,10 +150,17 @@ class Guard:
     time: At | None = None
     not_before: tuple[At, ...] = ()
     sets: tuple[str, ...] = ()
+    point: tuple[float, ...] | None = None
+    radius: float = 0.0
+    time_text: str | None = None
 
     def describe(self, numeric: bool = False) -> str:
         def b(x: At) -> str:
             return x.numeric() if numeric else str(x)
+
+        if self.kind == "arrive":
+            assert self.point is not None
+            return f"‖x − {point_text(self.point)}‖ ≤ {self.radius:.3g}"
 
         if self.kind == "enter":
             rel = [x for x in self.not_before if x.offset > 0 or x.event]
@@ -122,7 +169,9 @@ class Guard:
             assert self.time is not None
             return f"t ≥ {b(self.time)}"
         parts = []
-        if self.time is not None:
+        if self.time_text is not None:
+            parts.append(f"t > {self.time_text}")
+        elif self.time is not None:
             parts.append(f"t > {b(self.time)}")
         if self.sets:
             parts.append(f"x ∈ {_compact(self.sets)}")
@@ -141,7 +190,11 @@ class Reset:
 
 @dataclass(frozen=True, slots=True)
 class Mode:
-    """A discrete state q ∈ Q: its kind (reach / task / done / violated), flow and invariant."""
+    """A discrete state q ∈ Q: its kind (reach / leg / task / done / violated), flow and invariant.
+
+    A ``leg`` is one piece of a guided reach of ``region`` (``reach:A@1``, ``reach:A@2``, …, then
+    ``reach:A``): u_γ to a via-point with its share of the deadline (docs/guidance.md).
+    """
 
     name: str
     kind: str
@@ -324,7 +377,13 @@ class HybridAutomaton:
                     )
                 if m.flow.attract != m.region:
                     raise AutomatonError(f"reach mode {m.name} does not attract to its region")
-            if m.kind in ("reach", "task") and m.name not in can_finish:
+            if m.kind == "leg":
+                kinds = sorted(gd.kind for _, gd, _ in out)
+                if kinds != ["arrive", "violation"]:
+                    raise AutomatonError(f"leg {m.name} needs one arrive and one violation edge, has {kinds}")
+                if m.flow.via is None or m.flow.deadline is None:
+                    raise AutomatonError(f"leg {m.name} has no via-point or no deadline")
+            if m.kind in ("reach", "leg", "task") and m.name not in can_finish:
                 raise AutomatonError(f"mode {m.name} cannot reach done")
             if m.kind in ("done", "violated") and out:
                 raise AutomatonError(f"terminal mode {m.name} has outgoing edges")
@@ -344,6 +403,50 @@ def _ancestors(edges: tuple[Transition, ...], target: str) -> set[str]:
                 stack.append(u)
     seen.discard(target)
     return seen
+
+
+def point_text(p: tuple[float, ...]) -> str:
+    """``(6.27, 5.18)``: a via-point with three significant decimals."""
+    return "(" + ", ".join(f"{v:.3g}" for v in p) + ")"
+
+
+def with_legs(
+    h: HybridAutomaton,
+    legs: Mapping[str, tuple[tuple[Mode, Guard], ...]],
+    replaced: Mapping[str, Mode] | None = None,
+) -> HybridAutomaton:
+    """The automaton with each reach mode ``q`` in ``legs`` preceded by its legs (a guided approach).
+
+    ``legs[q]`` lists (leg mode, its arrive guard). Edges that entered ``q`` enter its first leg;
+    leg k arrives in leg k + 1 and the last leg in ``q``; every leg has a violation edge (its
+    deadline, the mode's avoided sets). The mode order is kept, legs just before their mode;
+    ``replaced`` swaps modes for new values of the same name (a guided reach's own flow).
+    """
+    modes: list[Mode] = []
+    swap = replaced or {}
+    for m in h.mode_table:
+        modes.extend(leg for leg, _ in legs.get(m.name, ()))
+        modes.append(swap.get(m.name, m))
+    first = {q: ls[0][0].name for q, ls in legs.items() if ls}
+    edges: list[Transition] = [(u, first.get(v, v), g, r) for u, v, g, r in h.transition_table]
+    for q, ls in legs.items():
+        for i, (leg, arrive) in enumerate(ls):
+            nxt = ls[i + 1][0].name if i + 1 < len(ls) else q
+            edges.append((leg.name, nxt, arrive, Reset()))
+            violation = Guard("violation", sets=leg.invariant.free_of, time_text=leg.flow.by_text(True))
+            edges.append((leg.name, "violated", violation, Reset()))
+    out = HybridAutomaton(
+        tuple(modes),
+        tuple(edges),
+        first.get(h.initial, h.initial),
+        h.dimension,
+        h.start,
+        h.decomposition,
+        h.decomposition_numeric,
+        dict(h.event_windows),
+    )
+    out.validate()
+    return out
 
 
 @lru_cache(maxsize=256)

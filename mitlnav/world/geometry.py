@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from mitlnav.world.model import Ball, World
 
-__all__ = ["Separation", "separation", "check_mode_sets", "mode_delta", "task_delta"]
+__all__ = ["Separation", "separation", "positive_separation", "check_mode_sets", "mode_delta", "task_delta"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,6 +87,11 @@ def _positive_separation(balls: Mapping[str, Ball], workspace_radius: float) -> 
         if 0.0 < bound < best:
             best, binding = bound, (name_i,)
     return Separation(best, binding)
+
+
+def positive_separation(balls: Mapping[str, Ball], workspace_radius: float) -> Separation:
+    """r̄ of Prop. 5 over the pairs that do not overlap (the smallest positive bound; ``inf`` if none)."""
+    return _positive_separation(balls, workspace_radius)
 
 
 def _avoided_balls(world: World, avoided: Iterable[str]) -> dict[str, Ball]:

@@ -1,0 +1,298 @@
+"""Guidance: keep the paper's controllers away from the configurations they cannot handle.
+
+Responsibility: ``HybridAutomaton, World → HybridAutomaton`` with the risky reach modes split into
+legs through via-points (docs/guidance.md). Pure geometry: no integrator.
+
+The sphere-world field (29)–(32) is trap-free only when the avoided sets are disjoint and δ-separated
+(Assumption 2, Prop. 5). Where sets overlap (the paper's B against O1 and O2) a robot sliding around
+one of them runs into the other and stops where their boundaries meet. For each reach mode,
+:func:`trap` predicts that slide — the limit δ → 0 of the field: straight toward x_d, then along the
+hit ball, in the plane of x, the ball's centre and x_d, until x_d is in sight — from the mode's
+nominal entry (the start, or the previous region's centre) with every avoided set inflated by the
+mode's δ. When the slide runs into another inflated set, the mode is *guided*: a route
+(:func:`mitlnav.plan.route.route`) with the sets inflated by ``s = min(δ, 0.9·r̄)`` (plus the body
+radius and the margin) gives the via-points; each leg is a u_γ funnel (eq. 15) to the next via-point
+with a share of the mode's time budget in proportion to its length, and the region's own reach mode
+becomes the last leg. On a guided approach u_β keeps the shell width ``δ_leg = 0.9·(s/2 − ε)``
+(ε = s/8, the via-point's arrival radius), less than the route's clearance s/2 less ε, so no shell
+ever reaches the straight legs and no local minimum can be met. Modes whose straight approach is
+predicted to be clear are left exactly as they are (Section V from [−4, 11] is unchanged).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mitlnav.errors import WorldError
+from mitlnav.plan.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, point_text, with_legs
+from mitlnav.plan.route import Route, RouteError, route
+from mitlnav.world.geometry import mode_delta, positive_separation
+from mitlnav.world.model import Ball, World
+
+__all__ = ["Approach", "GuidanceError", "trap", "refine", "describe_route"]
+
+Array = NDArray[np.float64]
+
+
+class GuidanceError(WorldError):
+    """A reach whose straight approach would be trapped and for which no free route exists."""
+
+
+@dataclass(frozen=True, slots=True)
+class Approach:
+    """One guided reach: the mode, its nominal entry, why it was guided and the route it follows.
+
+    ``clearance`` is the route's inflation s (without the body), ``delta`` the δ of eq. (29) on its
+    legs, ``radius`` the via-points' arrival radius ε, ``shares`` each leg's cumulative share of the
+    time budget.
+    """
+
+    mode: str
+    entry: tuple[float, ...]
+    reason: str
+    route: Route
+    clearance: float
+    delta: float
+    radius: float
+    shares: tuple[float, ...]
+
+    def describe(self) -> str:
+        vias = len(self.route.via)
+        return (
+            f"{self.mode}: guided — {self.reason}; {vias} via-point{'s' if vias != 1 else ''} along a "
+            f"{self.route.length:.4g}-long route ({self.route.method}, clearance {self.clearance:.3g}), "
+            f"time split in proportion to length (shares {', '.join(f'{s:.3g}' for s in self.shares)})"
+        )
+
+
+def _first_hit(p: Array, q: Array, centres: Array, radii: Array) -> tuple[int, float] | None:
+    """The first inflated ball the segment p → q enters, and where (its parameter t ∈ [0, 1])."""
+    d = q - p
+    dd = float(d @ d)
+    best: tuple[int, float] | None = None
+    for i in range(len(radii)):
+        w = p - centres[i]
+        c = float(w @ w) - float(radii[i]) ** 2
+        if c <= 0.0:
+            return i, 0.0
+        b = float(w @ d)
+        disc = b * b - dd * c
+        if dd == 0.0 or disc <= 0.0:
+            continue
+        t = (-b - math.sqrt(disc)) / dd
+        if 0.0 <= t <= 1.0 and (best is None or t < best[1]):
+            best = (i, t)
+    return best
+
+
+def _plane(e1: Array, g: Array) -> list[Array]:
+    """Unit vectors ⊥ e1 toward g (the side the field slides to); both sides when g is on e1's line."""
+    perp = g - float(g @ e1) * e1
+    if float(np.linalg.norm(perp)) > 1e-9 * max(1.0, float(np.linalg.norm(g))):
+        return [perp / np.linalg.norm(perp)]
+    for k in range(e1.shape[0]):
+        v = np.zeros_like(e1)
+        v[k] = 1.0
+        v = v - float(v @ e1) * e1
+        if float(np.linalg.norm(v)) > 1e-6:
+            v = v / np.linalg.norm(v)
+            return [v, -v]
+    return []  # pragma: no cover - n ≥ 2 always has a perpendicular
+
+
+def trap(
+    x: Sequence[float],
+    goal: Sequence[float],
+    goal_radius: float,
+    balls: Sequence[Ball],
+    names: Sequence[str],
+    inflation: float,
+    *,
+    max_slides: int = 32,
+) -> str | None:
+    """Predict whether the sphere-world field (29)–(32) from ``x`` toward ``goal`` meets a local minimum.
+
+    Follows the field's limit path: straight toward x_d until an inflated ball is hit, then around
+    it on the arc (in the plane of the hit point, the centre and x_d, on the robot's side; both
+    sides when x_d is straight behind) up to the tangent point from x_d, then straight again. Returns
+    why (``"the slide around B runs into O1"``) when an arc enters another inflated ball — there
+    the two boundaries meet and the field stops — or None when the path reaches the goal's ball.
+    """
+    p = np.asarray(x, dtype=float)
+    xd = np.asarray(goal, dtype=float)
+    centres = np.array([b.center for b in balls], dtype=float).reshape(-1, p.shape[0])
+    radii = np.array([b.radius for b in balls], dtype=float) + inflation
+    for _ in range(max_slides):
+        length = float(np.linalg.norm(xd - p))
+        if length <= goal_radius:
+            return None
+        hit = _first_hit(p, p + (xd - p) * (1.0 - goal_radius / length), centres, radii)
+        if hit is None:
+            return None
+        i, t = hit
+        h = p + t * (xd - p) * (1.0 - goal_radius / length)
+        c = centres[i]
+        u = h - c
+        rad = max(float(np.linalg.norm(u)), 1e-12)
+        e1 = u / rad
+        g = xd - c
+        sides = _plane(e1, g)
+        ends: list[Array] = []
+        for e2 in sides:
+            a, b = float(g @ e1), float(g @ e2)
+            dist = math.hypot(a, b)
+            phi_goal = math.atan2(b, a) % (2 * math.pi)
+            phi = max(phi_goal - math.acos(min(1.0, rad / dist)) if dist > rad else phi_goal, 0.0)
+            ang = np.linspace(0.0, phi, max(2, math.ceil(phi / 0.02) + 1))
+            arc = c + rad * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2)
+            gap = np.linalg.norm(arc[:, None, :] - centres[None], axis=-1) - radii
+            gap[:, i] = np.inf
+            worst = np.min(gap, axis=0)
+            if np.any(worst < 0.0):
+                j = int(np.argmin(worst))
+                return f"the slide around {names[i]} runs into {names[j]} (their inflated boundaries meet)"
+            if dist <= rad:
+                return None  # the goal's centre lies in this ball's inflation: the slide ends at the goal
+            ends.append(c + rad * (1.0 + 1e-6) * (math.cos(phi) * e1 + math.sin(phi) * e2))
+        p = ends[0]
+    return f"the path toward the goal keeps sliding ({max_slides} slides)"
+
+
+def _nominal_entries(h: HybridAutomaton, world: World) -> dict[str, tuple[float, ...]]:
+    """Where each reach mode is entered, nominally: the start, or the previous region's centre."""
+    out: dict[str, tuple[float, ...]] = {}
+    here: tuple[float, ...] = tuple(float(v) for v in world.start)
+    q: str | None = h.initial
+    seen: set[str] = set()
+    while q is not None and q not in seen:
+        seen.add(q)
+        m = h.mode(q)
+        if m.kind == "reach":
+            out[q] = here
+        if m.region is not None and m.kind in ("reach", "task"):
+            here = tuple(float(v) for v in world.ball(m.region).center)
+        nxt = [v for v, g, _ in h.successors(q) if g.kind != "violation"]
+        q = nxt[0] if nxt else None
+    return out
+
+
+def _shares(points: tuple[tuple[float, ...], ...], goal_radius: float) -> tuple[float, ...]:
+    """Each leg's cumulative share of the time budget, in proportion to length (the last leg ends at the
+    goal's guard sphere)."""
+    p = np.asarray(points, dtype=float)
+    lengths = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    lengths[-1] = max(float(lengths[-1]) - goal_radius, 0.0)
+    total = float(np.sum(lengths))
+    cum = np.cumsum(lengths) / total if total > 0 else np.linspace(0, 1, len(lengths) + 1)[1:]
+    return tuple(float(v) for v in cum[:-1])
+
+
+def _guide(world: World, m: Mode, entry: tuple[float, ...]) -> Approach | None:
+    """The guided approach of reach mode ``m`` from ``entry``, or None when the straight one is clear."""
+    goal_name = m.flow.attract
+    assert goal_name is not None
+    avoided = tuple(n for n in m.flow.avoid if n != goal_name)
+    if not avoided:
+        return None
+    balls = [world.ball(n) for n in avoided]
+    goal = world.ball(goal_name)
+    body = world.robot.radius + world.margin
+    guard_radius = goal.radius * (1.0 - world.controller.margin)
+    delta = mode_delta(world, avoided, goal_name)
+    why = trap(entry, goal.center, guard_radius, balls, avoided, delta + body)
+    if why is None:
+        return None
+    rbar = positive_separation(dict(zip(avoided, balls, strict=True)), world.workspace_radius).r_bar
+    s = min(delta, 0.9 * rbar) if math.isfinite(rbar) else delta
+    found: Route | None = None
+    error: RouteError | None = None
+    for clearance in (s, s / 4):  # a narrower inflation opens passages the first one closes
+        try:
+            found = route(
+                entry,
+                goal.center,
+                balls,
+                clearance=clearance + body,
+                workspace_radius=world.workspace_radius,
+                goal_radius=guard_radius,
+            )
+            s = clearance
+            break
+        except RouteError as e:
+            error = e
+    if found is None:
+        raise GuidanceError(
+            f"mode {m.name}: the straight approach from {list(entry)} to {goal_name} would be trapped "
+            f"({why}; the sphere-world field (29)–(32) has a local minimum there), and {error}",
+            path=str(world.path) if world.path else None,
+        )
+    eps = s / 8.0
+    return Approach(
+        m.name,
+        entry,
+        why,
+        found,
+        s,
+        0.9 * (s / 2.0 - eps),
+        eps,
+        _shares(found.points, guard_radius),
+    )
+
+
+def refine(h: HybridAutomaton, world: World) -> tuple[HybridAutomaton, tuple[Approach, ...]]:
+    """Split every reach mode whose straight approach is predicted to be trapped into guided legs.
+
+    Returns the refined automaton (``h`` itself when no mode needs guidance) and the guided approaches.
+
+    Raises
+    ------
+    GuidanceError
+        When a mode would be trapped and no route exists (the goal or the entry is enclosed).
+    """
+    entries = _nominal_entries(h, world)
+    approaches: list[Approach] = []
+    legs: dict[str, tuple[tuple[Mode, Guard], ...]] = {}
+    replaced: dict[str, Mode] = {}
+    for m in h.modes():
+        if m.kind != "reach" or m.name not in entries:
+            continue
+        a = _guide(world, m, entries[m.name])
+        if a is None:
+            continue
+        approaches.append(a)
+        replaced[m.name] = replace(m, flow=replace(m.flow, delta=a.delta))
+        pieces: list[tuple[Mode, Guard]] = []
+        for k, (via, share) in enumerate(zip(a.route.via, a.shares, strict=True), start=1):
+            flow = Flow(
+                deadline=m.flow.deadline,
+                avoid=m.flow.avoid,
+                via=via,
+                share=share,
+                origin=m.start,
+                delta=a.delta,
+            )
+            leg = Mode(
+                f"{m.name}@{k}",
+                "leg",
+                flow,
+                Invariant(free_of=m.invariant.free_of, until_text=flow.by_text(True)),
+                m.region,
+                m.start,
+                None,
+            )
+            pieces.append((leg, Guard("arrive", m.region, point=via, radius=a.radius)))
+        if pieces:
+            legs[m.name] = tuple(pieces)
+    if not approaches:
+        return h, ()
+    return with_legs(h, legs, replaced), tuple(approaches)
+
+
+def describe_route(a: Approach) -> str:
+    """The via-points of an approach as text: ``(6.27, 5.18) → (8.2, 3) → …``."""
+    return " → ".join(point_text(p) for p in a.route.points)
