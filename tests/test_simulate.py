@@ -19,9 +19,9 @@ from mitlnav.world.loader import world_from_mapping
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
 
-def run_world(w):
+def run_world(w, *, guide=True):
     spec = api.spec_of_world(w)
-    p = api.plan(spec, w)
+    p = api.plan(spec, w, guide=guide)
     r = api.run(p, w)
     return p, r, api.check(spec, r.trajectory, w)
 
@@ -97,16 +97,20 @@ def test_start_on_a_ray_neither_collides_nor_stalls():
 
 
 def test_trap_where_b_meets_o2_ends_within_seconds_with_a_clear_outcome():
-    """Paper world, start [12, 8]: the B-avoidance field traps a naive run at the B/O2 corner (§1.5 e)."""
+    """Paper world, start [12, 8]: the B-avoidance field traps a naive (unguided) run at the B/O2 corner
+    (§1.5 e); the watchdog ends it in seconds and names the sets."""
     w = paper_world(start=[12, 8])
     started = time.perf_counter()
-    p, r, v = run_world(w)
+    p, r, v = run_world(w, guide=False)
     assert time.perf_counter() - started < 30
     assert any("B and O2 overlap" in x for x in p.warnings)  # warned before the run
     assert r.outcome == "stalled"
     assert "reach:A" in r.reason and "B" in r.reason and "O2" in r.reason
     assert v.satisfied is False
     assert r.trajectory.mode[-1] == "violated"
+    # with guidance (the default) the same start goes around B ∪ O2 through via-points
+    p, r, v = run_world(w)
+    assert p.guidance and r.outcome == "done" and v.satisfied
 
 
 def test_three_dimensional_world_is_satisfied():
