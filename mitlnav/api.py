@@ -10,10 +10,10 @@ diagnostic can show the line and a caret.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from mitlnav.errors import MitlError, Source, SpecError
 from mitlnav.files import SPEC_LIMIT, read_text
@@ -26,12 +26,14 @@ from mitlnav.spec.syntax import Formula
 from mitlnav.world.model import World
 
 if TYPE_CHECKING:  # numpy, scipy (simulate) and the monitor load only when a run or a check is asked for
-    from numpy.typing import ArrayLike
+    import numpy as np
+    from numpy.typing import ArrayLike, NDArray
 
     from mitlnav.check.atoms import Interpolation
     from mitlnav.check.verdict import Verdict
     from mitlnav.control.simulate import Run
     from mitlnav.plan.guidance import Approach
+    from mitlnav.sweep import SweepTable
     from mitlnav.trajectory import Trajectory
 
 __all__ = [
@@ -46,6 +48,7 @@ __all__ = [
     "check",
     "trajectory_of",
     "simulation_horizon",
+    "sweep",
 ]
 
 
@@ -240,3 +243,32 @@ def trajectory_of(t: ArrayLike, x: ArrayLike, mode: Sequence[str] | None = None)
         if m and parse_mode_label(m) is None:
             raise MitlError(f"mode {m!r} is not a mode name (reach:R, task:R, done, violated, or empty)")
     return _Trajectory(ta, xa, labels)
+
+
+def sweep(
+    p: Plan,
+    world: World,
+    starts: Sequence[Sequence[float]] | NDArray[np.float64],
+    *,
+    client: Any = None,
+    t_final: float | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> SweepTable:
+    """Run the plan from every start (rows of ``starts``, shape (N, n)) and check each run.
+
+    The runs use the batch engine (the ``solve_ivp`` simulator's semantics, many starts at once);
+    each is checked on the original formula. With ``client`` (a ``distributed.Client``) the work
+    is spread over its workers, else it runs in this process; the table is the same either way.
+    Its columns are :data:`mitlnav.sweep.COLUMNS`; ``table.summary()`` gives the satisfied fraction
+    with a 95 % Wilson interval, the worst robustness, failures by cause and the starts to retry.
+    """
+    from mitlnav.sweep import run_sweep
+
+    return run_sweep(
+        p,
+        world,
+        starts,
+        t_final=t_final if t_final is not None else simulation_horizon(p),
+        client=client,
+        progress=progress,
+    )

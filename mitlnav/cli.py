@@ -60,6 +60,7 @@ def main() -> None:
     mitlnav compile SPEC.mitl            decompose and build the hybrid automaton
     mitlnav simulate WORLD.yaml          run the plan in a world and check the run
     mitlnav check WORLD.yaml TRAJ.csv    check any trajectory against the world's spec
+    mitlnav sweep WORLD.yaml --starts N  run the plan from many starts, check every run
 
     Exit codes: 0 ok / satisfied, 1 violated or undecided, 2 bad input.
     """
@@ -251,6 +252,142 @@ def check_cmd(
         _warn(verdict.notes)
         click.echo(verdict.render())
     sys.exit(0 if verdict.satisfied else 1)
+
+
+@main.command("sweep")
+@click.argument("world", type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--starts", "n_starts", type=int, help="Run from N starts drawn uniformly in the free space.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the --starts draw.")
+@click.option("--grid", type=float, help="Run from the lattice points STEP apart in the free space.")
+@click.option(
+    "--starts-file",
+    type=click.Path(path_type=Path, dir_okay=False),
+    help="Run from the starts of a CSV file (header x1,…,xn; a sweep's --retry file).",
+)
+@click.option("--workers", type=int, help="Worker processes of the local Dask cluster (default: the cores).")
+@click.option("--scheduler", help="Run on the Dask cluster whose scheduler is at ADDRESS (tcp://host:port).")
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path, dir_okay=False),
+    help="Write the table (.csv, or .parquet with pyarrow).",
+)
+@click.option(
+    "--retry",
+    type=click.Path(path_type=Path, dir_okay=False),
+    help="Write the starts of the failed runs (CSV).",
+)
+@click.option(
+    "--plot",
+    "plot_out",
+    type=click.Path(path_type=Path, dir_okay=False),
+    help="Write the robustness map (PNG).",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--force", is_flag=True, help="Overwrite existing output files.")
+def sweep_cmd(
+    world: Path,
+    n_starts: int | None,
+    seed: int,
+    grid: float | None,
+    starts_file: Path | None,
+    workers: int | None,
+    scheduler: str | None,
+    out: Path | None,
+    retry: Path | None,
+    plot_out: Path | None,
+    as_json: bool,
+    force: bool,
+) -> None:
+    """Run WORLD's plan from many starts and check every run (exit 0 only when all are satisfied)."""
+    import time
+
+    from mitlnav import api
+    from mitlnav import sweep as sw
+
+    chosen = [
+        o
+        for o, v in (("--starts", n_starts), ("--grid", grid), ("--starts-file", starts_file))
+        if v is not None
+    ]
+    if len(chosen) != 1:
+        raise MitlError(
+            "give exactly one of --starts N, --grid STEP or --starts-file CSV"
+            + (f" (got {', '.join(chosen)})" if chosen else "")
+        )
+    if workers is not None and workers < 1:
+        raise MitlError(f"--workers {workers}: at least one worker is needed")
+    if out is not None:
+        sw.check_table_path(out)
+    w = api.load_world(world)
+    outputs = [f for f in (out, retry, plot_out) if f is not None]
+    check_outputs(outputs, [*w.source_files, *([starts_file] if starts_file else [])], force=force)
+    if plot_out is not None:
+        from mitlnav.io.plot import figure_format
+
+        fmt = figure_format(plot_out)
+    spec = api.spec_of_world(w)
+    p = api.plan(spec, w)
+    if not as_json:
+        _warn(p.warnings)
+    if n_starts is not None:
+        starts, how = sw.uniform_starts(w, n_starts, seed), f"uniform in free space, seed {seed}"
+    elif grid is not None:
+        starts, how = sw.grid_starts(w, grid), f"grid step {grid:g}"
+    else:
+        assert starts_file is not None
+        starts, how = sw.read_starts(starts_file, w), str(starts_file)
+    k = workers if workers is not None else sw.default_workers()
+    client: Any = None
+    where = "in this process"
+    if scheduler is not None:
+        client = sw.remote_client(scheduler)
+        where = f"on the cluster at {scheduler}"
+    elif k > 1 and len(starts) > sw.SERIAL_BELOW:
+        client = sw.local_client(k)
+        where = f"on a local cluster of {k} workers"
+    bar = None
+    if not as_json and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(starts), unit="run", file=sys.stderr, smoothing=0.1)
+    began = time.perf_counter()
+    try:
+        table = api.sweep(p, w, starts, client=client, progress=bar.update if bar is not None else None)
+    finally:
+        if bar is not None:
+            bar.close()
+        if client is not None:
+            sw.close_client(client, local=scheduler is None)
+    elapsed = time.perf_counter() - began
+    summary = table.summary()
+    with Staging() as st:
+        if out is not None:
+            sw.write_table(table, st.temp(out), out)
+        if retry is not None:
+            st.temp(retry).write_text(table.retry_csv(), encoding="utf-8")
+        if plot_out is not None:
+            import numpy as np
+
+            from mitlnav.io.sweepmap import write_sweep_map
+
+            rows = table.rows
+            write_sweep_map(
+                w,
+                np.array([r.start for r in rows]),
+                np.array([r.robustness for r in rows]),
+                np.array([r.satisfied is not True for r in rows]),
+                st.temp(plot_out),
+                fmt,
+                title=str(world),
+            )
+    if as_json:
+        doc = {"summary": summary.to_json(), "columns": table.columns(), "rows": sw.json_rows(table)}
+        click.echo(json.dumps(doc, ensure_ascii=False))
+    else:
+        click.echo(sw.summary_text(str(world), table, how, where, elapsed))
+        for f in outputs:
+            click.echo(f"wrote {f}", err=True)
+    sys.exit(0 if summary.satisfied == summary.runs else 1)
 
 
 if __name__ == "__main__":  # pragma: no cover

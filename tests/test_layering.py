@@ -25,6 +25,7 @@ RANK = {
     "check": 5,
     "io": 6,
     "api": 7,
+    "sweep": 7,
     "cli": 8,
 }
 
@@ -34,9 +35,12 @@ OWNERS = {
     "click": {"cli"},
     "scipy": {"control.simulate"},
     "yaml": {"world.loader"},
-    "matplotlib": {"io.plot"},
+    "matplotlib": {"io.plot", "io.sweepmap"},
+    "distributed": {"sweep"},
+    "tqdm": {"cli"},
+    "numba": {"control.kernels"},
     "networkx": {"plan.schedule", "plan.automaton", "io.export"},
-    "pyarrow": {"io.trajio"},
+    "pyarrow": {"io.trajio", "sweep"},
 }
 
 MODULES = sorted(p for p in PKG.rglob("*.py"))

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from mitlnav.control import kernels
 from mitlnav.control.fields import (
     PhaseArrays,
     attract_batch,
@@ -41,6 +42,7 @@ from mitlnav.control.fields import (
     phase_parameters_batch,
     repel_pairs,
 )
+from mitlnav.control.kernels import field_rows
 from mitlnav.errors import SimulationError
 from mitlnav.plan.automaton import Guard, HybridAutomaton, Mode, Reset
 from mitlnav.plan.bounds import At, number_text
@@ -364,8 +366,11 @@ _KINDS: dict[str, type[_Kind]] = {"reach": _Reach, "task": _Task}
 
 
 class _Engine:
-    def __init__(self, h: HybridAutomaton, world: World, starts: Array, t_final: float) -> None:
+    def __init__(
+        self, h: HybridAutomaton, world: World, starts: Array, t_final: float, compiled: bool
+    ) -> None:
         self.h, self.world, self.t_final = h, world, float(t_final)
+        self.compiled = compiled
         opts = world.simulation
         self.rtol, self.atol, self.max_step = opts.rtol, opts.atol, opts.max_step
         self.max_evals = opts.max_rhs_evaluations
@@ -520,6 +525,44 @@ class _Engine:
         return out
 
     def field(self, idx: IntArray, t: Array, x: Array) -> Array:
+        """Σ of the modes' terms at (t, x) for the starts ``idx``: the compiled kernel, or numpy."""
+        if self.compiled:
+            out = np.empty_like(x)
+            field_rows(
+                idx,
+                self.q[idx],
+                t,
+                x,
+                out,
+                self.has_att,
+                self.att_c,
+                self.rho0,
+                self.rho_inf,
+                self.lam,
+                self.t0,
+                float(self.world.controller.k),
+                self.task_code,
+                self.task_c,
+                self.speed,
+                self.sign,
+                self.conv_gain,
+                self.circ_r,
+                self.u1,
+                self.u2,
+                self.avoid,
+                self.shell,
+                self.normal,
+                self.goal,
+                self.all_c,
+                self.all_r,
+                self.band,
+                0.2,
+                1e-9,
+            )
+            return out
+        return self.field_numpy(idx, t, x)
+
+    def field_numpy(self, idx: IntArray, t: Array, x: Array) -> Array:
         """Σ of the modes' terms at (t, x) for the starts ``idx``, each term over all its starts at once."""
         qs = self.q[idx]
         out = np.zeros_like(x)
@@ -929,7 +972,12 @@ def _locate(
 
 
 def simulate_batch(
-    h: HybridAutomaton, world: World, starts: Sequence[Sequence[float]] | Array, *, t_final: float
+    h: HybridAutomaton,
+    world: World,
+    starts: Sequence[Sequence[float]] | Array,
+    *,
+    t_final: float,
+    engine: str = "auto",
 ) -> list[BatchRun]:
     """Run the automaton from every start (rows of ``starts``, shape (N, n)) until ``t_final``, together.
 
@@ -946,4 +994,9 @@ def simulate_batch(
         raise SimulationError(f"starts must have shape (N, {world.dimension}), got {x0.shape}")
     if x0.shape[0] == 0:
         return []
-    return _Engine(h, world, x0, t_final).run()
+    if engine not in ("auto", "numba", "numpy"):
+        raise ValueError(f"engine must be auto, numba or numpy, got {engine!r}")
+    if engine == "numba" and not kernels.available():
+        raise SimulationError("the numba field kernel is not available (numba is not installed)")
+    compiled = engine != "numpy" and kernels.available()
+    return _Engine(h, world, x0, t_final, compiled).run()

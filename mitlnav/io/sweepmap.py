@@ -1,0 +1,110 @@
+"""The picture of a sweep: every start on the workspace, coloured by its run's robustness, and a histogram.
+
+Responsibility: ``World, starts, robustness, failed → PNG/SVG/PDF``. The left panel is the workspace
+(obstacles grey, regions blue) with one dot per start on a diverging colour map centred at 0 (blue
+satisfied with margin, red violated), failed runs marked with a black ×, and runs without a finite
+robustness (−∞: a task never run) in dark red at the map's end; in 3-D it is the projection on
+(x₁, x₂). The right panel is the histogram of the finite robustness values.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mitlnav.world.model import World
+
+__all__ = ["write_sweep_map"]
+
+_DPI = 130
+_OBSTACLE_FILL = "#c8c8c8"
+_REGION_BLUE = "#1f5fbf"
+
+
+def write_sweep_map(
+    world: World,
+    starts: NDArray[np.float64],
+    robustness: NDArray[np.float64],
+    failed: NDArray[np.bool_],
+    path: Path,
+    fmt: str = "png",
+    *,
+    title: str = "",
+) -> None:
+    """Draw the sweep's map and histogram into ``path`` (no checks of the path: the CLI does them)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import TwoSlopeNorm
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle
+
+    xy = np.asarray(starts, dtype=float)[:, :2]
+    rob = np.asarray(robustness, dtype=float)
+    bad = np.asarray(failed, dtype=bool)
+    finite = np.isfinite(rob)
+    fig = Figure(figsize=(13.0, 6.2), layout="constrained")
+    canvas = FigureCanvasAgg(fig)
+    try:
+        ax, hx = fig.subplots(1, 2, width_ratios=[1.25, 1.0])
+        r_w = world.workspace_radius
+        ax.add_patch(Circle((0.0, 0.0), r_w, fill=False, ec="black", lw=1.2, zorder=1))
+        for name, ob in world.obstacles.items():
+            c, r = ob.ball.center[:2], ob.ball.radius
+            ax.add_patch(Circle(c, r, fc=_OBSTACLE_FILL, ec="black", lw=0.8, alpha=0.7, zorder=2))
+            ax.text(c[0], c[1], name, ha="center", va="center", fontsize=8, color="#303030", zorder=6)
+        for name, reg in world.regions.items():
+            c, r = reg.ball.center[:2], reg.ball.radius
+            ax.add_patch(Circle(c, r, fill=False, ec=_REGION_BLUE, lw=1.6, zorder=5))
+            ax.text(
+                c[0],
+                c[1],
+                name,
+                ha="center",
+                va="center",
+                fontsize=11,
+                fontweight="bold",
+                color=_REGION_BLUE,
+                zorder=7,
+            )
+        lo = float(np.min(rob[finite])) if finite.any() else -1.0
+        hi = float(np.max(rob[finite])) if finite.any() else 1.0
+        span = max(abs(lo), abs(hi), 1e-12)
+        norm = TwoSlopeNorm(vcenter=0.0, vmin=min(lo, -1e-3 * span), vmax=max(hi, 1e-3 * span))
+        shown = np.where(finite, rob, norm.vmin)
+        size = float(np.clip(9000.0 / max(len(xy), 1), 2.0, 40.0))
+        sc = ax.scatter(xy[:, 0], xy[:, 1], c=shown, cmap="RdBu", norm=norm, s=size, lw=0, zorder=3)
+        if bad.any():
+            ax.scatter(
+                xy[bad, 0], xy[bad, 1], marker="x", c="black", s=size * 1.6, lw=0.6, zorder=4, label="failed"
+            )
+            ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
+        fig.colorbar(sc, ax=ax, shrink=0.85, label="robustness (−∞ at the end of the map)")
+        ax.set_xlim(-1.04 * r_w, 1.04 * r_w)
+        ax.set_ylim(-1.04 * r_w, 1.04 * r_w)
+        ax.set_aspect("equal")
+        proj = " (projection on x₁, x₂)" if world.dimension > 2 else ""
+        ax.set_title(
+            f"{title}{': ' if title else ''}{len(xy)} starts, {int(bad.sum())} failed{proj}", fontsize=10
+        )
+        ax.set_xlabel("x₁")
+        ax.set_ylabel("x₂")
+        vals = rob[finite]
+        if vals.size:
+            bins = max(10, min(80, int(math.sqrt(vals.size))))
+            _, edges, patches = hx.hist(vals, bins=bins, color="#4a7fc0", ec="white", lw=0.3)
+            for p, left, right in zip(patches, edges[:-1], edges[1:], strict=True):
+                if left + right < 0.0:
+                    p.set_facecolor("#c0392b")
+            hx.axvline(0.0, color="black", lw=0.8)
+        n_inf = int((~finite).sum())
+        hx.set_title(
+            f"robustness of {vals.size} runs" + (f" ({n_inf} more at −∞)" if n_inf else ""), fontsize=10
+        )
+        hx.set_xlabel("robustness at t = 0")
+        hx.set_ylabel("runs")
+        fig.savefig(path, dpi=_DPI, format=fmt)
+    finally:
+        fig.clear()
+        del canvas, fig

@@ -1,0 +1,537 @@
+"""Sweeps: one plan run from many starts, certified run by run, serially or on a Dask cluster.
+
+Responsibility: ``Plan, World, starts (N, n) → SweepTable`` — the starts (uniform in free space for a
+seed, a grid, or a CSV file), their runs by the batch engine (:mod:`mitlnav.control.batch`, the
+``solve_ivp`` simulator's semantics), each run's verdict on the original formula
+(:class:`mitlnav.check.assess.Assessor`), the table of rows and its summary (satisfied fraction
+with a 95 % Wilson interval, worst robustness, failures grouped by cause, the starts to retry).
+
+Runs are independent of how the starts are split into chunks (the engine never couples two
+starts, bit for bit), and every limit is counted in work (right-hand-side evaluations), never in
+wall time, so a sweep gives the same table serially, on a local cluster or on a remote one.
+
+Only this module imports ``distributed`` (Dask).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mitlnav.errors import MitlError
+from mitlnav.files import Limit, read_text, strict_float
+from mitlnav.world.model import World
+
+if TYPE_CHECKING:
+    from mitlnav.api import Plan
+
+__all__ = [
+    "COLUMNS",
+    "SweepRow",
+    "SweepTable",
+    "Summary",
+    "StartsError",
+    "uniform_starts",
+    "grid_starts",
+    "read_starts",
+    "run_chunk",
+    "run_sweep",
+    "wilson",
+]
+
+Array = NDArray[np.float64]
+
+#: The columns of a sweep table, in order (``x1 … xn`` and one ``tau…`` per event of the automaton
+#: are expanded in :meth:`SweepTable.columns`).
+COLUMNS: dict[str, str] = {
+    "run": "row number (0-based, the order of the starts)",
+    "x1 … xn": "the start",
+    "outcome": "done (every task completed), violated or stalled (the simulator's outcome); failed: integrator failure",
+    "cause": "why the run failed: deadline, collision, workspace, funnel, stalled, budget, integrator, "
+    "verdict (done, yet the formula is violated) or undecided; empty when satisfied",
+    "satisfied": "the verdict on the original formula: true, false or empty (undecided)",
+    "robustness": "robustness of the formula at t0 (the least of its conjuncts')",
+    "worst": "the conjunct with the least robustness",
+    "min_clearance": "minimum clearance to the obstacles over the run (m)",
+    "nearest": "the obstacle where the minimum clearance is attained",
+    "peak_speed": "the largest speed between consecutive samples (m/s)",
+    "tau…": "each event time τᵢ of the plan (s), empty if it did not occur",
+    "rhs_evaluations": "integrator work: right-hand-side evaluations (the watchdog's unit)",
+    "steps": "accepted integrator steps",
+    "reason": "the simulator's one-line reason",
+}
+
+#: The stall watchdog is the simulator's (4 000 evaluations for 1 ms of progress); these bound a sweep.
+_Z95 = 1.959963984540054
+
+
+class StartsError(MitlError):
+    """A starts file (or option) that cannot be used: reported with the file and line."""
+
+
+@dataclass(frozen=True, slots=True)
+class SweepRow:
+    """One run of a sweep (the columns of :data:`COLUMNS`)."""
+
+    run: int
+    start: tuple[float, ...]
+    outcome: str
+    cause: str
+    satisfied: bool | None
+    robustness: float
+    worst: str
+    min_clearance: float
+    nearest: str | None
+    peak_speed: float
+    events: dict[str, float]
+    rhs_evaluations: int
+    steps: int
+    reason: str
+
+
+def wilson(k: int, n: int, z: float = _Z95) -> tuple[float, float]:
+    """The Wilson score interval for k successes in n trials (95 % for the default z)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    d = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / d
+    half = z / d * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+@dataclass(frozen=True)
+class Summary:
+    """What a sweep says: how many runs, how many satisfied (with a 95 % Wilson interval), the worst
+    robustness and its start, failures grouped by cause and the starts to try again."""
+
+    runs: int
+    satisfied: int
+    fraction: float
+    interval: tuple[float, float]
+    worst_robustness: float
+    worst_start: tuple[float, ...] | None
+    failures: dict[str, int]
+    retry: tuple[tuple[float, ...], ...]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "runs": self.runs,
+            "satisfied": self.satisfied,
+            "fraction": self.fraction,
+            "interval95": list(self.interval),
+            "worst_robustness": _num(self.worst_robustness),
+            "worst_start": list(self.worst_start) if self.worst_start is not None else None,
+            "failures": dict(self.failures),
+            "retry": [list(s) for s in self.retry],
+        }
+
+
+@dataclass(frozen=True)
+class SweepTable:
+    """The rows of a sweep, in the order of the starts, with the plan's event names."""
+
+    rows: tuple[SweepRow, ...]
+    dimension: int
+    event_names: tuple[str, ...] = field(default=())
+
+    def columns(self) -> list[str]:
+        """The column names, expanded (``x1``, ``x2``, … and ``tau1``, … for this plan)."""
+        head = ["run", *(f"x{i + 1}" for i in range(self.dimension))]
+        mid = [
+            "outcome",
+            "cause",
+            "satisfied",
+            "robustness",
+            "worst",
+            "min_clearance",
+            "nearest",
+            "peak_speed",
+        ]
+        return [*head, *mid, *self.event_names, "rhs_evaluations", "steps", "reason"]
+
+    def records(self) -> list[dict[str, Any]]:
+        """One dict per row, keyed by :meth:`columns` (floats as numbers; ``None`` when absent)."""
+        out = []
+        for r in self.rows:
+            d: dict[str, Any] = {"run": r.run}
+            d.update({f"x{i + 1}": v for i, v in enumerate(r.start)})
+            d.update(
+                outcome=r.outcome,
+                cause=r.cause,
+                satisfied=r.satisfied,
+                robustness=r.robustness,
+                worst=r.worst,
+                min_clearance=r.min_clearance,
+                nearest=r.nearest,
+                peak_speed=r.peak_speed,
+            )
+            d.update({e: r.events.get(e) for e in self.event_names})
+            d.update(rhs_evaluations=r.rhs_evaluations, steps=r.steps, reason=r.reason)
+            out.append(d)
+        return out
+
+    def summary(self) -> Summary:
+        n = len(self.rows)
+        k = sum(1 for r in self.rows if r.satisfied is True)
+        worst = min(self.rows, key=lambda r: r.robustness) if self.rows else None
+        failures = Counter(r.cause for r in self.rows if r.satisfied is not True)
+        return Summary(
+            n,
+            k,
+            k / n if n else 0.0,
+            wilson(k, n),
+            worst.robustness if worst else math.inf,
+            worst.start if worst else None,
+            dict(failures.most_common()),
+            tuple(r.start for r in self.rows if r.satisfied is not True),
+        )
+
+    def to_csv(self) -> str:
+        """The table as CSV text (header :meth:`columns`; empty cells for absent values)."""
+        buf = io.StringIO()
+        wr = csv.writer(buf, lineterminator="\n")
+        cols = self.columns()
+        wr.writerow(cols)
+        for d in self.records():
+            wr.writerow([_cell(d[c]) for c in cols])
+        return buf.getvalue()
+
+    def retry_csv(self) -> str:
+        """The starts of the runs that were not satisfied, as a CSV that :func:`read_starts` takes back."""
+        buf = io.StringIO()
+        wr = csv.writer(buf, lineterminator="\n")
+        wr.writerow([f"x{i + 1}" for i in range(self.dimension)])
+        for s in self.summary().retry:
+            wr.writerow([repr(float(v)) for v in s])
+        return buf.getvalue()
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
+    return str(v)
+
+
+def _num(v: float) -> float | str:
+    return v if math.isfinite(v) else ("inf" if v > 0 else "-inf")
+
+
+# ---------------------------------------------------------------------------------------------------
+# Starts
+
+
+def _free(world: World, x: Array) -> NDArray[np.bool_]:
+    """Rows of ``x`` strictly inside the workspace and outside every (closed) obstacle."""
+    ok = np.sqrt(np.sum(x * x, axis=1)) < world.workspace_radius
+    for ob in world.obstacles.values():
+        d = x - np.asarray(ob.ball.center, dtype=float)
+        ok &= np.sqrt(np.sum(d * d, axis=1)) > ob.ball.radius
+    return ok
+
+
+def uniform_starts(world: World, n: int, seed: int = 0) -> Array:
+    """``n`` starts uniform in the free space (the workspace ball minus the obstacles), for ``seed``."""
+    if n < 1:
+        raise StartsError(f"--starts {n}: the number of starts must be at least 1")
+    rng = np.random.default_rng(seed)
+    r, dim = world.workspace_radius, world.dimension
+    out: list[Array] = []
+    have = 0
+    for _ in range(10_000):
+        x = rng.uniform(-r, r, size=(max(64, 2 * (n - have)), dim))
+        x = x[_free(world, x)]
+        out.append(x)
+        have += len(x)
+        if have >= n:
+            return np.concatenate(out)[:n]
+    raise StartsError("the free space is too small to draw starts from (obstacles fill the workspace)")
+
+
+def grid_starts(world: World, step: float) -> Array:
+    """The lattice points ``step`` apart in the free space (row-major, from the most negative corner)."""
+    if not (math.isfinite(step) and step > 0):
+        raise StartsError(f"--grid {step:g}: the grid step must be a positive number")
+    r, dim = world.workspace_radius, world.dimension
+    k = int(math.floor(r / step))
+    if (2 * k + 1) ** dim > 2_000_000:
+        raise StartsError(
+            f"--grid {step:g}: {(2 * k + 1) ** dim} lattice points are too many; use a larger step"
+        )
+    axis = np.arange(-k, k + 1) * step
+    pts = np.stack(np.meshgrid(*([axis] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
+    pts = pts[_free(world, pts)]
+    if len(pts) == 0:
+        raise StartsError(f"--grid {step:g}: no lattice point lies in the free space")
+    return pts
+
+
+#: A starts file: a million 3-D starts take about 60 MiB.
+STARTS_LIMIT = Limit("starts", 128 * 1024 * 1024)
+
+
+def read_starts(path: Path, world: World) -> Array:
+    """Starts from a CSV file: a header with ``x1 … xn`` (other columns are ignored, so a sweep's own
+    table or retry file can be read back), one start per row, finite and in free space."""
+    text = read_text(path, STARTS_LIMIT, what="starts file")
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows or not any(c.strip() for c in rows[0]):
+        raise StartsError(f"{path}: empty starts file; expected a header x1,…,x{world.dimension}")
+    header = [c.strip() for c in rows[0]]
+    want = [f"x{i + 1}" for i in range(world.dimension)]
+    missing = [w for w in want if w not in header]
+    if missing:
+        raise StartsError(
+            f"{path}:1: the header lacks {', '.join(missing)} (a {world.dimension}-D world needs columns "
+            f"{', '.join(want)})"
+        )
+    cols = [header.index(w) for w in want]
+    out: list[list[float]] = []
+    for line, row in enumerate(rows[1:], start=2):
+        if not any(c.strip() for c in row):
+            continue
+        vals: list[float] = []
+        for c in cols:
+            cell = row[c].strip() if c < len(row) else ""
+            try:
+                v = strict_float(cell)
+            except (ValueError, TypeError):
+                v = math.nan
+            if not math.isfinite(v):
+                raise StartsError(f"{path}:{line}: {header[c]} = {cell!r} is not a finite number")
+            vals.append(v)
+        x = np.array([vals])
+        if not _free(world, x)[0]:
+            raise StartsError(
+                f"{path}:{line}: start {vals} is not in the free space (inside an obstacle or outside the workspace)"
+            )
+        out.append(vals)
+    if not out:
+        raise StartsError(f"{path}: no starts (only a header)")
+    return np.array(out, dtype=float)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Runs
+
+
+def run_chunk(
+    plan: Plan, world: World, t_final: float, first: int, starts: Array, engine: str = "auto"
+) -> list[SweepRow]:
+    """Run and assess the starts ``starts`` (rows ``first``, ``first + 1``, … of the sweep): a worker's task."""
+    from mitlnav.check.assess import Assessor
+    from mitlnav.control.batch import simulate_batch
+
+    runs = simulate_batch(plan.automaton, world, starts, t_final=t_final, engine=engine)
+    assess = Assessor(plan.spec.formula, world)
+    rows = []
+    for j, r in enumerate(runs):
+        a = assess(r.trajectory)
+        if a.satisfied is True:
+            cause = ""
+        elif r.cause:
+            cause = r.cause
+        elif a.satisfied is None:
+            cause = "undecided"
+        else:
+            cause = "verdict"
+        rows.append(
+            SweepRow(
+                first + j,
+                tuple(float(v) for v in starts[j]),
+                r.outcome,
+                cause,
+                a.satisfied,
+                a.robustness,
+                a.worst,
+                r.min_clearance,
+                r.nearest_obstacle,
+                r.peak_speed,
+                dict(r.events),
+                r.rhs_evaluations,
+                r.steps,
+                r.reason,
+            )
+        )
+    return rows
+
+
+def _chunks(n: int, workers: int, size: int | None = None) -> list[tuple[int, int]]:
+    """Split n starts into chunks: a few per worker (for balance and progress), a few hundred at least
+    (the lockstep engine's per-step overhead is paid per chunk). Results do not depend on it."""
+    if size is None:
+        size = max(128, min(4000, math.ceil(n / max(1, 4 * workers))))
+    return [(a, min(n, a + size)) for a in range(0, n, size)]
+
+
+def run_sweep(
+    plan: Plan,
+    world: World,
+    starts: Sequence[Sequence[float]] | Array,
+    *,
+    t_final: float,
+    client: Any = None,
+    progress: Callable[[int], None] | None = None,
+    engine: str = "auto",
+    chunk: int | None = None,
+) -> SweepTable:
+    """Run the plan from every start and assess each run; on ``client`` (a ``distributed.Client``)
+    when given, else in this process. ``progress(k)`` is called as k more runs finish; ``chunk``
+    overrides the number of starts per task (the table does not depend on it)."""
+    x0 = np.asarray(starts, dtype=float)
+    if x0.ndim != 2 or x0.shape[1] != world.dimension or len(x0) == 0:
+        raise StartsError(f"starts must be a non-empty array of shape (N, {world.dimension}), got {x0.shape}")
+    events = tuple(e for e in plan.automaton.E if e not in ("elapsed", "violation"))
+    rows: list[SweepRow] = []
+    if client is None:
+        for a, b in _chunks(len(x0), 1, chunk):
+            rows.extend(run_chunk(plan, world, t_final, a, x0[a:b], engine))
+            if progress is not None:
+                progress(b - a)
+    else:
+        from distributed import as_completed
+
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        plan_f, world_f = client.scatter([plan, world], broadcast=True)
+        futures = [
+            client.submit(run_chunk, plan_f, world_f, t_final, a, x0[a:b], engine, pure=False)
+            for a, b in _chunks(len(x0), workers, chunk)
+        ]
+        parts: list[list[SweepRow]] = []
+        for fut in as_completed(futures):
+            part = fut.result()
+            parts.append(part)
+            if progress is not None:
+                progress(len(part))
+        for part in sorted(parts, key=lambda p: p[0].run):
+            rows.extend(part)
+    return SweepTable(tuple(rows), world.dimension, events)
+
+
+def local_client(workers: int) -> Any:
+    """A ``distributed`` client on a new in-process ``LocalCluster`` of ``workers`` single-threaded processes."""
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
+    )
+    return Client(cluster)
+
+
+def remote_client(address: str) -> Any:
+    """A ``distributed`` client connected to the scheduler at ``address`` (tcp://host:port)."""
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=10)
+    except (OSError, TimeoutError) as e:
+        raise MitlError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({e})") from None
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+#: Sweeps this small run in the calling process: a local cluster's start-up would cost more.
+SERIAL_BELOW = 256
+
+
+def close_client(client: Any, *, local: bool) -> None:
+    """Close a client (and its local cluster, when this process started it)."""
+    cluster = getattr(client, "cluster", None) if local else None
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _have_pyarrow() -> bool:
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def check_table_path(path: Path) -> None:
+    """Refuse a table path this installation cannot write (before any work is done)."""
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        return
+    if suffix == ".parquet":
+        if not _have_pyarrow():
+            raise MitlError(
+                f"--out {path}: writing Parquet needs pyarrow, which is not installed; use a .csv file"
+            )
+        return
+    raise MitlError(
+        f"--out {path}: the table is written as .csv or .parquet, not {suffix or 'a file without suffix'}"
+    )
+
+
+def write_table(table: SweepTable, path: Path, shown: Path) -> None:
+    """Write the table to ``path`` as CSV, or as Parquet when ``shown`` (the user's name) ends in .parquet."""
+    if shown.suffix.lower() == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        cols = table.columns()
+        recs = table.records()
+        pq.write_table(pa.table({c: [r[c] for r in recs] for c in cols}), str(path))
+    else:
+        Path(path).write_text(table.to_csv(), encoding="utf-8")
+
+
+def json_rows(table: SweepTable) -> list[list[Any]]:
+    """The rows as lists in :meth:`SweepTable.columns` order, non-finite numbers as strings."""
+    cols = table.columns()
+    out = []
+    for d in table.records():
+        out.append([_num(d[c]) if isinstance(d[c], float) else d[c] for c in cols])
+    return out
+
+
+def _pct(v: float) -> str:
+    return f"{100.0 * v:.2f} %"
+
+
+def summary_text(world: str, table: SweepTable, how: str, where: str, elapsed: float) -> str:
+    """The human summary of a sweep."""
+    s = table.summary()
+    lines = [
+        f"sweep of {world}: {s.runs} runs (starts {how}) {where}, {elapsed:.1f} s",
+        "",
+        f"  satisfied         {s.satisfied} / {s.runs} = {_pct(s.fraction)}"
+        f"   (95 % Wilson interval {_pct(s.interval[0])} – {_pct(s.interval[1])})",
+    ]
+    if s.worst_start is not None:
+        worst = min(table.rows, key=lambda r: r.robustness)
+        lines.append(
+            f"  worst robustness  {s.worst_robustness:.4g} from start {[round(v, 4) for v in s.worst_start]}"
+            f" (run {worst.run}: {worst.outcome}{', ' + worst.worst if worst.worst else ''})"
+        )
+    lines.append(f"  evaluations       {sum(r.rhs_evaluations for r in table.rows)} right-hand sides in all")
+    if s.failures:
+        lines.append("")
+        lines.append("  failures by cause:")
+        for cause, n in s.failures.items():
+            lines.append(f"    {cause:<12} {n:>7}")
+        lines.append(f"  {len(s.retry)} starts to retry (--retry FILE writes them for --starts-file)")
+    return "\n".join(lines)

@@ -1,0 +1,238 @@
+"""Sweeps: starts, rows, summary, the fast verdict, and identical tables serially, on a LocalCluster
+and on a scheduler and a worker started as separate processes."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from mitlnav import api
+from mitlnav import sweep as sw
+from mitlnav.check.assess import Assessor
+from mitlnav.cli import main
+from mitlnav.control.batch import simulate_batch
+
+SPECS = Path(__file__).resolve().parent.parent / "specs"
+
+
+def _plan(name):
+    w = api.load_world(SPECS / f"{name}.yaml")
+    return w, api.plan(api.spec_of_world(w), w)
+
+
+def test_wilson_interval():
+    lo, hi = sw.wilson(81, 100)
+    assert (lo, hi) == pytest.approx((0.7222, 0.8749), abs=1e-4)
+    assert sw.wilson(0, 10)[0] == pytest.approx(0.0, abs=1e-12) and sw.wilson(10, 10)[1] == pytest.approx(1.0)
+    assert sw.wilson(0, 0) == (0.0, 1.0)
+
+
+def test_uniform_and_grid_starts_lie_in_free_space_and_are_seeded():
+    w, _ = _plan("paper")
+    a, b, c = sw.uniform_starts(w, 500, 3), sw.uniform_starts(w, 500, 3), sw.uniform_starts(w, 500, 4)
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    g = sw.grid_starts(w, 2.0)
+    for x in (a, g):
+        assert np.all(np.linalg.norm(x, axis=1) < w.workspace_radius)
+        for ob in w.obstacles.values():
+            assert np.all(np.linalg.norm(x - np.array(ob.ball.center), axis=1) > ob.ball.radius)
+    with pytest.raises(sw.StartsError):
+        sw.uniform_starts(w, 0)
+    with pytest.raises(sw.StartsError):
+        sw.grid_starts(w, -1.0)
+
+
+def test_the_fast_verdict_equals_the_monitor():
+    w, p = _plan("paper")
+    starts = np.vstack([[w.start, (12.0, 8.0), (0.0, -12.0)], sw.uniform_starts(w, 5, 11)])
+    runs = simulate_batch(p.automaton, w, starts, t_final=api.simulation_horizon(p))
+    assess = Assessor(p.spec.formula, w)
+    for r in runs:
+        a, v = assess(r.trajectory), api.check(p.spec, r.trajectory, w)
+        assert a.satisfied == v.satisfied
+        assert a.robustness == pytest.approx(v.robustness, abs=1e-12) or a.robustness == v.robustness
+        worst = min(v.conjuncts, key=lambda c: c.robustness)
+        assert worst.robustness == pytest.approx(a.robustness, abs=1e-12) or worst.robustness == a.robustness
+
+
+@pytest.fixture(scope="module")
+def fig2_serial():
+    w, p = _plan("fig2")
+    starts = sw.uniform_starts(w, 12, 5)
+    return w, p, starts, api.sweep(p, w, starts)
+
+
+def test_a_serial_sweep_has_one_row_per_start_and_a_summary(fig2_serial, tmp_path):
+    w, p, starts, table = fig2_serial
+    assert [r.run for r in table.rows] == list(range(len(starts)))
+    assert np.array_equal(np.array([r.start for r in table.rows]), starts)
+    s = table.summary()
+    assert s.runs == len(starts) and s.satisfied == sum(r.satisfied is True for r in table.rows)
+    assert s.interval[0] <= s.fraction <= s.interval[1]
+    assert s.worst_robustness == min(r.robustness for r in table.rows)
+    header = table.to_csv().splitlines()[0].split(",")
+    assert header == table.columns() and "tau1" in header
+    # the retry file reads back as starts
+    (tmp_path / "retry.csv").write_text(table.retry_csv() + "\n".join([]), encoding="utf-8")
+    if s.retry:
+        assert np.array_equal(sw.read_starts(tmp_path / "retry.csv", w), np.array(s.retry))
+    # so does the table itself (other columns are ignored)
+    (tmp_path / "all.csv").write_text(table.to_csv(), encoding="utf-8")
+    assert np.array_equal(sw.read_starts(tmp_path / "all.csv", w), starts)
+
+
+def test_rows_agree_with_the_reference_simulator(fig2_serial):
+    from mitlnav.control.simulate import simulate
+
+    w, p, starts, table = fig2_serial
+    for r in table.rows[:4]:
+        ref = simulate(p.automaton, w, x0=r.start, t_final=api.simulation_horizon(p))
+        v = api.check(p.spec, ref.trajectory, w)
+        assert r.outcome == ref.outcome and r.satisfied == v.satisfied
+        assert r.min_clearance == pytest.approx(ref.min_clearance, abs=1e-6)
+        assert r.robustness == pytest.approx(v.robustness, abs=1e-6)
+
+
+def test_a_local_cluster_gives_the_serial_table(fig2_serial):
+    distributed = pytest.importorskip("distributed")
+    w, p, starts, table = fig2_serial
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        got = sw.run_sweep(p, w, starts, t_final=api.simulation_horizon(p), client=client, chunk=5)
+    assert got == table
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_a_scheduler_and_a_worker_in_their_own_processes_give_the_serial_table(fig2_serial):
+    pytest.importorskip("distributed")
+    w, p, starts, table = fig2_serial
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    procs = [
+        subprocess.Popen(
+            [*dask, "--host", "127.0.0.1", "--port", str(port), "--dashboard-address", ":0"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    ]
+    try:
+        procs.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "distributed.cli.dask_worker",
+                    address,
+                    "--nworkers",
+                    "1",
+                    "--nthreads",
+                    "1",
+                    "--no-dashboard",
+                    "--host",
+                    "127.0.0.1",
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        )
+        from distributed import Client
+
+        with Client(address, timeout=60) as client:
+            client.wait_for_workers(1, timeout=120)
+            got = sw.run_sweep(p, w, starts, t_final=api.simulation_horizon(p), client=client, chunk=4)
+        assert got == table
+    finally:
+        for pr in reversed(procs):
+            pr.terminate()
+        for pr in procs:
+            try:
+                pr.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                pr.kill()
+                pr.wait()
+
+
+def test_cli_sweep_json_exit_codes_and_outputs(tmp_path):
+    res = CliRunner().invoke(
+        main,
+        [
+            "sweep",
+            str(SPECS / "fig2.yaml"),
+            "--starts",
+            "6",
+            "--seed",
+            "2",
+            "--workers",
+            "1",
+            "--json",
+            "--out",
+            str(tmp_path / "t.csv"),
+            "--retry",
+            str(tmp_path / "r.csv"),
+            "--plot",
+            str(tmp_path / "m.png"),
+        ],
+    )
+    assert res.exit_code in (0, 1), res.output
+    doc = json.loads(res.stdout)
+    s = doc["summary"]
+    assert s["runs"] == 6 and len(doc["rows"]) == 6 and doc["columns"][0] == "run"
+    assert res.exit_code == (0 if s["satisfied"] == 6 else 1)
+    assert (tmp_path / "t.csv").read_text().startswith("run,x1,x2,outcome")
+    assert (tmp_path / "m.png").stat().st_size > 10_000
+    assert sw.read_starts(tmp_path / "t.csv", api.load_world(SPECS / "fig2.yaml")).shape == (6, 2)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        ([], "exactly one of --starts"),
+        (["--starts", "3", "--grid", "1"], "exactly one of --starts"),
+        (["--starts", "0"], "at least 1"),
+        (["--grid", "0"], "positive"),
+        (["--starts", "3", "--workers", "0"], "at least one worker"),
+        (["--starts", "3", "--out", "x.txt"], ".csv or .parquet"),
+    ],
+)
+def test_cli_sweep_bad_options_exit_2(args, message, tmp_path):
+    res = CliRunner().invoke(main, ["sweep", str(SPECS / "fig2.yaml"), *args])
+    assert res.exit_code == 2 and message in res.output and "Traceback" not in res.output
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("", "empty starts file"),
+        ("a,b\n1,2\n", "lacks x1, x2"),
+        ("x1,x2\n1,zz\n", ":2: x2 = 'zz' is not a finite number"),
+        ("x1,x2\n1,2\n0,nan\n", ":3: x2"),
+        ("x1,x2\n0,0\n", "not in the free space"),
+        ("x1,x2\n", "no starts"),
+    ],
+)
+def test_cli_sweep_bad_starts_files_exit_2(text, message, tmp_path):
+    f = tmp_path / "s.csv"
+    f.write_text(text, encoding="utf-8")
+    w = api.load_world(SPECS / "fig2.yaml")
+    if "free space" in message:  # put the start inside an obstacle of fig2
+        c = next(iter(w.obstacles.values())).ball.center
+        f.write_text(f"x1,x2\n{c[0]},{c[1]}\n", encoding="utf-8")
+    res = CliRunner().invoke(main, ["sweep", str(SPECS / "fig2.yaml"), "--starts-file", str(f)])
+    assert res.exit_code == 2 and message in res.output and "Traceback" not in res.output
