@@ -114,34 +114,44 @@ def _kinds(world: World) -> dict[str, str]:
     return kinds
 
 
-def plan(spec: Spec, world: World | None = None, *, guide: bool = True) -> Plan:
+def plan(
+    spec: Spec, world: World | None = None, *, guide: bool = True, hold_window: str | None = None
+) -> Plan:
     """Normalise, decompose (eqs. 33, 35), schedule and build the hybrid automaton (Def. 4).
 
-    With a world, names are checked against it, its obstacles are avoided in every mode, the
-    preflight warnings (Prop. 5 separation per mode, δ against r̄) are collected, and reach modes
-    whose straight approach would be trapped are guided through via-points
-    (:func:`mitlnav.plan.guidance.refine`; a trapped mode with no free route is refused).
-    ``guide=False`` keeps the paper's automaton as built (for comparisons).
+    With a world, names are checked against it, its obstacles are avoided in every mode, travel
+    times are bounded at its speed limit, the preflight warnings (Prop. 5 separation per mode,
+    δ against r̄) are collected, and reach modes whose straight approach would be trapped are
+    guided through via-points (:func:`mitlnav.plan.guidance.refine`; a trapped mode with no free
+    route is refused). ``guide=False`` keeps the paper's automaton as built (for comparisons).
+    ``hold_window`` (``"exact"`` or ``"paper"``) overrides the world's ``planner.hold_window``
+    (default ``"exact"``).
     """
     try:
         normal = normalize(spec.formula)
-        d = decompose(normal, _kinds(world) if world else None)
-        s = schedule(d)
+        if hold_window is None:
+            hold_window = world.planner.hold_window if world else "exact"
+        tasked = (
+            frozenset(n for n, r in world.regions.items() if r.task is not None) if world else frozenset()
+        )
+        d = decompose(normal, _kinds(world) if world else None, hold_window=hold_window, tasked=tasked)
+        s = schedule(d, world=world)
         h = build(
             s,
             obstacles=tuple(world.obstacles) if world else (),
             dimension=world.dimension if world else None,
             start=world.start if world else None,
+            world=world,
         )
     except SpecError as e:
         raise (e.with_source(spec.source) if e.source is None else e) from None
-    warnings: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = s.warnings
     guided: tuple[Approach, ...] = ()
     if world is not None:
         from mitlnav.plan.guidance import refine
         from mitlnav.plan.preflight import preflight  # numpy: only when a world is given
 
-        warnings = preflight(h, world)
+        warnings += preflight(h, world)
         if guide:
             h, guided = refine(h, world)
     return Plan(spec, normal, d, s, h, warnings, guided)

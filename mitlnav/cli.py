@@ -20,7 +20,7 @@ from typing import Any, NoReturn, TypeVar
 import click
 
 from mitlnav import __version__
-from mitlnav.errors import MitlError
+from mitlnav.errors import MitlError, SimulationError
 from mitlnav.files import Staging, check_outputs
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -81,7 +81,16 @@ def main() -> None:
     "-o", "--output", type=click.Path(path_type=Path, dir_okay=False), help="Write here instead of stdout."
 )
 @click.option("--force", is_flag=True, help="Overwrite an existing output file.")
-def compile_cmd(spec: Path, world: Path | None, fmt: str, output: Path | None, force: bool) -> None:
+@click.option(
+    "--hold-window",
+    type=click.Choice(["exact", "paper"]),
+    default=None,
+    help="Entry window of F[a,b] G[0,h] q: by b (exact, default) or by b-h (paper's eq. 33); "
+    "default: the world's planner.hold_window.",
+)
+def compile_cmd(
+    spec: Path, world: Path | None, fmt: str, output: Path | None, force: bool, hold_window: str | None
+) -> None:
     """Parse SPEC, decompose it (eqs. 33, 35), schedule it and print the hybrid automaton."""
     from mitlnav import api
     from mitlnav.io import export
@@ -90,7 +99,7 @@ def compile_cmd(spec: Path, world: Path | None, fmt: str, output: Path | None, f
     w = api.load_world(world) if world else None
     if output is not None:
         check_outputs([output], [spec, *(w.source_files if w else ())], force=force)
-    p = api.plan(s, w)
+    p = api.plan(s, w, hold_window=hold_window)
     _warn(p.warnings)
     _guided(p.guidance_notes)
     if fmt == "text":
@@ -130,7 +139,11 @@ def compile_cmd(spec: Path, world: Path | None, fmt: str, output: Path | None, f
 def simulate_cmd(
     world: Path, traj_out: Path | None, plot_out: Path | None, as_json: bool, force: bool
 ) -> None:
-    """Plan the world's spec, simulate it in the world and check the run (exit 0 satisfied, 1 violated)."""
+    """Plan the world's spec, simulate it in the world and check the run.
+
+    Exit 0 only when the plan reached ``done`` and the verdict is satisfied; 1 when the run ended in
+    ``violated`` or stalled, the integrator failed, or the verdict is not satisfied; 2 bad input.
+    """
     from mitlnav import api
     from mitlnav.io.report import run_json, run_text
 
@@ -146,7 +159,11 @@ def simulate_cmd(
     p = api.plan(spec, w)
     _warn(p.warnings)
     _guided(p.guidance_notes)
-    r = api.run(p, w)
+    try:
+        r = api.run(p, w)
+    except SimulationError as e:  # a run-time failure of the plan, not bad input
+        click.echo(f"error: the run failed: {e.render()}", err=True)
+        sys.exit(1)
     _warn(r.notes)
     verdict = api.check(spec, r.trajectory, w)
     with Staging() as st:  # every output, or none: a failure leaves nothing behind
@@ -164,7 +181,11 @@ def simulate_cmd(
         click.echo(run_text(str(world), r, verdict))
         for f in outputs:
             click.echo(f"wrote {f}", err=True)
-    sys.exit(0 if verdict.satisfied else 1)
+    if r.outcome != "done":
+        last = next((m for m in reversed(r.modes) if m.name not in ("done", "violated")), None)
+        where = f" in mode {last.name} at t = {last.end:.4g} s" if last is not None else ""
+        click.echo(f"error: the plan did not complete ({r.outcome}{where}): {r.reason}", err=True)
+    sys.exit(0 if verdict.satisfied and r.outcome == "done" else 1)
 
 
 def _log_options(fn: F) -> F:

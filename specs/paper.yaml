@@ -31,3 +31,4 @@ controller:
   delta: auto
   margin: 0.001                    # aim each reach at r(1 - 0.001): task modes keep positive robustness
 simulation: {rtol: 1.0e-8, atol: 1.0e-10, max_step: 0.05}
+planner: {hold_window: paper}     # Section V reads (33) as the paper writes it: t_e = 25 − 3 = 22

@@ -38,3 +38,4 @@ controller:
     A: {rho0: 270, rho_inf: 1.0e-9, l: 0.8}
     B: {rho0: 332, rho_inf: 1.0e-9, l: 0.35}
 simulation: {rtol: 1.0e-8, atol: 1.0e-10, max_step: 0.05}
+planner: {hold_window: paper}     # Section V reads (33) as the paper writes it: t_e = 25 − 3 = 22

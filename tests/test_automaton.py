@@ -11,7 +11,7 @@ from mitlnav.plan.automaton import AutomatonError, HybridAutomaton
 
 @pytest.fixture(scope="module")
 def paper() -> HybridAutomaton:
-    return api.plan(api.read_spec("specs/paper.mitl")).automaton
+    return api.plan(api.read_spec("specs/paper.mitl"), hold_window="paper").automaton
 
 
 def test_fig4_modes_and_order(paper):
@@ -92,3 +92,46 @@ def test_compact_names_keep_every_set():
     assert _compact(("B", "O1", "O2", "O3", "X")) == "B, O1..O3, X"
     assert _compact(("O1", "O3", "O4")) == "O1, O3, O4"
     assert _compact(()) == ""
+
+
+def _fig2():
+    return api.load_world("specs/fig2.yaml")
+
+
+def test_wait_and_leave_modes_have_the_shape_validate_asks_for():
+    h = api.plan(api.parse_spec("G[0,5] !A & F[6,12] A & G[14,20] !A"), _fig2()).automaton
+    assert [m.kind for m in h.modes()] == ["wait", "reach", "leave", "done", "violated"]
+    wait, leave = h.mode("wait:A"), h.mode("leave:A")
+    assert h.guard("wait:A", "reach:A").kind == "elapsed" and wait.flow.describe() == "0"
+    g = h.guard("leave:A", "done")
+    assert g.kind == "enter" and g.goal == leave.flow.point and leave.flow.point.center is not None
+    assert leave.invariant.until.offset <= 14.0
+
+
+def test_validate_rejects_a_mode_that_starts_inside_a_set_it_avoids():
+    from mitlnav.plan.automaton import Guard, Reset
+    from mitlnav.plan.bounds import At
+
+    h = api.plan(api.parse_spec("G[5,8] A & G[10,15] !A"), _fig2()).automaton
+    g = h.graph.copy()
+    g.remove_node("leave:A")
+    g.add_edge("task:A", "done", guard=Guard("elapsed", time=At(8.0)), reset=Reset())
+    broken = HybridAutomaton.from_graph(g, h.initial, start=h.start, balls=h.balls)
+    with pytest.raises(AutomatonError, match="done avoids A but may start with the robot inside it"):
+        broken.validate()
+
+
+def test_a_start_inside_a_region_avoided_later_begins_with_a_leave():
+    from mitlnav.world.loader import world_from_mapping
+
+    w = world_from_mapping(
+        {
+            "formula": "F[0, 10] A",
+            "workspace": {"radius": 10},
+            "start": [-4, 3.2],
+            "regions": {"A": {"center": [4, 2], "radius": 1}, "B": {"center": [-4, 3], "radius": 1}},
+            "obstacles": {"O1": {"center": [0, 0], "radius": 1.5}},
+        }
+    )
+    h = api.plan(api.parse_spec("G[3,10] !B & F[0,10] A"), w).automaton
+    assert h.q0 == "leave:B" and "B" in h.f("reach:A").avoid

@@ -24,8 +24,8 @@ BAD_SPECS = {
     "two_formulas": "F[0, 5] A\nF[0, 6] B\n",
     "disjunction_under_f": "F[0, 5] (A | B)\n",
     "disjunction_under_g": "G[0, 5] (A | B)\n",
-    "infeasible_deadlines": "F[0, 5] G[0, 3] A & F[0, 6] G[0, 3] B\n",
-    "hold_longer_than_window": "let ta = 8\nlet tu = 7\n!B U[0, tu] G[0, ta] A & F[0, 20] B\n",
+    "infeasible_deadlines": "F[0, 2] G[0, 3] A & F[0, 2] G[0, 3] B\n",
+    "patrol_hold_too_long": "G[0, 10] F[0, 2] G[0, 3] A\n",
     "cycle": "!B U[0, 5] A & !A U[0, 5] B\n",
     "unbounded_reach": "F A\n",
     "bare_atom": "A & F[0, 5] B\n",
@@ -54,7 +54,7 @@ def test_bad_spec_gives_exit_2_position_and_caret(name, tmp_path):
 
 
 def test_compile_paper_text():
-    result = CliRunner().invoke(main, ["compile", "specs/paper.mitl"])
+    result = CliRunner().invoke(main, ["compile", "specs/paper.mitl", "--hold-window", "paper"])
     assert result.exit_code == 0
     assert "◇[0,tu−ta] A ∧ □[τ1,τ1+ta] A ∧ □[0,τ1+ta] ¬B ∧ ◇[τ1+ta,te] B ∧ □[τ2,τ2+tb] B" in result.output
 
@@ -212,3 +212,32 @@ def test_check_rejects_broken_csv_with_exit_2(content, fragment, tmp_path):
     assert result.exit_code == 2, result.output
     assert result.stderr.startswith(f"error: {f}")
     assert fragment.lower() in result.stderr.lower(), result.stderr
+
+
+def _trapped_world(tmp_path: Path) -> Path:
+    """Section V's world from the start [12, 8], where the robot is trapped at the B/O2 corner."""
+    text = Path("specs/paper.yaml").read_text(encoding="utf-8")
+    text = text.replace("spec: paper.mitl", f"spec: {Path('specs/paper.mitl').resolve()}")
+    text = text.replace("start: [-4, 11]", "start: [12, 8]")
+    w = tmp_path / "trapped.yaml"
+    w.write_text(text, encoding="utf-8")
+    return w
+
+
+def test_a_run_that_does_not_reach_done_exits_1_with_mode_time_and_reason(tmp_path):
+    result = CliRunner().invoke(main, ["simulate", str(_trapped_world(tmp_path))])
+    assert result.exit_code == 1, result.output
+    assert "error: the plan did not complete (stalled in mode reach:A at t = " in result.stderr
+
+
+def test_an_integrator_failure_is_a_run_time_failure_exit_1_not_bad_input(monkeypatch):
+    from mitlnav import api
+    from mitlnav.errors import SimulationError
+
+    def fail(*args, **kwargs):
+        raise SimulationError("the integrator failed in mode reach:A at t = 1.5: step size too small")
+
+    monkeypatch.setattr(api, "run", fail)
+    result = CliRunner().invoke(main, ["simulate", "specs/fig2.yaml"])
+    assert result.exit_code == 1
+    assert "error: the run failed: the integrator failed in mode reach:A at t = 1.5" in result.stderr

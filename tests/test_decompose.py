@@ -17,19 +17,27 @@ PAPER = (
 )
 
 
-def tasks(text: str, kinds=None):
-    return decompose(normalize(parse_spec(text).formula), kinds)
+def tasks(text: str, kinds=None, hold_window="exact"):
+    return decompose(normalize(parse_spec(text).formula), kinds, hold_window=hold_window)
 
 
-def test_reach_hold_eq33_subtracts_the_hold_from_the_deadline():
-    d = tasks("F[0, 10] G[0, 3] A")
+def test_reach_hold_eq33_as_the_paper_writes_it_subtracts_the_hold_from_the_deadline():
+    d = tasks("F[0, 10] G[0, 3] A", hold_window="paper")
     (v,) = d.visits
     assert (v.region, v.deadline.offset, v.hold_end.offset, v.hold_end.event) == ("A", 7.0, 3.0, v.id)
     assert v.rule == "(33)"
 
 
+def test_reach_hold_exact_window_enters_by_b():
+    # F[0,5] G[0,10] A holds iff A holds on [t, t+10] for some t in [0, 5]: entry by 5, not 5 - 10
+    (v,) = tasks("F[0, 5] G[0, 10] A").visits
+    assert (v.deadline.offset, v.hold_end.offset) == (5.0, 10.0)
+    (v,) = tasks("F[0, 10] G[2, 5] A").visits  # A on [t+2, t+5]: entry in [2, 12], held 3 s
+    assert (v.releases[0].offset, v.deadline.offset, v.hold_end.offset) == (2.0, 12.0, 3.0)
+
+
 def test_reach_hold_keeps_symbolic_bounds():
-    d = tasks("let tj = 10\nlet th = 3\nF[0, tj] G[0, th] A")
+    d = tasks("let tj = 10\nlet th = 3\nF[0, tj] G[0, th] A", hold_window="paper")
     assert str(d.visits[0].deadline) == "tj−th"
     assert str(d.visits[0].hold_end.text) == "th"
 
@@ -43,7 +51,7 @@ def test_precedence_eq35_avoids_until_the_entry():
 
 
 def test_nested_precedence_of_37_avoids_through_the_task():
-    d = tasks(PAPER)
+    d = tasks(PAPER, hold_window="paper")
     b_visit, a_visit = d.visits
     precedence = [x for x in d.avoids if x.rule == "(35)"]
     assert precedence[0].region == "B"
@@ -103,7 +111,7 @@ def test_implication_with_false_antecedent_normalises_away():
         ("F[0, 5] (A & B)", "exactly one region"),
         ("!(A U[0, 5] B)", "negated temporal"),
         ("false", "'false' can never hold"),
-        ("G[0, 5] F[0, 2] A", "under G only"),
+        ("G[0, 5] F[1, 2] A", "under G only"),
     ],
 )
 def test_unsupported_fragments_are_rejected_with_a_reason(text, fragment):
@@ -126,7 +134,7 @@ def test_obstacle_cannot_be_a_goal():
 
 def test_hold_longer_than_window_is_a_schedule_error():
     with pytest.raises(ScheduleError, match="does not fit its window"):
-        tasks("let ta = 10\nlet tu = 10\n!B U[0, tu] G[0, ta] A & F[0, 30] B")
+        tasks("let ta = 10\nlet tu = 10\n!B U[0, tu] G[0, ta] A & F[0, 30] B", hold_window="paper")
 
 
 def test_error_points_into_the_source():

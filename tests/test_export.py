@@ -29,7 +29,7 @@ def test_text_shows_decomposition_and_mode_table(paper):
 def test_json_round_trip(paper):
     text = export.to_json(paper)
     data = json.loads(text)
-    assert (data["schema"], data["version"]) == ("mitlnav.plan.automaton", 1)
+    assert (data["schema"], data["version"]) == ("mitlnav.plan.automaton", 2)
     back = export.from_json(text)
     assert export.to_json(back) == text
     assert back.Q == paper.Q and back.x0 == paper.x0
@@ -69,3 +69,15 @@ def test_dot_renders_with_graphviz(paper, tmp_path):
     out = tmp_path / "a.svg"
     subprocess.run(["dot", "-Tsvg", "-o", str(out)], input=export.to_dot(paper), text=True, check=True)
     assert out.read_text().count('<g id="node') == len(paper.Q) + 1
+
+
+def test_json_round_trip_keeps_wait_and_leave_modes_and_point_goals():
+    h = api.plan(
+        api.parse_spec("G[0,5] !A & F[6,12] A & G[14,20] !A"), api.load_world("specs/fig2.yaml")
+    ).automaton
+    back = export.from_json(export.to_json(h))
+    assert [m.kind for m in back.modes()] == [m.kind for m in h.modes()]
+    assert back.mode("leave:A").flow.point == h.mode("leave:A").flow.point
+    assert back.guard("leave:A", "done").goal == h.guard("leave:A", "done").goal
+    dot = export.to_dot(h)
+    assert '"wait:A"' in dot and '"leave:A"' in dot and "standoff(A)" in dot

@@ -11,8 +11,8 @@ from mitlnav.plan.schedule import schedule
 from mitlnav.spec.passes import normalize
 
 
-def sched(text: str):
-    return schedule(decompose(normalize(parse_spec(text).formula)))
+def sched(text: str, hold_window: str = "exact"):
+    return schedule(decompose(normalize(parse_spec(text).formula), hold_window=hold_window))
 
 
 def test_paper_order_is_a_then_b_and_events_follow_it():
@@ -42,7 +42,9 @@ def test_cycle_is_reported():
 
 def test_contradictory_deadlines():
     with pytest.raises(ScheduleError, match="cannot be entered by its deadline"):
-        sched("F[0, 5] G[0, 3] A & F[0, 6] G[0, 3] B")
+        sched("F[0, 2] G[0, 3] A & F[0, 2] G[0, 3] B")
+    with pytest.raises(ScheduleError, match="cannot be entered by its deadline"):
+        sched("F[0, 5] G[0, 3] A & F[0, 6] G[0, 3] B", hold_window="paper")
 
 
 def test_release_after_deadline_of_successor():
@@ -57,7 +59,7 @@ def test_region_avoided_forever_cannot_be_visited():
 
 def test_windowed_avoid_overlapping_the_visit_is_a_conflict():
     with pytest.raises(ScheduleError, match="may fall in that window"):
-        sched("G[0, 6] !A & F[0, 10] A")
+        sched("G[0, 12] !A & F[0, 10] A")
 
 
 def test_windowed_avoid_after_the_visit_is_fine():
@@ -67,10 +69,12 @@ def test_windowed_avoid_after_the_visit_is_fine():
 
 def test_stay_ending_before_it_can_begin():
     with pytest.raises(ScheduleError):
-        sched("F[0, 9] G[0, 5] A & G[3, 4] B")
+        sched("F[0, 9] G[0, 5] A & G[3, 4] B", hold_window="paper")
 
 
 def test_timing_earliest_latest():
-    s = sched("F[0, 10] G[0, 3] A & F[0, 20] B")
+    s = sched("F[0, 10] G[0, 3] A & F[0, 20] B", hold_window="paper")
     assert s.timing["tau1"].latest == 7.0
+    s = sched("F[0, 10] G[0, 3] A & F[0, 20] B")
+    assert s.timing["tau1"].latest == 10.0
     assert s.timing["tau2"].earliest == 3.0 and s.timing["tau2"].latest == 20.0

@@ -53,9 +53,10 @@ def mode_field(
 ) -> ModeField:
     """The vector field of ``mode`` entered at time ``t0`` in state ``x0``, given the realised τ's.
 
-    Reach modes: u_γ (eq. 15) with parameters from eqs. (7)–(9) for the deadline's time left,
-    plus u_β (eqs. 29–32) of the mode's avoided sets; task modes: the region's task law plus u_β
-    with the task-mode δ (Assumption 4). Legs of a guided reach (docs/guidance.md): u_γ to the
+    Reach modes (and leave modes, whose goal is a point ball): u_γ (eq. 15) with parameters from
+    eqs. (7)–(9) for the deadline's time left, plus u_β (eqs. 29–32) of the mode's avoided sets;
+    task modes: the region's task law plus u_β with the task-mode δ (Assumption 4); wait modes
+    (no goal): ẋ = 0. Legs of a guided reach (docs/guidance.md): u_γ to the
     via-point, a ball of the arrive guard's ``radius``, by the leg's share of the deadline, plus
     u_β with x_d the via-point; a flow's ``delta`` overrides the δ of eq. (29).
 
@@ -65,17 +66,16 @@ def mode_field(
         When the deadline has already passed (eq. 9 needs a positive time left).
     """
     fl = mode.flow
-    goal = fl.goal
+    goal: str | Ball | None = fl.goal if fl.point is None else fl.point.ball()
     attract = None
     parts: list[Field] = []
-    if mode.kind == "reach":
-        assert fl.attract is not None and fl.deadline is not None
-        ball = world.ball(fl.attract)
+    if fl.attract is not None or fl.point is not None:  # reach a region, or a point goal (leave)
+        assert fl.deadline is not None
+        ball = world.ball(fl.attract) if fl.attract is not None else fl.point.ball()  # type: ignore[union-attr]
         time_left = fl.deadline.resolve(dict(events)) - t0
         c = world.controller
-        params = phase_parameters(
-            x0, ball, time_left, k=c.k, margin=c.margin, override=c.phases.get(fl.attract)
-        )
+        override = c.phases.get(fl.attract) if fl.attract is not None else None
+        params = phase_parameters(x0, ball, time_left, k=c.k, margin=c.margin, override=override)
         attract = Attract(np.asarray(ball.center, dtype=float), params, t0)
         parts.append(attract)
     elif mode.kind == "leg":
@@ -90,11 +90,16 @@ def mode_field(
         region = world.regions[fl.task]
         parts.append(task_field(region.task, np.asarray(region.ball.center, dtype=float), x0))
     if fl.avoid and (goal is not None or fl.via is not None):
-        centre = np.asarray(fl.via if fl.via is not None else world.ball(goal or "").center, dtype=float)
+        if fl.via is not None:
+            centre = np.asarray(fl.via, dtype=float)
+        else:
+            centre = np.asarray(
+                world.ball(goal).center if isinstance(goal, str) else goal.center, dtype=float
+            )
         if fl.delta is not None:
             delta = fl.delta
-        elif mode.kind == "task":
-            delta = task_delta(world, fl.avoid, goal or "")[0]
+        elif mode.kind == "task" and isinstance(goal, str):
+            delta = task_delta(world, fl.avoid, goal)[0]
         else:
             delta = mode_delta(world, fl.avoid, goal)
         parts.append(

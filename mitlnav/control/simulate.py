@@ -305,20 +305,29 @@ def _ended(ctx: _Context, mode: Mode, t0: float, seg: _Segment, flow: ModeField)
 
 
 def _reach_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
-    """A reach mode: u_γ toward the region until the guard fires (τᵢ := t) or the deadline expires."""
+    """A reach (or leave) mode: u_γ toward the region (or the point goal) until the guard fires
+    (τᵢ := t) or the deadline expires."""
     q = mode.name
     ((tgt, guard, reset),) = [(s, g, r) for s, g, r in ctx.h.successors(q) if g.kind == "enter"]
     events = ctx.events
     deadline = mode.flow.deadline.resolve(events) if mode.flow.deadline else math.inf
     release = max([b.resolve(events) for b in guard.not_before] + [-math.inf])
-    ball = ctx.world.ball(guard.region or "")
+    if guard.goal is not None:
+        try:
+            ball = guard.goal.ball()
+        except ValueError as e:
+            raise SimulationError(f"mode {q}: {e}") from None
+        goal_text = guard.goal.label
+    else:
+        ball = ctx.world.ball(guard.region or "")
+        goal_text = guard.region or ""
     enter = EnterRegion(
         np.asarray(ball.center, dtype=float), ball.radius * (1.0 - ctx.world.controller.margin), release
     )
     # Guard already true on entry: fire at once (zero dwell). The tolerance admits a robot left
     # exactly on the guard sphere by the previous mode (a circle task runs at that radius).
     if enter(t, x) >= -1e-9 * max(1.0, ball.radius):
-        run = ModeRun(q, t, t, reset.event, f"already in {guard.region} on entry")
+        run = ModeRun(q, t, t, reset.event, f"already in {goal_text} on entry")
         return _Step(run, tgt, t, x, event=(reset.event or "", t))
     if deadline <= t:
         run = ModeRun(q, t, t, None, "deadline expired on entry")
@@ -340,10 +349,11 @@ def _reach_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
     t_exit, x_exit = float(seg.t[-1]), np.asarray(seg.x[-1], dtype=float)
     notes = tuple(f"mode {q}: {w}" for w in flow.notes)
     if seg.fired == "enter":
-        run = ModeRun(q, t, t_exit, reset.event, f"entered {guard.region}")
+        run = ModeRun(q, t, t_exit, reset.event, f"entered {goal_text}" if guard.goal is None else "left")
         return _Step(run, tgt, t_exit, x_exit, seg.t, seg.x, event=(reset.event or "", t_exit), notes=notes)
     run = ModeRun(q, t, t_exit, None, "deadline expired")
-    reason = f"{mode.name}: {mode.region} not entered by its deadline t = {number_text(t_exit)} s"
+    what = mode.region if guard.goal is None else goal_text
+    reason = f"{mode.name}: {what} not entered by its deadline t = {number_text(t_exit)} s"
     return _Step(run, "violated", t_exit, x_exit, seg.t, seg.x, outcome=("violated", reason), notes=notes)
 
 
@@ -406,8 +416,33 @@ def _task_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
     return _Step(ModeRun(q, t, t_exit, None, "task completed"), tgt, t_exit, x_exit, seg.t, seg.x)
 
 
-#: The step of each mode kind that moves; ``done`` and ``violated`` hold position to the end.
-_STEPS = {"reach": _reach_step, "leg": _leg_step, "task": _task_step}
+def _wait_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
+    """A wait mode: hold still (ẋ = 0) outside every set avoided meanwhile until the clock guard fires.
+
+    The robot is outside those sets by construction (:meth:`HybridAutomaton.validate`); it is checked
+    here too, so that a plan that breaks the construction ends in ``violated``, never silently.
+    """
+    q = mode.name
+    ((tgt, guard, _),) = [(s, g, r) for s, g, r in ctx.h.successors(q) if g.kind == "elapsed"]
+    end_at: At = guard.time  # type: ignore[assignment]
+    end = max(t, end_at.resolve(ctx.events)) if not end_at.is_infinite else max(ctx.t_final, t)
+    inside = [n for n in mode.invariant.free_of if _clearances(ctx.world, (n,), x)[0] <= 0.0]
+    tt, xx = _idle_samples(t, end, x)
+    if inside:
+        detail = f"waits inside an avoided set: {_nearest(ctx.world, x, 1)}"
+        run = ModeRun(q, t, t, None, detail)
+        return _Step(run, "violated", t, x, outcome=("violated", f"{q} at t = {t:.4g} s: {detail}"))
+    return _Step(ModeRun(q, t, end, None, "wait over"), tgt, end, x, tt, xx)
+
+
+#: The step of each mode kind that moves (or waits); ``done`` and ``violated`` hold position to the end.
+_STEPS = {
+    "reach": _reach_step,
+    "leg": _leg_step,
+    "leave": _reach_step,
+    "task": _task_step,
+    "wait": _wait_step,
+}
 _IDLE = ("done", "violated")
 
 

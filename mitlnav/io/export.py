@@ -1,7 +1,7 @@
 """Exports of a hybrid automaton: text (the paper's τ notation and a mode table), JSON, DOT.
 
 Responsibility: ``HybridAutomaton → str`` in three formats, and ``dict → HybridAutomaton`` for
-the JSON schema, which is versioned (``"schema": "mitlnav.plan.automaton", "version": 1``) and
+the JSON schema, which is versioned (``"schema": "mitlnav.plan.automaton", "version": 2``) and
 documented in :data:`JSON_SCHEMA_DOC`. The DOT output colours modes as the trajectory plots do
 (:mod:`mitlnav.io.palette`), following the paper's Figs. 4–6.
 """
@@ -15,36 +15,37 @@ from typing import Any
 
 from mitlnav.errors import MitlError
 from mitlnav.io.palette import mode_colour
-from mitlnav.plan.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, Reset
+from mitlnav.plan.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, PointGoal, Reset
 from mitlnav.plan.bounds import At, tau_text
 
 __all__ = ["to_text", "to_json", "to_dict", "from_dict", "from_json", "to_dot", "JSON_SCHEMA", "JSON_VERSION"]
 
 JSON_SCHEMA = "mitlnav.plan.automaton"
-JSON_VERSION = 1
+JSON_VERSION = 2
 
 JSON_SCHEMA_DOC = """\
 {
-  "schema": "mitlnav.plan.automaton", "version": 1,
+  "schema": "mitlnav.plan.automaton", "version": 2,   # version 1 (no point goals) is read too
   "initial": str,                      # q0
   "dimension": int | null,             # n of X = R^n (null without a world)
   "x0": [float] | null,
   "decomposition": str,                # symbolic, paper's tau notation
   "decomposition_numeric": str,
   "events": {tau: str},                # tau name -> when it happens
-  "modes": [{"name", "kind": reach|leg|task|done|violated, "region",
-             "flow": {"attract", "deadline": Bound|null, "task", "avoid": [str],
+  "modes": [{"name", "kind": reach|leg|task|wait|leave|done|violated, "region",
+             "flow": {"attract", "deadline": Bound|null, "task", "avoid": [str], "point": Point|null,
                       # only on guided modes (docs/guidance.md):
                       "via"?: [float], "share"?: float, "origin"?: Bound, "delta"?: float},
              "invariant": {"until": Bound|null, "free_of": [str], "until_text"?: str},
              "start": Bound|null, "end": Bound|null}],
   "edges": [{"source", "target",
              "guard": {"kind": enter|elapsed|violation|arrive, "region", "time": Bound|null,
-                       "not_before": [Bound], "sets": [str],
+                       "not_before": [Bound], "sets": [str], "goal": Point|null,
                        "point"?: [float], "radius"?: float, "time_text"?: str},   # legs only
              "reset": {"event": str|null}}]
 }
 Bound = {"offset": float | "inf", "event": str | null, "text": str | null}   # event + offset
+Point = {"label": str, "center": [float] | null, "radius": float}         # a goal ball, not a region
 """
 
 
@@ -107,6 +108,21 @@ def _guided_flow(f: Flow) -> dict[str, Any]:
     return out
 
 
+def _point(p: PointGoal | None) -> dict[str, Any] | None:
+    if p is None:
+        return None
+    return {"label": p.label, "center": list(p.center) if p.center is not None else None, "radius": p.radius}
+
+
+def _unpoint(d: Mapping[str, Any] | None) -> PointGoal | None:
+    if d is None:
+        return None
+    centre = d["center"]
+    return PointGoal(
+        str(d["label"]), tuple(float(c) for c in centre) if centre is not None else None, float(d["radius"])
+    )
+
+
 def to_dict(h: HybridAutomaton) -> dict[str, Any]:
     """The automaton as plain data (schema :data:`JSON_SCHEMA_DOC`)."""
     modes = []
@@ -121,6 +137,7 @@ def to_dict(h: HybridAutomaton) -> dict[str, Any]:
                     "deadline": _bound(m.flow.deadline),
                     "task": m.flow.task,
                     "avoid": list(m.flow.avoid),
+                    "point": _point(m.flow.point),
                     **_guided_flow(m.flow),
                 },
                 "invariant": {
@@ -142,6 +159,7 @@ def to_dict(h: HybridAutomaton) -> dict[str, Any]:
                 "time": _bound(g.time),
                 "not_before": [_bound(b) for b in g.not_before],
                 "sets": list(g.sets),
+                "goal": _point(g.goal),
                 **({"point": list(g.point), "radius": g.radius} if g.point is not None else {}),
                 **({"time_text": g.time_text} if g.time_text is not None else {}),
             },
@@ -172,7 +190,7 @@ def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
     """Load an automaton from :func:`to_dict` data; raises :class:`MitlError` on a wrong schema/version."""
     if data.get("schema") != JSON_SCHEMA:
         raise MitlError(f"not a mitlnav automaton (schema {data.get('schema')!r}, expected {JSON_SCHEMA!r})")
-    if data.get("version") != JSON_VERSION:
+    if data.get("version") not in (1, JSON_VERSION):
         raise MitlError(
             f"unsupported automaton version {data.get('version')!r} (this mitlnav reads {JSON_VERSION})"
         )
@@ -193,6 +211,7 @@ def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
                     float(f.get("share", 1.0)),
                     _unbound(f.get("origin")),
                     float(f["delta"]) if f.get("delta") is not None else None,
+                    _unpoint(f.get("point")),
                 ),
                 Invariant(_unbound(inv["until"]), tuple(inv["free_of"]), inv.get("until_text")),
                 m["region"],
@@ -211,6 +230,7 @@ def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
                 tuple(float(v) for v in gd["point"]) if gd.get("point") is not None else None,
                 float(gd.get("radius", 0.0)),
                 gd.get("time_text"),
+                _unpoint(gd.get("goal")),
             )
             edges.append((str(e["source"]), str(e["target"]), guard, Reset(e["reset"]["event"])))
         h = HybridAutomaton(

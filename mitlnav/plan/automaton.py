@@ -23,16 +23,20 @@ from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING, Any
 
-from mitlnav.errors import MitlError
+from mitlnav.errors import MitlError, ScheduleError
 from mitlnav.frozen import FrozenDict
 from mitlnav.plan.bounds import At, tau_text
 from mitlnav.plan.decompose import Visit
 from mitlnav.plan.schedule import Schedule
+from mitlnav.plan.travel import leave_time, standoff
+from mitlnav.world.model import Ball, World
 
 if TYPE_CHECKING:  # networkx loads only when ``.graph`` is asked for
     import networkx as nx
 
 __all__ = [
+    "PointGoal",
+    "MODE_KINDS",
     "Flow",
     "Invariant",
     "Guard",
@@ -49,14 +53,39 @@ class AutomatonError(MitlError):
     """An automaton that breaks the graph schema (raised by ``validate``)."""
 
 
+MODE_KINDS = ("reach", "leg", "task", "wait", "leave", "done", "violated")
+"""reach: u_γ to a region; leg: u_γ to a via-point of a guided reach; task: the region's u_ψ; wait:
+hold still outside every set avoided until a window closes; leave: u_γ to a standoff point out of a
+region that is avoided next; done/violated."""
+
+
+@dataclass(frozen=True, slots=True)
+class PointGoal:
+    """A goal ball that is not a named region: a standoff point (leave modes) or a via point.
+
+    u_γ (eq. 15) drives to ``center`` and the guard fires inside ``radius`` (times ``1 − margin``),
+    exactly as for a region. ``center`` is ``None`` when the plan was built without a world (the
+    point is then only described, never flown).
+    """
+
+    label: str
+    center: tuple[float, ...] | None
+    radius: float
+
+    def ball(self) -> Ball:
+        """The goal as a :class:`~mitlnav.world.model.Ball` (needs the centre)."""
+        if self.center is None:
+            raise ValueError(f"the point goal {self.label} has no centre: plan with a world")
+        return Ball(self.center, self.radius)
+
+
 @dataclass(frozen=True, slots=True)
 class Flow:
     """The vector field of a mode, ``ẋ = u_γ + u_ψ + Σ u_β`` (eqs. 15, 29–32, 34, 36; CDC Fig. 3).
 
-    ``attract`` is the region u_γ drives to by ``deadline``; ``task`` the region whose task u_ψ runs;
-    ``avoid`` the sets u_β keeps the robot out of, with x_d the mode's goal or task centre.
-    All empty means ``ẋ = 0``.
-
+    ``attract`` is the region u_γ drives to by ``deadline``, or ``point`` a goal ball that is not a
+    region (same u_γ); ``task`` the region whose task u_ψ runs; ``avoid`` the sets u_β keeps the robot
+    out of, with x_d the mode's goal or task centre. All empty means ``ẋ = 0`` (hold still).
     A *leg* of a guided approach (``via`` set) attracts to the point ``via`` instead of a region,
     by ``origin + share·(deadline − origin)``: its share of the approach's time budget, from the
     approach's start ``origin`` to the region's ``deadline``, in proportion to the route length
@@ -72,6 +101,7 @@ class Flow:
     share: float = 1.0
     origin: At | None = None
     delta: float | None = None
+    point: PointGoal | None = None
 
     @property
     def goal(self) -> str | None:
@@ -102,11 +132,12 @@ class Flow:
 
     def describe(self, numeric: bool = False) -> str:
         terms = []
+        target = self.attract or (self.point.label if self.point is not None else None)
         if self.via is not None:
             terms.append(f"u_γ({point_text(self.via)}, by {self.by_text(numeric)})")
-        elif self.attract:
+        elif target:
             by = self.deadline.numeric() if (numeric and self.deadline) else str(self.deadline)
-            terms.append(f"u_γ({self.attract}, by {by})")
+            terms.append(f"u_γ({target}, by {by})")
         if self.task:
             terms.append(f"u_ψ({self.task})")
         if self.avoid:
@@ -139,10 +170,11 @@ class Invariant:
 class Guard:
     """guard(q, q′): the condition that enables the transition.
 
-    kinds: ``"enter"`` (‖x − c‖ ≤ r(1 − margin) and t ≥ every bound in ``not_before``; Fig. 2),
-    ``"elapsed"`` (t ≥ ``time``: the task's clock reached its duration), ``"violation"`` (the
-    deadline ``time`` expired, or x entered one of ``sets`` or left the workspace), ``"arrive"``
-    (a leg's via-point: ‖x − ``point``‖ ≤ ``radius``).
+    kinds: ``"enter"`` (‖x − c‖ ≤ r(1 − margin) and t ≥ every bound in ``not_before``; Fig. 2;
+    the ball is ``region``'s or the point goal ``goal``'s), ``"elapsed"`` (t ≥ ``time``: the task's
+    clock reached its duration, or a wait ended), ``"violation"`` (the deadline ``time`` expired, or
+    x entered one of ``sets`` or left the workspace), ``"arrive"`` (a leg's via-point:
+    ‖x − ``point``‖ ≤ ``radius``).
     """
 
     kind: str
@@ -153,6 +185,7 @@ class Guard:
     point: tuple[float, ...] | None = None
     radius: float = 0.0
     time_text: str | None = None
+    goal: PointGoal | None = None
 
     def describe(self, numeric: bool = False) -> str:
         def b(x: At) -> str:
@@ -164,7 +197,8 @@ class Guard:
 
         if self.kind == "enter":
             rel = [x for x in self.not_before if x.offset > 0 or x.event]
-            return f"x ∈ {self.region}" + "".join(f", t ≥ {b(x)}" for x in rel)
+            where = self.region if self.region is not None else (self.goal.label if self.goal else "?")
+            return f"x ∈ {where}" + "".join(f", t ≥ {b(x)}" for x in rel)
         if self.kind == "elapsed":
             assert self.time is not None
             return f"t ≥ {b(self.time)}"
@@ -190,10 +224,11 @@ class Reset:
 
 @dataclass(frozen=True, slots=True)
 class Mode:
-    """A discrete state q ∈ Q: its kind (reach / leg / task / done / violated), flow and invariant.
+    """A discrete state q ∈ Q: its kind (:data:`MODE_KINDS`), flow and invariant.
 
-    A ``leg`` is one piece of a guided reach of ``region`` (``reach:A@1``, ``reach:A@2``, …, then
-    ``reach:A``): u_γ to a via-point with its share of the deadline (docs/guidance.md).
+    ``region`` is the region the mode is about (reached, tasked, waited for, or left). A ``leg`` is
+    one piece of a guided reach of ``region`` (``reach:A@1``, ``reach:A@2``, …, then ``reach:A``):
+    u_γ to a via-point with its share of the deadline (docs/guidance.md).
     """
 
     name: str
@@ -216,6 +251,8 @@ class HybridAutomaton:
     ``mode_table`` lists the modes in execution order, ``transition_table`` the transitions
     (grouped by source, in mode order). ``decomposition`` and ``decomposition_numeric`` are the
     conjunction the automaton implements, in the paper's τ notation (symbolic bounds and numbers).
+    ``balls`` are the world's sets when the automaton was built with a world (``validate`` then
+    also checks the geometry of mode switches).
     """
 
     mode_table: tuple[Mode, ...]
@@ -226,6 +263,7 @@ class HybridAutomaton:
     decomposition: str = ""
     decomposition_numeric: str = ""
     event_windows: Mapping[str, str] = field(default_factory=dict)
+    balls: Mapping[str, Ball] = field(default_factory=dict)
     by_name: Mapping[str, Mode] = field(init=False, repr=False, compare=False)
     out_edges: Mapping[str, tuple[tuple[str, Guard, Reset], ...]] = field(
         init=False, repr=False, compare=False
@@ -236,6 +274,7 @@ class HybridAutomaton:
         grouped = sorted(self.transition_table, key=lambda e: order.get(e[0], len(order)))
         object.__setattr__(self, "transition_table", tuple(grouped))
         object.__setattr__(self, "event_windows", FrozenDict(self.event_windows))
+        object.__setattr__(self, "balls", FrozenDict(self.balls))
         object.__setattr__(
             self, "by_name", FrozenDict({m.name: m for m in self.mode_table if isinstance(m, Mode)})
         )
@@ -338,10 +377,14 @@ class HybridAutomaton:
     def validate(self) -> None:
         """Check the schema and the structure of Figs. 2–4.
 
-        Every mode is a :class:`Mode` with a unique name; the initial mode exists; every transition
-        joins two modes, once, with a guard and a reset; every reach mode has exactly one entry
-        guard and one violation edge; every mode but the terminal ones can reach ``done``; events
-        are unique.
+        Every mode is a :class:`Mode` of a known kind with a unique name; the initial mode exists;
+        every transition joins two modes, once, with a guard and a reset; every reach or leave mode
+        has exactly one entry guard and one violation edge (a reach attracts to its region, a leave
+        to a point), every task or wait mode one clock edge; every mode but the terminal ones can
+        reach ``done``; events are unique. And no mode starts with the robot inside a set it
+        avoids: along the chain from q0, each set a mode avoids that its predecessor did not is
+        disjoint from where the predecessor leaves the robot (its region, its point goal, or x0),
+        by name and, with ``balls``, geometrically.
         """
         names: set[str] = set()
         for m in self.mode_table:
@@ -349,6 +392,8 @@ class HybridAutomaton:
                 raise AutomatonError(f"mode {m!r} is not a valid mode")
             if m.name in names:
                 raise AutomatonError(f"mode {m.name!r} is listed twice")
+            if m.kind not in MODE_KINDS:
+                raise AutomatonError(f"mode {m.name!r} has unknown kind {m.kind!r}")
             names.add(m.name)
         if self.initial not in names:
             raise AutomatonError(f"initial mode {self.initial!r} is not a mode")
@@ -369,24 +414,67 @@ class HybridAutomaton:
         can_finish = _ancestors(self.transition_table, "done")
         for m in self.modes():
             out = self.successors(m.name)
-            if m.kind == "reach":
-                kinds = sorted(gd.kind for _, gd, _ in out)
+            kinds = sorted(gd.kind for _, gd, _ in out)
+            if m.kind in ("reach", "leave"):
                 if kinds != ["enter", "violation"]:
                     raise AutomatonError(
-                        f"reach mode {m.name} needs one entry and one violation edge, has {kinds}"
+                        f"{m.kind} mode {m.name} needs one entry and one violation edge, has {kinds}"
                     )
-                if m.flow.attract != m.region:
+                if m.kind == "reach" and m.flow.attract != m.region:
                     raise AutomatonError(f"reach mode {m.name} does not attract to its region")
+                if m.kind == "leave" and m.flow.point is None:
+                    raise AutomatonError(f"leave mode {m.name} has no point goal")
+            if m.kind in ("task", "wait") and kinds.count("elapsed") != 1:
+                raise AutomatonError(f"{m.kind} mode {m.name} needs one clock edge, has {kinds}")
             if m.kind == "leg":
-                kinds = sorted(gd.kind for _, gd, _ in out)
                 if kinds != ["arrive", "violation"]:
                     raise AutomatonError(f"leg {m.name} needs one arrive and one violation edge, has {kinds}")
                 if m.flow.via is None or m.flow.deadline is None:
                     raise AutomatonError(f"leg {m.name} has no via-point or no deadline")
-            if m.kind in ("reach", "leg", "task") and m.name not in can_finish:
+            if m.kind in ("reach", "leg", "task", "wait", "leave") and m.name not in can_finish:
                 raise AutomatonError(f"mode {m.name} cannot reach done")
             if m.kind in ("done", "violated") and out:
                 raise AutomatonError(f"terminal mode {m.name} has outgoing edges")
+        self._validate_switches()
+
+    def _validate_switches(self) -> None:
+        """No mode starts with the robot inside a set it avoids (see :meth:`validate`)."""
+        where: tuple[str, Ball | None, str | None] = (
+            "x0",
+            Ball(tuple(self.start), 0.0) if self.start is not None else None,
+            None,
+        )  # (what, ball if known, region name)
+        before: frozenset[str] = frozenset()
+        q: str | None = self.initial
+        seen: set[str] = set()
+        while q is not None and q not in seen:
+            seen.add(q)
+            m = self.mode(q)
+            for name in m.invariant.free_of:
+                if name in before:
+                    continue
+                if where[2] == name or (
+                    where[1] is not None and name in self.balls and _overlap(where[1], self.balls[name])
+                ):
+                    raise AutomatonError(
+                        f"mode {m.name} avoids {name} but may start with the robot inside it "
+                        f"(the robot is where {where[0]} left it)"
+                    )
+            before = frozenset(m.invariant.free_of)
+            if m.kind in ("reach", "task") and m.region is not None:
+                where = (m.name, self.balls.get(m.region), m.region)
+            elif m.kind == "leave" and m.flow.point is not None:
+                pt = m.flow.point
+                where = (m.name, pt.ball() if pt.center is not None else None, None)
+            elif m.kind == "leg" and m.flow.via is not None:
+                where = (m.name, Ball(m.flow.via, 0.0), None)
+            nxt = [t for t, gd, _ in self.successors(q) if gd.kind != "violation"]
+            q = nxt[0] if nxt else None
+
+
+def _overlap(a: Ball, b: Ball) -> bool:
+    """Whether two closed balls share a point."""
+    return math.dist(a.center, b.center) <= a.radius + b.radius
 
 
 def _ancestors(edges: tuple[Transition, ...], target: str) -> set[str]:
@@ -444,6 +532,7 @@ def with_legs(
         h.decomposition,
         h.decomposition_numeric,
         dict(h.event_windows),
+        dict(h.balls),
     )
     out.validate()
     return out
@@ -472,7 +561,7 @@ def _compact(names: tuple[str, ...]) -> str:
 
 def _effective_releases(s: Schedule, v: Visit) -> tuple[At, ...]:
     """Drop release bounds that another bound always dominates."""
-    keep = []
+    keep: list[At] = []
     for b in v.releases:
         if any(o is not b and s.surely_before(b, o) and not s.surely_before(o, b) for o in v.releases):
             continue
@@ -482,14 +571,38 @@ def _effective_releases(s: Schedule, v: Visit) -> tuple[At, ...]:
     return tuple(keep)
 
 
+@dataclass
+class _Chain:
+    """The modes of the chain being built, where the robot is, and the name counters."""
+
+    modes: list[tuple[Mode, Visit | None]] = field(default_factory=list)
+    names: dict[str, int] = field(default_factory=dict)
+    position: str | None = None  # the region the robot is in (None: x0 or a standoff point)
+    at_start: bool = True
+
+    def name(self, kind: str, region: str) -> str:
+        key = f"{kind}:{region}"
+        self.names[key] = self.names.get(key, 0) + 1
+        n = self.names[key]
+        return key if n == 1 else f"{key}#{n}"
+
+
 def build(
     s: Schedule,
     *,
     obstacles: tuple[str, ...] = (),
     dimension: int | None = None,
     start: tuple[float, ...] | None = None,
+    world: World | None = None,
 ) -> HybridAutomaton:
-    """Build the automaton of a schedule (Figs. 2–4).
+    """Build the automaton of a schedule (Figs. 2–4, with wait and leave modes).
+
+    Per visit: a ``wait`` mode when the region is avoided until after the previous mode ends (the
+    robot holds still outside every set avoided meanwhile, then goes), the ``reach`` mode and, with
+    a hold, the ``task`` mode. Before any mode that avoids a set the robot may be in (the region
+    just reached or held, or a region around x0), a ``leave`` mode drives it to a standoff point
+    outside by the time that set's avoid window opens; the final ``done`` rests outside every set
+    avoided after the plan ends. Sets are avoided in a mode when their window may overlap it.
 
     Parameters
     ----------
@@ -498,30 +611,91 @@ def build(
         The world's obstacles: avoided in every mode (u_β), always (CDC Fig. 3).
     dimension, start : optional
         X = ℝⁿ and x0, when a world is known.
+    world : World, optional
+        Geometry for standoff points and for the switch checks of :meth:`HybridAutomaton.validate`.
+
+    Raises
+    ------
+    ScheduleError
+        When a region cannot be left before its avoid window opens.
     """
-    edges: list[Transition] = []
-    seen: dict[str, int] = {}
-    chain: list[tuple[Mode, Visit]] = []
+    c = _Chain()
     prev_end: At = At(0.0)
+
+    def ensure_clear(free_of: tuple[str, ...], toward: str | None) -> None:
+        """Insert a leave mode when the robot may be inside a set the next mode avoids."""
+        nonlocal prev_end
+        inside: list[str] = []
+        if c.position is not None:
+            inside = [n for n in free_of if n == c.position or _overlaps(world, c.position, n)]
+        elif c.at_start and world is not None:
+            x0 = world.start
+            inside = [n for n in free_of if math.dist(x0, world.ball(n).center) <= world.ball(n).radius]
+        if not inside:
+            return
+        left = c.position if c.position is not None else inside[0]
+        opens = _opening(s, inside, prev_end)
+        budget = max(2.0 * leave_time(world, left), 1.0)
+        deadline = _leave_deadline(s, prev_end, opens, budget, left)
+        avoid = tuple(n for n in free_of if n not in inside) + tuple(
+            o for o in obstacles if o not in free_of and o not in inside
+        )
+        point = PointGoal(f"standoff({left})", None, 0.0)
+        if world is not None:
+            goal = world.ball(toward).center if toward is not None else None
+            try:
+                ball = standoff(world, left, tuple(dict.fromkeys((*free_of, *obstacles))), goal)
+            except ValueError as e:
+                raise ScheduleError(str(e)) from None
+            point = PointGoal(f"standoff({left})", ball.center, ball.radius)
+        mode = Mode(
+            c.name("leave", left),
+            "leave",
+            Flow(point=point, deadline=deadline, avoid=avoid),
+            Invariant(until=deadline, free_of=avoid),
+            left,
+            prev_end,
+            None,
+        )
+        c.modes.append((mode, None))
+        c.position, c.at_start = None, False
+
     for v in s.visits:
-        seen[v.region] = seen.get(v.region, 0) + 1
-        suffix = "" if seen[v.region] == 1 else f"#{seen[v.region]}"
         entry = At(0.0, v.id)
+        go = [b for b in v.go if not s.surely_before(b, prev_end)]
+        if go:
+            go_at = max(go, key=lambda b: (s.latest(b), s.earliest(b)))
+            free = _avoided(s, prev_end, go_at, obstacles)
+            ensure_clear(free, v.region)
+            wait = Mode(
+                c.name("wait", v.region),
+                "wait",
+                Flow(),
+                Invariant(until=go_at, free_of=free),
+                v.region,
+                prev_end,
+                go_at,
+            )
+            c.modes.append((wait, v))
+            prev_end = go_at
+        free = _avoided(s, prev_end, entry, obstacles)
+        ensure_clear(free, v.region)
         reach = Mode(
-            f"reach:{v.region}{suffix}",
+            c.name("reach", v.region),
             "reach",
-            Flow(attract=v.region, deadline=v.deadline, avoid=_avoided(s, prev_end, entry, obstacles)),
-            Invariant(until=v.deadline, free_of=_avoided(s, prev_end, entry, obstacles)),
+            Flow(attract=v.region, deadline=v.deadline, avoid=free),
+            Invariant(until=v.deadline, free_of=free),
             v.region,
             prev_end,
             entry,
         )
-        chain.append((reach, v))
+        c.modes.append((reach, v))
+        c.position, c.at_start = v.region, False
         prev_end = entry
         if v.hold_end is not None:
             avoid = _avoided(s, entry, v.hold_end, obstacles)
             task = Mode(
-                f"task:{v.region}{suffix}",
+                c.name("task", v.region),
                 "task",
                 Flow(task=v.region, avoid=avoid),
                 Invariant(until=v.hold_end, free_of=avoid),
@@ -529,28 +703,45 @@ def build(
                 entry,
                 v.hold_end,
             )
-            chain.append((task, v))
+            c.modes.append((task, v))
             prev_end = v.hold_end
-    done = Mode("done", "done", Flow(), Invariant(), None, prev_end, None)
+    later = tuple(n for n in _avoided(s, prev_end, At(math.inf), ()) if n not in obstacles)
+    ensure_clear(later, None)
+    done = Mode("done", "done", Flow(), Invariant(free_of=later), None, prev_end, None)
     violated = Mode("violated", "violated", Flow(), Invariant(), None, None, None)
+    chain = c.modes
     modes = (*(m for m, _ in chain), done, violated)
-    for i, (m, v) in enumerate(chain):
+    edges: list[Transition] = []
+    for i, (m, of) in enumerate(chain):
         nxt = chain[i + 1][0].name if i + 1 < len(chain) else "done"
         if m.kind == "reach":
+            assert of is not None
             enter = Guard(
                 "enter",
-                v.region,
+                of.region,
                 not_before=tuple(
-                    b for b in _effective_releases(s, v) if m.start is None or not s.surely_before(b, m.start)
+                    b
+                    for b in _effective_releases(s, of)
+                    if m.start is None or not s.surely_before(b, m.start)
                 ),
             )
-            edges.append((m.name, nxt, enter, Reset(v.id)))
+            edges.append((m.name, nxt, enter, Reset(of.id)))
             edges.append(
-                (m.name, "violated", Guard("violation", time=v.deadline, sets=m.invariant.free_of), Reset())
+                (m.name, "violated", Guard("violation", time=of.deadline, sets=m.invariant.free_of), Reset())
+            )
+        elif m.kind == "leave":
+            edges.append((m.name, nxt, Guard("enter", goal=m.flow.point), Reset()))
+            edges.append(
+                (
+                    m.name,
+                    "violated",
+                    Guard("violation", time=m.flow.deadline, sets=m.invariant.free_of),
+                    Reset(),
+                )
             )
         else:
-            assert m.end is not None
-            edges.append((m.name, nxt, Guard("elapsed", time=m.end), Reset()))
+            assert m.invariant.until is not None
+            edges.append((m.name, nxt, Guard("elapsed", time=m.invariant.until), Reset()))
             if m.invariant.free_of:
                 edges.append((m.name, "violated", Guard("violation", sets=m.invariant.free_of), Reset()))
     initial = chain[0][0].name if chain else "done"
@@ -559,9 +750,49 @@ def build(
         v.id: f"first entry into {v.region} in [{', '.join(str(b) for b in _effective_releases(s, v))}, {v.deadline}]"
         for v in s.visits
     }
-    h = HybridAutomaton(modes, tuple(edges), initial, dimension, start, symbolic, numeric, windows)
+    balls = {n: world.ball(n) for n in world.names} if world is not None else {}
+    h = HybridAutomaton(modes, tuple(edges), initial, dimension, start, symbolic, numeric, windows, balls)
     h.validate()
     return h
+
+
+def _overlaps(world: World | None, a: str, b: str) -> bool:
+    """Whether the balls of two named sets share a point (``False`` without a world)."""
+    if world is None:
+        return False
+    return _overlap(world.ball(a), world.ball(b))
+
+
+def _opening(s: Schedule, names: list[str], after: At) -> list[At]:
+    """Starts of the avoid windows of ``names`` that have not surely ended by ``after``."""
+    out: list[At] = []
+    for a in s.avoids:
+        if a.region in names and not s.surely_before(a.end, after):
+            out.append(a.start)
+    return out
+
+
+def _leave_deadline(s: Schedule, prev_end: At, opens: list[At], budget: float, region: str) -> At:
+    """When a leave mode must have reached its standoff: ``prev_end + budget``, or earlier when an
+    avoid window opens first (as a bound on the same clock when it can be, else the budget shrunk)."""
+    best = prev_end.shifted(budget) if prev_end.event or prev_end.offset else At(budget)
+    for o in opens:
+        if o.event == prev_end.event:
+            if o.offset <= prev_end.offset:
+                raise ScheduleError(
+                    f"{region} must be left at once: its avoid window opens at {o} when the robot is still in it"
+                )
+            if o.offset < best.offset:
+                best = At(o.offset, o.event, o.text)
+            continue
+        room = s.earliest(o) - s.latest(prev_end)
+        if room <= 0:
+            raise ScheduleError(
+                f"no time to leave {region}: its avoid window may open at {o} before the robot is done there"
+            )
+        if room < best.offset - prev_end.offset:
+            best = prev_end.shifted(room) if prev_end.event or prev_end.offset else At(room)
+    return best
 
 
 def _avoided(s: Schedule, start: At, end: At, obstacles: tuple[str, ...]) -> tuple[str, ...]:

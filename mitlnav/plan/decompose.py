@@ -48,7 +48,9 @@ class Visit:
     ``hold_end`` is ``None`` for a plain reach ``◇_I p``; ``At(h, id)`` for a hold of h seconds from
     the entry (eq. 33); an absolute ``At(b)`` for a stay ``□_[a,b] p``. ``releases`` holds every lower
     bound on the entry (the effective one is their maximum): the conjunct's own, and the ends of
-    precedence windows added by the scheduler (eq. 35's ``◇_[τ, t_Jf] p₂``).
+    precedence windows added by the scheduler (eq. 35's ``◇_[τ, t_Jf] p₂``). ``go`` holds the ends
+    of windows ``□_[a,b] ¬p`` of the visit's own region that the visit comes after: the robot waits
+    (outside p) until then before it heads for p (set by the scheduler).
     """
 
     id: str
@@ -58,6 +60,7 @@ class Visit:
     hold_end: At | None
     rule: str
     span: Span = field(default=NO_SPAN, compare=False)
+    go: tuple[At, ...] = ()
 
     @property
     def hold_length(self) -> float | None:
@@ -86,9 +89,22 @@ class Decomposition:
     avoids: tuple[Avoid, ...]
 
 
+HOLD_WINDOWS = ("exact", "paper")
+MAX_PATROL_VISITS = 64
+
+
 class _Builder:
-    def __init__(self, kinds: Mapping[str, SetKind] | None) -> None:
+    def __init__(
+        self,
+        kinds: Mapping[str, SetKind] | None,
+        hold_window: str = "exact",
+        tasked: frozenset[str] = frozenset(),
+    ) -> None:
+        if hold_window not in HOLD_WINDOWS:
+            raise ValueError(f"hold_window must be one of {HOLD_WINDOWS}, got {hold_window!r}")
         self.kinds = kinds
+        self.tasked = tasked
+        self.hold_window = hold_window
         self.visits: list[Visit] = []
         self.avoids: list[Avoid] = []
 
@@ -194,17 +210,84 @@ class _Builder:
                         phi.span,
                     )
                 )
+            case Or() if _is_response(arg):
+                raise UnsupportedFormula(
+                    "a reactive (response) pattern G (p -> F ψ) cannot be planned: the plan is fixed "
+                    "before the run, so it cannot react to where the robot happens to be",
+                    span=phi.span,
+                    hint="plan the response unconditionally (F[a, b] ψ), or a patrol G[a, b] F[0, c] p",
+                )
             case Or():
                 raise UnsupportedFormula(
                     "a disjunction under G cannot be planned (Section IV-D): a union of balls is not one goal",
                     span=arg.span,
+                    hint="G (p | q) is implied by G p | G q, which can be planned: write that instead",
                 )
+            case Eventually(inner, body) if inner.lo == 0 and inner.bounded and _is_target(body):
+                self._patrol(phi, itv, inner, body, anchor)
             case _:
                 raise UnsupportedFormula(
                     "under G only a region (stay), a negated region or obstacle (avoid), "
-                    "or a conjunction of those can be planned",
+                    "a patrol F[0, c] p or F[0, c] G[0, h] q, or a conjunction of those can be planned",
                     span=arg.span,
                 )
+
+    def _patrol(
+        self, phi: Formula, itv: Interval, inner: Interval, body: Formula, anchor: str | None
+    ) -> None:
+        """Bounded recurrence ``□_[a,b] ◇_[0,c] p`` as a chain of visits (sufficient for the formula).
+
+        Entries τ₁ ∈ [a, a + c] and τ_{k+1} ≤ τ_k + c (p is then reached within c of every t in
+        [a, b]) with τ_k ≥ a + (k − 1)s, where s = c/2, or (c + h)/2 with a hold G[0, h] q (h < c,
+        the task of one visit ends before the next must begin), until a release reaches b.
+        """
+        if not itv.bounded:
+            raise UnsupportedFormula(
+                "an unbounded patrol G F[0, c] p needs infinitely many visits",
+                span=phi.span,
+                hint="bound it, e.g. G[0, 60] F[0, c] p",
+            )
+        c = inner.hi
+        h = 0.0
+        if isinstance(body, Always):
+            if body.interval.lo != 0 or not body.interval.bounded:
+                raise UnsupportedFormula("a patrol's hold must be G[0, h] with h finite", span=body.span)
+            h = body.interval.hi
+            if not h < c:
+                raise ScheduleError(
+                    f"a patrol that holds for {number_text(h)} s at least every {number_text(c)} s "
+                    "leaves no time to come back (needs h < c)",
+                    span=phi.span,
+                )
+            region = self._region(body.arg, "patrolled")  # type: ignore[arg-type]
+        else:
+            assert isinstance(body, Prop)
+            region = self._region(body, "patrolled")
+            if region in self.tasked:
+                # p stands under G, so it is a task atom (true where p's task runs): each visit runs
+                # the task briefly, h = min(c/4, 1), as a hold G[0, h] p would
+                h = min(c / 4.0, 1.0)
+        base = self._base(anchor)
+        a, b = itv.lo, itv.hi
+        step = c / 2.0 if h == 0.0 else (c + h) / 2.0
+        n = 1 + max(0, math.ceil((b - a) / step - 1e-12))
+        if n > MAX_PATROL_VISITS:
+            raise UnsupportedFormula(
+                f"this patrol needs {n} visits (more than {MAX_PATROL_VISITS})",
+                span=phi.span,
+                hint="shorten G's window or lengthen F's",
+            )
+        prev: str | None = None
+        for k in range(n):
+            vid = self._new_id()
+            release = _add(base, min(a + k * step, b), None)
+            if prev is None:
+                deadline = _add(base, a + c, None)
+            else:
+                deadline = At(c, prev)
+            hold_end = At(h, vid) if h > 0 else None
+            self.visits.append(Visit(vid, region, (release,), deadline, hold_end, "patrol", phi.span))
+            prev = vid
 
     def _avoid_sets(self, lhs: Formula) -> tuple[Prop, ...]:
         """The sets avoided on the left of a precedence Until (eq. 35): ``¬p₂``, ``¬p ∧ ¬q``, or ``⊤``."""
@@ -323,7 +406,8 @@ class _Builder:
                 deadline = _add(base, itv.hi, itv.hi_text)
                 if c:
                     deadline = deadline.shifted(c, c_text)
-                deadline = deadline.shifted(hold.length, length_text, minus=True)
+                if self.hold_window == "paper":  # the paper's (33): entry by t_J − |J|
+                    deadline = deadline.shifted(hold.length, length_text, minus=True)
                 hold_end = At(hold.length, vid, length_text)
             else:
                 deadline = _add(base, itv.hi + c, _sum_text(itv.hi, itv.hi_text, c, c_text))
@@ -331,10 +415,11 @@ class _Builder:
             if deadline.offset <= release.offset:
                 raise ScheduleError(
                     f"the hold of {number_text(hold.length)} s on {region} does not fit its window "
-                    f"[{number_text(itv.lo)}, {number_text(itv.hi)}]: (33) needs entry by "
-                    f"{deadline.numeric()}, which is not after {release.numeric()}",
+                    f"[{number_text(itv.lo)}, {number_text(itv.hi)}]: (33) as the paper writes it "
+                    f"(planner.hold_window: paper) needs entry by {deadline.numeric()}, "
+                    f"which is not after {release.numeric()}",
                     span=phi.span,
-                    hint="lengthen the F/U window or shorten the G hold",
+                    hint="lengthen the F/U window, shorten the G hold, or use planner.hold_window: exact",
                 )
             tag = "(33)" if rule == "◇" else "(35)+(33)"
             avoid_end = hold_end if hold.bounded else At(0.0, vid)
@@ -343,6 +428,13 @@ class _Builder:
             # eq. (35) and (37): □_[0, τ(+|J|)] ¬p₂ — kept through the task, as the paper's Fig. 4 does
             self.avoids.append(Avoid(p.name, base, avoid_end, "(35)", phi.span))
         return vid
+
+
+def _is_response(phi: Or) -> bool:
+    """``¬p ∨ ψ`` with ψ temporal: the normal form of ``p → ψ`` under G (a reactive response pattern)."""
+    negs = [a for a in phi.args if isinstance(a, Not) and isinstance(a.arg, Prop)]
+    temporal = [a for a in phi.args if isinstance(a, (Eventually, Always, Until))]
+    return bool(negs) and bool(temporal)
 
 
 def _is_target(phi: Formula) -> bool:
@@ -386,7 +478,13 @@ def _suggest(name: str, kinds: Mapping[str, SetKind]) -> str | None:
     return None
 
 
-def decompose(phi: Formula, kinds: Mapping[str, SetKind] | None = None) -> Decomposition:
+def decompose(
+    phi: Formula,
+    kinds: Mapping[str, SetKind] | None = None,
+    *,
+    hold_window: str = "exact",
+    tasked: frozenset[str] = frozenset(),
+) -> Decomposition:
     """Decompose a *normalised* formula into visits and avoids (eqs. 33, 35; Section IV-C).
 
     Parameters
@@ -395,13 +493,19 @@ def decompose(phi: Formula, kinds: Mapping[str, SetKind] | None = None) -> Decom
         The output of :func:`mitlnav.spec.passes.normalize`.
     kinds : mapping name -> "region" | "obstacle", optional
         The world's sets. Without it every name is taken to be a region (compile without a world).
+    hold_window : "exact" or "paper"
+        The entry window of ``◇_[a,b] □_[0,h] q``: ``exact`` (default) enters by b, as the
+        semantics needs; ``paper`` by b − h, as the paper's (33) writes it (Section V's t_e = 22).
+    tasked : frozenset of str
+        Regions that have a task: under G such a region is a task atom (true where its task runs),
+        so each visit of a patrol ``□ ◇_[0,c] p`` of one runs the task briefly.
 
     Raises
     ------
     UnsupportedFormula
         For a subformula outside the fragment, with its span.
     ScheduleError
-        For a hold longer than its window (t_a ≥ t_u in (37)).
+        For a hold longer than its window (t_a ≥ t_u in (37), with ``hold_window="paper"``).
 
     Examples
     --------
@@ -410,6 +514,6 @@ def decompose(phi: Formula, kinds: Mapping[str, SetKind] | None = None) -> Decom
     >>> d.visits[0].region, str(d.visits[0].deadline)
     ('A', '5')
     """
-    b = _Builder(kinds)
+    b = _Builder(kinds, hold_window, tasked)
     b.conjunct(phi)
     return Decomposition(tuple(b.visits), tuple(b.avoids))

@@ -176,6 +176,8 @@ def _nominal_entries(h: HybridAutomaton, world: World) -> dict[str, tuple[float,
             out[q] = here
         if m.region is not None and m.kind in ("reach", "task"):
             here = tuple(float(v) for v in world.ball(m.region).center)
+        elif m.kind == "leave" and m.flow.point is not None and m.flow.point.center is not None:
+            here = m.flow.point.center  # a leave ends at its standoff point
         nxt = [v for v, g, _ in h.successors(q) if g.kind != "violation"]
         q = nxt[0] if nxt else None
     return out

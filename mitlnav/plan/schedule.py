@@ -1,13 +1,16 @@
 """Scheduling of the decomposed tasks: precedence DAG, earliest-deadline order, event-anchored windows.
 
-Responsibility: ``Decomposition → Schedule``. Builds a DAG of visits whose edges are the
-precedences the formula implies (a window anchored to another visit's τ; a region avoided until
-another visit's τ, eq. 35), orders it topologically with earliest-deadline-first tie-breaking
-(Jackson's rule, exact for unbounded inputs and zero release times, docs/design.md §5), renames
-the events τ1, τ2, … in that order, and checks consistency: cycles, a hold longer than its
-window, deadlines that contradict each other, an avoided region that must be visited.
-Travel is assumed to take arbitrarily little time (the PPC of eq. 15 can be made as fast as
-needed), so the checks are necessary conditions on the timing, not on the geometry.
+Responsibility: ``Decomposition (+ World) → Schedule``. Builds a DAG of visits whose edges
+are the precedences the formula implies (a window anchored to another visit's τ; a region avoided
+until another visit's τ, eq. 35), places every visit of a region against that region's own avoid
+windows ``□_[a,b] ¬p`` (after the window, with a wait, when its deadline allows; otherwise before
+it, with time to leave), searches the visiting order (:mod:`mitlnav.plan.order`: branch and bound
+with earliest-deadline-first as the first incumbent), renames the events τ1, τ2, … in that order,
+and checks consistency: cycles, a hold longer than its window, deadlines that contradict each
+other, an avoided region that must be visited, and legs no robot at the speed limit can fly in
+the time they have (:mod:`mitlnav.plan.travel`; refused with the world's ``robot.max_speed``,
+warned about with the default speed). The timing checks are necessary conditions: travel is
+bounded below by straight-line distance, not by the path around obstacles.
 """
 
 from __future__ import annotations
@@ -23,6 +26,9 @@ from mitlnav.errors import ScheduleError
 from mitlnav.frozen import FrozenDict
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.plan.decompose import Avoid, Decomposition, Visit
+from mitlnav.plan.order import OrderProblem, OrderSearch, branch_and_bound
+from mitlnav.plan.travel import leave_time, leg, speed_limit
+from mitlnav.world.model import World
 
 if TYPE_CHECKING:  # networkx loads only when ``Schedule.dag`` is asked for
     import networkx as nx
@@ -53,6 +59,8 @@ class Schedule:
         (v's window is anchored to u's τ) or ``"precedence"`` (eq. 35).
     timing : mapping event -> Timing
         Earliest / latest entry times, used to decide which avoids are active in which mode.
+    warnings : tuple of str
+        Legs faster than the default speed limit; an order found by a heuristic, not proven best.
 
     Derived on construction (read-only, not compared): ``positions`` (event -> index in ``visits``),
     ``origin_separations`` (:meth:`separation` from time 0), ``permanent_avoids`` (regions avoided on [0, ∞), in every mode) and
@@ -63,6 +71,7 @@ class Schedule:
     avoids: tuple[Avoid, ...]
     precedences: tuple[tuple[str, str, str], ...]
     timing: Mapping[str, Timing]
+    warnings: tuple[str, ...] = ()
     positions: Mapping[str, int] = field(init=False, repr=False, compare=False)
     origin_separations: Mapping[str, float] = field(init=False, repr=False, compare=False)
     permanent_avoids: tuple[str, ...] = field(init=False, repr=False, compare=False)
@@ -149,27 +158,42 @@ class Schedule:
         return row
 
     def lower_bounds(self, event: str) -> tuple[At, ...]:
-        """Bounds that the entry time ``event`` is never below: its releases and the previous visit's end."""
+        """Bounds that the entry time ``event`` is never below: its releases, the ends of the avoid
+        windows it waits out (``go``) and the previous visit's end."""
         return self._lower_bounds_at(self.positions[event])
 
     def _lower_bounds_at(self, i: int) -> tuple[At, ...]:
         v = self.visits[i]
         prev = (self.end_of(self.visits[i - 1]),) if i > 0 else ()
-        return tuple(v.releases) + prev
+        return tuple(v.releases) + tuple(v.go) + prev
 
 
 def _rename(b: At, names: Mapping[str, str]) -> At:
     return b if b.event is None else At(b.offset, names[b.event], b.text)
 
 
-def schedule(d: Decomposition) -> Schedule:
+def schedule(
+    d: Decomposition,
+    *,
+    world: World | None = None,
+    order: OrderSearch = branch_and_bound,
+) -> Schedule:
     """Order the visits and anchor their windows (Section IV-D; docs/design.md §5).
+
+    Parameters
+    ----------
+    d : Decomposition
+    world : World, optional
+        For travel-time bounds (the speed limit and the sets' geometry); without it travel is free.
+    order : OrderSearch
+        The visiting-order search (default: branch and bound, EDD as the first incumbent).
 
     Raises
     ------
     ScheduleError
-        On a cycle of precedences, contradictory deadlines, or a region both visited and avoided
-        at the same time; the error points at the conjunct concerned.
+        On a cycle of precedences, contradictory deadlines, a region both visited and avoided at
+        the same time, or (with the world's ``robot.max_speed``) a leg too fast for the robot; the
+        error points at the conjunct concerned.
     """
     visits = {v.id: v for v in d.visits}
     index = {v.id: i for i, v in enumerate(d.visits)}
@@ -194,39 +218,66 @@ def schedule(d: Decomposition) -> Schedule:
         succ[u].append(w)
     cycle = _find_cycle(list(visits), succ)
     if cycle:
-        names = " → ".join(visits[u].region for u in cycle) + f" → {visits[cycle[0]].region}"
-        first = visits[cycle[0]]
+        path = " → ".join(visits[u].region for u in cycle) + f" → {visits[cycle[0]].region}"
         raise ScheduleError(
-            f"the precedences form a cycle ({names}): no order of the visits satisfies them all",
-            span=first.span,
+            f"the precedences form a cycle ({path}): no order of the visits satisfies them all",
+            span=visits[cycle[0]].span,
         )
     visits = {
         k: (replace(v, releases=v.releases + tuple(extra_release[k])) if k in extra_release else v)
         for k, v in visits.items()
     }
-    latest_guess = _latest_guess(visits, _topological(list(visits), succ, lambda vid: (0.0, index[vid])))
+    topo = _topological(list(visits), succ, lambda vid: (0.0, index[vid]))
+    latest_guess = _latest_guess(visits, topo)
+    visits = _place_against_windows(visits, d.avoids, latest_guess, world)
+    latest_guess = _latest_guess(visits, topo)
 
     def key(vid: str) -> tuple[float, int]:
         return (latest_guess[vid], index[vid])
 
-    order = _topological(list(visits), succ, key)
-    names = {vid: f"tau{i + 1}" for i, vid in enumerate(order)}
+    edd = tuple(_topological(list(visits), succ, key))
+    preds: dict[str, frozenset[str]] = {vid: frozenset(u for (u, w) in edges if w == vid) for vid in visits}
+    speed = speed_limit(world)
+    problem = _problem(visits, index, preds, edd, _Travel(world))
+    found = order(problem)
+    warnings: list[str] = [found.note] if found.note else []
+    ordered = tuple(visits[vid] for vid in found.order)
+    state = _run(problem, found.order)
+    if state.failure is not None and world is not None:
+        i, available = state.failure
+        free = _run(_problem(visits, index, preds, edd, _Travel(None)), found.order)
+        v = ordered[i]
+        origin = ordered[i - 1].region if i > 0 else "start"
+        lg = leg(world, origin, v.region)
+        if free.failure is None and speed.explicit:
+            raise ScheduleError(
+                f"the leg {lg.describe(available)}: no robot at robot.max_speed = {speed.value:g} "
+                f"can enter {v.region} by its deadline",
+                span=v.span,
+                hint="relax the deadline, raise robot.max_speed, or reorder the tasks",
+            )
+        if free.failure is None:
+            warnings.append(
+                f"the leg {lg.describe(available)}: faster than the default speed limit "
+                f"{speed.value:g} (set robot.max_speed to make this an error); expect a violent manoeuvre"
+            )
+    names = {vid: f"tau{i + 1}" for i, vid in enumerate(found.order)}
     renamed: list[Visit] = []
-    for vid in order:
-        v = visits[vid]
+    for v in ordered:
         renamed.append(
             replace(
                 v,
-                id=names[vid],
+                id=names[v.id],
                 releases=tuple(_rename(b, names) for b in v.releases),
                 deadline=_rename(v.deadline, names),
                 hold_end=None if v.hold_end is None else _rename(v.hold_end, names),
+                go=tuple(_rename(b, names) for b in v.go),
             )
         )
     avoids = tuple(replace(a, start=_rename(a.start, names), end=_rename(a.end, names)) for a in d.avoids)
     precedences = tuple((names[u], names[w], why) for (u, w), why in edges.items())
-    timing = _timing(renamed)
-    s = Schedule(tuple(renamed), avoids, precedences, timing)
+    timing = _timing(tuple(renamed))
+    s = Schedule(tuple(renamed), avoids, precedences, timing, tuple(warnings))
     _check_avoid_conflicts(s)
     return s
 
@@ -288,6 +339,143 @@ def _latest_guess(visits: Mapping[str, Visit], order: list[str]) -> dict[str, fl
     return out
 
 
+def _place_against_windows(
+    visits: Mapping[str, Visit], avoids: tuple[Avoid, ...], latest: Mapping[str, float], world: World | None
+) -> dict[str, Visit]:
+    """Put each visit of p after or before every absolute window ``□_[a,b] ¬p`` it may overlap.
+
+    After (a wait until b, then the reach) when the visit's latest entry is after b; otherwise
+    before: the entry's deadline is tightened so that the visit ends, and the robot has left p,
+    by a. A visit that fits neither is left as it is (the conflict check then explains).
+    """
+    out = dict(visits)
+    for a in avoids:
+        if a.start.event is not None or a.end.event is not None or a.end.is_infinite:
+            continue
+        for vid, v in list(out.items()):
+            if v.region != a.region or v.hold_end is not None and v.hold_end.event is None:
+                continue  # another region, or a stay (the conflict check judges stays)
+            rel = max([b.offset for b in v.releases if b.event is None] + [0.0])
+            if latest[vid] > a.end.offset:
+                out[vid] = replace(v, go=(*v.go, a.end))  # wait until b, then go
+                continue
+            hold = v.hold_length or 0.0
+            if v.deadline.event is not None or math.isinf(hold):
+                continue
+            cap = a.start.offset - hold - max(leave_time(world, v.region), _MIN_LEAVE)
+            if rel < cap < v.deadline.offset:  # enter early enough to finish and leave by a
+                out[vid] = replace(v, deadline=At(cap))
+    return out
+
+
+_MIN_LEAVE = 0.5
+"""Least time the plan keeps for leaving a region before its avoid window opens (seconds)."""
+
+
+class _Travel:
+    """Least leg times between regions (and from the start), memoised; all zero without a world."""
+
+    def __init__(self, world: World | None) -> None:
+        self.world = world
+        self.memo: dict[tuple[str, str], float] = {}
+
+    def __call__(self, origin: str | None, goal: str) -> float:
+        if self.world is None or origin == goal:
+            return 0.0
+        k = (origin or "start", goal)
+        if k not in self.memo:
+            self.memo[k] = leg(self.world, k[0], goal).time
+        return self.memo[k]
+
+
+@dataclass(frozen=True, slots=True)
+class _Prefix:
+    """A visiting-order prefix: event times so far, where the robot is, worst lateness, travel."""
+
+    early: Mapping[str, float]
+    late: Mapping[str, float]
+    end_early: float
+    region: str | None
+    worst: float
+    travel: float
+    failure: tuple[int, float] | None  # (index, time available) of the first visit that cannot be met
+    count: int
+
+
+def _problem(
+    visits: Mapping[str, Visit],
+    index: Mapping[str, int],
+    preds: Mapping[str, frozenset[str]],
+    edd: tuple[str, ...],
+    travel: _Travel,
+) -> OrderProblem:
+    """The order search's view of the visits: a prefix is timed with travel-time lower bounds."""
+    ids = tuple(sorted(visits, key=lambda v: index[v]))
+
+    def early(b: At, st: _Prefix | None) -> float:
+        return b.offset + (st.early[b.event] if (b.event and st) else 0.0)
+
+    def late(b: At, st: _Prefix | None) -> float:
+        return b.offset + (st.late[b.event] if (b.event and st) else 0.0)
+
+    def step(st: _Prefix | None, vid: str) -> _Prefix:
+        v = visits[vid]
+        here = st.region if st else None
+        t_leg = travel(here, v.region)
+        start = st.end_early if st else 0.0
+        e = max([start + t_leg, *(early(b, st) for b in v.releases), *(early(b, st) + t_leg for b in v.go)])
+        dl = late(v.deadline, st)
+        lateness = e - dl if not (e == dl == 0.0) else -math.inf
+        failure = st.failure if st else None
+        if failure is None and lateness >= 0:
+            failure = (st.count if st else 0, dl - start)
+        early_map = {**(st.early if st else {}), vid: e}
+        late_map = {**(st.late if st else {}), vid: dl}
+        end = (
+            e
+            if v.hold_end is None
+            else max(e, early(v.hold_end, _Prefix(early_map, late_map, 0, None, 0, 0, None, 0)))
+        )
+        return _Prefix(
+            early_map,
+            late_map,
+            end,
+            v.region,
+            max(st.worst if st else -math.inf, lateness),
+            (st.travel if st else 0.0) + t_leg,
+            failure,
+            (st.count if st else 0) + 1,
+        )
+
+    def score(st: _Prefix | None) -> tuple[float, float]:
+        return (st.worst, st.travel) if st else (-math.inf, 0.0)
+
+    def bound(st: _Prefix, remaining: frozenset[str]) -> float:
+        worst = -math.inf
+        for vid in remaining:
+            v = visits[vid]
+            if v.deadline.event is not None and v.deadline.event not in st.early:
+                continue
+            e = max(
+                [
+                    st.end_early + travel(st.region, v.region),
+                    *(b.offset for b in v.releases if b.event is None),
+                ]
+            )
+            worst = max(worst, e - late(v.deadline, st))
+        return worst
+
+    return OrderProblem(ids, preds, edd, step, score, bound)
+
+
+def _run(p: OrderProblem, order: tuple[str, ...]) -> _Prefix:
+    st: _Prefix | None = None
+    for vid in order:
+        st = p.step(st, vid)
+    assert st is not None or not order
+    return st if st is not None else _Prefix({}, {}, 0.0, None, -math.inf, 0.0, None, 0)
+
+
 def _timing(visits: tuple[Visit, ...]) -> dict[str, Timing]:
     """Earliest/latest entry times in order; raises on contradictory deadlines (EDD test, §5.2)."""
     timing: dict[str, Timing] = {}
@@ -300,7 +488,7 @@ def _timing(visits: tuple[Visit, ...]) -> dict[str, Timing]:
         return b.offset + (timing[b.event].latest if b.event else 0.0)
 
     for v in visits:
-        e = max([prev_end_early, *(early(b) for b in v.releases)])
+        e = max([prev_end_early, *(early(b) for b in v.releases), *(early(b) for b in v.go)])
         dl = late(v.deadline)
         if e > dl or (e == dl and e > 0):
             before = f" the tasks scheduled before it end at t ≥ {number_text(prev_end_early)}"
@@ -321,7 +509,7 @@ def _timing(visits: tuple[Visit, ...]) -> dict[str, Timing]:
 
 
 def _check_avoid_conflicts(s: Schedule) -> None:
-    """A region avoided while it must be occupied is a contradiction (or needs a wait mode: unsupported)."""
+    """A region avoided while it must be occupied (after the waits and leaves placed) is a contradiction."""
     for a in s.avoids:
         for v in s.visits:
             if v.region != a.region:
@@ -339,10 +527,7 @@ def _check_avoid_conflicts(s: Schedule) -> None:
                 )
             hint = f"the visit comes from the conjunct at {_where(v)}"
             if not math.isinf(a.end.offset):
-                hint += (
-                    f"; give it a window that opens after {a.end} or closes before {a.start} "
-                    "(the planner has no wait mode to sit out an avoid window)"
-                )
+                hint += f"; give it a window that lets it end before {a.start} or enter after {a.end}"
             raise ScheduleError(reason, span=a.span, hint=hint)
 
 

@@ -103,7 +103,7 @@ def _avoided_balls(world: World, avoided: Iterable[str]) -> dict[str, Ball]:
     return balls
 
 
-def mode_delta(world: World, avoided: Sequence[str], goal: str | None = None) -> float:
+def mode_delta(world: World, avoided: Sequence[str], goal: str | Ball | None = None) -> float:
     """The δ of eq. (29) for one mode: the user's ``controller.delta``, or auto.
 
     Auto (``delta: auto``) is ``0.9·min(r̄, c_goal)`` where r̄ is the separation of the avoided
@@ -117,8 +117,8 @@ def mode_delta(world: World, avoided: Sequence[str], goal: str | None = None) ->
         return world.controller.delta
     balls = _avoided_balls(world, avoided)
     candidates = [_positive_separation(balls, world.workspace_radius).r_bar]
-    if goal is not None:
-        centre = world.ball(goal).center
+    if goal is not None:  # a region's name, or a point goal's ball (leave modes, via points)
+        centre = world.ball(goal).center if isinstance(goal, str) else goal.center
         clearances = [_dist(centre, b.center) - b.radius for n, b in balls.items() if n != goal]
         candidates += [c for c in clearances if c > 0.0]
     bound = min(candidates)

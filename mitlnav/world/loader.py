@@ -33,6 +33,7 @@ from mitlnav.world.model import (
     Hold,
     Obstacle,
     Phase,
+    PlannerOptions,
     Region,
     Robot,
     SimulationOptions,
@@ -220,6 +221,7 @@ _TOP_KEYS = (
     "margin",
     "controller",
     "simulation",
+    "planner",
 )
 _ROBOT_KEYS = ("radius", "max_speed", "model", "lookahead", "max_turn_rate")
 _ROBOT_MODELS = ("single_integrator", "unicycle")
@@ -333,6 +335,7 @@ class _Builder:
         simulation = self.simulation(top.get("simulation"), n)
         robot = self.robot(top.get("robot"), n)
         margin = self.number(top.get("margin", DEFAULT_MARGIN), "margin", positive=True)
+        planner = self.planner(top.get("planner"))
         world = World(
             workspace_radius=r_w,
             start=start,
@@ -342,6 +345,7 @@ class _Builder:
             simulation=simulation,
             robot=robot,
             margin=margin,
+            planner=planner,
             formula_text=formula_text,
             spec_name=spec_name,
             path=world_path,
@@ -550,6 +554,18 @@ class _Builder:
         if body.get("max_turn_rate") is not None:
             turn = self.number(body["max_turn_rate"], "robot.max_turn_rate", positive=True)
         return Robot(radius, max_speed, "unicycle" if unicycle else "single_integrator", lookahead, turn)
+
+    def planner(self, value: Any) -> PlannerOptions:
+        if value is None:
+            return PlannerOptions()
+        body = self.mapping(value, "planner", ("hold_window",))
+        hold = body.get("hold_window", PlannerOptions().hold_window)
+        if hold not in ("exact", "paper"):
+            raise self.fail(
+                "planner.hold_window",
+                f"expected exact (entry by b) or paper (entry by b − h, eq. 33), got {_show(hold)}",
+            )
+        return PlannerOptions(hold_window=hold)
 
     # -- geometry ---------------------------------------------------------------------------------
 

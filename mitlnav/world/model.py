@@ -170,6 +170,17 @@ class SimulationOptions:
 
 
 @dataclass(frozen=True, slots=True)
+class PlannerOptions:
+    """Planner settings (world key ``planner:``).
+
+    ``hold_window`` is the entry window of ``◇_[a,b] □_[0,h] q``: ``"exact"`` (entry by b, what the
+    semantics needs) or ``"paper"`` (entry by b − h, as the paper's eq. (33) writes it; Section V).
+    """
+
+    hold_window: str = "exact"
+
+
+@dataclass(frozen=True, slots=True)
 class World:
     """A validated world: everything the planner, the simulator and the monitor need besides the formula.
 
@@ -187,6 +198,7 @@ class World:
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
     robot: Robot = field(default_factory=Robot)
     margin: float = DEFAULT_MARGIN
+    planner: PlannerOptions = field(default_factory=PlannerOptions)
     formula_text: str = ""
     spec_name: str = "<spec>"
     path: Path | None = None

@@ -1,0 +1,168 @@
+"""Travel-time estimates of the plan's legs, and the standoff points of leave modes.
+
+Responsibility: ``World, start, goal → seconds``. The least time of a leg is a lower bound:
+the least straight-line distance between the two balls (centre distance minus both radii) at the
+robot's speed limit. :func:`leg_time` has the signature a route-aware estimate (shortest
+collision-free path around the sets ``avoided``) can keep; today ``avoided`` is not used, so the
+bound is optimistic around obstacles. The scheduler uses these bounds to refuse (or warn about)
+deadlines no robot at that speed can meet, and the order search uses them as its bounds.
+
+The speed limit is the world's ``robot.max_speed`` when the world gives one; otherwise
+:data:`DEFAULT_MAX_SPEED`, and infeasible legs are then warnings, not errors.
+
+Standoff points (leave modes, see ``docs`` and :mod:`mitlnav.plan.automaton`): a small ball
+just outside the region being left, clear of every set avoided afterwards and inside the
+workspace, on the side of the next goal when that side is free.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from mitlnav.world.model import Ball, World
+
+__all__ = [
+    "DEFAULT_MAX_SPEED",
+    "Speed",
+    "Leg",
+    "speed_limit",
+    "leg_time",
+    "leg",
+    "standoff",
+    "leave_time",
+]
+
+DEFAULT_MAX_SPEED = 2.0
+"""Speed limit (length units per second) assumed when the world gives none (``robot.max_speed``)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Speed:
+    """The robot's speed limit and whether the world states it (``explicit``) or it is the default."""
+
+    value: float
+    explicit: bool
+
+
+@dataclass(frozen=True, slots=True)
+class Leg:
+    """One leg of the plan: from ``origin`` (a region name or ``"start"``) to ``goal``.
+
+    ``distance`` is the least straight-line distance between the two balls, ``time`` the least
+    travel time at ``speed``.
+    """
+
+    origin: str
+    goal: str
+    distance: float
+    time: float
+    speed: float
+
+    def describe(self, available: float) -> str:
+        """``start → A: 7.25 away, 0.2 s available, needs 36.2/s (limit 2/s)``."""
+        need = self.distance / available if available > 0 else math.inf
+        return (
+            f"{self.origin} → {self.goal}: {self.distance:.3g} away, {available:.3g} s available, "
+            f"needs speed {need:.3g} (limit {self.speed:g})"
+        )
+
+
+def speed_limit(world: World | None) -> Speed:
+    """The world's ``robot.max_speed`` (explicit), else :data:`DEFAULT_MAX_SPEED`."""
+    robot = getattr(world, "robot", None) if world is not None else None
+    value = getattr(robot, "max_speed", None)
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0 and math.isfinite(value):
+        return Speed(float(value), True)
+    return Speed(DEFAULT_MAX_SPEED, False)
+
+
+def _gap(a: Ball, b: Ball) -> float:
+    return max(0.0, math.dist(a.center, b.center) - a.radius - b.radius)
+
+
+def leg_time(world: World, start: Ball, goal: Ball, avoided: Sequence[str] = ()) -> float:
+    """The least travel time from anywhere in ``start`` to ``goal`` (a lower bound).
+
+    The straight-line gap between the balls at the speed limit; ``avoided`` (the sets the leg
+    must keep out of) is part of the interface for route-aware estimates and not used yet.
+    """
+    return _gap(start, goal) / speed_limit(world).value
+
+
+def _ball_of(world: World, name: str) -> Ball:
+    return Ball(tuple(world.start), 0.0) if name == "start" else world.ball(name)
+
+
+def leg(world: World, origin: str, goal: str, avoided: Sequence[str] = ()) -> Leg:
+    """The :class:`Leg` from ``origin`` (a region name or ``"start"``) to region ``goal``."""
+    a, b = _ball_of(world, origin), world.ball(goal)
+    speed = speed_limit(world).value
+    return Leg(origin, goal, _gap(a, b), leg_time(world, a, b, avoided), speed)
+
+
+def _directions(n: int, count: int) -> list[tuple[float, ...]]:
+    """Unit vectors spread over the sphere S^{n−1} (a circle in 2-D, a Fibonacci sphere in 3-D)."""
+    out: list[tuple[float, ...]] = []
+    if n == 2:
+        for i in range(count):
+            a = 2.0 * math.pi * i / count
+            out.append((math.cos(a), math.sin(a)))
+        return out
+    golden = math.pi * (3.0 - math.sqrt(5.0))
+    for i in range(count):
+        z = 1.0 - 2.0 * (i + 0.5) / count
+        r = math.sqrt(max(0.0, 1.0 - z * z))
+        v = [r * math.cos(golden * i), r * math.sin(golden * i), z] + [0.0] * (n - 3)
+        out.append(tuple(v))
+    return out
+
+
+def standoff(
+    world: World, region: str, avoided: Sequence[str], toward: Sequence[float] | None = None
+) -> Ball:
+    """A small ball just outside ``region``, clear of ``avoided`` and of the workspace boundary.
+
+    Candidates sit at ``r + d`` from the region's centre (d = r/2, clipped to [0.05, 1]) in
+    directions spread over the sphere; the one that keeps the largest clearance from the other
+    sets (at least 2·radius), nearest to ``toward`` among near-ties, is chosen. Its radius is d/5.
+
+    Raises
+    ------
+    ValueError
+        If no direction gives a free standoff (the region is boxed in).
+    """
+    ball = world.ball(region)
+    n = len(ball.center)
+    d = min(1.0, max(0.05, 0.5 * ball.radius))
+    rad = d / 5.0
+    others = [world.ball(m) for m in avoided if m != region]
+    best: tuple[float, float, Ball] | None = None
+    for u in _directions(n, 72 if n == 2 else 200):
+        for scale in (1.0, 0.5, 0.25):
+            dist = ball.radius + d * scale
+            c = tuple(ball.center[i] + dist * u[i] for i in range(n))
+            clear = world.workspace_radius - math.hypot(*c)
+            for o in others:
+                clear = min(clear, math.dist(c, o.center) - o.radius)
+            if clear < 2.0 * rad * scale:
+                continue
+            away = math.dist(c, toward) if toward is not None else 0.0
+            key = (-min(clear, 4.0 * d), away)
+            cand = Ball(c, rad * scale)
+            if best is None or key < best[:2]:
+                best = (key[0], key[1], cand)
+            break
+    if best is None:
+        raise ValueError(f"no free standoff point just outside {region}: it is boxed in by {list(avoided)}")
+    return best[2]
+
+
+def leave_time(world: World | None, region: str) -> float:
+    """The least time to get from inside ``region`` to its standoff (radius plus gap, at the speed limit)."""
+    if world is None:
+        return 0.0
+    ball = world.ball(region)
+    d = min(1.0, max(0.05, 0.5 * ball.radius))
+    return (ball.radius + d) / speed_limit(world).value
