@@ -215,7 +215,7 @@ def test_check_rejects_broken_csv_with_exit_2(content, fragment, tmp_path):
 
 
 def _trapped_world(tmp_path: Path) -> Path:
-    """Section V's world from the start [12, 8], where the robot is trapped at the B/O2 corner."""
+    """Section V's world from the start [12, 8], where the unguided robot is trapped at the B/O2 corner."""
     text = Path("specs/paper.yaml").read_text(encoding="utf-8")
     text = text.replace("spec: paper.mitl", f"spec: {Path('specs/paper.mitl').resolve()}")
     text = text.replace("start: [-4, 11]", "start: [12, 8]")
@@ -224,7 +224,12 @@ def _trapped_world(tmp_path: Path) -> Path:
     return w
 
 
-def test_a_run_that_does_not_reach_done_exits_1_with_mode_time_and_reason(tmp_path):
+def test_a_run_that_does_not_reach_done_exits_1_with_mode_time_and_reason(tmp_path, monkeypatch):
+    import functools
+
+    from mitlnav import api
+
+    monkeypatch.setattr(api, "plan", functools.partial(api.plan, guide=False))  # the paper's automaton
     result = CliRunner().invoke(main, ["simulate", str(_trapped_world(tmp_path))])
     assert result.exit_code == 1, result.output
     assert "error: the plan did not complete (stalled in mode reach:A at t = " in result.stderr

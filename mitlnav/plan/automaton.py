@@ -263,7 +263,7 @@ class HybridAutomaton:
     decomposition: str = ""
     decomposition_numeric: str = ""
     event_windows: Mapping[str, str] = field(default_factory=dict)
-    balls: Mapping[str, Ball] = field(default_factory=dict)
+    balls: Mapping[str, Ball] = field(default_factory=dict, compare=False)  # world geometry, not in JSON
     by_name: Mapping[str, Mode] = field(init=False, repr=False, compare=False)
     out_edges: Mapping[str, tuple[tuple[str, Guard, Reset], ...]] = field(
         init=False, repr=False, compare=False
