@@ -19,9 +19,7 @@ from numpy.typing import NDArray
 
 from mitlnav.frozen import FrozenDict
 
-__all__ = ["Trajectory", "ModeLabel", "parse_mode_label", "MODE_KINDS"]
-
-MODE_KINDS = ("reach", "task", "done", "violated")
+__all__ = ["Trajectory", "ModeLabel", "parse_mode_label"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,13 +109,18 @@ class Trajectory:
         """``T = t[-1]``, the end of the trace (the domain is ``[t[0], T]``)."""
         return float(self.t[-1])
 
+    def mode_runs(self) -> tuple[tuple[str, int, int], ...]:
+        """Runs of equal labels as ``(mode, first, last)`` sample indices; ``last`` is the next run's
+        first sample (so that consecutive runs join), or the final sample."""
+        runs: list[tuple[str, int, int]] = []
+        n = len(self.mode)
+        start = 0
+        for i in range(1, n + 1):
+            if i == n or self.mode[i] != self.mode[start]:
+                runs.append((self.mode[start], start, min(i, n - 1)))
+                start = i
+        return tuple(runs)
+
     def mode_spans(self) -> tuple[tuple[str, float, float], ...]:
         """Runs of equal labels as ``(mode, start, end)``; ``end`` is the next run's start (or T)."""
-        spans: list[tuple[str, float, float]] = []
-        start = 0
-        for i in range(1, len(self.mode) + 1):
-            if i == len(self.mode) or self.mode[i] != self.mode[start]:
-                end = float(self.t[i]) if i < len(self.mode) else float(self.t[-1])
-                spans.append((self.mode[start], float(self.t[start]), end))
-                start = i
-        return tuple(spans)
+        return tuple((m, float(self.t[i]), float(self.t[j])) for m, i, j in self.mode_runs())

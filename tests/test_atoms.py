@@ -118,9 +118,15 @@ def test_dimension_mismatch_is_an_error() -> None:
         atom_signals(parse("F A", "<t>"), traj, WORLD)
 
 
+def ball_robustness_reference(traj: Trajectory, center: tuple[float, ...], radius: float) -> np.ndarray:
+    """``atoms.ball_robustness`` in one row-wise formula (the reference of the planar fast path)."""
+    d = traj.x - np.asarray(center, dtype=float)
+    return radius - np.sqrt(np.einsum("ij,ij->i", d, d))
+
+
 def test_planar_ball_robustness_equals_the_row_formula() -> None:
     """The column-wise planar fast path gives the same floats as the row-wise einsum (and 3-D uses it)."""
-    from mitlnav.check.atoms import _ball_robustness_reference, ball_robustness
+    from mitlnav.check.atoms import ball_robustness
 
     rng = np.random.default_rng(11)
     for dim in (2, 3):
@@ -130,5 +136,5 @@ def test_planar_ball_robustness_equals_the_row_formula() -> None:
             traj = Trajectory(np.arange(n, dtype=float), x, ("",) * n)
             center = tuple(rng.normal(size=dim).tolist())
             got = ball_robustness(traj, center, 1.5)
-            want = _ball_robustness_reference(traj, center, 1.5)
+            want = ball_robustness_reference(traj, center, 1.5)
             assert got.tobytes() == want.tobytes()

@@ -23,7 +23,6 @@ from mitlnav.control.fields import (
     Repel,
     Sum,
     check_phase,
-    compose,
     controller_bound,
     fixed_normal,
     phase_parameters,
@@ -444,8 +443,8 @@ def test_sum_flattens_and_adds() -> None:
     rng = np.random.default_rng(2)
     rep = random_repel(rng, 2)
     att = Attract(rep.goal, PhaseParameters(50.0, 0.01, 1.0, 1.0))
-    s = compose(att, Sum(rep, HoldTask()))
-    assert len(s.fields) == 3 and s.part(Repel) == (rep,)
+    s = Sum(att, Sum(rep, HoldTask()))
+    assert s.fields[:2] == (att, rep) and isinstance(s.fields[2], HoldTask)
     x = rng.normal(size=(10, 2))
     np.testing.assert_allclose(s(0.3, x), att(0.3, x) + rep(0.3, x))
 

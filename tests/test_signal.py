@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from collections import deque
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
@@ -13,6 +15,52 @@ from mitlnav.check import signals as sg
 from mitlnav.check.signals import IntervalSet
 
 INF = math.inf
+
+
+# -- references: the slow, obvious versions the fast code is tested equal to ------------------------
+
+
+def sliding_max_lemire(values: Sequence[float], lo: Sequence[int], hi: Sequence[int]) -> list[float]:
+    """Lemire's streaming maximum over monotone windows ``values[lo[i]:hi[i]]`` (``-inf`` when empty).
+
+    D. Lemire, "Streaming maximum-minimum filter using no more than three comparisons per element",
+    Nordic J. Computing 13(4), 2006: a deque of indices with decreasing values; push pops dominated
+    entries from the back, the front leaves when it falls out of the window. Both ``lo`` and ``hi`` must be
+    non-decreasing. O(n + queries). The pure-Python reference for ``range_max``.
+    """
+    wedge: deque[int] = deque()
+    nxt = 0
+    out: list[float] = []
+    for i in range(len(lo)):
+        while nxt < hi[i]:
+            while wedge and values[wedge[-1]] <= values[nxt]:
+                wedge.pop()
+            wedge.append(nxt)
+            nxt += 1
+        while wedge and wedge[0] < lo[i]:
+            wedge.popleft()
+        out.append(float(values[wedge[0]]) if wedge and lo[i] < hi[i] else -INF)
+    return out
+
+
+def window_grid_reference(t: np.ndarray, sk: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``signals._window_grid`` by a merge and two binary searches over the grid (the reference)."""
+    g = merge_reference(t, sk[sk > t[0]])
+    kt = np.searchsorted(t, g, side="right") - 1
+    ks = np.searchsorted(sk, g, side="right") - 1
+    return g, kt, t[kt] == g, ks, sk[ks] == g
+
+
+def merge_reference(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The sorted union of two sorted arrays (timsort merges the two runs in linear time)."""
+    u = np.concatenate((x, y))
+    u.sort(kind="stable")
+    if u.shape[0] > 1:
+        keep = np.empty(u.shape[0], dtype=bool)
+        keep[0] = True
+        np.not_equal(u[1:], u[:-1], out=keep[1:])
+        u = u[keep]
+    return u
 
 
 def iset(*pieces: tuple[float, bool, float, bool], end: float = 10.0) -> IntervalSet:
@@ -106,7 +154,7 @@ def test_range_max_equals_lemire(vals: list[float], data: st.DataObject) -> None
     width = data.draw(st.lists(st.integers(0, n), min_size=k, max_size=k))
     hi = np.maximum.accumulate(np.minimum(np.array(lo) + np.array(width), n)).tolist()
     got = sg.range_max(np.array(vals), np.array(lo), np.array(hi))
-    assert got.tolist() == sg.sliding_max_lemire(vals, lo, hi)
+    assert got.tolist() == sliding_max_lemire(vals, lo, hi)
     for i in range(k):  # and the definition
         want = max(vals[lo[i] : hi[i]], default=-INF)
         assert got[i] == want
@@ -174,7 +222,7 @@ def test_window_grid_equals_merge_and_search(steps: list[float], width: float, t
     t = t[np.concatenate(([True], t[1:] > t[:-1]))]  # rounding at 1e6 may merge tiny steps
     sk = t - width
     got = sg._window_grid(t, sk)
-    want = sg._window_grid_reference(t, sk)
+    want = window_grid_reference(t, sk)
     for x, y in zip(got, want, strict=True):
         assert x.dtype == y.dtype
         np.testing.assert_array_equal(x, y)
@@ -190,9 +238,9 @@ def test_range_max_sliding_windows_equal_lemire(vals: list[float], data: st.Data
     lo = np.arange(n)
     hi = np.minimum(lo + w, n)
     got = sg.range_max(np.array(vals), lo, hi)
-    assert got.tolist() == sg.sliding_max_lemire(vals, lo.tolist(), hi.tolist())
+    assert got.tolist() == sliding_max_lemire(vals, lo.tolist(), hi.tolist())
     full = sg.range_max(np.array(vals), lo[: n - w + 1], hi[: n - w + 1])  # every query on one level
-    assert full.tolist() == sg.sliding_max_lemire(vals, lo[: n - w + 1].tolist(), hi[: n - w + 1].tolist())
+    assert full.tolist() == sliding_max_lemire(vals, lo[: n - w + 1].tolist(), hi[: n - w + 1].tolist())
 
 
 def test_compaction_phantoms_stand_for_flat_infinite_points() -> None:

@@ -123,12 +123,6 @@ def ball_robustness(traj: Trajectory, center: tuple[float, ...], radius: float) 
     return radius - np.sqrt(np.einsum("ij,ij->i", d, d))
 
 
-def _ball_robustness_reference(traj: Trajectory, center: tuple[float, ...], radius: float) -> np.ndarray:
-    """:func:`ball_robustness` in one row-wise formula (the reference of the planar fast path)."""
-    d = traj.x - np.asarray(center, dtype=float)
-    return radius - np.sqrt(np.einsum("ij,ij->i", d, d))
-
-
 @dataclass(frozen=True, eq=False)
 class Refined:
     """A trajectory with the geometric events of its segments inserted (see :func:`refine`).

@@ -21,7 +21,6 @@ An :class:`IntervalSet` is a sorted tuple of disjoint, maximal intervals with op
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal, overload
@@ -45,7 +44,6 @@ __all__ = [
     "window_value",
     "until_start_value",
     "range_max",
-    "sliding_max_lemire",
     "positive_set",
 ]
 
@@ -469,8 +467,8 @@ def range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Arra
     A sparse table built one level at a time (doubling): level ``j`` holds the maxima of blocks of
     ``2**j``; a query of length ``L`` is the max of two overlapping blocks of level ``floor(log2 L)``.
     O(n log w) work in numpy for windows of at most ``w`` samples and O(n) memory. It computes the same
-    sliding maxima as Lemire's wedge (:func:`sliding_max_lemire`, the reference, tested equal), without a
-    Python loop per sample.
+    sliding maxima as Lemire's wedge (tested equal to it in ``tests/test_signal.py``), without a Python
+    loop per sample.
     """
     values = np.asarray(values, dtype=float)
     lo = np.asarray(lo, dtype=np.intp)
@@ -504,29 +502,6 @@ def range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Arra
     if q_big is None:
         return np.maximum(table[lo], table[hi - (1 << top)])
     out[q_big] = np.maximum(table[lo[q_big]], table[hi[q_big] - (1 << top)])
-    return out
-
-
-def sliding_max_lemire(values: Sequence[float], lo: Sequence[int], hi: Sequence[int]) -> list[float]:
-    """Lemire's streaming maximum over monotone windows ``values[lo[i]:hi[i]]`` (``-inf`` when empty).
-
-    D. Lemire, "Streaming maximum-minimum filter using no more than three comparisons per element",
-    Nordic J. Computing 13(4), 2006: a deque of indices with decreasing values; push pops dominated
-    entries from the back, the front leaves when it falls out of the window. Both ``lo`` and ``hi`` must be
-    non-decreasing. O(n + queries). The pure-Python reference for :func:`range_max`.
-    """
-    wedge: deque[int] = deque()
-    nxt = 0
-    out: list[float] = []
-    for i in range(len(lo)):
-        while nxt < hi[i]:
-            while wedge and values[wedge[-1]] <= values[nxt]:
-                wedge.pop()
-            wedge.append(nxt)
-            nxt += 1
-        while wedge and wedge[0] < lo[i]:
-            wedge.popleft()
-        out.append(float(values[wedge[0]]) if wedge and lo[i] < hi[i] else -_INF)
     return out
 
 
@@ -634,7 +609,7 @@ def _window_grid(
     ``ks = searchsorted(sk, g, "right") - 1`` and ``on_s = sk[ks] == g``. Computed from one binary search
     of ``sk`` in ``t`` (``t`` strictly increasing, ``sk`` non-decreasing and ``sk[0] <= t[0]``): a new
     grid point ``sk[j]`` lands after the ``p_j`` times ``t < sk[j]`` and ``t_i`` after the new points with
-    ``p <= i``. Equal to the merge and two searches (:func:`_window_grid_reference`, tested equal).
+    ``p <= i``. Equal to the merge and two searches (tested equal in ``tests/test_signal.py``).
     """
     n = t.shape[0]
     j0 = int(np.searchsorted(sk, t[0], side="right"))  # sk[:j0] <= t0 < sk[j0:]
@@ -673,28 +648,6 @@ def _window_grid(
     on_s = np.ones(total, dtype=bool)
     on_s[pos_t] = sk[ks_t] == t
     return g, kt, on_t, ks, on_s
-
-
-def _window_grid_reference(
-    t: Array, sk: Array
-) -> tuple[Array, NDArray[np.intp], NDArray[np.bool_], NDArray[np.intp], NDArray[np.bool_]]:
-    """:func:`_window_grid` by a merge and two binary searches over the grid (the reference)."""
-    g = _merge(t, sk[sk > t[0]])
-    kt = np.searchsorted(t, g, side="right") - 1
-    ks = np.searchsorted(sk, g, side="right") - 1
-    return g, kt, t[kt] == g, ks, sk[ks] == g
-
-
-def _merge(x: Array, y: Array) -> Array:
-    """The sorted union of two sorted arrays (timsort merges the two runs in linear time)."""
-    u = np.concatenate((x, y))
-    u.sort(kind="stable")
-    if u.shape[0] > 1:
-        keep = np.empty(u.shape[0], dtype=bool)
-        keep[0] = True
-        np.not_equal(u[1:], u[:-1], out=keep[1:])
-        u = u[keep]
-    return u
 
 
 def _on_grid(

@@ -36,7 +36,6 @@ __all__ = [
     "ConvergeTask",
     "HoldTask",
     "Sum",
-    "compose",
     "task_field",
     "fixed_normal",
     "XI_MAX",
@@ -800,15 +799,6 @@ class Sum:
         for f in self.fields[1:]:
             out = out + f(t, x)
         return out
-
-    def part(self, kind: type) -> tuple[Field, ...]:
-        """The summands of a given type (e.g. ``Repel`` to get at :meth:`Repel.clearance`)."""
-        return tuple(f for f in self.fields if isinstance(f, kind))
-
-
-def compose(*fields: Field) -> Sum:
-    """u = Σ fields (eqs. 31–32)."""
-    return Sum(*fields)
 
 
 def task_field(task: Task | None, centre: ArrayLike, x_activation: ArrayLike) -> Field:

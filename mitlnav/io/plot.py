@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -120,17 +119,6 @@ def _colour(colours: dict[str, str], name: str) -> str:
     return colours.get(name) or mode_colour(name, 0)
 
 
-def _segments(labels: tuple[str, ...]) -> Iterator[tuple[str, int, int]]:
-    """Runs of equal labels as ``(name, first, last)`` sample indices; ``last`` is the next run's
-    first sample (so that consecutive segments join), or the final sample."""
-    n = len(labels)
-    start = 0
-    for i in range(1, n + 1):
-        if i == n or labels[i] != labels[start]:
-            yield labels[start], start, min(i, n - 1)
-            start = i
-
-
 def _mode_legend(run: Any, colours: dict[str, str]) -> list[tuple[Any, str]]:
     """Legend entries (line handle, text) for the modes of the run's timeline, in visiting order."""
     from matplotlib.lines import Line2D
@@ -229,7 +217,7 @@ def _draw_scene(ax: Any, world: World, run: Any, colours: dict[str, str], *, mai
                 color=_REGION_BLUE,
                 zorder=7,
             )
-    for name, i, j in _segments(traj.mode):
+    for name, i, j in traj.mode_runs():
         ax.plot(
             xy[i : j + 1, 0],
             xy[i : j + 1, 1],
@@ -421,7 +409,7 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
         reg = world.regions[q]
         centre = np.asarray(reg.ball.center, dtype=float)
         d = np.linalg.norm(x - centre, axis=1)
-        for name, i, j in _segments(traj.mode):
+        for name, i, j in traj.mode_runs():
             ax.plot(t[i : j + 1], d[i : j + 1], color=_colour(colours, name), lw=1.8, zorder=4)
         r = reg.ball.radius
         ax.axhline(r, color=_REGION_BLUE, lw=1.1, ls=":", zorder=2)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from mitlnav.spec.printer import number_text as printer_number_text
 
-__all__ = ["At", "ZERO", "INF", "number_text", "tau_text"]
+__all__ = ["At", "ZERO", "number_text", "tau_text"]
 
 
 def number_text(v: float) -> str:
@@ -59,10 +59,6 @@ class At:
             text = f"{left}{'−' if minus else '+'}({right})" if minus else f"{left}+{right}"
         return At(off, self.event, text)
 
-    def anchored(self, event: str) -> At:
-        """The same offset measured from ``event``."""
-        return At(self.offset, event, self.text)
-
     @property
     def is_infinite(self) -> bool:
         return math.isinf(self.offset)
@@ -84,7 +80,6 @@ class At:
 
 
 ZERO = At(0.0)
-INF = At(math.inf)
 
 
 _TERM = re.compile(r"\s*([+\-−]?)\s*(?:(\d+(?:\.\d*)?(?:[eE][+-]?\d+)?)|([A-Za-z_][A-Za-z0-9_]*))\s*")

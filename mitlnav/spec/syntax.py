@@ -31,7 +31,6 @@ __all__ = [
     "Eventually",
     "Until",
     "Formula",
-    "TEMPORAL",
     "KEYWORDS",
 ]
 
@@ -169,8 +168,6 @@ class Until:
 
 
 Formula = Prop | Const | Not | And | Or | Implies | Always | Eventually | Until
-
-TEMPORAL = (Always, Eventually, Until)
 
 
 KEYWORDS: frozenset[str] = frozenset(
