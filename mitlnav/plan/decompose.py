@@ -62,6 +62,13 @@ class Visit:
     span: Span = field(default=NO_SPAN, compare=False)
     go: tuple[At, ...] = ()
 
+    @property
+    def hold_length(self) -> float | None:
+        """Length of a relative hold (``None`` for none or an absolute end)."""
+        if self.hold_end is not None and self.hold_end.event == self.id:
+            return self.hold_end.offset
+        return None
+
 
 @dataclass(frozen=True, slots=True)
 class Avoid:
