@@ -19,9 +19,11 @@ from mitlnav.errors import MitlError, Source, SpecError
 from mitlnav.files import SPEC_LIMIT, read_text
 from mitlnav.plan.automaton import HybridAutomaton, build
 from mitlnav.plan.decompose import Decomposition, decompose
+from mitlnav.plan.disjunction import branches, estimated_cost
 from mitlnav.plan.schedule import Schedule, schedule
 from mitlnav.spec.parser import parse
 from mitlnav.spec.passes import conjuncts, horizon, normalize
+from mitlnav.spec.printer import to_text
 from mitlnav.spec.syntax import Formula
 from mitlnav.world.model import World
 
@@ -61,11 +63,24 @@ class Spec:
 
 
 @dataclass(frozen=True)
+class Branch:
+    """One alternative of a disjunction: its text, its estimated cost (``None``: not plannable), why."""
+
+    text: str
+    cost: float | None
+    chosen: bool
+    reason: str
+
+
+@dataclass(frozen=True)
 class Plan:
     """Everything ``compile`` derives from a spec: normal form, tasks, schedule and automaton.
 
     ``guidance`` lists the reach modes split into legs through via-points (docs/guidance.md);
-    ``guidance_notes`` says, per guided mode, why and along which route.
+    ``guidance_notes`` says, per guided mode, why and along which route. For a formula with
+    disjunctions, ``branches`` are its bounded-DNF alternatives, the chosen one first-class in
+    ``normalized``/``decomposition``/…, each with why it was (not) chosen; the verdict is still
+    computed on the original formula.
     """
 
     spec: Spec
@@ -75,6 +90,7 @@ class Plan:
     automaton: HybridAutomaton
     warnings: tuple[str, ...] = ()
     guidance: tuple[Approach, ...] = ()
+    branches: tuple[Branch, ...] = ()
 
     @property
     def guidance_notes(self) -> tuple[str, ...]:
@@ -131,20 +147,64 @@ def plan(
         normal = normalize(spec.formula)
         if hold_window is None:
             hold_window = world.planner.hold_window if world else "exact"
-        tasked = (
-            frozenset(n for n, r in world.regions.items() if r.task is not None) if world else frozenset()
-        )
-        d = decompose(normal, _kinds(world) if world else None, hold_window=hold_window, tasked=tasked)
-        s = schedule(d, world=world)
-        h = build(
-            s,
-            obstacles=tuple(world.obstacles) if world else (),
-            dimension=world.dimension if world else None,
-            start=world.start if world else None,
-            world=world,
-        )
+        alternatives = branches(normal)
     except SpecError as e:
         raise (e.with_source(spec.source) if e.source is None else e) from None
+    tried: list[tuple[Formula, float, _Planned]] = []
+    failed: list[tuple[Formula, MitlError]] = []
+    for alt in alternatives:
+        try:
+            result = _plan_branch(alt, world, guide=guide, hold_window=hold_window)
+        except MitlError as e:
+            if len(alternatives) == 1:
+                raise (
+                    e.with_source(spec.source) if isinstance(e, SpecError) and e.source is None else e
+                ) from None
+            failed.append((alt, e))
+            continue
+        tried.append((alt, estimated_cost(result[1], world), result))
+    if not tried:  # every alternative failed: the first one's error, the others' reasons in the hint
+        err = failed[0][1]
+        others = "; ".join(f"{to_text(f)}: {_reason(e)}" for f, e in failed[1:])
+        if not isinstance(err, SpecError):
+            raise err
+        hint = f"none of the {len(failed)} alternatives (bounded DNF) can be planned; the others: {others}"
+        raise type(err)(err.reason, source=spec.source, span=err.span, hint=hint) from None
+    best = min(range(len(tried)), key=lambda i: tried[i][1])
+    alt, cost, (d, s, h, warnings, guided) = tried[best]
+    report: list[Branch] = []
+    if len(alternatives) > 1:
+        for i, (f, c, _) in enumerate(tried):
+            why = (
+                "chosen: least estimated travel"
+                if i == best
+                else f"estimated travel {c:.3g} s ≥ {cost:.3g} s"
+            )
+            report.append(Branch(to_text(f), c, i == best, why))
+        for f, err in failed:
+            report.append(Branch(to_text(f), None, False, _reason(err)))
+    return Plan(spec, alt if len(alternatives) > 1 else normal, d, s, h, warnings, guided, tuple(report))
+
+
+_Planned = tuple[Decomposition, Schedule, HybridAutomaton, tuple[str, ...], "tuple[Approach, ...]"]
+
+
+def _reason(e: MitlError) -> str:
+    return e.reason if isinstance(e, SpecError) else str(e)
+
+
+def _plan_branch(phi: Formula, world: World | None, *, guide: bool, hold_window: str) -> _Planned:
+    """Decompose, schedule, build (and guide) one conjunction."""
+    tasked = frozenset(n for n, r in world.regions.items() if r.task is not None) if world else frozenset()
+    d = decompose(phi, _kinds(world) if world else None, hold_window=hold_window, tasked=tasked)
+    s = schedule(d, world=world)
+    h = build(
+        s,
+        obstacles=tuple(world.obstacles) if world else (),
+        dimension=world.dimension if world else None,
+        start=world.start if world else None,
+        world=world,
+    )
     warnings: tuple[str, ...] = s.warnings
     guided: tuple[Approach, ...] = ()
     if world is not None:
@@ -154,7 +214,7 @@ def plan(
         warnings += preflight(h, world)
         if guide:
             h, guided = refine(h, world)
-    return Plan(spec, normal, d, s, h, warnings, guided)
+    return d, s, h, warnings, guided
 
 
 def simulation_horizon(p: Plan) -> float:

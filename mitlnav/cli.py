@@ -31,6 +31,18 @@ def _fail(message: str) -> NoReturn:
     sys.exit(2)
 
 
+def _branch_lines(branches: Any) -> list[str]:
+    """The alternatives of a disjunction: which one is planned and why the others lost."""
+    if not branches:
+        return []
+    out = [
+        f"disjunction: {len(branches)} alternatives (bounded DNF); the verdict checks the original formula"
+    ]
+    for b in branches:
+        out.append(f"  {'planned' if b.chosen else 'not planned'}: {b.text}  ({b.reason})")
+    return out
+
+
 def _warn(lines: tuple[str, ...] | list[str]) -> None:
     for w in lines:
         click.echo(f"warning: {w}", err=True)
@@ -102,15 +114,17 @@ def compile_cmd(
     p = api.plan(s, w, hold_window=hold_window)
     _warn(p.warnings)
     _guided(p.guidance_notes)
+    choice = _branch_lines(p.branches)
     if fmt == "text":
-        text = export.to_text(
-            p.automaton,
-            title=f"{spec}: {len(p.schedule.visits)} visit(s), {len(p.automaton.Q)} modes",
-        )
+        title = f"{spec}: {len(p.schedule.visits)} visit(s), {len(p.automaton.Q)} modes"
+        text = export.to_text(p.automaton, title="\n".join([title, *choice]))
     elif fmt == "json":
         text = export.to_json(p.automaton) + "\n"
     else:
         text = export.to_dot(p.automaton, name=spec.stem)
+    if fmt != "text":
+        for line in choice:
+            click.echo(f"note: {line.strip()}", err=True)
     if output is not None:
         with Staging() as st:
             st.temp(output).write_text(text, encoding="utf-8")

@@ -22,8 +22,8 @@ BAD_SPECS = {
     "missing_operand": "F[0, 5]\n",
     "empty": "# nothing here\n",
     "two_formulas": "F[0, 5] A\nF[0, 6] B\n",
-    "disjunction_under_f": "F[0, 5] (A | B)\n",
-    "disjunction_under_g": "G[0, 5] (A | B)\n",
+    "disjunction_no_branch_plannable": "F[0, 5] (!A | !B)\n",
+    "disjunction_under_g": "G[0, 5] (A | F[0, 1] B)\n",
     "infeasible_deadlines": "F[0, 2] G[0, 3] A & F[0, 2] G[0, 3] B\n",
     "patrol_hold_too_long": "G[0, 10] F[0, 2] G[0, 3] A\n",
     "cycle": "!B U[0, 5] A & !A U[0, 5] B\n",
@@ -246,3 +246,13 @@ def test_an_integrator_failure_is_a_run_time_failure_exit_1_not_bad_input(monkey
     result = CliRunner().invoke(main, ["simulate", "specs/fig2.yaml"])
     assert result.exit_code == 1
     assert "error: the run failed: the integrator failed in mode reach:A at t = 1.5" in result.stderr
+
+
+def test_compile_shows_the_planned_alternative_and_why_the_others_lost(tmp_path):
+    spec = tmp_path / "either.mitl"
+    spec.write_text("F[0, 10] (A | B)\n", encoding="utf-8")
+    result = CliRunner().invoke(main, ["compile", str(spec), "--world", "specs/fig2.yaml"])
+    assert result.exit_code == 0, result.output
+    assert "disjunction: 2 alternatives (bounded DNF)" in result.output
+    assert "  planned: F[0, 10] A  (chosen: least estimated travel)" in result.output
+    assert "  not planned: F[0, 10] B  (estimated travel 6.23 s ≥ 3.62 s)" in result.output
