@@ -17,6 +17,8 @@ from typing import Any
 __all__ = ["OrderProblem", "OrderResult", "OrderSearch", "branch_and_bound", "earliest_deadline_first"]
 
 NODE_BUDGET = 20_000
+EXACT_LIMIT = 12
+"""More visits than this: the EDD order is kept when it meets every deadline (a heuristic, said so)."""
 
 
 @dataclass(frozen=True)
@@ -62,17 +64,26 @@ def earliest_deadline_first(p: OrderProblem) -> OrderResult:
     return OrderResult(p.edd, False, "earliest-deadline-first order (no search)")
 
 
-def branch_and_bound(p: OrderProblem, *, budget: int = NODE_BUDGET) -> OrderResult:
+def branch_and_bound(
+    p: OrderProblem, *, budget: int = NODE_BUDGET, exact_limit: int = EXACT_LIMIT
+) -> OrderResult:
     """Depth-first branch and bound over the orders that respect ``predecessors``.
 
     The incumbent starts as the EDD order. A prefix is pruned when its lower bound on the worst
     lateness is no better than the incumbent's (and equal travel cannot win). Stops after
-    ``budget`` prefixes with the best order found so far (``exact=False``).
+    ``budget`` prefixes with the best order found so far (``exact=False``). With more than
+    ``exact_limit`` visits an EDD order that meets every deadline is kept as it is (heuristic).
     """
     if not p.ids:
         return OrderResult((), True, "", 0)
     best_order = p.edd
     best = p.score(_run(p, p.edd))
+    if len(p.ids) > exact_limit and best[0] < 0:
+        note = (
+            f"the visiting order is earliest-deadline-first, which meets every deadline: {len(p.ids)} visits "
+            f"are too many for the exact order search (at most {exact_limit}), so it is not proven best"
+        )
+        return OrderResult(best_order, False, note, 0)
     nodes = 0
     exhausted = False
     stack: list[tuple[tuple[str, ...], Any]] = [((), None)]
