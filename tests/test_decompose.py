@@ -139,6 +139,6 @@ def test_hold_longer_than_window_is_a_schedule_error():
 
 def test_error_points_into_the_source():
     with pytest.raises(UnsupportedFormula) as e:
-        plan(parse_spec("F[0, 5] A &\n  F[0, 6] (B | C)", "x.mitl"))
+        plan(parse_spec("F[0, 5] A &\n  F[0, 6] (B U C)", "x.mitl"))
     text = e.value.render()
     assert text.startswith("x.mitl:2:12:") and "^" in text

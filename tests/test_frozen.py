@@ -56,7 +56,7 @@ def _old_separation(s: Schedule, first: str | None, second: str) -> float:
     for i, v in enumerate(s.visits):
         best = -math.inf
         prev = (s.end_of(s.visits[i - 1]),) if i > 0 else ()
-        for lb in tuple(v.releases) + prev:
+        for lb in tuple(v.releases) + tuple(v.go) + prev:  # go: the ends of the avoid windows it waits out
             if lb.event == first:
                 best = max(best, lb.offset)
             elif lb.event is not None and lb.event in row:
