@@ -153,3 +153,17 @@ def test_a_start_is_independent_of_its_batch():
     assert alone.events == among.events
     assert np.array_equal(alone.trajectory.x, among.trajectory.x)
     assert alone.rhs_evaluations == among.rhs_evaluations
+
+
+def test_guided_legs_agree_with_the_reference():
+    """From the B/O2 trap [12, 8] guidance splits reach:A into legs through via-points."""
+    w = api.load_world(SPECS / "paper.yaml")
+    w = __import__("dataclasses").replace(w, start=(12.0, 8.0))
+    p = api.plan(api.spec_of_world(w), w)
+    assert any(m.kind == "leg" for m in p.automaton.modes())
+    T = api.simulation_horizon(p)
+    starts = [(12.0, 8.0), (11.5, 8.5), (12.5, 6.0)]
+    runs = simulate_batch(p.automaton, w, np.array(starts), t_final=T)
+    for s, b in zip(starts, runs, strict=True):
+        _agree(b, simulate(p.automaton, w, x0=s, t_final=T))
+    assert runs[0].outcome == "done"

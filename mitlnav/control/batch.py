@@ -17,7 +17,7 @@ the stall watchdog on right-hand-side evaluations (4 000 evaluations advancing s
 less than 1 ms) and the evaluation budget — counted per start, so an outcome never depends on the
 machine or on the other starts. There is no wall-clock watchdog.
 
-A mode kind is one small class (:class:`_Reach`, :class:`_Task`): what happens on entry, its
+A mode kind is one small class (:class:`_Reach`, :class:`_Leg`, :class:`_Task`): what happens on entry, its
 field, its terminal events and where each event leads.
 """
 
@@ -48,7 +48,7 @@ from mitlnav.plan.automaton import Guard, HybridAutomaton, Mode, Reset
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.geometry import mode_delta, task_delta
-from mitlnav.world.model import Circle, Converge, World
+from mitlnav.world.model import Ball, Circle, Converge, World
 
 __all__ = ["BatchRun", "ModeStay", "simulate_batch"]
 
@@ -154,15 +154,18 @@ class _Kind:
         w = eng.world
         fl = mode.flow
         avoided = fl.avoid
-        if avoided and fl.goal is not None:
-            delta = (
-                mode_delta(w, avoided, fl.goal) if mode.kind != "task" else task_delta(w, avoided, fl.goal)[0]
-            )
+        if avoided and (fl.goal is not None or fl.via is not None):
+            if fl.delta is not None:  # a guided approach keeps the shells off its route
+                delta = fl.delta
+            elif mode.kind == "task":
+                delta = task_delta(w, avoided, fl.goal or "")[0]
+            else:
+                delta = mode_delta(w, avoided, fl.goal)
             if not delta > 0.0:
                 raise SimulationError(
                     f"mode {mode.name}: δ = {delta:g}: the shell width must be positive (eq. 29)"
                 )
-            goal = np.asarray(w.ball(fl.goal).center, dtype=float)
+            goal = np.asarray(fl.via if fl.via is not None else w.ball(fl.goal or "").center, dtype=float)
             eng.goal[self.qi] = goal
             for name in avoided:
                 j = eng.set_index[name]
@@ -310,6 +313,90 @@ class _Reach(_Kind):
             self._violate(idx, name)
 
 
+class _Leg(_Kind):
+    """A leg of a guided reach: u_γ to a via-point by the leg's share of the deadline + Σu_β; guard
+    ‖x − via‖ ≤ radius (no event), deadline expiry."""
+
+    def __init__(self, eng: _Engine, mode: Mode) -> None:
+        super().__init__(eng, mode)
+        self.tgt, guard, _ = self.succ["arrive"]
+        assert guard.point is not None and mode.flow.via is not None
+        self.guard = guard
+        self.point = np.asarray(guard.point, dtype=float)
+        self.radius = float(guard.radius)
+        self.ball = Ball(tuple(float(v) for v in mode.flow.via), self.radius)
+        self.centre = np.asarray(mode.flow.via, dtype=float)
+        eng.has_att[self.qi] = True
+        eng.att_c[self.qi] = self.centre
+        pt, rad = self.point, self.radius
+
+        def arrive(idx: IntArray, t: Array, x: Array) -> Array:
+            d = x - pt
+            return rad - np.sqrt(_dot(d, d))
+
+        def funnel(idx: IntArray, t: Array, x: Array) -> Array:
+            return (1.0 - 1e-9) - attract_xi_batch(self.centre, eng.phase(idx), eng.t0[idx], t, x)
+
+        self.events = [_Ev("enter", 1.0, arrive)]
+        if self.has_avoid:
+            self.events.append(_Ev("collision", -1.0, self.hit))
+        self.events += [_Ev("workspace", -1.0, self.out), _Ev("funnel", -1.0, funnel)]
+        self.arrive = arrive
+
+    def deadline(self, idx: IntArray) -> Array:
+        fl = self.mode.flow
+        assert fl.deadline is not None
+        end = self.eng.resolve(fl.deadline, idx)
+        if fl.origin is None or fl.share >= 1.0:
+            return end
+        o = self.eng.resolve(fl.origin, idx)
+        return o + fl.share * (end - o)
+
+    def enter(self, idx: IntArray) -> IntArray:
+        eng = self.eng
+        t, x = eng.t[idx], eng.y[idx]
+        there = self.arrive(idx, t, x) >= 0.0
+        for i in idx[there].tolist():
+            eng.stay(i, self.name, None, "already at the via-point on entry", zero=True)
+        eng.goto(idx[there], self.tgt)
+        deadline = self.deadline(idx)
+        late = ~there & (deadline <= t)
+        for i, dl in zip(idx[late].tolist(), deadline[late].tolist(), strict=True):
+            eng.stay(i, self.name, None, "leg deadline expired on entry", zero=True)
+            eng.fail(
+                i, "violated", f"{self.name}: the leg's deadline t = {dl:.4g} s passed on entry", "deadline"
+            )
+        eng.goto(idx[late], "violated")
+        go = ~there & ~late
+        run = idx[go]
+        eng.t_bound[run] = np.minimum(deadline[go], eng.t_final + 1e3)
+        c = eng.world.controller
+        p = phase_parameters_batch(eng.y[run], self.ball, deadline[go] - eng.t[run], k=c.k, margin=c.margin)
+        eng.rho0[run], eng.rho_inf[run], eng.lam[run] = p.rho0, p.rho_inf, p.l
+        eng.t0[run] = eng.t[run]
+        return run
+
+    def leave(self, idx: IntArray, what: int) -> None:
+        eng = self.eng
+        if what < 0:
+            via = [float(v) for v in self.point]
+            for i in idx.tolist():
+                eng.stay(i, self.name, None, "leg deadline expired")
+                eng.fail(
+                    i,
+                    "violated",
+                    f"{self.name}: via-point {via} not reached by the leg's deadline t = {eng.t[i]:.4g} s",
+                    "deadline",
+                )
+            eng.goto(idx, "violated")
+        elif self.events[what].name == "enter":
+            for i in idx.tolist():
+                eng.stay(i, self.name, None, "at the via-point")
+            eng.goto(idx, self.tgt)
+        else:
+            self._violate(idx, self.events[what].name)
+
+
 class _Task(_Kind):
     """Task mode: u_ψ(region) + Σu_β until the clock guard t ≥ τ + d (a hair after)."""
 
@@ -358,7 +445,7 @@ class _Task(_Kind):
             self._violate(idx, self.events[what].name)
 
 
-_KINDS: dict[str, type[_Kind]] = {"reach": _Reach, "task": _Task}
+_KINDS: dict[str, type[_Kind]] = {"reach": _Reach, "leg": _Leg, "task": _Task}
 
 
 # ---------------------------------------------------------------------------------------------------
