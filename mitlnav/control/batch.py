@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,7 +43,7 @@ from mitlnav.control.fields import (
     phase_parameters_batch,
     repel_pairs,
 )
-from mitlnav.control.kernels import field_rows
+from mitlnav.control.kernels import field_rows, step_rows
 from mitlnav.errors import SimulationError
 from mitlnav.plan.automaton import Guard, HybridAutomaton, Mode, Reset
 from mitlnav.plan.bounds import At, number_text
@@ -615,39 +616,38 @@ class _Engine:
         """Σ of the modes' terms at (t, x) for the starts ``idx``: the compiled kernel, or numpy."""
         if self.compiled:
             out = np.empty_like(x)
-            field_rows(
-                idx,
-                self.q[idx],
-                t,
-                x,
-                out,
-                self.has_att,
-                self.att_c,
-                self.rho0,
-                self.rho_inf,
-                self.lam,
-                self.t0,
-                float(self.world.controller.k),
-                self.task_code,
-                self.task_c,
-                self.speed,
-                self.sign,
-                self.conv_gain,
-                self.circ_r,
-                self.u1,
-                self.u2,
-                self.avoid,
-                self.shell,
-                self.normal,
-                self.goal,
-                self.all_c,
-                self.all_r,
-                self.band,
-                0.2,
-                1e-9,
-            )
+            field_rows(idx, self.q[idx], t, x, out, self.tables())
             return out
         return self.field_numpy(idx, t, x)
+
+    def tables(self) -> tuple[Any, ...]:
+        """The field's tables for the compiled kernel (per-mode terms, per-start phases and planes)."""
+        return (
+            self.has_att,
+            self.att_c,
+            self.rho0,
+            self.rho_inf,
+            self.lam,
+            self.t0,
+            float(self.world.controller.k),
+            self.task_code,
+            self.task_c,
+            self.speed,
+            self.sign,
+            self.conv_gain,
+            self.circ_r,
+            self.u1,
+            self.u2,
+            self.avoid,
+            self.shell,
+            self.normal,
+            self.goal,
+            self.all_c,
+            self.all_r,
+            bool(self.band),
+            0.2,
+            1e-9,
+        )
 
     def field_numpy(self, idx: IntArray, t: Array, x: Array) -> Array:
         """Σ of the modes' terms at (t, x) for the starts ``idx``, each term over all its starts at once."""
@@ -797,6 +797,76 @@ class _Engine:
             self.goto(np.array([i]), "violated")
 
     # -- one lockstep attempt ---------------------------------------------------------------------------
+    def attempt_compiled(self) -> None:
+        """One accepted RK45 step of every running start, in the compiled kernel (retries included)."""
+        idx = np.flatnonzero(self.status == _RUN)
+        k = idx.size
+        t, y, f = self.t[idx], self.y[idx], self.f[idx]
+        h_abs = self.h_abs[idx]
+        code = np.empty(k, dtype=np.int64)
+        t_new, y_new, f_new = np.empty(k), np.empty((k, self.n)), np.empty((k, self.n))
+        K = np.empty((k, 7, self.n))
+        bad_x = np.zeros((k, self.n))
+        step_rows(
+            idx,
+            self.q[idx],
+            t,
+            y,
+            f,
+            h_abs,
+            self.t_bound[idx],
+            float(self.max_step),
+            float(self.rtol),
+            float(self.atol),
+            self.evals,
+            self.t_max,
+            self.ck_t,
+            self.ck_evals,
+            int(self.max_evals),
+            self.tables(),
+            code,
+            t_new,
+            y_new,
+            f_new,
+            K,
+            bad_x,
+        )
+        self.h_abs[idx] = h_abs
+        why = {
+            1: "simulated time stopped advancing (step size collapsed)",
+            2: f"budget of {self.max_evals} right-hand-side evaluations exhausted",
+        }
+        for r in np.flatnonzero(code != 0).tolist():
+            i = int(idx[r])
+            name = self.names[self.q[i]]
+            if code[r] in why:
+                self._stall(i, bad_x[r], why[int(code[r])])
+            else:
+                detail = (
+                    "Required step size is less than spacing between numbers."
+                    if code[r] == 3
+                    else "non-finite field value"
+                )
+                self.fail(
+                    i,
+                    "failed",
+                    f"the integrator failed in mode {name} at t = {self.t[i]:.6g}: {detail}",
+                    "integrator",
+                )
+                if code[r] == 3:
+                    self.stay(i, name, None, self.reason[i])
+                    self.goto(np.array([i]), "violated")
+                    continue
+                self.stall_t[i] = -1.0
+        ended = idx[(code == 1) | (code == 2) | (code == 4)]
+        self._end_stalls(ended)
+        acc = code == 0
+        if not acc.any():
+            return
+        Ka = np.ascontiguousarray(K[acc].transpose(1, 0, 2))
+        Q = np.stack([_comb(_P[:, j], Ka) for j in range(4)], axis=-1)
+        self._accepted(idx[acc], t[acc], y[acc], t_new[acc], y_new[acc], f_new[acc], Q, t_new[acc] - t[acc])
+
     def attempt(self) -> None:
         idx = np.flatnonzero(self.status == _RUN)
         t, y, f = self.t[idx], self.y[idx], self.f[idx]
@@ -854,7 +924,20 @@ class _Engine:
         t1, y1, f1 = t_new[acc], y_new[acc], f_new[acc]
         Ka = K[:, acc, :]
         Q = np.stack([_comb(_P[:, j], Ka) for j in range(4)], axis=-1)  # (k, n, 4): K^T P
-        hh = h[acc]
+        self._accepted(a_idx, t_old, y_old, t1, y1, f1, Q, h[acc])
+
+    def _accepted(
+        self,
+        a_idx: IntArray,
+        t_old: Array,
+        y_old: Array,
+        t1: Array,
+        y1: Array,
+        f1: Array,
+        Q: Array,
+        hh: Array,
+    ) -> None:
+        """Accepted steps: events located on the dense output, samples recorded, exits taken."""
         self.t[a_idx], self.y[a_idx], self.f[a_idx] = t1, y1, f1
         self.steps[a_idx] += 1
         t_end = t1.copy()
@@ -924,7 +1007,10 @@ class _Engine:
     def run(self) -> list[BatchRun]:
         self.enter_all()
         while np.any(self.status == _RUN):
-            self.attempt()
+            if self.compiled:
+                self.attempt_compiled()
+            else:
+                self.attempt()
             self.enter_all()
         return self.results()
 

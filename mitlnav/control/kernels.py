@@ -38,12 +38,13 @@ def available() -> bool:
     return _HAVE_NUMBA
 
 
-def _field_rows(
-    idx: Any,
-    qs: Any,
-    t: Any,
+def _field_row(
+    i: int,
+    qi: int,
+    t: float,
     x: Any,
     out: Any,
+    sc: Any,
     has_att: Any,
     att_c: Any,
     rho0: Any,
@@ -69,36 +70,31 @@ def _field_rows(
     band_angle: float,
     ray_tol: float,
 ) -> None:
-    rows, n = x.shape
+    """u at one state ``x`` (n,) of start ``i`` in mode ``qi``, written into ``out`` (n,)."""
+    n = x.shape[0]
     m = all_r.shape[0]
-    e = np.empty(n)
-    e_hat = np.empty(n)
-    q = np.empty(n)
-    grad = np.empty(n)
-    side = np.empty(n)
-    for r in range(rows):
-        i = idx[r]
-        qi = qs[r]
+    e, e_hat, q, grad, side = sc[0], sc[1], sc[2], sc[3], sc[4]
+    if True:
         for c in range(n):
-            out[r, c] = 0.0
+            out[c] = 0.0
         # u_γ (eq. 15) with this start's phase
         if has_att[qi]:
             ee = 0.0
             for c in range(n):
-                e[c] = x[r, c] - att_c[qi, c]
+                e[c] = x[c] - att_c[qi, c]
                 ee += e[c] * e[c]
-            decay = (rho0[i] - rho_inf[i]) * math.exp(-lam[i] * (t[r] - t0[i]))
+            decay = (rho0[i] - rho_inf[i]) * math.exp(-lam[i] * (t - t0[i]))
             rho = decay + rho_inf[i]
             xi = min(ee / rho, _XI_MAX)
             g = k * -math.log1p(-xi) + 0.5 * lam[i] * decay / rho
             for c in range(n):
-                out[r, c] -= g * e[c]
+                out[c] -= g * e[c]
         code = task_code[qi]
         if code == 1:  # circle (Section V, task A)
             a = 0.0
             b = 0.0
             for c in range(n):
-                e[c] = x[r, c] - task_c[qi, c]
+                e[c] = x[c] - task_c[qi, c]
                 a += e[c] * u1[i, c]
                 b += e[c] * u2[i, c]
             rho_c = math.hypot(a, b)
@@ -108,24 +104,24 @@ def _field_rows(
                 if rho_c > 0.0:
                     tangent = sign[qi] * (b * u1[i, c] - a * u2[i, c]) / rho_c
                     radial = -1.0 * ((rho_c - circ_r[i]) / rho_c) * in_plane
-                    out[r, c] += speed[qi] * tangent + radial + oop
+                    out[c] += speed[qi] * tangent + radial + oop
                 else:
-                    out[r, c] += oop
+                    out[c] += oop
         elif code == 2:  # finite-time convergence (Section V, task B)
             ee = 0.0
             for c in range(n):
-                e[c] = x[r, c] - task_c[qi, c]
+                e[c] = x[c] - task_c[qi, c]
                 ee += e[c] * e[c]
             s = conv_gain[qi] / math.sqrt(max(math.sqrt(ee), 1e-4))
             for c in range(n):
-                out[r, c] -= s * e[c]
+                out[c] -= s * e[c]
         # u_β (eqs. 28–32) over the avoided sets whose δ-shell holds x
         for j in range(m):
             if not avoid[qi, j]:
                 continue
             qq = 0.0
             for c in range(n):
-                q[c] = x[r, c] - all_c[j, c]
+                q[c] = x[c] - all_c[j, c]
                 qq += q[c] * q[c]
             r2 = all_r[j] * all_r[j]
             d = qq - r2
@@ -134,7 +130,7 @@ def _field_rows(
             ee = 0.0
             qe = 0.0
             for c in range(n):
-                e[c] = x[r, c] - goal[qi, c]
+                e[c] = x[c] - goal[qi, c]
                 ee += e[c] * e[c]
                 qe += q[c] * e[c]
             at_goal = ee == 0.0
@@ -209,7 +205,235 @@ def _field_rows(
                 for c in range(n):
                     grad[c] -= along * e_hat[c]
             for c in range(n):
-                out[r, c] += gain * grad[c]
+                out[c] += gain * grad[c]
 
 
-field_rows = njit(cache=True, nogil=True)(_field_rows) if _HAVE_NUMBA else _field_rows
+def _jit(fn: Any, inline: bool = False) -> Any:
+    if not _HAVE_NUMBA:
+        return fn
+    return njit(cache=True, nogil=True, inline="always" if inline else "never")(fn)
+
+
+_field_row_c = _jit(_field_row, inline=True)
+
+
+def _field_tb(i: int, qi: int, t: float, x: Any, out: Any, sc: Any, tb: Any) -> None:
+    _field_row_c(
+        i,
+        qi,
+        t,
+        x,
+        out,
+        sc,
+        tb[0],
+        tb[1],
+        tb[2],
+        tb[3],
+        tb[4],
+        tb[5],
+        tb[6],
+        tb[7],
+        tb[8],
+        tb[9],
+        tb[10],
+        tb[11],
+        tb[12],
+        tb[13],
+        tb[14],
+        tb[15],
+        tb[16],
+        tb[17],
+        tb[18],
+        tb[19],
+        tb[20],
+        tb[21],
+        tb[22],
+        tb[23],
+    )
+
+
+_field_tb_c = _jit(_field_tb, inline=True)
+
+
+def _field_rows(idx: Any, qs: Any, t: Any, x: Any, out: Any, tb: Any) -> None:
+    sc = np.empty((5, x.shape[1]))
+    for r in range(x.shape[0]):
+        _field_tb_c(idx[r], qs[r], t[r], x[r], out[r], sc, tb)
+
+
+field_rows = _jit(_field_rows)
+
+# Dormand–Prince 5(4), as scipy's RK45 (the engine's module holds the same tables for numpy)
+_C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
+_A = np.array(
+    [
+        [0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+    ]
+)
+_B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+_E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+
+
+def _tick(i: int, ts: float, evals: Any, t_max: Any, ck_t: Any, ck_evals: Any, max_evals: int) -> int:
+    """The stall watchdog of one evaluation: 0 fine, 1 stalled (no progress), 2 budget exhausted."""
+    evals[i] += 1
+    if ts > t_max[i]:
+        t_max[i] = ts
+    if evals[i] - ck_evals[i] >= 4000:
+        if t_max[i] - ck_t[i] < 1e-3:
+            return 1
+        ck_t[i] = t_max[i]
+        ck_evals[i] = evals[i]
+    if evals[i] > max_evals:
+        return 2
+    return 0
+
+
+_tick_c = _jit(_tick, inline=True)
+
+
+def _step_rows(
+    idx: Any,
+    qs: Any,
+    t: Any,
+    y: Any,
+    f: Any,
+    h_abs: Any,
+    t_bound: Any,
+    max_step: float,
+    rtol: float,
+    atol: float,
+    evals: Any,
+    t_max: Any,
+    ck_t: Any,
+    ck_evals: Any,
+    max_evals: int,
+    tb: Any,
+    code: Any,
+    t_new: Any,
+    y_new: Any,
+    f_new: Any,
+    K: Any,
+    bad_x: Any,
+) -> None:
+    """One accepted RK45 step per row (retrying rejected attempts), as scipy's ``RK45._step_impl``.
+
+    ``code[r]``: 0 accepted (t_new, y_new, f_new, the stages K (rows, 7, n), the next h_abs), 1 the
+    watchdog saw no progress, 2 the evaluation budget ran out (``bad_x`` is the state of that
+    evaluation), 3 the step fell below the spacing of floats, 4 a non-finite field value.
+    """
+    rows, n = y.shape
+    ys = np.empty(n)
+    out = np.empty(n)
+    sc = np.empty((5, n))
+    for r in range(rows):
+        i = idx[r]
+        qi = qs[r]
+        tr = t[r]
+        min_step = 10.0 * abs(np.nextafter(tr, np.inf) - tr)
+        ha = h_abs[r]
+        if ha > max_step:
+            ha = max_step
+        elif ha < min_step:
+            ha = min_step
+        rejected = False
+        code[r] = -1
+        while code[r] < 0:
+            if ha < min_step:
+                code[r] = 3
+                break
+            tn = tr + ha
+            if tn > t_bound[r]:
+                tn = t_bound[r]
+            h = tn - tr
+            ha = abs(h)
+            for c in range(n):
+                K[r, 0, c] = f[r, c]
+            stop = 0
+            for s_ in range(1, 7):
+                if s_ < 6:
+                    ts = tr + _C[s_] * h
+                    for c in range(n):
+                        acc = 0.0
+                        first = True
+                        for j in range(s_):
+                            a = _A[s_, j]
+                            if a != 0.0:
+                                if first:
+                                    acc = a * K[r, j, c]
+                                    first = False
+                                else:
+                                    acc = acc + a * K[r, j, c]
+                        ys[c] = y[r, c] + acc * h
+                else:
+                    ts = tr + h
+                    for c in range(n):
+                        acc = 0.0
+                        first = True
+                        for j in range(6):
+                            b = _B[j]
+                            if b != 0.0:
+                                if first:
+                                    acc = b * K[r, j, c]
+                                    first = False
+                                else:
+                                    acc = acc + b * K[r, j, c]
+                        ys[c] = y[r, c] + h * acc
+                        y_new[r, c] = ys[c]
+                stop = _tick_c(i, ts, evals, t_max, ck_t, ck_evals, max_evals)
+                if stop:
+                    for c in range(n):
+                        bad_x[r, c] = ys[c]
+                    break
+                _field_tb_c(i, qi, ts, ys, out, sc, tb)
+                for c in range(n):
+                    if not np.isfinite(out[c]):
+                        stop = 4
+                    K[r, s_, c] = out[c]
+                if stop:
+                    for c in range(n):
+                        bad_x[r, c] = ys[c]
+                    break
+            if stop:
+                code[r] = stop
+                break
+            err2 = 0.0
+            for c in range(n):
+                acc = 0.0
+                first = True
+                for j in range(7):
+                    ej = _E[j]
+                    if ej != 0.0:
+                        if first:
+                            acc = ej * K[r, j, c]
+                            first = False
+                        else:
+                            acc = acc + ej * K[r, j, c]
+                scale = atol + max(abs(y[r, c]), abs(y_new[r, c])) * rtol
+                v = acc * h / scale
+                err2 += v * v
+            err_norm = math.sqrt(err2 / n)
+            if err_norm < 1.0:
+                if err_norm == 0.0:
+                    factor = 10.0
+                else:
+                    factor = min(10.0, 0.9 * err_norm**-0.2)
+                if rejected:
+                    factor = min(1.0, factor)
+                ha *= factor
+                code[r] = 0
+                t_new[r] = tn
+                for c in range(n):
+                    f_new[r, c] = K[r, 6, c]
+            else:
+                ha *= max(0.2, 0.9 * err_norm**-0.2)
+                rejected = True
+        h_abs[r] = ha
+
+
+step_rows = _jit(_step_rows)
