@@ -4,6 +4,7 @@ and on a scheduler and a worker started as separate processes."""
 from __future__ import annotations
 
 import json
+import math
 import socket
 import subprocess
 import sys
@@ -236,3 +237,17 @@ def test_cli_sweep_bad_starts_files_exit_2(text, message, tmp_path):
         f.write_text(f"x1,x2\n{c[0]},{c[1]}\n", encoding="utf-8")
     res = CliRunner().invoke(main, ["sweep", str(SPECS / "fig2.yaml"), "--starts-file", str(f)])
     assert res.exit_code == 2 and message in res.output and "Traceback" not in res.output
+
+
+@pytest.mark.parametrize(
+    "rob",
+    [[0.001] * 3, [0.0, 0.0, 0.0], [-math.inf] * 3, [0.5, -2.0, -math.inf], [1e-9, -1e-12, 3.0]],
+)
+def test_the_sweep_map_draws_any_robustness(rob, tmp_path):
+    from mitlnav.io.sweepmap import write_sweep_map
+
+    w = api.load_world(SPECS / "paper.yaml")
+    r = np.array(rob)
+    starts = np.array([[-4.0, 11.0], [12.0, 8.0], [0.0, -12.0]])
+    write_sweep_map(w, starts, r, ~(r > 0), tmp_path / "m.png", "png")
+    assert (tmp_path / "m.png").stat().st_size > 5_000

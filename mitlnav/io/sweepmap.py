@@ -92,8 +92,32 @@ def write_sweep_map(
         ax.set_ylabel("x₂")
         vals = rob[finite]
         if vals.size:
-            bins = max(10, min(80, int(math.sqrt(vals.size))))
-            _, edges, patches = hx.hist(vals, bins=bins, color="#4a7fc0", ec="white", lw=0.3)
+            # a symmetric-log axis: the guard margin (1e-3) and violations of metres both show;
+            # 0 is always a bin edge, so that no bin mixes satisfied and violated runs
+            nz = np.abs(vals[vals != 0.0])
+            lt = 10.0 ** math.floor(math.log10(float(nz.min()))) if nz.size else 1.0
+
+            def fwd(v: NDArray[np.float64]) -> NDArray[np.float64]:
+                return np.sign(v) * np.log10(1.0 + np.abs(v) / lt)
+
+            def back(u: NDArray[np.float64]) -> NDArray[np.float64]:
+                return np.sign(u) * lt * (10.0 ** np.abs(u) - 1.0)
+
+            k = max(10, min(60, int(math.sqrt(vals.size))))
+            u_lo, u_hi = float(fwd(np.array([vals.min()]))[0]), float(fwd(np.array([vals.max()]))[0])
+            span = max(u_hi, 0.0) - min(u_lo, 0.0)  # > 0: some value is not 0
+            parts = [np.array([0.0])]
+            if u_lo < 0.0:
+                parts.append(np.linspace(u_lo, 0.0, max(2, min(k, round(k * -u_lo / span)) + 1)))
+            if u_hi > 0.0:
+                parts.append(np.linspace(0.0, u_hi, max(2, min(k, round(k * u_hi / span)) + 1)))
+            edges_u = np.unique(np.concatenate(parts))
+            if edges_u.size < 2:
+                edges_u = np.array([-1.0, 1.0])
+            counts, edges, patches = hx.hist(vals, bins=back(edges_u), color="#4a7fc0", ec="white", lw=0.3)
+            hx.set_xscale("symlog", linthresh=lt)
+            if counts.max() > 50 * max(1.0, counts[counts > 0].min()):
+                hx.set_yscale("log")  # a few violations beside thousands of satisfied runs
             for p, left, right in zip(patches, edges[:-1], edges[1:], strict=True):
                 if left + right < 0.0:
                     p.set_facecolor("#c0392b")
