@@ -92,10 +92,11 @@ def mode_field(
     if fl.avoid and (goal is not None or fl.via is not None):
         if fl.via is not None:
             centre = np.asarray(fl.via, dtype=float)
+        elif isinstance(goal, str):
+            centre = np.asarray(world.ball(goal).center, dtype=float)
         else:
-            centre = np.asarray(
-                world.ball(goal).center if isinstance(goal, str) else goal.center, dtype=float
-            )
+            assert goal is not None
+            centre = np.asarray(goal.center, dtype=float)
         if fl.delta is not None:
             delta = fl.delta
         elif mode.kind == "task" and isinstance(goal, str):

@@ -10,7 +10,7 @@ deadlines no robot at that speed can meet, and the order search uses them as its
 The speed limit is the world's ``robot.max_speed`` when the world gives one; otherwise
 :data:`DEFAULT_MAX_SPEED`, and infeasible legs are then warnings, not errors.
 
-Standoff points (leave modes, see ``docs`` and :mod:`mitlnav.plan.automaton`): a small ball
+Standoff points (leave modes, docs/design.md §5 and :mod:`mitlnav.plan.automaton`): a small ball
 just outside the region being left, clear of every set avoided afterwards and inside the
 workspace, on the side of the next goal when that side is free.
 """
