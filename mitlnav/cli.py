@@ -73,6 +73,7 @@ def main() -> None:
     mitlnav simulate WORLD.yaml          run the plan in a world and check the run
     mitlnav check WORLD.yaml TRAJ.csv    check any trajectory against the world's spec
     mitlnav sweep WORLD.yaml --starts N  run the plan from many starts, check every run
+    mitlnav monitor WORLD.yaml < LOG     check a log while it is written
 
     Exit codes: 0 ok / satisfied, 1 violated or undecided, 2 bad input.
     """
@@ -423,6 +424,87 @@ def sweep_cmd(
         for f in outputs:
             click.echo(f"wrote {f}", err=True)
     sys.exit(0 if summary.satisfied == summary.runs else 1)
+
+
+@main.command("monitor")
+@click.argument("world", type=click.Path(path_type=Path, dir_okay=False))
+@click.option(
+    "--follow",
+    "follow",
+    type=click.Path(path_type=Path, dir_okay=False),
+    help="Read FILE as it grows (as tail -f does) instead of standard input.",
+)
+@click.option(
+    "--idle",
+    type=float,
+    default=None,
+    metavar="SECONDS",
+    help="With --follow: stop after SECONDS without new samples (default: run until interrupted).",
+)
+@click.option("--block", type=click.IntRange(1), default=16384, show_default=True, help="Samples per step.")
+@_log_options
+@click.option(
+    "--json", "as_json", is_flag=True, help="One JSON object per line: decisions, then the verdict."
+)
+def monitor_cmd(
+    world: Path,
+    follow: Path | None,
+    idle: float | None,
+    block: int,
+    time_col: str | None,
+    position_cols: str | None,
+    mode_col: str | None,
+    time_scale: float,
+    interpolation: str,
+    as_json: bool,
+) -> None:
+    """Check a log while it is written: samples on standard input (CSV lines, header first) or --follow FILE.
+
+    Each conjunct's verdict is printed the moment the samples decide it (satisfied or violated, when,
+    and the robustness bound known then); at the end of the input (or on Ctrl-C) the verdict of the
+    whole log, the same as `mitlnav check` gives on it (exit 0 satisfied, 1 violated/undecided).
+    """
+    from mitlnav import api
+    from mitlnav.check.online import OnlineMonitor
+    from mitlnav.io.follow import follow_lines
+
+    w = api.load_world(world)
+    spec = api.spec_of_world(w)
+    cols = _columns(time_col, position_cols, mode_col, time_scale)
+    monitor = OnlineMonitor(spec.formula, w, interpolation, block)  # type: ignore[arg-type]
+    for text in monitor.unbounded_memory:
+        _warn([f"{text}: no finite horizon to bound it, so the monitor keeps every sample for it"])
+
+    def show(decisions: list[Any]) -> None:
+        for d in decisions:
+            if as_json:
+                click.echo(json.dumps({"event": "decision", **d.to_json()}, ensure_ascii=False))
+            else:
+                click.echo(d.render())
+        if decisions:
+            sys.stdout.flush()
+
+    where = str(follow) if follow is not None else "<stdin>"
+
+    def header(stream: Any) -> None:
+        if stream.lay.mode is None:  # no mode column: tasks cannot be observed (as check reads it)
+            monitor.labelled = False
+
+    try:
+        for t, x, modes, idle_now in follow_lines(follow, cols, w, where, idle, header):
+            show(monitor.feed(t, x, modes))
+            if idle_now:
+                show(monitor.flush())
+        show(monitor.flush())  # what the last samples decide, before the verdict of the whole log
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        click.echo("interrupted: the verdict of the samples so far", err=True)
+    verdict = monitor.finish()
+    if as_json:
+        click.echo(json.dumps({"event": "verdict", **verdict.to_json()}, ensure_ascii=False))
+    else:
+        _warn(verdict.notes)
+        click.echo(verdict.render())
+    sys.exit(0 if verdict.satisfied else 1)
 
 
 if __name__ == "__main__":  # pragma: no cover

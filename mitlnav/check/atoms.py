@@ -50,6 +50,9 @@ __all__ = [
     "Refined",
     "refine",
     "coarse_sampling",
+    "coarse_text",
+    "smallest_ball",
+    "atom_balls",
 ]
 
 Interpolation = Literal["geometric", "robustness"]
@@ -147,9 +150,15 @@ def _segment_events(
     Returns (segment, fraction, is_crossing).
     """
     c = np.asarray(ball.center, dtype=float)
-    p = x0 - c
-    pd = np.einsum("ij,ij->i", p, d)
-    pp = np.einsum("ij,ij->i", p, p)
+    if x0.shape[1] == 2:  # the planar case column by column (no (T, 2) temporaries)
+        px = x0[:, 0] - c[0]
+        py = x0[:, 1] - c[1]
+        pd = px * d[:, 0] + py * d[:, 1]
+        pp = px * px + py * py
+    else:
+        p = x0 - c
+        pd = np.einsum("ij,ij->i", p, d)
+        pp = np.einsum("ij,ij->i", p, p)
     moving = dd > 0
     with np.errstate(divide="ignore", invalid="ignore"):
         s_star = np.where(moving, -pd / np.where(moving, dd, 1.0), -1.0)
@@ -234,16 +243,31 @@ def coarse_sampling(
     """
     if len(traj.t) < 2 or not balls:
         return None
-    step = np.sqrt(np.einsum("ij,ij->i", np.diff(traj.x, axis=0), np.diff(traj.x, axis=0)))
-    name, small = min(balls, key=lambda nb: nb[1].radius)
+    dx = np.diff(traj.x, axis=0)
+    step = np.sqrt(np.einsum("ij,ij->i", dx, dx))
+    name, small = smallest_ball(balls)
     k = int(np.argmax(step))
-    if step[k] <= small.radius:
-        return None
     n = int(np.count_nonzero(step > small.radius))
+    return coarse_text(
+        n, float(step[k]), float(traj.t[k]), float(traj.t[k + 1]), name, small.radius, interpolation
+    )
+
+
+def smallest_ball(balls: Sequence[tuple[str, Ball]]) -> tuple[str, Ball]:
+    """The (first) set of smallest radius."""
+    return min(balls, key=lambda nb: nb[1].radius)
+
+
+def coarse_text(
+    n: int, longest: float, t_from: float, t_to: float, name: str, radius: float, interpolation: Interpolation
+) -> str | None:
+    """The coarse-sampling warning: ``n`` steps longer than ``radius``, the longest from ``t_from`` to ``t_to``."""
+    if n == 0:
+        return None
     return (
         f"the sampling is coarse for the geometry: {n} step{'s' if n != 1 else ''} between samples "
-        f"{'are' if n != 1 else 'is'} longer than the radius {small.radius:g} of {name} (the longest, "
-        f"{float(step[k]):.3g}, from t = {float(traj.t[k]):.6g} to {float(traj.t[k + 1]):.6g} s); the check "
+        f"{'are' if n != 1 else 'is'} longer than the radius {radius:g} of {name} (the longest, "
+        f"{longest:.3g}, from t = {t_from:.6g} to {t_to:.6g} s); the check "
         + (
             "takes the motion between samples to be a straight line"
             if interpolation == "geometric"
@@ -321,22 +345,31 @@ def atom_signals_of(
     traj: Trajectory,
     world: World,
     interpolation: Interpolation = "geometric",
+    refine_with: Sequence[Ball] | None = None,
+    labelled: bool | None = None,
+    refined: Refined | None = None,
 ) -> dict[str, Signal]:
     """:func:`atom_signals` of several formulas at once (the union; each atom built once, the mode runs
-    found once), on the trace refined by :func:`refine` when ``interpolation`` is ``"geometric"``.
-    Raises as :func:`atom_signals` on the formulas in turn."""
+    found once), on the trace refined by :func:`refine` when ``interpolation`` is ``"geometric"``
+    (with the atoms' own spheres, or ``refine_with``: a superset, so that the trace is refined as for
+    a larger formula). ``refined``: the refinement of ``traj``, already made (``traj`` is then not
+    used). ``labelled`` says whether the log has mode labels (default: whether any sample of ``traj``
+    has one; a part of a labelled log may have none). Raises as :func:`atom_signals` on the formulas in
+    turn."""
     if traj.dimension != world.dimension:
         raise TrajectoryError(f"the trajectory has dimension {traj.dimension}, the world {world.dimension}")
     balls = atom_balls(formulas, world)
     zeros: dict[Ball, NDArray[np.float64]] = {}
     if interpolation == "geometric":
-        distinct = list(dict.fromkeys(balls.values()))
-        ref = refine(traj, distinct)
+        if refined is None:
+            distinct = list(dict.fromkeys(balls.values())) if refine_with is None else list(refine_with)
+            refined = refine(traj, distinct)
+        ref = refined
         traj = ref.traj
         zeros = {b: c for b, c in zip(ref.balls, ref.crossings, strict=True) if c.size}
     elif interpolation != "robustness":
         raise ValueError(f"unknown interpolation {interpolation!r}")
-    labelled = any(traj.mode)
+    labelled = any(traj.mode) if labelled is None else labelled
     runs: _Runs | None = None
     out: dict[str, Signal] = {}
     for name, ball in balls.items():

@@ -24,6 +24,7 @@ import numpy as np
 from mitlnav.check.atoms import (
     TASK_SUFFIX,
     Interpolation,
+    Refined,
     atom_balls,
     atom_signals_of,
     base_name,
@@ -53,7 +54,7 @@ from mitlnav.spec.syntax import (
     Until,
 )
 from mitlnav.trajectory import Trajectory
-from mitlnav.world.model import World
+from mitlnav.world.model import Ball, World
 
 __all__ = ["ConjunctVerdict", "Verdict", "check"]
 
@@ -120,6 +121,12 @@ class Verdict:
 
     ``horizon`` is ``hrz(φ)`` (docs/semantics.md §5; ``inf`` with an unbounded ``G``); ``decision_horizon`` the
     trace length after which only unbounded safety obligations remain open (they are checked on [t0, T]).
+
+    Robustness convention (one, for every verdict, decided or not): ``robustness`` is the finite-trace
+    robustness of the whole formula at t0, the minimum of the conjuncts' ``robustness`` (windows
+    truncated to the trace: what the trace shows so far); ``robustness_bounds`` is ``(low, high)``, the
+    minimum of the conjuncts' pessimistic and optimistic values: the robustness of every continuation of
+    the trace after T lies between them. When the verdict is decided by the horizon, all three agree.
     """
 
     satisfied: bool | None
@@ -131,6 +138,7 @@ class Verdict:
     conjuncts: tuple[ConjunctVerdict, ...]
     interpolation: str = "geometric"
     notes: tuple[str, ...] = ()
+    robustness_bounds: tuple[float, float] = (math.nan, math.nan)
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict: ``satisfied``, ``robustness`` (at t0), ``horizon``, ``decision_horizon``, ``conjuncts``.
@@ -141,6 +149,7 @@ class Verdict:
             "satisfied": self.satisfied,
             "status": _overall(self.satisfied),
             "robustness": _num(self.robustness),
+            "robustness_bounds": [_num(self.robustness_bounds[0]), _num(self.robustness_bounds[1])],
             "horizon": _num(self.horizon),
             "decision_horizon": _num(self.decision_horizon),
             "start": self.start,
@@ -152,8 +161,12 @@ class Verdict:
 
     def render(self) -> str:
         """A terminal report: one headline, then one line per conjunct with its explanation."""
+        low, high = self.robustness_bounds
+        bounds = ""
+        if self.satisfied is None and not (math.isnan(low) or math.isnan(high)):
+            bounds = f" on the trace (any continuation: between {_fmt(low)} and {_fmt(high)})"
         head = (
-            f"verdict: {_overall(self.satisfied).upper()}  robustness {_fmt(self.robustness)} at t = "
+            f"verdict: {_overall(self.satisfied).upper()}  robustness {_fmt(self.robustness)}{bounds} at t = "
             f"{_t(self.start)}  (horizon {_horizon_text(self)}, trace [{_t(self.start)}, {_t(self.duration)}] s)"
         )
         lines = [head]
@@ -185,6 +198,16 @@ def _fmt(v: float) -> str:
 
 def _t(v: float) -> str:
     return f"{v:.2f}"
+
+
+def _short_of(t0: float, end: float, hrz: float) -> str:
+    """The trace ends at T, before the horizon: with as many digits as it takes to see the gap."""
+    reach = t0 + hrz
+    shown_end, shown_reach = _t(end), _fmt(reach)
+    if math.isfinite(reach) and float(shown_end) >= float(shown_reach):  # rounding hides the gap
+        shown_end, shown_reach = repr(end), repr(reach)
+    what = "the horizon" if t0 == 0.0 else f"t0 + the horizon {_fmt(hrz)} s ="
+    return f"the trace ends at T = {shown_end} s, before {what} {shown_reach} s"
 
 
 def check(
@@ -225,27 +248,50 @@ def check(
         raise
 
 
-def _check(phi: Formula, traj: Trajectory, world: World, interpolation: Interpolation) -> Verdict:
+#: One top-level conjunct: the formula as written, its task-tagged form, and where it comes from.
+Part = tuple[Formula, Formula, str]
+
+#: An explanation: (first failure, witness, one line of text).
+Explained = tuple[float | None, float | None, str]
+
+
+def conjunct_parts(phi: Formula, world: World) -> list[Part]:
+    """The conjuncts that are checked: ``phi``'s top-level ``∧``, then ``G ¬O`` for every world obstacle
+    the spec does not name; each with its task (Q) occurrences tagged."""
     named = atom_names(phi)
     extra = [o for o in world.obstacles if o not in named]
     parts: list[tuple[Formula, str]] = [(c, "spec") for c in conjuncts(phi)]
     parts += [(Always(UNBOUNDED, Not(Prop(o))), "world obstacle") for o in extra]
-    tagged = [tag_task_atoms(c, world) for c, _ in parts]
-    all_atoms = atom_signals_of(tagged, traj, world, interpolation)
-    t0, end = float(traj.t[0]), float(traj.t[-1])
+    return [(c, tag_task_atoms(c, world), origin) for c, origin in parts]
+
+
+def refinement_balls(parts: list[Part], world: World) -> list[Ball]:
+    """The spheres whose crossings and closest approaches the geometric interpolation inserts (all of them)."""
+    return list(dict.fromkeys(atom_balls([p[1] for p in parts], world).values()))
+
+
+def trace_notes(t0: float, coarse: str | None) -> tuple[str, ...]:
+    """The notes of a verdict: a trace that does not start at 0, a sampling too coarse for the geometry."""
     notes: list[str] = []
     if t0 != 0.0:
         notes.append(
             f"the trace starts at t0 = {number_text(t0)} s, not 0: the formula is checked from its first "
             "sample (every window is relative to t0)"
         )
-    coarse = coarse_sampling(
-        traj, [(base_name(n), b) for n, b in atom_balls(tagged, world).items()], interpolation
-    )
     if coarse is not None:
         notes.append(coarse)
-    ctx = _Ctx(all_atoms, (t0, end), traj, world, {})
-    results = tuple(_conjunct(c, ct, origin, ctx) for (c, origin), ct in zip(parts, tagged, strict=True))
+    return tuple(notes)
+
+
+def assemble(
+    phi: Formula,
+    results: tuple[ConjunctVerdict, ...],
+    t0: float,
+    end: float,
+    interpolation: str,
+    notes: tuple[str, ...],
+) -> Verdict:
+    """The overall verdict of the conjuncts' (see :class:`Verdict` for the robustness convention)."""
     sat: bool | None
     if any(r.satisfied is False for r in results):
         sat = False
@@ -254,6 +300,8 @@ def _check(phi: Formula, traj: Trajectory, world: World, interpolation: Interpol
     else:
         sat = None
     rob = min((r.robustness for r in results), default=math.inf)
+    low = min((r.robustness_bounds[0] for r in results), default=math.inf)
+    high = min((r.robustness_bounds[1] for r in results), default=math.inf)
     return Verdict(
         sat,
         rob,
@@ -263,8 +311,39 @@ def _check(phi: Formula, traj: Trajectory, world: World, interpolation: Interpol
         end,
         results,
         interpolation,
-        tuple(notes),
+        notes,
+        (low, high),
     )
+
+
+def conjunct_verdict(
+    part: Part,
+    traj: Trajectory,
+    world: World,
+    interpolation: Interpolation,
+    balls: list[Ball] | None = None,
+    labelled: bool | None = None,
+    refined: Refined | None = None,
+) -> ConjunctVerdict:
+    """The verdict of one conjunct on ``traj`` (its atoms refined with ``balls``: all the formula's;
+    ``labelled``: whether the log ``traj`` is part of has mode labels, see ``atom_signals_of``)."""
+    original, tagged, origin = part
+    atoms = atom_signals_of([tagged], traj, world, interpolation, balls, labelled, refined)
+    ctx = _Ctx(atoms, (float(traj.t[0]), float(traj.t[-1])), traj, world, {})
+    return _conjunct(original, tagged, origin, ctx)
+
+
+def _check(phi: Formula, traj: Trajectory, world: World, interpolation: Interpolation) -> Verdict:
+    parts = conjunct_parts(phi, world)
+    tagged = [p[1] for p in parts]
+    all_atoms = atom_signals_of(tagged, traj, world, interpolation)
+    t0, end = float(traj.t[0]), float(traj.t[-1])
+    coarse = coarse_sampling(
+        traj, [(base_name(n), b) for n, b in atom_balls(tagged, world).items()], interpolation
+    )
+    ctx = _Ctx(all_atoms, (t0, end), traj, world, {})
+    results = tuple(_conjunct(c, ct, origin, ctx) for c, ct, origin in parts)
+    return assemble(phi, results, t0, end, interpolation, trace_notes(t0, coarse))
 
 
 @dataclass(frozen=True)
@@ -286,21 +365,38 @@ class _Ctx:
 def _conjunct(original: Formula, tagged: Formula, origin: str, ctx: _Ctx) -> ConjunctVerdict:
     ev = evaluate(tagged, ctx.atoms, ctx.domain, ctx.memo)
     t0, end = ctx.domain
-    status: str
-    satisfied: bool | None
+    satisfied, status = conjunct_status(tagged, ev, t0, end)
+    return conjunct_result(
+        (original, tagged, origin), ev, satisfied, status, t0, end, _explain(tagged, ev, satisfied, ctx)
+    )
+
+
+def conjunct_status(tagged: Formula, ev: Evaluation, t0: float, end: float) -> tuple[bool | None, str]:
+    """Satisfied / violated when both completions agree, ``holds on [t0, T]`` when only an unbounded
+    safety obligation is open, else undecided (module docstring)."""
     if ev.decided:
-        satisfied = ev.pessimistic
-        status = SATISFIED if satisfied else VIOLATED
-    elif ev.finite and horizon(tagged, unbounded_safety=True) <= end - t0:
-        satisfied, status = True, f"holds on [{_t(t0)}, {_t(end)}]"
-    else:
-        satisfied, status = None, UNDECIDED
-    text = to_text(original) + (" (world obstacle)" if origin != "spec" else "")
-    first_failure, witness, why = _explain(tagged, ev, satisfied, ctx)
+        return ev.pessimistic, SATISFIED if ev.pessimistic else VIOLATED
+    if ev.finite and horizon(tagged, unbounded_safety=True) <= end - t0:
+        return True, f"holds on [{_t(t0)}, {_t(end)}]"
+    return None, UNDECIDED
+
+
+def conjunct_result(
+    part: Part,
+    ev: Evaluation,
+    satisfied: bool | None,
+    status: str,
+    t0: float,
+    end: float,
+    explained: Explained,
+) -> ConjunctVerdict:
+    """A conjunct's verdict from its evaluation and its explanation."""
+    original, _, origin = part
+    first_failure, witness, why = explained
     if satisfied is None:
-        why = f"the trace ends at T = {_t(end)} s, before the horizon {_fmt(ev.horizon)} s; on the trace so far: {why}"
+        why = f"{_short_of(t0, end, ev.horizon)}; on the trace so far: {why}"
     return ConjunctVerdict(
-        text=text,
+        text=to_text(original) + (" (world obstacle)" if origin != "spec" else ""),
         span=original.span,
         status=status,
         satisfied=satisfied,
@@ -364,49 +460,67 @@ def _explain(
         case Always(itv, Not(Prop(name))) if name in ctx.world.obstacles:
             return _explain_obstacle(itv, name, satisfied, ctx)
         case Always(itv, arg):
-            bad = ctx.window(itv).intersect(ctx.sat(arg).complement())
-            first = _first(bad)
-            span = f"[{_t(t0 + itv.lo)}, {_t(min(t0 + itv.hi, end))}]"
-            if first is not None:
-                return first, None, f"{_name(arg)} fails at t = {_t(first)} s (window {interval_text(itv)})"
-            if satisfied is None:
-                return (
-                    None,
-                    None,
-                    (
-                        f"{_name(arg)} holds on {span} s so far; the window runs to {_fmt(t0 + itv.hi)} s, after "
-                        f"the end of the trace"
-                    ),
-                )
-            return None, None, f"{_name(arg)} holds on {span} s, margin {_fmt(rho)}"
+            first = _first(ctx.window(itv).intersect(ctx.sat(arg).complement()))
+            return always_text(arg, itv, t0, end, first, satisfied, rho)
         case Eventually(itv, arg):
-            good = ctx.window(itv).intersect(ctx.sat(arg))
-            w = _first(good)
-            task = _is_task(arg)
-            what = f"{task}'s task ({_name(arg)})" if task else _name(arg)
-            verb = "first entered" if isinstance(arg, Prop) else "first holds"
-            if w is not None:
-                return None, w, f"{what} {verb} at t = {_t(w)} s ({_deadline(itv, t0)}), margin {_fmt(rho)}"
-            if satisfied is False:
-                dl = t0 + itv.hi if math.isfinite(itv.hi) else end
-                return (
-                    dl,
-                    None,
-                    (
-                        f"{what} does not hold within {interval_text(itv)} s ({_deadline(itv, t0)} passed), "
-                        f"robustness {_fmt(rho)}"
-                    ),
-                )
-            return (
-                None,
-                None,
-                (f"{what} has not held by the end of the trace (T = {_t(end)} s, {_deadline(itv, t0)})"),
-            )
+            w = _first(ctx.window(itv).intersect(ctx.sat(arg)))
+            return eventually_text(arg, itv, t0, end, w, satisfied, rho)
         case Until(lhs, itv, rhs):
             return _explain_until(lhs, itv, rhs, ev, satisfied, ctx)
         case _:
             verdict = {True: "holds", False: "fails", None: "is undecided"}[satisfied]
             return None, None, f"{_name(f)} {verdict} at t = {_t(t0)} s, robustness {_fmt(rho)}"
+
+
+def always_text(
+    arg: Formula,
+    itv: Interval,
+    t0: float,
+    end: float,
+    first: float | None,
+    satisfied: bool | None,
+    rho: float,
+) -> Explained:
+    """(first failure, witness, explanation) of ``G_I arg`` from the first time ``arg`` fails in the window."""
+    span = f"[{_t(t0 + itv.lo)}, {_t(min(t0 + itv.hi, end))}]"
+    if first is not None:
+        return first, None, f"{_name(arg)} fails at t = {_t(first)} s (window {interval_text(itv)})"
+    if satisfied is None:
+        return (
+            None,
+            None,
+            (
+                f"{_name(arg)} holds on {span} s so far; the window runs to {_fmt(t0 + itv.hi)} s, after "
+                f"the end of the trace"
+            ),
+        )
+    return None, None, f"{_name(arg)} holds on {span} s, margin {_fmt(rho)}"
+
+
+def eventually_text(
+    arg: Formula, itv: Interval, t0: float, end: float, w: float | None, satisfied: bool | None, rho: float
+) -> Explained:
+    """(first failure, witness, explanation) of ``F_I arg`` from the first time ``w`` it holds in the window."""
+    task = _is_task(arg)
+    what = f"{task}'s task ({_name(arg)})" if task else _name(arg)
+    verb = "first entered" if isinstance(arg, Prop) else "first holds"
+    if w is not None:
+        return None, w, f"{what} {verb} at t = {_t(w)} s ({_deadline(itv, t0)}), margin {_fmt(rho)}"
+    if satisfied is False:
+        dl = t0 + itv.hi if math.isfinite(itv.hi) else end
+        return (
+            dl,
+            None,
+            (
+                f"{what} does not hold within {interval_text(itv)} s ({_deadline(itv, t0)} passed), "
+                f"robustness {_fmt(rho)}"
+            ),
+        )
+    return (
+        None,
+        None,
+        (f"{what} has not held by the end of the trace (T = {_t(end)} s, {_deadline(itv, t0)})"),
+    )
 
 
 def _explain_obstacle(
@@ -417,21 +531,30 @@ def _explain_obstacle(
     t = rho.t
     inside = (t >= t0 + itv.lo) & (t <= t0 + itv.hi)
     if not bool(inside.any()):
-        return None, None, f"obstacle {name}: the window {interval_text(itv)} is after the end of the trace"
+        return obstacle_text(name, itv, None, None, None)
     clearance = -rho.v
     k = int(np.flatnonzero(inside)[np.argmin(clearance[inside])])
-    bad = ctx.window(itv).intersect(ctx.sat(Prop(name)))
-    first = _first(bad)
+    first = _first(ctx.window(itv).intersect(ctx.sat(Prop(name))))
+    return obstacle_text(name, itv, first, float(clearance[k]), float(t[k]))
+
+
+def obstacle_text(
+    name: str, itv: Interval, first: float | None, clearance: float | None, at: float | None
+) -> Explained:
+    """(first failure, witness, explanation) of ``G_I ¬O``: the first entry, the minimum clearance and when.
+
+    ``clearance`` and ``at`` are None when no point of the trace lies in the window.
+    """
+    if clearance is None or at is None:
+        return None, None, f"obstacle {name}: the window {interval_text(itv)} is after the end of the trace"
     if first is not None:
         return (
             first,
             None,
-            (
-                f"obstacle {name} entered at t = {_t(first)} s; deepest {_fmt(-clearance[k])} inside at t = {_t(t[k])} s"
-            ),
+            f"obstacle {name} entered at t = {_t(first)} s; deepest {_fmt(-clearance)} inside at t = {_t(at)} s",
         )
-    when = f"{t[k]:.3g}" if abs(t[k]) < 1e3 else _t(t[k])
-    return None, None, f"obstacle {name}: minimum clearance {clearance[k]:.3g} at t = {when} s"
+    when = f"{at:.3g}" if abs(at) < 1e3 else _t(at)
+    return None, None, f"obstacle {name}: minimum clearance {clearance:.3g} at t = {when} s"
 
 
 def _explain_until(

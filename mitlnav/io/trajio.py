@@ -50,6 +50,7 @@ __all__ = [
     "write_csv",
     "write_parquet",
     "is_parquet",
+    "LogStream",
 ]
 
 PARQUET_SUFFIXES = (".parquet", ".pq")
@@ -194,30 +195,33 @@ def _too_few(n: int, where: str, line: int | None) -> TrajectoryError:
 # ------------------------------------------------------------------------------------------ CSV, careful
 
 
-def _read_csv_lines(text: str, cols: Columns, world: World | None, where: str) -> Trajectory:
-    """The line-by-line CSV reader: every check, cell by cell, with the line of the first problem.
+@dataclass
+class _Rows:
+    """Samples decoded from rows: raw stamps (int or float), positions, modes, and the rows' line numbers."""
 
-    The authority for what a valid file is; :func:`read_csv` uses it whenever the C parser or a
-    vectorised check rejects a file, so every error names the right line.
-    """
-    try:
-        rows = list(csv.reader(io.StringIO(text, newline="")))
-    except csv.Error as e:
-        raise TrajectoryError(f"not a CSV text file ({e})", path=where) from None
-    numbered = [(i + 1, r) for i, r in enumerate(rows) if r and any(c.strip() for c in r)]
-    if not numbered:
-        raise TrajectoryError("empty file: expected a header 't,x1,...,xn[,mode]' and samples", path=where)
-    line0, head = numbered[0]
-    head = [c.strip() for c in head]
-    lay = _resolve(head, cols, world, where, line0)
+    stamps: list[int | float]
+    xs: list[list[float]]
+    modes: list[str]
+    lines: list[int]
+    integer: bool
+    last: tuple[int | float, str] | None
+
+
+def _decode_rows(
+    numbered: Sequence[tuple[int, list[str]]],
+    head: Sequence[str],
+    lay: _Layout,
+    cols: Columns,
+    world: World | None,
+    where: str,
+    integer: bool,
+    last: tuple[int | float, str] | None,
+) -> _Rows:
+    """Every check, cell by cell, with the line of the first problem (``last``: the stamp before these rows)."""
     regions = set(world.regions) if world is not None else None
     width = len(head)
-    stamps: list[int | float] = []
-    xs: list[list[float]] = []
-    modes: list[str] = []
-    integer = cols.time_scale != 1.0  # integer stamps (nanoseconds) are kept exact when scaled
-    prev: tuple[int | float, str] | None = None
-    for line, row in numbered[1:]:
+    out = _Rows([], [], [], [], integer, last)
+    for line, row in numbered:
         if len(row) != width:
             what = "missing" if len(row) < width else "extra"
             raise TrajectoryError(
@@ -241,35 +245,65 @@ def _read_csv_lines(text: str, cols: Columns, world: World | None, where: str) -
             nums.append(v)
         cell = row[lay.time].strip()
         stamp: int | float = nums[0]
-        if integer and _INTEGER.match(cell):
+        if out.integer and _INTEGER.match(cell):
             stamp = int(cell)  # exact: compared and differenced as integers
         else:
-            integer = False
-        if prev is not None and stamp <= prev[0]:
+            out.integer = False
+        if out.last is not None and stamp <= out.last[0]:
             name = head[lay.time]
             raise TrajectoryError(
-                f"time does not increase: {name} = {cell} after {name} = {prev[1]}", path=where, line=line
+                f"time does not increase: {name} = {cell} after {name} = {out.last[1]}", path=where, line=line
             )
-        prev = (stamp, cell)
+        out.last = (stamp, cell)
         mode = row[lay.mode].strip() if lay.mode is not None else ""
         if mode:
             _check_mode(mode, regions, where, line)
-        stamps.append(stamp)
-        xs.append(nums[1:])
-        modes.append(mode)
-    if len(stamps) < 2:
-        raise _too_few(len(stamps), where, line0)
-    arr = np.asarray(stamps, dtype=np.int64 if integer else np.float64)
-    t = _times(arr, cols.time_scale)
+        out.stamps.append(stamp)
+        out.xs.append(nums[1:])
+        out.modes.append(mode)
+        out.lines.append(line)
+    return out
+
+
+def _numbered_rows(text: str, where: str, first_line: int = 1) -> list[tuple[int, list[str]]]:
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as e:
+        raise TrajectoryError(f"not a CSV text file ({e})", path=where) from None
+    return [(i + first_line, r) for i, r in enumerate(rows) if r and any(c.strip() for c in r)]
+
+
+def _strictly_increasing(t: NDArray[np.float64], lines: Sequence[int], scale: float, where: str) -> None:
     if not bool(np.all(t[1:] > t[:-1])):
         k = int(np.flatnonzero(~(t[1:] > t[:-1]))[0]) + 1
         raise TrajectoryError(
-            f"time does not increase after scaling by {cols.time_scale:g}: two samples fall on t = {float(t[k])!r} "
+            f"time does not increase after scaling by {scale:g}: two samples fall on t = {float(t[k])!r} "
             "(a float holds about 16 digits: the stamps are too close for their size)",
             path=where,
-            line=numbered[1 + k][0],
+            line=lines[k],
         )
-    return Trajectory(t, np.asarray(xs, dtype=float).reshape(len(stamps), len(lay.position)), tuple(modes))
+
+
+def _read_csv_lines(text: str, cols: Columns, world: World | None, where: str) -> Trajectory:
+    """The line-by-line CSV reader: every check, cell by cell, with the line of the first problem.
+
+    The authority for what a valid file is; :func:`read_csv` uses it whenever the C parser or a
+    vectorised check rejects a file, so every error names the right line.
+    """
+    numbered = _numbered_rows(text, where)
+    if not numbered:
+        raise TrajectoryError("empty file: expected a header 't,x1,...,xn[,mode]' and samples", path=where)
+    line0, head = numbered[0]
+    head = [c.strip() for c in head]
+    lay = _resolve(head, cols, world, where, line0)
+    # integer stamps (nanoseconds) are kept exact when scaled
+    rows = _decode_rows(numbered[1:], head, lay, cols, world, where, cols.time_scale != 1.0, None)
+    n = len(rows.stamps)
+    if n < 2:
+        raise _too_few(n, where, line0)
+    t = _times(np.asarray(rows.stamps, dtype=np.int64 if rows.integer else np.float64), cols.time_scale)
+    _strictly_increasing(t, rows.lines, cols.time_scale, where)
+    return Trajectory(t, np.asarray(rows.xs, dtype=float).reshape(n, len(lay.position)), tuple(rows.modes))
 
 
 # ------------------------------------------------------------------------------------------ CSV, fast
@@ -291,27 +325,23 @@ def _header_split(data: bytes) -> tuple[int, bytes, memoryview]:
     return line, b"", memoryview(b"")
 
 
-def _fast_csv(data: bytes, cols: Columns, world: World | None, where: str) -> Trajectory:
+def _arrow_names(lay: _Layout) -> list[str]:
+    return [f"c{i}" for i in range(len(lay.names))]
+
+
+def _arrow_csv(body: memoryview | bytes, lay: _Layout, integer_time: bool) -> pa.Table:
+    """The columns ``lay`` names, parsed by Arrow's C reader (no header; raises ``_Rejected``)."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
-    line0, head_bytes, body = _header_split(data)
-    if not head_bytes or b'"' in head_bytes:
-        raise _Rejected  # empty, or a quoted header: the careful reader decides
-    head = [c.strip() for c in head_bytes.decode("utf-8").rstrip("\r\n").split(",")]
-    lay = _resolve(head, cols, world, where, line0)
-    names = [f"c{i}" for i in range(len(head))]
-    wanted = {lay.time: "t", **{p: "x" for p in lay.position}}
-    if lay.mode is not None:
-        wanted[lay.mode] = "mode"
+    names = _arrow_names(lay)
     types: dict[str, pa.DataType] = {names[i]: pa.float64() for i in lay.position}
     if lay.mode is not None:
         types[names[lay.mode]] = pa.string()
-    time_types = [pa.int64(), pa.float64()] if cols.time_scale != 1.0 else [pa.float64()]
-    table = None
-    for tt in time_types:
+    wanted = [lay.time, *lay.position, *(() if lay.mode is None else (lay.mode,))]
+    for tt in [pa.int64(), pa.float64()] if integer_time else [pa.float64()]:
         try:
-            table = pacsv.read_csv(
+            return pacsv.read_csv(
                 pa.py_buffer(body),
                 read_options=pacsv.ReadOptions(column_names=names, use_threads=True),
                 parse_options=pacsv.ParseOptions(newlines_in_values=False),
@@ -323,38 +353,44 @@ def _fast_csv(data: bytes, cols: Columns, world: World | None, where: str) -> Tr
                     quoted_strings_can_be_null=False,
                 ),
             )
-            break
         except (pa.ArrowInvalid, pa.ArrowNotImplementedError, UnicodeDecodeError):
             continue
-    if table is None:
-        raise _Rejected
-    return _from_table(table, lay, names, cols, world, where, None)
+    raise _Rejected
 
 
-def _from_table(
+def _fast_csv(data: bytes, cols: Columns, world: World | None, where: str) -> Trajectory:
+    line0, head_bytes, body = _header_split(data)
+    if not head_bytes or b'"' in head_bytes:
+        raise _Rejected  # empty, or a quoted header: the careful reader decides
+    head = [c.strip() for c in head_bytes.decode("utf-8").rstrip("\r\n").split(",")]
+    lay = _resolve(head, cols, world, where, line0)
+    table = _arrow_csv(body, lay, cols.time_scale != 1.0)
+    return _from_table(table, lay, _arrow_names(lay), cols, world, where, None)
+
+
+def _table_samples(
     table: pa.Table,
     lay: _Layout,
     names: Sequence[str],
-    cols: Columns,
     world: World | None,
     where: str,
-    rows_are_lines: int | None,
-) -> Trajectory:
-    """Vectorised checks and conversion; raises ``_Rejected`` (CSV) or a row-numbered error (Parquet)."""
+    row_numbers: bool,
+) -> tuple[NDArray[Any], NDArray[np.float64], tuple[str, ...]]:
+    """Raw stamps (strictly increasing), positions and modes of a table, every check vectorised.
+
+    A problem raises ``_Rejected`` (CSV: the careful reader will name the line) or, with
+    ``row_numbers``, a :class:`TrajectoryError` that names the row (Parquet).
+    """
     import pyarrow as pa
     import pyarrow.compute as pc
 
     n = table.num_rows
 
     def fail(reason: str, row: int | None) -> TrajectoryError:
-        if rows_are_lines is None:
+        if not row_numbers:
             raise _Rejected
-        return TrajectoryError(
-            reason + (f" (row {row + 1})" if row is not None else ""), path=where, line=None
-        )
+        return TrajectoryError(reason + (f" (row {row + 1})" if row is not None else ""), path=where)
 
-    if n < 2:
-        raise fail(f"{n} sample{'s' if n != 1 else ''}: a trajectory needs at least 2", None)
     stamps = table.column(names[lay.time])
     if stamps.null_count:
         raise fail(f"column {lay.names[lay.time]}: an empty cell", _first_null(stamps))
@@ -363,7 +399,10 @@ def _from_table(
         raise fail(f"column {lay.names[lay.time]} is not numeric", None)
     if st.dtype.kind == "f" and not bool(np.all(np.isfinite(st))):
         raise fail(f"column {lay.names[lay.time]}: a value is not finite", int(np.argmin(np.isfinite(st))))
-    t = _times(st, cols.time_scale)
+    inc = st[1:] > st[:-1]
+    if not bool(inc.all()):
+        k = int(np.argmin(inc)) + 1
+        raise fail(f"time does not increase: t = {st[k].item()!r} after t = {st[k - 1].item()!r}", k)
     x = np.empty((n, len(lay.position)), dtype=np.float64)
     for j, i in enumerate(lay.position):
         c = table.column(names[i])
@@ -377,10 +416,6 @@ def _from_table(
     if bool(bad.any()):
         k = int(np.argmax(bad))
         raise fail(f"a position is not finite: {x[k].tolist()}", k)
-    inc = t[1:] > t[:-1]
-    if not bool(inc.all()):
-        k = int(np.argmin(inc)) + 1
-        raise fail(f"time does not increase: t = {float(t[k])!r} after t = {float(t[k - 1])!r}", k)
     modes: tuple[str, ...]
     if lay.mode is None:
         modes = ("",) * n
@@ -403,6 +438,37 @@ def _from_table(
                 except TrajectoryError as e:
                     raise fail(e.reason, int(np.argmax(codes == u))) from None
         modes = tuple(np.asarray(uniques, dtype=object)[codes].tolist())
+    return st, x, modes
+
+
+def _from_table(
+    table: pa.Table,
+    lay: _Layout,
+    names: Sequence[str],
+    cols: Columns,
+    world: World | None,
+    where: str,
+    rows_are_lines: int | None,
+) -> Trajectory:
+    """Vectorised checks and conversion; raises ``_Rejected`` (CSV) or a row-numbered error (Parquet)."""
+    n = table.num_rows
+    row_numbers = rows_are_lines is not None
+    if n < 2:
+        if not row_numbers:
+            raise _Rejected
+        raise _too_few(n, where, None)
+    st, x, modes = _table_samples(table, lay, names, world, where, row_numbers)
+    t = _times(st, cols.time_scale)
+    inc = t[1:] > t[:-1]
+    if not bool(inc.all()):
+        if not row_numbers:
+            raise _Rejected
+        k = int(np.argmin(inc)) + 1
+        raise TrajectoryError(
+            f"time does not increase after scaling by {cols.time_scale:g}: two samples fall on "
+            f"t = {float(t[k])!r} (row {k + 1})",
+            path=where,
+        )
     return Trajectory(t, x, modes)
 
 
@@ -448,6 +514,101 @@ def read_csv(path: str | Path, world: World | None = None, columns: Columns | No
             f"not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded", path=where, line=line
         ) from None
     return _read_csv_lines(text, cols, world, where)
+
+
+# ------------------------------------------------------------------------------------------ streams
+
+
+class LogStream:
+    """A CSV log that arrives in pieces (the online monitor's input): a header, then blocks of whole lines.
+
+    Each block is decoded as :func:`read_csv` decodes a file — Arrow's C reader, the line-by-line
+    reader to name the line of a problem — with the checks that span blocks (time increases from one
+    block to the next) and the same time conversion, so the samples are the ones ``check`` would read.
+    """
+
+    def __init__(
+        self,
+        header: str,
+        columns: Columns | None = None,
+        world: World | None = None,
+        where: str = "<stdin>",
+        header_line: int = 1,
+    ) -> None:
+        self.cols = columns or Columns()
+        self.world = world
+        self.where = where
+        rows = _numbered_rows(header, where, header_line)
+        if not rows:
+            raise TrajectoryError("expected a header 't,x1,...,xn[,mode]'", path=where, line=header_line)
+        line0, head = rows[0]
+        self.head = [c.strip() for c in head]
+        self.lay = _resolve(self.head, self.cols, world, where, line0)
+        self.line = line0 + 1  # the line number of the next block's first line
+        self.integer = self.cols.time_scale != 1.0
+        self.origin: int | float | None = None
+        self.last: tuple[int | float, str] | None = None
+        self.count = 0
+
+    @property
+    def dimension(self) -> int:
+        return len(self.lay.position)
+
+    def decode(self, block: bytes) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[str, ...]]:
+        """Times (seconds), positions and modes of the samples in ``block`` (whole lines)."""
+        first = self.line
+        self.line += block.count(b"\n") + (0 if block.endswith(b"\n") or not block else 1)
+        stamps: NDArray[Any]
+        try:
+            if not block.strip():
+                return np.empty(0), np.empty((0, self.dimension)), ()
+            table = _arrow_csv(block, self.lay, self.integer)
+            stamps, x, modes = _table_samples(
+                table, self.lay, _arrow_names(self.lay), self.world, self.where, False
+            )
+            if stamps.dtype.kind == "f" and self.integer:
+                raise _Rejected
+            if self.last is not None and not stamps[0].item() > self.last[0]:
+                raise _Rejected
+            self.last = (stamps[-1].item(), repr(stamps[-1].item()))
+        except (_Rejected, UnicodeDecodeError):
+            try:
+                text = block.decode("utf-8")
+            except UnicodeDecodeError as e:
+                line = first + block.count(b"\n", 0, e.start)
+                raise TrajectoryError(
+                    f"not UTF-8 text: byte 0x{block[e.start]:02x} cannot be decoded",
+                    path=self.where,
+                    line=line,
+                ) from None
+            numbered = _numbered_rows(text, self.where, first)
+            rows = _decode_rows(
+                numbered, self.head, self.lay, self.cols, self.world, self.where, self.integer, self.last
+            )
+            self.integer, self.last = rows.integer, rows.last
+            stamps = np.asarray(rows.stamps, dtype=np.int64 if rows.integer else np.float64)
+            x = np.asarray(rows.xs, dtype=float).reshape(len(rows.stamps), self.dimension)
+            modes = tuple(rows.modes)
+        if stamps.shape[0] == 0:
+            return np.empty(0), x, modes
+        if self.origin is None:
+            self.origin = stamps[0].item()
+        t = self.times(stamps)
+        self.count += stamps.shape[0]
+        return t, x, modes
+
+    def times(self, stamps: NDArray[Any]) -> NDArray[np.float64]:
+        """Seconds, as :func:`read_csv` computes them (integer stamps differenced from the first one)."""
+        scale = self.cols.time_scale
+        if stamps.dtype.kind in "iu" and isinstance(self.origin, int):
+            rel = (stamps - self.origin).astype(np.float64)
+            return (
+                np.float64(self.origin * scale) + rel * scale
+                if scale != 1.0
+                else np.float64(self.origin) + rel
+            )
+        t = stamps.astype(np.float64)
+        return t * scale if scale != 1.0 else t
 
 
 # ------------------------------------------------------------------------------------------ Parquet

@@ -1,0 +1,215 @@
+"""Benchmark: reading and checking robot logs, start-up, and the online monitor.
+
+Run: ``python benchmarks/bench_io.py [--sizes 10000 100000 1000000] [--repeat 5] [--rtamt-max 5000]``.
+Prints four markdown tables, every time the median of ``--repeat`` runs side by side with its baseline:
+
+1. **CSV reading** in-process: :func:`mitlnav.io.trajio.read_csv` (Arrow's C parser) against the
+   line-by-line reader mitlnav had before (kept here, :func:`baseline_read_csv`, as the baseline).
+2. **Whole commands**, each a fresh process (so start-up counts): ``mitlnav compile specs/paper.mitl``,
+   ``mitlnav check specs/paper.yaml LOG`` on CSV and Parquet logs of each size, with the peak resident
+   memory of the process (``ru_maxrss``), and the same check with the baseline reader.
+3. **Online monitor** in-process: samples per second of :class:`mitlnav.check.online.OnlineMonitor`
+   fed in blocks, against rtamt's discrete-time online monitor (``update`` per sample, the formula
+   pastified) on the same atom signals, and ``mitlnav monitor`` as a process reading the CSV on stdin.
+
+The log is the analytic run of formula (37) of :mod:`bench_monitor` (satisfied; T = 30 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_monitor import RT_TEXT, atom_samples, paper_world, trajectory  # noqa: E402
+
+from mitlnav.errors import TrajectoryError  # noqa: E402
+from mitlnav.files import strict_float  # noqa: E402
+from mitlnav.io.trajio import read_csv, write_csv, write_parquet  # noqa: E402
+from mitlnav.trajectory import Trajectory, parse_mode_label  # noqa: E402
+
+MITLNAV = [sys.executable, "-m", "mitlnav.cli"]
+
+
+def baseline_read_csv(path: Path) -> Trajectory:
+    """The reader mitlnav had before: Python's csv module and one ``strict_float`` per cell."""
+    text = path.read_text(encoding="utf-8-sig")
+    rows = list(csv.reader(io.StringIO(text, newline="")))
+    numbered = [(i + 1, r) for i, r in enumerate(rows) if r and any(c.strip() for c in r)]
+    head = [c.strip() for c in numbered[0][1]]
+    n = len(head) - 2
+    t: list[float] = []
+    xs: list[list[float]] = []
+    modes: list[str] = []
+    for line, row in numbered[1:]:
+        if len(row) != n + 2:
+            raise TrajectoryError("bad row", path=str(path), line=line)
+        nums = []
+        for cell in row[:-1]:
+            v = strict_float(cell)
+            if not math.isfinite(v):
+                raise TrajectoryError("not finite", path=str(path), line=line)
+            nums.append(v)
+        mode = row[-1].strip()
+        if mode and parse_mode_label(mode) is None:
+            raise TrajectoryError("bad mode", path=str(path), line=line)
+        if t and nums[0] <= t[-1]:
+            raise TrajectoryError("time does not increase", path=str(path), line=line)
+        t.append(nums[0])
+        xs.append(nums[1:])
+        modes.append(mode)
+    return Trajectory(np.asarray(t), np.asarray(xs).reshape(len(t), n), tuple(modes))
+
+
+def median_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def run_process(
+    args: list[str], stdin: Path | None = None, env: dict[str, str] | None = None
+) -> tuple[float, float, int]:
+    """Wall time (s), peak resident memory (MB) and exit code of one process."""
+    fin = open(stdin, "rb") if stdin is not None else subprocess.DEVNULL  # noqa: SIM115
+    t0 = time.perf_counter()
+    p = subprocess.Popen(
+        args, stdin=fin, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT, env=env
+    )
+    _, status, usage = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t0
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if stdin is not None:
+        fin.close()  # type: ignore[union-attr]
+    return wall, usage.ru_maxrss / 1024.0, p.returncode
+
+
+def median_process(args: list[str], repeat: int, stdin: Path | None = None) -> tuple[float, float, int]:
+    runs = [run_process(args, stdin) for _ in range(repeat)]
+    return statistics.median(r[0] for r in runs), max(r[1] for r in runs), runs[-1][2]
+
+
+BASELINE_CHECK = (
+    "import sys; sys.path.insert(0, 'benchmarks'); from bench_io import baseline_read_csv; "
+    "from pathlib import Path; from mitlnav import api; w = api.load_world('specs/paper.yaml'); "
+    "v = api.check(api.spec_of_world(w), baseline_read_csv(Path(sys.argv[1])), w); sys.exit(0 if v.satisfied else 1)"
+)
+
+
+def rtamt_online(traj: Trajectory, n_max: int) -> float | None:
+    """rtamt's discrete-time online monitor of (37), pastified: samples per second (None without rtamt)."""
+    try:
+        import rtamt
+    except ImportError:  # pragma: no cover
+        return None
+    world = paper_world()
+    samples = atom_samples(traj, world)
+    spec = rtamt.StlDiscreteTimeSpecification()
+    for k in samples:
+        spec.declare_var(k, "float")
+    spec.spec = RT_TEXT.replace("always (not", "always[0,30] (not")  # online monitors need bounds
+    spec.parse()
+    spec.pastify()
+    names = list(samples)
+    n = min(n_max, len(traj.t))
+    t0 = time.perf_counter()
+    for i in range(n):
+        spec.update(i, [(k, float(samples[k][i])) for k in names])
+    return n / (time.perf_counter() - t0)
+
+
+def monitor_rate(traj: Trajectory, block: int) -> float:
+    from mitlnav import api
+    from mitlnav.check.online import OnlineMonitor
+
+    w = api.load_world(ROOT / "specs" / "paper.yaml")
+    spec = api.spec_of_world(w)
+    mon = OnlineMonitor(spec.formula, w, block=block)
+    t0 = time.perf_counter()
+    n = len(traj.t)
+    for i in range(0, n, block):
+        mon.feed(traj.t[i : i + block], traj.x[i : i + block], traj.mode[i : i + block])
+    mon.finish()
+    return n / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000, 1_000_000])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--rtamt-max", type=int, default=5000, help="samples fed to rtamt's online monitor")
+    args = ap.parse_args()
+    rep = args.repeat
+    with tempfile.TemporaryDirectory() as tmp:
+        logs: dict[int, tuple[Path, Path, Trajectory]] = {}
+        for n in args.sizes:
+            traj = trajectory(n)
+            p = Path(tmp) / f"log{n}.csv"
+            q = Path(tmp) / f"log{n}.parquet"
+            write_csv(traj, p)
+            write_parquet(traj, q)
+            logs[n] = (p, q, traj)
+
+        print("\n### Reading a trajectory CSV (in-process)\n")
+        print("| samples | file (MB) | mitlnav (s) | baseline reader (s) | speed-up |")
+        print("| ---: | ---: | ---: | ---: | ---: |")
+        for n, (p, _, _) in logs.items():
+            r = max(3, rep if n < 1_000_000 else rep // 2)
+            t_new, a = median_time(lambda p=p: read_csv(p), r)
+            t_old, b = median_time(lambda p=p: baseline_read_csv(p), max(1, r // 2))
+            assert np.array_equal(a.t, b.t) and np.array_equal(a.x, b.x) and a.mode == b.mode
+            print(
+                f"| {n:,} | {p.stat().st_size / 1e6:.1f} | {t_new:.3f} | {t_old:.3f} | {t_old / t_new:.1f}× |"
+            )
+
+        print("\n### Whole commands (fresh processes, wall time and peak memory)\n")
+        print("| command | samples | wall (s) | peak RSS (MB) | exit |")
+        print("| --- | ---: | ---: | ---: | ---: |")
+        w, m, c = median_process([*MITLNAV, "compile", "specs/paper.mitl"], rep)
+        print(f"| `mitlnav compile specs/paper.mitl` | — | {w:.3f} | {m:.0f} | {c} |")
+        w, m, c = median_process([sys.executable, "-c", "pass"], rep)
+        print(f"| `python -c pass` (the floor) | — | {w:.3f} | {m:.0f} | {c} |")
+        for n, (p, q, _) in logs.items():
+            r = rep if n < 1_000_000 else max(3, rep // 2)
+            w, m, c = median_process([*MITLNAV, "check", "specs/paper.yaml", str(p)], r)
+            print(f"| `mitlnav check` CSV | {n:,} | {w:.3f} | {m:.0f} | {c} |")
+            w, m, c = median_process([*MITLNAV, "check", "specs/paper.yaml", str(q)], r)
+            print(f"| `mitlnav check` Parquet | {n:,} | {w:.3f} | {m:.0f} | {c} |")
+            w, m, c = median_process([sys.executable, "-c", BASELINE_CHECK, str(p)], max(1, r // 2))
+            print(f"| check with the baseline reader | {n:,} | {w:.3f} | {m:.0f} | {c} |")
+            w, m, c = median_process([*MITLNAV, "monitor", "specs/paper.yaml"], max(1, r // 2), stdin=p)
+            print(f"| `mitlnav monitor < CSV` | {n:,} | {w:.3f} ({n / w:,.0f} samples/s) | {m:.0f} | {c} |")
+
+        print("\n### Online monitoring of (37) (in-process, samples per second)\n")
+        print("| samples | mitlnav OnlineMonitor | rtamt discrete-time online | ratio |")
+        print("| ---: | ---: | ---: | ---: |")
+        for n, (_, _, traj) in logs.items():
+            ours = statistics.median(monitor_rate(traj, 16384) for _ in range(max(1, min(rep, 3))))
+            theirs = rtamt_online(traj, args.rtamt_max)
+            rt = f"{theirs:,.0f} (first {min(n, args.rtamt_max):,})" if theirs else "—"
+            ratio = f"{ours / theirs:.0f}×" if theirs else "—"
+            print(f"| {n:,} | {ours:,.0f} | {rt} | {ratio} |")
+    print(f"\nmedians of {rep} runs (fewer at 10^6 and for the baseline); {os.cpu_count()} CPUs")
+
+
+if __name__ == "__main__":
+    main()
