@@ -6,7 +6,6 @@ formulas and random block sizes; plus the decisions it reports on the way and it
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -110,12 +109,14 @@ def test_the_final_verdict_is_checks(
     decisions += mon.flush()
     got = mon.finish()
     _same(expected.to_json(), got.to_json())
-    # every decision reported on the way is the final verdict of its conjunct
+    # every decision reported on the way is the final verdict of its conjunct, and its robustness
+    # bounds contain the final ones (each continuation of the log is a continuation of the prefix)
     for d in decisions:
         final = got.conjuncts[d.index]
         assert final.satisfied is d.satisfied, d.render()
         lo, hi = d.bounds
-        assert lo - 1e-9 <= final.robustness <= hi + 1e-9 or (math.isinf(final.robustness) and lo == hi)
+        f_lo, f_hi = final.robustness_bounds
+        assert lo - 1e-9 <= f_lo and f_hi <= hi + 1e-9, (d.render(), final.robustness_bounds)
 
 
 def test_memory_is_bounded_by_the_horizon() -> None:
