@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from mitlnav.errors import MitlError, Source, SpecError
+from mitlnav.errors import MitlError, SimulationError, Source, SpecError, TrajectoryError
 from mitlnav.files import SPEC_LIMIT, read_text
 from mitlnav.plan.automaton import HybridAutomaton, build
 from mitlnav.plan.decompose import Decomposition, decompose
@@ -25,7 +25,7 @@ from mitlnav.spec.parser import parse
 from mitlnav.spec.passes import conjuncts, horizon, normalize
 from mitlnav.spec.printer import to_text
 from mitlnav.spec.syntax import Formula
-from mitlnav.world.model import World
+from mitlnav.world.model import MAX_LENGTH, World
 
 if TYPE_CHECKING:  # numpy, scipy (simulate) and the monitor load only when a run or a check is asked for
     import numpy as np
@@ -235,10 +235,25 @@ def simulation_horizon(p: Plan) -> float:
 
 
 def run(p: Plan, world: World, *, t_final: float | None = None) -> Run:
-    """Simulate the plan's automaton in ``world`` to ``t_final`` (default: :func:`simulation_horizon`)."""
+    """Simulate the plan's automaton in ``world`` to ``t_final`` (default: :func:`simulation_horizon`).
+
+    Floating-point trouble (a world whose numbers overflow the fields, eqs. 15 and 29–32) is a
+    :class:`~mitlnav.errors.SimulationError` that says so, never a numpy warning or a traceback: numpy's
+    warnings are off during the run (a non-finite state is caught by the simulator itself).
+    """
+    import numpy as np
+
     from mitlnav.control.simulate import simulate
 
-    return simulate(p.automaton, world, t_final=t_final if t_final is not None else simulation_horizon(p))
+    horizon_ = t_final if t_final is not None else simulation_horizon(p)
+    try:
+        with np.errstate(all="ignore"):
+            return simulate(p.automaton, world, t_final=horizon_)
+    except ArithmeticError as e:  # OverflowError, ZeroDivisionError, FloatingPointError
+        raise SimulationError(
+            f"floating-point failure during the run ({type(e).__name__}: {e}); the world's numbers "
+            "(coordinates, radii, gains, speeds) are too large or too small for the vector fields"
+        ) from None
 
 
 def check(
@@ -249,6 +264,7 @@ def check(
     mode: Sequence[str] | None = None,
     *,
     interpolation: Interpolation = "geometric",
+    trajectory_name: str | None = None,
 ) -> Verdict:
     """Check a trajectory against the spec's *original* formula (exact dense-time semantics).
 
@@ -256,7 +272,8 @@ def check(
     ``check(spec, t, x, world, mode=None)`` with arrays (or data-frame columns): times ``t`` of shape
     (T,), strictly increasing, positions ``x`` of shape (T, n), and optional mode labels. A trace may
     start at any ``t[0]``; it is checked from there. ``interpolation``: see
-    :func:`mitlnav.check.verdict.check`.
+    :func:`mitlnav.check.verdict.check`. ``trajectory_name`` (the file the trajectory came from) is
+    named in errors about it; positions beyond :data:`~mitlnav.world.model.MAX_LENGTH` are refused.
 
     Raises
     ------
@@ -279,6 +296,15 @@ def check(
         raise MitlError("check needs the world the spec's names refer to")
     if len(traj.t) < 2:
         raise MitlError(f"a trajectory needs at least two samples to be checked, this one has {len(traj.t)}")
+    import numpy as np
+
+    big = float(np.max(np.abs(traj.x))) if traj.x.size else 0.0
+    if not big <= MAX_LENGTH:
+        raise TrajectoryError(
+            f"a position coordinate of {big:g} m is beyond the largest supported length, {MAX_LENGTH:g} m "
+            "(distances to the regions are squared)",
+            path=trajectory_name,
+        )
     try:
         return _check(spec.formula, traj, world, source_text=spec.source.text, interpolation=interpolation)
     except SpecError as e:

@@ -54,13 +54,33 @@ def _guided(lines: tuple[str, ...]) -> None:
 
 
 class _Commands(click.Group):
-    """The command group: every :class:`MitlError` a command raises is reported once, here, as exit 2."""
+    """The command group: every :class:`MitlError` a command raises is reported once, here, as exit 2,
+    and so is a usage error (an unknown option, a folder given for a file): ``error: …``, exit 2."""
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
         except MitlError as e:
             _fail(e.render())
+
+    def main(self, *args: Any, **kwargs: Any) -> Any:
+        if kwargs.get("standalone_mode", True) is False:
+            return super().main(*args, **kwargs)
+        kwargs["standalone_mode"] = False
+        try:
+            code = super().main(*args, **kwargs)
+        except click.UsageError as e:
+            if e.ctx is not None:
+                click.echo(e.ctx.get_usage(), err=True)
+                click.echo(f"Try '{e.ctx.command_path} --help' for help.", err=True)
+            _fail(e.format_message())
+        except click.ClickException as e:
+            click.echo(f"error: {e.format_message()}", err=True)
+            sys.exit(e.exit_code)
+        except click.Abort:
+            click.echo("aborted", err=True)
+            sys.exit(1)
+        sys.exit(code if isinstance(code, int) else 0)
 
 
 @click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
@@ -281,7 +301,7 @@ def check_cmd(
     spec = api.spec_of_world(w)
     cols = _columns(time_col, position_cols, mode_col, time_scale)
     traj = read_trajectory(trajectory, w, cols)
-    verdict = api.check(spec, traj, w, interpolation=interpolation)  # type: ignore[arg-type]
+    verdict = api.check(spec, traj, w, interpolation=interpolation, trajectory_name=str(trajectory))  # type: ignore[arg-type]
     if as_json:
         click.echo(json.dumps(verdict.to_json(), indent=2, ensure_ascii=False))
     else:

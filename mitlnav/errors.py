@@ -9,6 +9,8 @@ other exception is a bug and keeps its traceback.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 from mitlnav.source import NO_SPAN, Source, Span
 
 __all__ = [
@@ -23,6 +25,7 @@ __all__ = [
     "FileError",
     "Source",
     "caret",
+    "listing",
 ]
 
 
@@ -49,6 +52,20 @@ def caret(text: str, line: int, column: int, width: int = 1) -> str:
 
 #: The widest source line a diagnostic shows; longer lines are cut around the caret.
 _WINDOW = 100
+
+
+def listing(names: Iterable[object], limit: int = 12) -> str:
+    """``names`` joined by commas, cut after ``limit`` with a count of the rest.
+
+    A hint names a few candidates, never all ten thousand obstacles of a world.
+
+    >>> listing(["A", "B", "C"], limit=2)
+    'A, B, … (3 in all)'
+    """
+    items = [str(n) for n in names]
+    if len(items) <= limit:
+        return ", ".join(items)
+    return ", ".join(items[:limit]) + f", … ({len(items)} in all)"
 
 
 class MitlError(Exception):

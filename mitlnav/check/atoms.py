@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mitlnav.check.signals import Signal, from_samples
-from mitlnav.errors import SpecError, TrajectoryError
+from mitlnav.errors import SpecError, TrajectoryError, listing
 from mitlnav.spec.passes import atoms as atom_names
 from mitlnav.spec.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
 from mitlnav.trajectory import Trajectory, parse_mode_label
@@ -335,7 +335,7 @@ def atom_balls(formulas: Sequence[Formula], world: World) -> dict[str, Ball]:
             raise SpecError(
                 f"unknown atom {base!r}: the world has no region or obstacle of that name",
                 span=node.span,
-                hint=f"known names: {', '.join(known)}" if known else None,
+                hint=f"known names: {listing(known)}" if known else None,
             )
     return out
 

@@ -102,6 +102,10 @@ class _Watch:
         self.evals += 1
         self.t_max = max(self.t_max, t)
         self.last_x = x
+        if self.evals % 256 == 0 and _time.perf_counter() - self.started > self.max_wall:
+            raise _Stall(
+                self.t_max, x, f"wall-time budget of {self.max_wall:g} s exhausted", self.checkpoint_t
+            )
         if self.evals - self.checkpoint_evals >= 4_000:
             # Zeno-like stall: 4 000 evaluations (about 650 RK45 steps) that advanced simulated time
             # by less than 1 ms; a healthy run needs one to a few dozen steps per millisecond.
@@ -110,10 +114,6 @@ class _Watch:
                     self.t_max, x, "simulated time stopped advancing (step size collapsed)", self.checkpoint_t
                 )
             self.checkpoint_t, self.checkpoint_evals = self.t_max, self.evals
-            if _time.perf_counter() - self.started > self.max_wall:
-                raise _Stall(
-                    self.t_max, x, f"wall-time budget of {self.max_wall:g} s exhausted", self.checkpoint_t
-                )
         if self.evals > self.max_evals:
             raise _Stall(
                 self.t_max,
@@ -394,6 +394,25 @@ def _leg_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
     return _Step(run, "violated", t_exit, x_exit, seg.t, seg.x, outcome=("violated", reason), notes=notes)
 
 
+def _within_budget(ctx: _Context, mode: Mode, t: float, t_limit: float) -> None:
+    """Refuse, before integrating, a task mode longer than the work budget can integrate.
+
+    RK45 makes at most ``max_step`` of progress per step and spends six right-hand-side evaluations
+    on it, so a task of duration d needs at least ``6·d / max_step`` of the budget: a hold of 10⁷ s
+    (``G[0, 1e7] A``) is a clear error at once, not hours of integration.
+    """
+    opts = ctx.world.simulation
+    left = opts.max_rhs_evaluations - ctx.watch.evals
+    needed = 6.0 * (t_limit - t) / opts.max_step
+    if needed > left:
+        raise SimulationError(
+            f"mode {mode.name} lasts {t_limit - t:.6g} s from t = {t:.6g} s: with simulation.max_step = "
+            f"{opts.max_step:g} s that is at least {needed:.3g} right-hand-side evaluations, more than the "
+            f"{left} left of simulation.max_rhs_evaluations = {opts.max_rhs_evaluations}; raise "
+            "simulation.max_rhs_evaluations (or max_step) in the world file, or shorten the task"
+        )
+
+
 def _task_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
     """A task mode: the region's task law until the clock guard t ≥ τ + d fires."""
     q = mode.name
@@ -407,6 +426,7 @@ def _task_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
         # monitor, so □_[0,d] q holds with the region's margin, not by a floating-point tie.
         end = end_at.resolve(ctx.events)
         t_limit = end + 1e-9 * max(1.0, abs(end))
+    _within_budget(ctx, mode, t, t_limit)
     flow = _field_at(mode, ctx, t, x)
     seg = _integrate(ctx, mode, t, x, t_limit, flow, _events_of(ctx.world, mode, None, None))
     ended = _ended(ctx, mode, t, seg, flow)

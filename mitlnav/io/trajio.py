@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from mitlnav.errors import FileError, TrajectoryError
+from mitlnav.errors import FileError, TrajectoryError, listing
 from mitlnav.files import TRAJECTORY_LIMIT, read_bytes, strict_float
 from mitlnav.trajectory import Trajectory, parse_mode_label
 from mitlnav.world.model import World
@@ -168,7 +168,7 @@ def _check_mode(mode: str, regions: set[str] | None, where: str, line: int | Non
             line=line,
         )
     if regions is not None and label.region is not None and label.region not in regions:
-        known = ", ".join(sorted(regions)) or "none"
+        known = listing(sorted(regions)) or "none"
         raise TrajectoryError(
             f"mode {mode!r} names region {label.region!r}, which the world does not have (regions: {known})",
             path=where,

@@ -18,7 +18,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from mitlnav.errors import ScheduleError, UnsupportedFormula
+from mitlnav.errors import ScheduleError, UnsupportedFormula, listing
 from mitlnav.plan.bounds import ZERO, At, number_text
 from mitlnav.spec.syntax import (
     NO_SPAN,
@@ -474,7 +474,7 @@ def _suggest(name: str, kinds: Mapping[str, SetKind]) -> str | None:
     if close:
         return "did you mean " + " or ".join(repr(c) for c in close) + "?"
     if kinds:
-        return "known names: " + ", ".join(sorted(kinds))
+        return "known names: " + listing(sorted(kinds))
     return None
 
 

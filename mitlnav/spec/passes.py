@@ -12,6 +12,7 @@ levels deep (say a conjunction built two operands at a time) is no problem.
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from typing import TypeVar, assert_never
@@ -41,14 +42,21 @@ _Step = tuple[tuple[tuple[Formula, C], ...], Callable[[tuple[R, ...]], R]]
 def _walk(root: Formula, ctx: C, step: Callable[[Formula, C], _Step[C, R]]) -> R:
     """Post-order evaluation with an explicit stack: ``step`` says what to visit and how to combine."""
     kids, build = step(root, ctx)
+    if not kids:
+        return build(())
     stack: list[tuple[tuple[tuple[Formula, C], ...], Callable[[tuple[R, ...]], R], list[R]]] = [
         (kids, build, [])
     ]
     while True:
         kids, build, done = stack[-1]
-        if len(done) < len(kids):
-            child, child_ctx = kids[len(done)]
-            stack.append((*step(child, child_ctx), []))
+        i = len(done)
+        if i < len(kids):
+            child, child_ctx = kids[i]
+            child_kids, child_build = step(child, child_ctx)
+            if child_kids:
+                stack.append((child_kids, child_build, []))
+            else:  # a leaf: no frame of its own
+                done.append(child_build(()))
             continue
         result = build(tuple(done))
         stack.pop()
@@ -77,7 +85,10 @@ def children(phi: Formula) -> tuple[Formula, ...]:
 
 
 def _rebuilt(phi: Formula, kids: tuple[Formula, ...]) -> Formula:
-    """``phi`` with its children replaced by ``kids`` (span kept)."""
+    """``phi`` with its children replaced by ``kids`` (span kept); ``phi`` itself when nothing changed."""
+    old = children(phi)
+    if len(kids) == len(old) and all(map(operator.is_, kids, old)):
+        return phi
     match phi:
         case Prop() | Const():
             return phi

@@ -8,12 +8,25 @@ fail (``check_mode_sets``). Pure functions of a :class:`~mitlnav.world.model.Wor
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from mitlnav.world.model import Ball, World
 
-__all__ = ["Separation", "separation", "positive_separation", "check_mode_sets", "mode_delta", "task_delta"]
+Array = Any  # numpy arrays (float or int)
+
+__all__ = [
+    "Separation",
+    "separation",
+    "positive_separation",
+    "overlapping_pairs",
+    "check_mode_sets",
+    "mode_delta",
+    "task_delta",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,47 +59,148 @@ def _norm(a: Sequence[float]) -> float:
     return math.hypot(*a)
 
 
+_CHUNK = 1 << 20  # candidate pairs examined per numpy batch
+
+
+def _arrays(balls: Sequence[Ball]) -> tuple[Array, Array]:
+    m = len(balls)
+    n = len(balls[0].center) if m else 1
+    centres = np.array([b.center for b in balls], dtype=float).reshape(m, n)
+    radii = np.array([b.radius for b in balls], dtype=float).reshape(m)
+    return centres, radii
+
+
+def _gaps(centres: Array, radii: Array, a: Array, b: Array) -> Array:
+    """``‖p_a − p_b‖ − r_a − r_b`` for index arrays ``a``, ``b``."""
+    return np.asarray(np.linalg.norm(centres[a] - centres[b], axis=1) - radii[a] - radii[b])
+
+
+def _candidate_pairs(centres: Array, radii: Array, below: float) -> Iterator[tuple[Array, Array]]:
+    """Every index pair ``(i, j)``, ``i < j``, whose gap ``‖pᵢ − pⱼ‖ − rᵢ − rⱼ`` may be ``≤ below``.
+
+    Sort and sweep: the balls' shadows ``[xₖ − rₖ, xₖ + rₖ]`` on the axis of widest spread are sorted by
+    their left ends; a pair can have a gap ``≤ below`` only if the later shadow starts at most ``below``
+    after the earlier one ends, which is a contiguous run of the sorted order for each ball. Yields a
+    superset (the exact test is the caller's), in batches of at most ``_CHUNK`` pairs.
+    """
+    m = len(radii)
+    if m < 2:
+        return
+    axis = int(np.argmax(np.ptp(centres, axis=0)))
+    left = centres[:, axis] - radii
+    right = centres[:, axis] + radii
+    order = np.argsort(left, kind="stable")
+    left_s, right_s = left[order], right[order]
+    reach = right_s + below if math.isfinite(below) else np.full(m, np.inf)
+    scale = 1e-9 * (float(np.max(np.abs(centres))) + float(np.max(radii)) + 1.0)
+    end = np.searchsorted(left_s, reach + scale, side="right")
+    counts = np.maximum(end - np.arange(m) - 1, 0)
+    start = 0
+    while start < m:
+        total, stop = 0, start
+        while stop < m and (total == 0 or total + counts[stop] <= _CHUNK):
+            total += int(counts[stop])
+            stop += 1
+        idx = np.arange(start, stop)
+        cnt = counts[start:stop]
+        start = stop
+        if total == 0:
+            continue
+        first = np.repeat(idx, cnt)
+        offsets = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        second = first + 1 + offsets
+        a, b = order[first], order[second]
+        yield np.minimum(a, b), np.maximum(a, b)
+
+
+def _nearest_pairs(balls: Sequence[Ball], upper: float, *, positive: bool) -> list[tuple[int, int]]:
+    """The pairs whose gap is (numerically) the smallest, or the smallest positive one, if it is ``< upper``.
+
+    Returns a few candidate pairs within rounding of the minimum; the caller recomputes them exactly.
+    """
+    centres, radii = _arrays(balls)
+    m = len(radii)
+    if m < 2:
+        return []
+    scale = 1e-9 * (float(np.max(np.abs(centres))) + float(np.max(radii)) + 1.0)
+    # an upper bound from neighbours in the sweep order makes the sweep window narrow
+    order = np.argsort(centres[:, int(np.argmax(np.ptp(centres, axis=0)))] - radii, kind="stable")
+    best = upper
+    for k in range(1, min(8, m)):
+        g = _gaps(centres, radii, order[:-k], order[k:])
+        g = g[g > scale] if positive else g
+        if len(g):
+            best = min(best, float(np.min(g)))
+    found: list[tuple[Array, Array, Array]] = []
+    for a, b in _candidate_pairs(centres, radii, best + scale):
+        g = _gaps(centres, radii, a, b)
+        keep = (g > -scale) if positive else np.ones(len(g), dtype=bool)
+        keep &= g <= best + scale
+        if np.any(keep):
+            kept = g[keep]
+            useful = kept[kept > 0.0] if positive else kept
+            if len(useful):
+                best = min(best, float(np.min(useful)))
+            found.append((a[keep], b[keep], kept))
+    out: list[tuple[int, int]] = []
+    for a, b, g in found:
+        near = g <= best + scale
+        out.extend(zip(a[near].tolist(), b[near].tolist(), strict=True))
+    return sorted(set(out))
+
+
+def overlapping_pairs(balls: Sequence[Ball]) -> list[tuple[int, int]]:
+    """Every index pair ``(i, j)``, ``i < j``, of balls that intersect or touch (``‖pᵢ − pⱼ‖ ≤ rᵢ + rⱼ``).
+
+    Exact (``math.dist``), in lexicographic order; sort and sweep, so ``m`` disjoint balls cost about
+    ``m log m`` rather than ``m²``.
+    """
+    centres, radii = _arrays(balls)
+    scale = 1e-9 * (float(np.max(np.abs(centres))) + float(np.max(radii)) + 1.0) if len(radii) else 0.0
+    out: list[tuple[int, int]] = []
+    for a, b in _candidate_pairs(centres, radii, 0.0):
+        near = _gaps(centres, radii, a, b) <= scale
+        for i, j in zip(a[near].tolist(), b[near].tolist(), strict=True):
+            if _dist(balls[i].center, balls[j].center) <= balls[i].radius + balls[j].radius:
+                out.append((i, j))
+    return sorted(out)
+
+
+def _separation(balls: Mapping[str, Ball], workspace_radius: float, *, positive: bool) -> Separation:
+    items = list(balls.items())
+    best = math.inf
+    binding: tuple[str, str] | tuple[str] | tuple[()] = ()
+    boundary = [(workspace_radius - _norm(b.center) - b.radius) / 2.0 for _, b in items]
+    upper = 2.0 * min([v for v in boundary if v > 0.0 or not positive] + [math.inf])
+    for i, j in _nearest_pairs([b for _, b in items], upper, positive=positive):
+        (name_i, ball_i), (name_j, ball_j) = items[i], items[j]
+        bound = (_dist(ball_i.center, ball_j.center) - ball_i.radius - ball_j.radius) / 2.0
+        if (bound > 0.0 or not positive) and bound < best:
+            best, binding = bound, (name_i, name_j)
+    for (name_i, _), bound in zip(items, boundary, strict=True):
+        if (bound > 0.0 or not positive) and bound < best:
+            best, binding = bound, (name_i,)
+    return Separation(best, binding)
+
+
 def separation(balls: Mapping[str, Ball], workspace_radius: float) -> Separation:
     """The largest r̄ with ``‖pᵢ − pⱼ‖ ≥ rᵢ + rⱼ + 2r̄`` and ``r_W − ‖pᵢ‖ ≥ rᵢ + 2r̄`` (Prop. 5, eq. 29).
 
     Prop. 5 states the inequalities strictly, so an admissible δ must satisfy ``0 < δ < r_bar``.
     Ties are broken by order: the first binding pair in the mapping's order wins (for Table I,
-    O2–O9 before its mirror O3–O10).
+    O2–O9 before its mirror O3–O10). The nearest pairs are found by sort and sweep
+    (:func:`overlapping_pairs`' method), then recomputed exactly, so 10⁴ balls take milliseconds.
 
     >>> s = separation({"a": Ball((0.0, 0.0), 1.0), "b": Ball((3.0, 0.0), 1.0)}, 10.0)
     >>> s.r_bar, s.binding
     (0.5, ('a', 'b'))
     """
-    items = list(balls.items())
-    best = math.inf
-    binding: tuple[str, str] | tuple[str] | tuple[()] = ()
-    for i, (name_i, ball_i) in enumerate(items):
-        for name_j, ball_j in items[i + 1 :]:
-            bound = (_dist(ball_i.center, ball_j.center) - ball_i.radius - ball_j.radius) / 2.0
-            if bound < best:
-                best, binding = bound, (name_i, name_j)
-    for name_i, ball_i in items:
-        bound = (workspace_radius - _norm(ball_i.center) - ball_i.radius) / 2.0
-        if bound < best:
-            best, binding = bound, (name_i,)
-    return Separation(best, binding)
+    return _separation(balls, workspace_radius, positive=False)
 
 
 def _positive_separation(balls: Mapping[str, Ball], workspace_radius: float) -> Separation:
     """:func:`separation` over the pairs that do not overlap (the smallest *positive* bound)."""
-    items = list(balls.items())
-    best = math.inf
-    binding: tuple[str, str] | tuple[str] | tuple[()] = ()
-    for i, (name_i, ball_i) in enumerate(items):
-        for name_j, ball_j in items[i + 1 :]:
-            bound = (_dist(ball_i.center, ball_j.center) - ball_i.radius - ball_j.radius) / 2.0
-            if 0.0 < bound < best:
-                best, binding = bound, (name_i, name_j)
-    for name_i, ball_i in items:
-        bound = (workspace_radius - _norm(ball_i.center) - ball_i.radius) / 2.0
-        if 0.0 < bound < best:
-            best, binding = bound, (name_i,)
-    return Separation(best, binding)
+    return _separation(balls, workspace_radius, positive=True)
 
 
 def positive_separation(balls: Mapping[str, Ball], workspace_radius: float) -> Separation:
@@ -127,6 +241,9 @@ def mode_delta(world: World, avoided: Sequence[str], goal: str | Ball | None = N
     return 0.9 * bound
 
 
+_MAX_LISTED = 10  # overlapping pairs named one by one in the warnings
+
+
 def check_mode_sets(world: World, avoided: Sequence[str], goal: str | None = None) -> list[str]:
     """Preflight warnings for one mode that avoids ``avoided`` at once while heading for ``goal``.
 
@@ -138,15 +255,17 @@ def check_mode_sets(world: World, avoided: Sequence[str], goal: str | None = Non
     balls = _avoided_balls(world, avoided)
     warnings: list[str] = []
     items = list(balls.items())
-    for i, (name_a, a) in enumerate(items):
-        for name_b, b in items[i + 1 :]:
-            dist = _dist(a.center, b.center)
-            if dist <= a.radius + b.radius:
-                warnings.append(
-                    f"avoided sets {name_a} and {name_b} overlap (centre distance {dist:.4g} ≤ "
-                    f"{a.radius + b.radius:.4g}): the sphere-world assumption (Assumption 2) fails "
-                    "for this mode and the robot can be trapped where their boundaries meet"
-                )
+    pairs = overlapping_pairs([b for _, b in items])
+    for i, j in pairs[:_MAX_LISTED]:
+        (name_a, a), (name_b, b) = items[i], items[j]
+        dist = _dist(a.center, b.center)
+        warnings.append(
+            f"avoided sets {name_a} and {name_b} overlap (centre distance {dist:.4g} ≤ "
+            f"{a.radius + b.radius:.4g}): the sphere-world assumption (Assumption 2) fails "
+            "for this mode and the robot can be trapped where their boundaries meet"
+        )
+    if len(pairs) > _MAX_LISTED:
+        warnings.append(f"… and {len(pairs) - _MAX_LISTED} more pairs of overlapping avoided sets")
     sep = separation(balls, world.workspace_radius)
     delta = mode_delta(world, avoided, goal)
     if items and sep.r_bar > 0.0 and delta >= sep.r_bar:

@@ -22,9 +22,12 @@ import yaml
 from mitlnav.errors import FileError, WorldError, caret
 from mitlnav.files import SPEC_LIMIT, WORLD_LIMIT, read_text
 from mitlnav.spec.syntax import KEYWORDS as MITL_KEYWORDS
-from mitlnav.world.geometry import _dist, _norm
+from mitlnav.world.geometry import _dist, _norm, overlapping_pairs
 from mitlnav.world.model import (
     DEFAULT_MARGIN,
+    MAX_LENGTH,
+    MIN_MAX_STEP,
+    MIN_RTOL,
     Ball,
     Circle,
     ControllerOptions,
@@ -49,7 +52,7 @@ _NUMERIC = re.compile(r"\s*[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)(e[-+]?[0-9]+)?\s*", r
 
 #: The deepest nesting of YAML collections a world file may use (a world needs five levels).
 MAX_YAML_DEPTH = 64
-#: The most YAML nodes a world file may compose, each alias counted as the nodes it repeats.
+#: The most YAML nodes a world file may hold, each alias counted as the nodes it repeats.
 MAX_YAML_NODES = 1_000_000
 #: Integers longer than this are not read as numbers (no float holds them; Python caps int parsing).
 _MAX_INT_DIGITS = 400
@@ -59,50 +62,63 @@ class _TooLarge(str):
     """The text of an integer too large for a float; the schema check reports it."""
 
 
-class _Limits(yaml.composer.Composer):
-    """A composer that caps the nesting depth and the node count, aliases expanded (billion laughs).
+def _check_nodes(root: yaml.Node) -> None:
+    """Refuse a composed document nested deeper than :data:`MAX_YAML_DEPTH` or larger than
+    :data:`MAX_YAML_NODES` nodes once its aliases are expanded (a billion-laughs file).
 
-    The count is kept while composing: every alias adds the size of the subtree it repeats, so a file
-    of nine nested levels of nine aliases is refused after a million nodes instead of after 9⁹.
+    An explicit stack over the node graph, each node visited once (aliases share their node, so the
+    expanded size of a node is memoised); an alias that refers to an enclosing node (a cycle) counts once.
     """
-
-    def _start_limits(self) -> None:
-        self._depth = 0
-        self._nodes = 0
-        self._sizes: dict[int, int] = {}
-
-    def _count(self, n: int, mark: Any) -> None:
-        self._nodes += n
-        if self._nodes > MAX_YAML_NODES:
-            raise yaml.composer.ComposerError(
-                None,
-                None,
-                f"more than {MAX_YAML_NODES:,} values (aliases counted as what they repeat); "
-                "a world file that large, or an alias bomb, is refused",
-                mark,
-            )
-
-    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
-        event = self.peek_event()
-        if isinstance(event, yaml.AliasEvent):
-            node: yaml.Node = super().compose_node(parent, index)
-            self._count(self._sizes.get(id(node), 1), event.start_mark)
-            return node
-        self._depth += 1
-        if self._depth > MAX_YAML_DEPTH:
+    size: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[yaml.Node, int, bool]] = [(root, 1, False)]
+    while stack:
+        node, depth, done = stack.pop()
+        key = id(node)
+        if done:
+            on_path.discard(key)
+            total = 1 + sum(size.get(id(k), 1) for k in _children(node))
+            size[key] = total
+            if total > MAX_YAML_NODES:
+                raise yaml.composer.ComposerError(
+                    None,
+                    None,
+                    f"more than {MAX_YAML_NODES:,} values once aliases are expanded; "
+                    "a world file that large, or an alias bomb, is refused",
+                    node.start_mark,
+                )
+            continue
+        if key in size or key in on_path:
+            continue
+        if depth > MAX_YAML_DEPTH:
             raise yaml.composer.ComposerError(
                 None,
                 None,
                 f"nesting deeper than {MAX_YAML_DEPTH} levels of lists and mappings",
-                event.start_mark,
+                node.start_mark,
             )
-        before = self._nodes
-        self._count(1, event.start_mark)
-        node = super().compose_node(parent, index)
-        self._depth -= 1
-        if getattr(event, "anchor", None) is not None:
-            self._sizes[id(node)] = self._nodes - before
-        return node
+        on_path.add(key)
+        stack.append((node, depth, True))
+        stack.extend((k, depth + 1, False) for k in _children(node))
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+class _Checked:
+    """Compose the whole document, check its size and depth (:func:`_check_nodes`), then construct it."""
+
+    def get_single_data(self) -> Any:
+        node = self.get_single_node()  # type: ignore[attr-defined]
+        if node is None:
+            return None
+        _check_nodes(node)
+        return self.construct_document(node)  # type: ignore[attr-defined]
 
 
 def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> Any:
@@ -112,29 +128,15 @@ def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> Any:
     return yaml.SafeLoader.construct_yaml_int(loader, node)
 
 
-if hasattr(
-    yaml, "CSafeLoader"
-):  # libyaml parses; composing (with the limits) and constructing stay in Python
-    from yaml._yaml import CParser
+if hasattr(yaml, "CSafeLoader"):  # libyaml parses and composes (its own nesting cap is 1000 levels)
 
-    class _Loader(_Limits, CParser, yaml.constructor.SafeConstructor, yaml.resolver.Resolver):  # type: ignore[misc]
-        """libyaml's parser, the limits' composer, the safe constructor; duplicate keys rejected."""
-
-        def __init__(self, stream: str) -> None:
-            CParser.__init__(self, stream)
-            yaml.constructor.SafeConstructor.__init__(self)
-            yaml.resolver.Resolver.__init__(self)
-            yaml.composer.Composer.__init__(self)
-            self._start_limits()
+    class _Loader(_Checked, yaml.CSafeLoader):  # type: ignore[misc]
+        """libyaml's safe loader, with the size and depth checks; duplicate keys rejected."""
 
 else:  # pragma: no cover - PyYAML without libyaml
 
-    class _Loader(_Limits, yaml.SafeLoader):  # type: ignore[no-redef]
-        """The pure-Python safe loader with the limits' composer; duplicate keys rejected."""
-
-        def __init__(self, stream: str) -> None:
-            yaml.SafeLoader.__init__(self, stream)
-            self._start_limits()
+    class _Loader(_Checked, yaml.SafeLoader):  # type: ignore[no-redef]
+        """The pure-Python safe loader, with the size and depth checks; duplicate keys rejected."""
 
 
 def _construct_mapping(loader: Any, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
@@ -189,6 +191,8 @@ def load_world(path: str | os.PathLike[str]) -> World:
         raise WorldError(reason, path=f"{shown}:{line}:{col}") from None
     except yaml.YAMLError as exc:
         raise WorldError(f"invalid YAML: {exc}", path=shown) from None
+    except RecursionError:  # pragma: no cover - only the pure-Python composer recurses
+        raise WorldError(f"invalid YAML: nested deeper than {MAX_YAML_DEPTH} levels", path=shown) from None
     return world_from_mapping(data, path=p, base_dir=p.parent)
 
 
@@ -368,8 +372,8 @@ class _Builder:
         if not isinstance(rel, str) or not rel.strip():
             raise self.fail("spec", f"expected a path to a .mitl file, got {_show(rel)}")
         resolved = Path(rel) if Path(rel).is_absolute() else self.base_dir / rel
-        if not resolved.exists():
-            raise self.fail("spec", f"spec file {str(resolved)!r} not found")
+        if not os.path.lexists(resolved):
+            raise self.fail("spec", f"spec file {_show(str(resolved))} not found")
         try:
             text = read_text(resolved, SPEC_LIMIT)
         except FileError as exc:
@@ -461,6 +465,8 @@ class _Builder:
                 raise self.fail(
                     "controller.delta", f"expected a positive number or auto, got {_show(delta_raw)}"
                 ) from None
+        if delta is not None and delta > MAX_LENGTH:
+            raise self.fail("controller.delta", _too_long(delta))
         margin = self.number(body.get("margin", ControllerOptions().margin), "controller.margin", nonneg=True)
         if margin >= 1.0:
             raise self.fail("controller.margin", f"expected a number in [0, 1), got {_show(margin)}")
@@ -493,10 +499,22 @@ class _Builder:
         keys = ("rtol", "atol", "max_step", "max_rhs_evaluations", "max_wall_time", "disturbance")
         body = self.mapping(value, "simulation", keys)
         d = SimulationOptions()
+        rtol = self.number(body.get("rtol", d.rtol), "simulation.rtol", positive=True)
+        if rtol < MIN_RTOL:
+            raise self.fail(
+                "simulation.rtol", f"{rtol:g} is below the floor of {MIN_RTOL:g} (RK45 cannot go finer)"
+            )
+        max_step = self.number(body.get("max_step", d.max_step), "simulation.max_step", positive=True)
+        if max_step < MIN_MAX_STEP:
+            raise self.fail(
+                "simulation.max_step",
+                f"{max_step:g} s is below the floor of {MIN_MAX_STEP:g} s (a second of motion would be a "
+                "million steps)",
+            )
         return SimulationOptions(
-            rtol=self.number(body.get("rtol", d.rtol), "simulation.rtol", positive=True),
+            rtol=rtol,
             atol=self.number(body.get("atol", d.atol), "simulation.atol", positive=True),
-            max_step=self.number(body.get("max_step", d.max_step), "simulation.max_step", positive=True),
+            max_step=max_step,
             max_rhs_evaluations=self.integer(
                 body.get("max_rhs_evaluations", d.max_rhs_evaluations), "simulation.max_rhs_evaluations"
             ),
@@ -571,6 +589,15 @@ class _Builder:
 
     def geometry(self, world: World) -> None:
         r_w = world.workspace_radius
+        if r_w > MAX_LENGTH:
+            raise self.fail("workspace.radius", _too_long(r_w))
+        for section, named in (("regions", world.regions), ("obstacles", world.obstacles)):
+            for nm, item in named.items():
+                key = self._key(world, section, nm)
+                if item.ball.radius > MAX_LENGTH:
+                    raise self.fail(f"{key}.radius", _too_long(item.ball.radius))
+                if max(map(abs, item.ball.center)) > MAX_LENGTH:
+                    raise self.fail(f"{key}.center", _too_long(max(map(abs, item.ball.center))))
         if not _norm(world.start) < r_w:
             raise self.fail("start", f"{_vec(world.start)} is outside the workspace (radius {r_w:g})")
         for nm, ob in world.obstacles.items():
@@ -583,18 +610,22 @@ class _Builder:
             if not _norm(rg.ball.center) + rg.ball.radius < r_w:
                 raise self.fail(f"regions.{nm}", f"region {nm} is not inside the workspace (radius {r_w:g})")
         items = list(world.obstacles.items())
-        for i, (na, a) in enumerate(items):
-            for nb, b in items[i + 1 :]:
-                dist = _dist(a.ball.center, b.ball.center)
-                if dist <= a.ball.radius + b.ball.radius:
-                    raise self.fail(
-                        self._key(world, "obstacles", nb),
-                        f"obstacles {na} and {nb} intersect (centre distance {dist:.4g} ≤ "
-                        f"{a.ball.radius + b.ball.radius:.4g}); Assumption 2 needs disjoint obstacles",
-                    )
+        pairs = overlapping_pairs([o.ball for _, o in items])
+        if pairs:
+            (na, a), (nb, b) = items[pairs[0][0]], items[pairs[0][1]]
+            dist = _dist(a.ball.center, b.ball.center)
+            raise self.fail(
+                self._key(world, "obstacles", nb),
+                f"obstacles {na} and {nb} intersect (centre distance {dist:.4g} ≤ "
+                f"{a.ball.radius + b.ball.radius:.4g}); Assumption 2 needs disjoint obstacles",
+            )
 
     def _key(self, world: World, section: str, name: str) -> str:
         return self.keys.get(name, f"{section}.{name}")
+
+
+def _too_long(v: float) -> str:
+    return f"{v:g} m is beyond the largest supported length, {MAX_LENGTH:g} m (squared distances must stay finite)"
 
 
 def _join(key: str, sub: str) -> str:

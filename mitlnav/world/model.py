@@ -157,15 +157,30 @@ class Disturbance:
     direction: tuple[float, ...] | None = None
 
 
+#: The largest length (coordinate, radius, δ) a world or a trajectory may use, in metres: the vector
+#: fields square distances and multiply squares (eqs. 15, 29–32), far from the float range (1.8e308).
+MAX_LENGTH = 1e100
+#: The smallest ``simulation.rtol``: RK45 raises anything below 100 ulp (2.2e-14) with a warning.
+MIN_RTOL = 1e-13
+#: The smallest ``simulation.max_step`` in seconds (one second of motion is then a million steps).
+MIN_MAX_STEP = 1e-6
+
+
 @dataclass(frozen=True, slots=True)
 class SimulationOptions:
-    """Integrator settings, watchdogs and the disturbance (world file ``simulation:``, docs/design.md §4)."""
+    """Integrator settings, watchdogs and the disturbance (world file ``simulation:``, docs/design.md §4).
+
+    The watchdogs bound every run: ``max_rhs_evaluations`` is the work budget (the bundled examples
+    need under 3 000; RK45 takes six per step) and ``max_wall_time`` a safety net in seconds. ``rtol``
+    and ``max_step`` have floors (:data:`MIN_RTOL`, :data:`MIN_MAX_STEP`) below which RK45 cannot
+    make progress within any budget.
+    """
 
     rtol: float = 1e-8
     atol: float = 1e-10
     max_step: float = 0.05
-    max_rhs_evaluations: int = 2_000_000
-    max_wall_time: float = 60.0
+    max_rhs_evaluations: int = 300_000
+    max_wall_time: float = 15.0
     disturbance: Disturbance | None = None
 
 

@@ -1,0 +1,1 @@
+"""The adversarial corpus: hostile inputs for the command line (tests only)."""

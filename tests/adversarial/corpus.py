@@ -1,0 +1,1014 @@
+"""An adversarial corpus for the ``mitlnav`` command line: what an attacker or a careless user feeds it.
+
+Each :class:`Case` is a set of files written into an empty folder (small ones as bytes, big ones by a
+function that streams them to disk), a command line run in that folder and what must hold afterwards.
+Every case, whatever it expects besides, must end with exit code 0, 1 or 2, no traceback, an
+``error:`` line when the code is 2, within 20 s and 1 GB, with every input file unchanged and no
+temporary file left behind (``tests/adversarial/test_corpus.py`` checks all of that).
+
+The cases named ``issue11_*`` reproduce the numbered reports of the hostile-input review one by one;
+the others are variations by family: specs, worlds, solver options, trajectories, outputs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["Case", "CASES", "BASE_WORLD", "world_text"]
+
+Writer = Callable[[Path], None]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One adversarial run: files, arguments and the expectations beyond the universal ones.
+
+    ``code`` is the exit code required (None: any of 0, 1, 2); ``err`` a substring stderr must contain;
+    ``outputs`` the files the run may create or change (every other file is an input and must stay
+    byte for byte); ``absent`` files that must not exist afterwards; ``env`` extra environment;
+    ``fsize`` a file-size limit in bytes (``RLIMIT_FSIZE``); ``setup`` runs after the files are written
+    (links, permissions); ``cpu`` the bound on CPU seconds (the 20 s of the contract; CPU time, so that a
+    busy machine does not fail the case) and ``timeout`` the wall-clock bound that catches a hang.
+    ``heavy`` cases (big generated inputs beyond the numbered reports) run only in the full corpus.
+    """
+
+    name: str
+    argv: tuple[str, ...]
+    files: dict[str, bytes | Writer] = field(default_factory=dict)
+    code: int | None = None
+    err: str | None = None
+    outputs: tuple[str, ...] = ()
+    absent: tuple[str, ...] = ()
+    env: dict[str, str] = field(default_factory=dict)
+    fsize: int | None = None
+    setup: Writer | None = None
+    cpu: float = 20.0
+    timeout: float = 90.0
+    heavy: bool = False
+
+
+#: A small valid 2-D world whose plan completes in a few seconds of simulated time.
+BASE_WORLD: dict[str, object] = {
+    "formula": "F[0, 5] A & G !O1",
+    "workspace": {"radius": 5},
+    "start": [-3, 0],
+    "regions": {"A": {"center": [3, 0], "radius": 0.5}},
+    "obstacles": {"O1": {"center": [0, 1.5], "radius": 0.5}},
+}
+
+GOOD_CSV = b"t,x1,x2,mode\n0,-3,0,reach:A\n1,0,0,reach:A\n2,3,0,done\n"
+
+
+def world_text(**changes: object) -> bytes:
+    """The base world in YAML flow style (JSON is YAML) with top-level keys replaced; None removes one."""
+    data = dict(BASE_WORLD)
+    for k, v in changes.items():
+        if v is None:
+            data.pop(k, None)
+        else:
+            data[k] = v
+    return (json.dumps(data, indent=1) + "\n").encode()
+
+
+def raw_world(**raw: str) -> bytes:
+    """The base world with some top-level values given as raw YAML text (for what JSON cannot say)."""
+    lines = []
+    for k, v in BASE_WORLD.items():
+        lines.append(f"{k}: {raw.pop(k) if k in raw else json.dumps(v)}")
+    lines.extend(f"{k}: {v}" for k, v in raw.items())
+    return ("\n".join(lines) + "\n").encode()
+
+
+# -- writers for the big files ------------------------------------------------------------------------
+
+
+def _streamed(prefix: bytes, chunk: bytes, total: int, suffix: bytes = b"") -> Writer:
+    def write(path: Path) -> None:
+        with open(path, "wb") as fh:
+            fh.write(prefix)
+            left = total
+            while left > 0:
+                fh.write(chunk[: min(len(chunk), left)])
+                left -= len(chunk)
+            fh.write(suffix)
+
+    return write
+
+
+def _many_obstacles(n: int, *, formula: str = "F[0, 5] A & G !O1") -> Writer:
+    """A world with ``n`` disjoint unit-spaced obstacles on a grid far from the start and A."""
+
+    def write(path: Path) -> None:
+        side = int(n**0.5) + 1
+        lines = [
+            f"formula: {json.dumps(formula)}",
+            f"workspace: {{radius: {5 * side + 40}}}",
+            "start: [-3, 0]",
+            "regions: {A: {center: [3, 0], radius: 0.5}}",
+            "obstacles:",
+        ]
+        for i in range(n):
+            gx, gy = divmod(i, side)
+            lines.append(f"  O{i + 1}: {{center: [{10 + 3 * gx}, {10 + 3 * gy}], radius: 0.5}}")
+        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+    return write
+
+
+def _deep_mappings(depth: int) -> bytes:
+    return world_text()[:-2] + b',\n "regions": ' + b'{"a": ' * depth + b"1" + b"}" * depth + b"}\n"
+
+
+def _laughs(target: str) -> bytes:
+    """Nine levels of nine aliases under ``regions:`` (9⁹ strings when expanded), used by ``target``."""
+    lines = ["workspace: {radius: 5}", "regions:", "  A: {center: [3, 0], radius: 0.5}"]
+    lines.append("  L0: &a0 [" + ",".join(["lol"] * 9) + "]")
+    lines.extend(f"  L{i}: &a{i} [" + ",".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, 9))
+    lines.append("formula: *a8" if target == "formula" else 'formula: "F[0, 5] A"')
+    lines.append("start: [*a8, 0]" if target == "start" else "start: [-3, 0]")
+    if target == "obstacles":
+        lines.append("obstacles: {O1: {center: [0, 1.5], radius: *a8}}")
+    return ("\n".join(lines) + "\n").encode()
+
+
+def _spec_world(spec_name: str = "s.mitl") -> bytes:
+    return world_text(formula=None, spec=spec_name)
+
+
+SPEC = b"F[0, 5] A & G !O1\n"
+
+
+# -- the cases ------------------------------------------------------------------------------------------
+
+
+def _issue_cases() -> list[Case]:
+    cs: list[Case] = []
+    sim = ("simulate", "w.yaml")
+    big_int = "1" + "0" * 400
+    # 1. huge YAML integers
+    cs.append(
+        Case(
+            "issue11_01_radius_400_digits",
+            sim,
+            {"w.yaml": raw_world(workspace=f"{{radius: {big_int}}}")},
+            2,
+            "workspace.radius",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_01_start_400_digits", sim, {"w.yaml": raw_world(start=f"[{big_int}, 0]")}, 2, "start[0]"
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_01_radius_5000_digits",
+            sim,
+            {"w.yaml": raw_world(workspace="{radius: 1" + "0" * 5000 + "}")},
+            2,
+            "workspace.radius",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_01_negative_5000_digits",
+            sim,
+            {"w.yaml": raw_world(start="[-1" + "0" * 5000 + ", 0]")},
+            2,
+            "start",
+        )
+    )
+    # 2. deep YAML
+    cs.append(
+        Case(
+            "issue11_02_deep_sequence", sim, {"w.yaml": raw_world(start="[" * 10000 + "]" * 10000)}, 2, "nest"
+        )
+    )
+    cs.append(Case("issue11_02_deep_mappings", sim, {"w.yaml": _deep_mappings(3000)}, 2, "nest"))
+    cs.append(
+        Case(
+            "issue11_02_deep_block_mappings",
+            sim,
+            {"w.yaml": world_text() + b"".join(b" " * i + b"k%d:\n" % i for i in range(3000))},
+            2,
+        )
+    )
+    # 3. billion laughs
+    cs.append(Case("issue11_03_laughs_formula", sim, {"w.yaml": _laughs("formula")}, 2, "alias"))
+    cs.append(Case("issue11_03_laughs_start", sim, {"w.yaml": _laughs("start")}, 2, "alias"))
+    cs.append(Case("issue11_03_laughs_regions", sim, {"w.yaml": _laughs("regions")}, 2, "alias"))
+    cs.append(Case("issue11_03_laughs_obstacles", sim, {"w.yaml": _laughs("obstacles")}, 2, "alias"))
+    # 4. a valid world followed by 100 MB of comments
+    cs.append(
+        Case(
+            "issue11_04_100mb_comments",
+            sim,
+            {"w.yaml": _streamed(world_text(), b"# " + b"x" * 1021 + b"\n", 100 << 20)},
+            2,
+            "MITLNAV_MAX_WORLD_BYTES",
+        )
+    )
+    # 5. /dev/zero as spec, world, trajectory
+    cs.append(
+        Case(
+            "issue11_05_world_spec_dev_zero",
+            sim,
+            {"w.yaml": world_text(formula=None, spec="/dev/zero")},
+            2,
+            "MITLNAV_MAX_SPEC_BYTES",
+        )
+    )
+    cs.append(Case("issue11_05_compile_dev_zero", ("compile", "/dev/zero"), {}, 2, "MITLNAV_MAX_SPEC_BYTES"))
+    cs.append(
+        Case(
+            "issue11_05_check_dev_zero",
+            ("check", "w.yaml", "/dev/zero"),
+            {"w.yaml": world_text()},
+            2,
+            "MITLNAV_MAX_TRAJECTORY_BYTES",
+        )
+    )
+    cs.append(Case("issue11_05_world_dev_zero", ("simulate", "/dev/zero"), {}, 2, "MITLNAV_MAX_WORLD_BYTES"))
+    cs.append(
+        Case(
+            "issue11_05_compile_world_dev_zero",
+            ("compile", "s.mitl", "--world", "/dev/zero"),
+            {"s.mitl": SPEC},
+            2,
+        )
+    )
+    # 6. 10 000 disjoint obstacles
+    cs.append(
+        Case(
+            "issue11_06_10k_obstacles_compile",
+            ("compile", "s.mitl", "--world", "w.yaml"),
+            {"s.mitl": SPEC, "w.yaml": _many_obstacles(10_000)},
+            0,
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_06_10k_obstacles_check",
+            ("check", "w.yaml", "t.csv"),
+            {"t.csv": GOOD_CSV, "w.yaml": _many_obstacles(10_000)},
+        )
+    )
+    # 7. long legal horizons
+    for label, formula, code in (
+        ("1e7", "F[0, 1e7] A & G !O1", None),
+        ("1e9", "F[0, 1e9] A & G !O1", None),
+        ("1e308", "F[0, 1e308] A & G !O1", None),
+        ("always_1e308", "G[0, 1e308] A", None),
+        ("always_1e7_from_inside", "G[0, 1e7] A", None),
+    ):
+        w = world_text(formula=formula, start=[3, 0]) if "G[0" in formula else world_text(formula=formula)
+        cs.append(Case(f"issue11_07_horizon_{label}", sim, {"w.yaml": w}, code))
+    cs.append(
+        Case(
+            "issue11_07_horizon_1e308_compile", ("compile", "s.mitl"), {"s.mitl": b"F[0, 1e308] A & G !O1\n"}
+        )
+    )
+    # 8. coordinates near the float range
+    cs.append(
+        Case(
+            "issue11_08_radius_1e308",
+            sim,
+            {"w.yaml": world_text(workspace={"radius": 1.0e308}, start=[-1.0e307, 0])},
+            2,
+            "workspace",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_08_coordinates_1e308",
+            sim,
+            {"w.yaml": world_text(workspace={"radius": 1.7e308}, start=[1.0e308, 1.0e308])},
+            2,
+        )
+    )
+    cs.append(Case("issue11_08_delta_1e300", sim, {"w.yaml": world_text(controller={"delta": 1e300})}))
+    cs.append(Case("issue11_08_rtol_1e300", sim, {"w.yaml": world_text(simulation={"rtol": 1e-300})}))
+    cs.append(Case("issue11_08_atol_1e300", sim, {"w.yaml": world_text(simulation={"atol": 1e-300})}))
+    # 9. a tiny max_step
+    cs.append(Case("issue11_09_max_step_1e300", sim, {"w.yaml": world_text(simulation={"max_step": 1e-300})}))
+    cs.append(Case("issue11_09_max_step_1e9", sim, {"w.yaml": world_text(simulation={"max_step": 1e-9})}))
+    # 10. nesting the parser accepts
+    cs.append(
+        Case("issue11_10_eventually_x400", sim, {"w.yaml": world_text(formula="F[0, 0.01] " * 400 + "A")})
+    )
+    cs.append(Case("issue11_10_not_x600", sim, {"w.yaml": world_text(formula="!" * 600 + "O1")}))
+    cs.append(Case("issue11_10_implies_x980", sim, {"w.yaml": world_text(formula="A -> " * 980 + "A")}))
+    cs.append(
+        Case(
+            "issue11_10_eventually_x400_check",
+            ("check", "w.yaml", "t.csv"),
+            {"w.yaml": world_text(formula="F[0, 0.01] " * 400 + "A"), "t.csv": GOOD_CSV},
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_10_not_x600_check",
+            ("check", "w.yaml", "t.csv"),
+            {"w.yaml": world_text(formula="!" * 600 + "O1"), "t.csv": GOOD_CSV},
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_10_parens_x5000",
+            ("compile", "s.mitl"),
+            {"s.mitl": b"(" * 5000 + b"F[0, 5] A" + b")" * 5000 + b"\n"},
+            0,
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_10_not_at_cap",
+            ("check", "w.yaml", "t.csv"),
+            {"w.yaml": world_text(formula="!" * 100 + "O1"), "t.csv": GOOD_CSV},
+            1,
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_10_not_over_cap",
+            ("check", "w.yaml", "t.csv"),
+            {"w.yaml": world_text(formula="!" * 101 + "O1"), "t.csv": GOOD_CSV},
+            2,
+            "nested deeper than 100",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_10_eventually_at_cap",
+            sim,
+            {"w.yaml": world_text(formula="F[0, 0.01] " * 99 + "F[0, 5] A")},
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_10_eventually_at_cap_check",
+            ("check", "w.yaml", "t.csv"),
+            {"w.yaml": world_text(formula="F[0, 0.01] " * 99 + "F[0, 5] A"), "t.csv": GOOD_CSV},
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_10_implies_at_cap",
+            ("check", "w.yaml", "t.csv"),
+            {"w.yaml": world_text(formula="A -> " * 100 + "A"), "t.csv": GOOD_CSV},
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_10_implies_x980_check",
+            ("check", "w.yaml", "t.csv"),
+            {"w.yaml": world_text(formula="A -> " * 980 + "A"), "t.csv": GOOD_CSV},
+            2,
+            "nested deeper than 100",
+        )
+    )
+    # 11. a BOM in a spec
+    cs.append(Case("issue11_11_bom_spec", ("compile", "s.mitl"), {"s.mitl": b"\xef\xbb\xbf" + SPEC}, 0))
+    cs.append(
+        Case("issue11_11_bom_world_spec", sim, {"w.yaml": _spec_world(), "s.mitl": b"\xef\xbb\xbf" + SPEC}, 0)
+    )
+    # 12. inputs overwritten
+    cs.append(
+        Case(
+            "issue11_12_trajectory_onto_spec",
+            (*sim, "--trajectory", "s.mitl", "--force"),
+            {"w.yaml": _spec_world(), "s.mitl": SPEC},
+            2,
+            "input",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_12_compile_onto_world_spec",
+            ("compile", "t.mitl", "--world", "w.yaml", "-o", "s.mitl", "--force"),
+            {"w.yaml": _spec_world(), "s.mitl": SPEC, "t.mitl": SPEC},
+            2,
+            "input",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_12_distance_twin_onto_world",
+            ("simulate", "x-distance.yaml", "--plot", "x.yaml", "--force"),
+            {"x-distance.yaml": world_text()},
+            2,
+            "input",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_12_hard_link",
+            ("compile", "s.mitl", "-o", "h.mitl", "--force"),
+            {"s.mitl": SPEC},
+            2,
+            "input",
+            setup=lambda d: os.link(d / "s.mitl", d / "h.mitl"),
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_12_symlink_to_input",
+            ("compile", "s.mitl", "-o", "l.mitl", "--force"),
+            {"s.mitl": SPEC},
+            2,
+            "input",
+            setup=lambda d: os.symlink("s.mitl", d / "l.mitl"),
+        )
+    )
+    # 13. files left behind on failure
+    cs.append(
+        Case(
+            "issue11_13_distance_exists",
+            (*sim, "--trajectory", "t.csv", "--plot", "p.png"),
+            {"w.yaml": world_text(), "p-distance.png": b"old"},
+            2,
+            "p-distance.png",
+            absent=("t.csv", "p.png"),
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_13_same_output_twice",
+            (*sim, "--trajectory", "same.png", "--plot", "same.png"),
+            {"w.yaml": world_text()},
+            2,
+            "two outputs",
+            absent=("same.png", "same-distance.png"),
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_13_same_output_twice_force",
+            (*sim, "--trajectory", "same.png", "--plot", "same.png", "--force"),
+            {"w.yaml": world_text()},
+            2,
+            "two outputs",
+            absent=("same.png", "same-distance.png"),
+        )
+    )
+    # 14. write errors
+    cs.append(
+        Case(
+            "issue11_14_full_disk",
+            (*sim, "--trajectory", "/dev/full"),
+            {"w.yaml": world_text()},
+            2,
+            "/dev/full",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_14_full_disk_force",
+            (*sim, "--trajectory", "/dev/full", "--force"),
+            {"w.yaml": world_text()},
+            2,
+            "/dev/full",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_14_parent_is_file",
+            (*sim, "--trajectory", "f/t.csv"),
+            {"w.yaml": world_text(), "f": b"a file"},
+            2,
+            "f/t.csv",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_14_unwritable_place",
+            (*sim, "--trajectory", "/proc/t.csv"),
+            {"w.yaml": world_text()},
+            2,
+            "/proc/t.csv",
+        )
+    )
+    if os.geteuid() != 0:  # root writes into a read-only folder anyway
+        cs.append(
+            Case(
+                "issue11_14_unwritable_folder",
+                (*sim, "--trajectory", "ro/t.csv"),
+                {"w.yaml": world_text()},
+                2,
+                "ro/t.csv",
+                setup=_read_only_folder,
+            )
+        )
+    cs.append(
+        Case(
+            "issue11_14_compile_parent_is_file",
+            ("compile", "s.mitl", "-o", "s.mitl/x"),
+            {"s.mitl": SPEC},
+            2,
+            "s.mitl/x",
+        )
+    )
+    # 15. a write cut off half-way
+    cs.append(
+        Case(
+            "issue11_15_fsize_compile",
+            ("compile", "s.mitl", "-o", "out.txt"),
+            {"s.mitl": SPEC},
+            2,
+            "out.txt",
+            fsize=200,
+            absent=("out.txt",),
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_15_fsize_trajectory",
+            (*sim, "--trajectory", "t.csv"),
+            {"w.yaml": world_text()},
+            2,
+            "t.csv",
+            fsize=4096,
+            absent=("t.csv",),
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_15_fsize_plot",
+            (*sim, "--trajectory", "t.csv", "--plot", "p.png"),
+            {"w.yaml": world_text()},
+            2,
+            fsize=20000,
+            absent=("t.csv", "p.png", "p-distance.png"),
+        )
+    )
+    # also seen
+    cs.append(
+        Case(
+            "issue11_also_dangling_symlink",
+            ("compile", "s.mitl", "-o", "d.txt"),
+            {"s.mitl": SPEC},
+            2,
+            "dangling",
+            setup=lambda d: os.symlink("nowhere/x.txt", d / "d.txt"),
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_also_dangling_symlink_force",
+            ("compile", "s.mitl", "-o", "d.txt", "--force"),
+            {"s.mitl": SPEC},
+            2,
+            "dangling",
+            setup=lambda d: os.symlink("nowhere/x.txt", d / "d.txt"),
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_also_hint_10k_names",
+            ("compile", "q.mitl", "--world", "w.yaml"),
+            {"q.mitl": b"F[0, 5] Q & G !O1\n", "w.yaml": _many_obstacles(10_000)},
+            2,
+            "hint",
+        )
+    )
+    cs.append(
+        Case(
+            "issue11_also_csv_underscore",
+            ("check", "w.yaml", "t.csv"),
+            {"w.yaml": world_text(), "t.csv": b"t,x1,x2,mode\n0,-3,0,\n1,5_0,0,\n"},
+            2,
+            "5_0",
+        )
+    )
+    cs.append(Case("issue11_also_50k_conjuncts", ("compile", "s.mitl"), {"s.mitl": _conjuncts(50_000)}, 0))
+    return cs
+
+
+def _conjuncts(n: int) -> Writer:
+    def write(path: Path) -> None:
+        parts = ["F[0, 5] A"] + [f"G !O{i}" for i in range(1, n)]
+        path.write_text(" & ".join(parts) + "\n", encoding="utf-8")
+
+    return write
+
+
+def _read_only_folder(d: Path) -> None:
+    (d / "ro").mkdir()
+    (d / "ro").chmod(0o500)
+
+
+def _spec_cases() -> list[Case]:
+    specs: dict[str, bytes] = {
+        "empty": b"",
+        "only_bom": b"\xef\xbb\xbf",
+        "only_comment": b"# nothing\n",
+        "nul_bytes": b"F[0, 5] A\x00 & G !O1\n",
+        "latin1": b"F[0, 5] \xe9 & G !O1\n",
+        "invalid_utf8": b"\xff\xfe\xfd\n",
+        "utf16": "F[0, 5] A\n".encode("utf-16"),
+        "crlf": b"let t = 5\r\nF[0, t] A\r\n  & G !O1\r\n",
+        "cr_only": b"let t = 5\rF[0, t] A\r",
+        "tabs": b"F[0,\t5]\tA\t&\tG !O1\n",
+        "form_feed": b"F[0, 5] A\x0c & G !O1\n",
+        "zero_width_space": "F[0, 5] A\u200b & G !O1\n".encode(),
+        "rtl_override": "F[0, 5] A \u202e& G !O1\n".encode(),
+        "fullwidth_digits": "F[0, ５] A\n".encode(),
+        "arabic_digits": "F[0, ٥] A\n".encode(),
+        "emoji_name": "F[0, 5] 🤖\n".encode(),
+        "long_name": b"F[0, 5] " + b"A" * 100_000 + b"\n",
+        "long_line": b"F[0, 5] A" + b" " * 1_000_000 + b"\n",
+        "many_lines": b"\n" * 200_000 + b"F[0, 5] A\n",
+        "huge_bound_int": b"F[0, 1" + b"0" * 400 + b"] A\n",
+        "huge_bound_5000": b"F[0, 1" + b"0" * 5000 + b"] A\n",
+        "bound_1e309": b"F[0, 1e309] A\n",
+        "bound_1e99999": b"F[0, 1e99999] A\n",
+        "bound_tiny": b"F[0, 1e-320] A\n",
+        "bound_minus_zero": b"F[-0, 5] A\n",
+        "bound_underscore": b"F[0, 5_0] A\n",
+        "bound_hex": b"F[0, 0x10] A\n",
+        "bound_nan": b"F[0, nan] A\n",
+        "bound_inf_word": b"F[0, inf] A\n",
+        "let_overflow": b"let a = 1e300\nlet b = a * a\nF[0, b] A\n",
+        "let_huge_product": b"let a = 1e200\nF[0, a * a * a] A\n",
+        "let_minus_overflow": b"let a = 1e308\nF[0, a + a] A\n",
+        "let_chain_1000": b"".join(b"let a%d = a%d + 1\n" % (i + 1, i) for i in range(1000)).replace(
+            b"a0 + 1", b"1", 1
+        )
+        + b"F[0, a1000] A\n",
+        "let_self": b"let a = a\nF[0, a] A\n",
+        "let_deep_parens": b"let a = " + b"(" * 5000 + b"1" + b")" * 5000 + b"\nF[0, a] A\n",
+        "let_long_sum": b"let a = " + b" + ".join([b"1"] * 20000) + b"\nF[0, a] A\n",
+        "let_keyword": b"let F = 3\nF[0, F] A\n",
+        "let_division_tiny": b"let a = 1 / 1e-320\nF[0, a] A\n",
+        "parens_900": b"(" * 900 + b"F[0, 5] A" + b")" * 900 + b"\n",
+        "not_900": b"!" * 900 + b"A\n",
+        "not_100000": b"!" * 100_000 + b"A\n",
+        "eventually_900": b"F[0, 1] " * 900 + b"A\n",
+        "implies_5000": b"A -> " * 5000 + b"A\n",
+        "until_chain": b"(" * 300 + b"A" + b" U[0, 1] A)" * 300 + b"\n",
+        "and_20000": b" & ".join([b"G !O1"] * 20000) + b"\n",
+        "or_20000": b" | ".join([b"A"] * 20000) + b"\n",
+        "unbalanced_5000": b"(" * 5000 + b"A\n",
+        "close_5000": b"A" + b")" * 5000 + b"\n",
+        "brackets_5000": b"F" + b"[" * 5000 + b"\n",
+        "interval_garbage": b"F[0, 5, 6] A\n",
+        "interval_reversed_huge": b"F[1e308, 1] A\n",
+        "interval_open_inf": b"F(0, inf) A\n",
+        "g_unbounded_reach": b"G F A\n",
+        "binary_garbage": bytes(range(256)) * 40,
+        "python_code": b"__import__('os').system('echo pwned')\n",
+        "yaml_in_spec": b"formula: F[0, 5] A\n",
+        "deep_lets_unused": b"".join(b"let c%d = %d\n" % (i, i) for i in range(20000)) + b"F[0, 5] A\n",
+    }
+    cs = [Case(f"spec_{k}", ("compile", "s.mitl"), {"s.mitl": v}) for k, v in specs.items()]
+    expected = {
+        "spec_nul_bytes": 2,
+        "spec_invalid_utf8": 2,
+        "spec_empty": 2,
+        "spec_only_bom": 2,
+        "spec_huge_bound_int": 2,
+        "spec_bound_1e309": 2,
+        "spec_bound_underscore": 2,
+        "spec_bound_hex": 2,
+        "spec_crlf": 0,
+        "spec_tabs": 0,
+        "spec_let_overflow": 2,
+        "spec_parens_900": 0,
+        "spec_not_100000": 2,
+        "spec_implies_5000": 2,
+        "spec_unbalanced_5000": 2,
+        "spec_close_5000": 2,
+    }
+    heavy = {
+        "spec_long_name",
+        "spec_long_line",
+        "spec_many_lines",
+        "spec_not_100000",
+        "spec_and_20000",
+        "spec_or_20000",
+        "spec_deep_lets_unused",
+        "spec_let_long_sum",
+    }
+    cs = [Case(c.name, c.argv, c.files, expected.get(c.name), heavy=c.name in heavy) for c in cs]
+    # the same texts through a world (names checked, then the simulator and the monitor)
+    for k in (
+        "crlf",
+        "eventually_900",
+        "not_900",
+        "until_chain",
+        "and_20000",
+        "let_chain_1000",
+        "bound_tiny",
+    ):
+        text = specs[k]
+        big = k == "and_20000"
+        cs.append(
+            Case(
+                f"spec_{k}_simulate",
+                ("simulate", "w.yaml"),
+                {"w.yaml": _spec_world(), "s.mitl": text},
+                heavy=big,
+            )
+        )
+        cs.append(
+            Case(
+                f"spec_{k}_check",
+                ("check", "w.yaml", "t.csv"),
+                {"w.yaml": _spec_world(), "s.mitl": text, "t.csv": GOOD_CSV},
+                heavy=big,
+            )
+        )
+    return cs
+
+
+def _world_cases() -> list[Case]:
+    sim = ("simulate", "w.yaml")
+    raws: dict[str, bytes] = {
+        "empty": b"",
+        "only_bom": b"\xef\xbb\xbf",
+        "bom": b"\xef\xbb\xbf" + world_text(),
+        "scalar": b"42\n",
+        "list": b"[1, 2, 3]\n",
+        "nul": world_text()[:20] + b"\x00" + world_text()[20:],
+        "invalid_utf8": b"formula: \xff\n",
+        "python_tag": b"!!python/object/apply:os.system ['echo pwned']\n",
+        "python_tag_inside": raw_world(start="!!python/tuple [0, 0]"),
+        "binary_tag": raw_world(formula="!!binary aGVsbG8="),
+        "timestamp": raw_world(start="[2001-12-14, 0]"),
+        "set_tag": raw_world(start="!!set {a, b}"),
+        "merge_keys": b"base: &b {center: [3, 0], radius: 0.5}\n" + raw_world(regions="{A: {<<: *b}}"),
+        "duplicate_top": world_text() + b"workspace: {radius: 6}\n",
+        "duplicate_nested": raw_world(regions="{A: {center: [3, 0], radius: 0.5, radius: 0.6}}"),
+        "non_string_key": raw_world(regions="{1: {center: [3, 0], radius: 0.5}}"),
+        "list_key": raw_world(regions="{[1, 2]: {center: [3, 0], radius: 0.5}}"),
+        "null_key": raw_world(regions="{~: {center: [3, 0], radius: 0.5}}"),
+        "nan_radius": raw_world(workspace="{radius: .nan}"),
+        "inf_radius": raw_world(workspace="{radius: .inf}"),
+        "minus_inf_start": raw_world(start="[-.inf, 0]"),
+        "bool_radius": raw_world(workspace="{radius: yes}"),
+        "string_radius": raw_world(workspace="{radius: five}"),
+        "octal_radius": raw_world(workspace="{radius: 0o17}"),
+        "sexagesimal": raw_world(workspace="{radius: 1:30}"),
+        "underscore_radius": raw_world(workspace="{radius: 1_0}"),
+        "hex_coordinate": raw_world(start="[-0x3, 0]"),
+        "radius_1e400_string": raw_world(workspace="{radius: 1e400}"),
+        "radius_tiny": world_text(workspace={"radius": 5e-324}),
+        "negative_radius": world_text(workspace={"radius": -5}),
+        "zero_radius_region": world_text(regions={"A": {"center": [3, 0], "radius": 0}}),
+        "subnormal_region": world_text(regions={"A": {"center": [3, 0], "radius": 5e-324}}),
+        "huge_region": world_text(regions={"A": {"center": [3, 0], "radius": 1e300}}),
+        "one_d": world_text(start=[0]),
+        "zero_d": world_text(start=[]),
+        "dimension_mismatch": world_text(regions={"A": {"center": [3, 0, 0], "radius": 0.5}}),
+        "dimension_1000": world_text(start=[0.0] * 1000, regions={}, obstacles={}, formula="G[0, 1] !O1"),
+        "dimension_100000": world_text(start=[0.0] * 100_000, regions={}, obstacles={}, formula="G !A"),
+        "start_in_obstacle": world_text(start=[0, 1.5]),
+        "start_outside": world_text(start=[30, 0]),
+        "obstacle_outside": world_text(obstacles={"O1": {"center": [0, 10], "radius": 1}}),
+        "obstacles_overlap": world_text(
+            obstacles={"O1": {"center": [0, 1.5], "radius": 0.5}, "O2": {"center": [0, 1.9], "radius": 0.5}}
+        ),
+        "obstacles_list": world_text(obstacles=[{"center": [0, 1.5], "radius": 0.5}]),
+        "obstacles_string": world_text(obstacles="O1"),
+        "region_is_list": world_text(regions=[1, 2]),
+        "unknown_top_key": world_text(robot={"radius": 1}),
+        "unknown_nested_key": world_text(regions={"A": {"center": [3, 0], "radius": 0.5, "colour": "red"}}),
+        "keyword_name": world_text(regions={"F": {"center": [3, 0], "radius": 0.5}}),
+        "long_name": world_text(regions={"A" * 50_000: {"center": [3, 0], "radius": 0.5}}),
+        "unicode_name": world_text(regions={"Ä": {"center": [3, 0], "radius": 0.5}}),
+        "formula_number": world_text(formula=5),
+        "formula_list": world_text(formula=["F[0, 5] A"]),
+        "formula_empty": world_text(formula=""),
+        "formula_and_spec": world_text(spec="s.mitl"),
+        "spec_missing": world_text(formula=None, spec="nope.mitl"),
+        "spec_is_folder": world_text(formula=None, spec="."),
+        "spec_is_world": world_text(formula=None, spec="w.yaml"),
+        "spec_dev_null": world_text(formula=None, spec="/dev/null"),
+        "spec_proc": world_text(formula=None, spec="/proc/self/mem"),
+        "spec_nul_in_path": world_text(formula=None, spec="s\u0000.mitl"),
+        "spec_long_path": world_text(formula=None, spec="x" * 5000),
+        "task_unknown": world_text(regions={"A": {"center": [3, 0], "radius": 0.5, "task": {"dance": {}}}}),
+        "task_speed_huge": world_text(
+            regions={"A": {"center": [3, 0], "radius": 0.5, "task": {"circle": {"speed": 1e300}}}},
+            formula="F[0, 5] G[0, 1] A",
+        ),
+        "task_gain_tiny": world_text(
+            regions={"A": {"center": [3, 0], "radius": 0.5, "task": {"converge": {"gain": 1e-300}}}},
+            formula="F[0, 5] G[0, 1] A",
+        ),
+        "controller_k_huge": world_text(controller={"k": 1e300}),
+        "controller_k_tiny": world_text(controller={"k": 1e-300}),
+        "controller_margin_one": world_text(controller={"margin": 1}),
+        "controller_delta_tiny": world_text(controller={"delta": 1e-300}),
+        "controller_phases_huge": world_text(
+            controller={"phases": {"A": {"rho0": 1e300, "rho_inf": 0, "l": 1e300}}}
+        ),
+        "controller_phases_tiny": world_text(
+            controller={"phases": {"A": {"rho0": 1e-300, "rho_inf": 0, "l": 1e-300}}}
+        ),
+        "max_step_zero": world_text(simulation={"max_step": 0}),
+        "max_step_huge": world_text(simulation={"max_step": 1e308}),
+        "rtol_one": world_text(simulation={"rtol": 1}),
+        "rtol_huge": world_text(simulation={"rtol": 1e300}),
+        "atol_huge": world_text(simulation={"atol": 1e300}),
+        "max_evals_one": world_text(simulation={"max_rhs_evaluations": 1}),
+        "max_evals_huge": world_text(simulation={"max_rhs_evaluations": 10**30}),
+        "max_wall_tiny": world_text(simulation={"max_wall_time": 1e-300}),
+        "max_wall_huge": world_text(simulation={"max_wall_time": 1e300}),
+        "many_regions": world_text(
+            regions={f"R{i}": {"center": [-4 + 0.001 * i, -4], "radius": 0.0004} for i in range(3000)},
+            formula="F[0, 5] R1",
+        ),
+        "many_aliases_small": b"p: &p [3, 0]\n" + raw_world(regions="{A: {center: *p, radius: 0.5}}"),
+        "anchor_recursion": b"a: &a [*a]\n" + world_text(),
+        "yaml_directive": b"%YAML 1.1\n---\n" + world_text(),
+        "two_documents": world_text() + b"---\n" + world_text(),
+        "flow_unclosed": b"start: [1, 2\n",
+        "tab_indent": b"workspace:\n\tradius: 5\n",
+        "deep_sequence_900": raw_world(start="[" * 900 + "]" * 900),
+    }
+    expected = {
+        "world_python_tag": 2,
+        "world_python_tag_inside": 2,
+        "world_nan_radius": 2,
+        "world_duplicate_top": 2,
+        "world_duplicate_nested": 2,
+        "world_bom": None,
+        "world_empty": 2,
+        "world_start_in_obstacle": 2,
+        "world_obstacles_overlap": 2,
+        "world_spec_is_world": 2,
+        "world_radius_tiny": 2,
+        "world_huge_region": 2,
+    }
+    heavy = {"world_dimension_100000", "world_many_regions"}
+    return [
+        Case(f"world_{k}", sim, {"w.yaml": v}, expected.get(f"world_{k}"), heavy=f"world_{k}" in heavy)
+        for k, v in raws.items()
+    ]
+
+
+def _csv_cases() -> list[Case]:
+    csvs: dict[str, bytes] = {
+        "good": GOOD_CSV,
+        "bom": b"\xef\xbb\xbf" + GOOD_CSV,
+        "crlf": GOOD_CSV.replace(b"\n", b"\r\n"),
+        "empty": b"",
+        "header_only": b"t,x1,x2,mode\n",
+        "one_sample": b"t,x1,x2,mode\n0,-3,0,\n",
+        "underscore": b"t,x1,x2,mode\n0,-3,0,\n1,1_0,0,\n",
+        "hex": b"t,x1,x2,mode\n0,-3,0,\n0x1,0,0,\n",
+        "fullwidth": "t,x1,x2,mode\n0,-3,0,\n１,0,0,\n".encode(),
+        "nan": b"t,x1,x2,mode\n0,-3,0,\n1,nan,0,\n",
+        "inf": b"t,x1,x2,mode\n0,-3,0,\n1,inf,0,\n",
+        "huge": b"t,x1,x2,mode\n0,-3,0,\n1,1e999,0,\n",
+        "huge_int": b"t,x1,x2,mode\n0,-3,0,\n1,1" + b"0" * 5000 + b",0,\n",
+        "coordinates_1e308": b"t,x1,x2,mode\n0,1e308,1e308,\n1,-1e308,-1e308,\n",
+        "time_1e308": b"t,x1,x2,mode\n0,-3,0,\n1e308,3,0,\n",
+        "time_decreasing": b"t,x1,x2,mode\n1,-3,0,\n0,3,0,\n",
+        "time_repeated": b"t,x1,x2,mode\n0,-3,0,\n0,3,0,\n",
+        "time_tiny_steps": b"t,x1,x2,mode\n0,-3,0,\n5e-324,3,0,\n1e-323,3,0,\n",
+        "nul": b"t,x1,x2,mode\n0,-3\x00,0,\n1,0,0,\n",
+        "quoted_newline": b't,x1,x2,mode\n0,-3,0,"reach:A\nx"\n1,0,0,\n',
+        "unclosed_quote": b't,x1,x2,mode\n0,-3,0,"reach:A\n1,0,0,\n',
+        "extra_column": b"t,x1,x2,mode\n0,-3,0,,\n1,0,0,\n",
+        "missing_column": b"t,x1,x2,mode\n0,-3\n1,0,0,\n",
+        "wrong_dimension": b"t,x1,x2,x3,mode\n0,-3,0,0,\n1,0,0,0,\n",
+        "mode_unknown_region": b"t,x1,x2,mode\n0,-3,0,reach:Z\n1,0,0,\n",
+        "mode_garbage": b"t,x1,x2,mode\n0,-3,0,\xe2\x80\xae\n1,0,0,\n",
+        "invalid_utf8": b"t,x1,x2,mode\n0,-3,0,\xff\n1,0,0,\n",
+        "long_line": b"t,x1,x2,mode\n0,-3,0," + b"x" * 2_000_000 + b"\n1,0,0,\n",
+        "many_columns": b"t," + b",".join(b"x%d" % i for i in range(1, 5001)) + b",mode\n",
+        "many_samples": b"t,x1,x2,mode\n"
+        + b"".join(b"%d,%.3f,0,\n" % (i, -3 + 6 * i / 200_000) for i in range(200_001)),
+        "blank_lines": b"\n\n\nt,x1,x2,mode\n\n0,-3,0,\n\n1,0,0,\n\n",
+        "utf16": GOOD_CSV.decode().encode("utf-16"),
+        "binary": bytes(range(256)) * 100,
+    }
+    expected = {
+        "csv_good": None,
+        "csv_underscore": 2,
+        "csv_hex": 2,
+        "csv_fullwidth": 2,
+        "csv_nan": 2,
+        "csv_huge": 2,
+        "csv_huge_int": 2,
+        "csv_empty": 2,
+        "csv_one_sample": 2,
+        "csv_time_decreasing": 2,
+        "csv_nul": 2,
+        "csv_coordinates_1e308": 2,
+        "csv_time_1e308": 1,
+    }
+    heavy = {"csv_many_samples", "csv_long_line", "csv_many_columns"}
+    return [
+        Case(
+            f"csv_{k}",
+            ("check", "w.yaml", "t.csv"),
+            {"w.yaml": world_text(), "t.csv": v},
+            expected.get(f"csv_{k}"),
+            heavy=f"csv_{k}" in heavy,
+        )
+        for k, v in csvs.items()
+    ]
+
+
+def _output_cases() -> list[Case]:
+    sim = ("simulate", "w.yaml")
+    w = {"w.yaml": world_text()}
+    cs = [
+        Case("out_trajectory_onto_world", (*sim, "--trajectory", "w.yaml", "--force"), w, 2, "input"),
+        Case("out_plot_onto_world", (*sim, "--plot", "w.yaml", "--force"), w, 2, "input"),
+        Case("out_dot_slash_world", (*sim, "--trajectory", "./w.yaml", "--force"), w, 2, "input"),
+        Case(
+            "out_folder_dot_dot",
+            (*sim, "--trajectory", "sub/../w.yaml", "--force"),
+            w,
+            2,
+            setup=lambda d: (d / "sub").mkdir(),
+        ),
+        Case(
+            "out_is_folder",
+            (*sim, "--trajectory", "sub", "--force"),
+            w,
+            2,
+            setup=lambda d: (d / "sub").mkdir(),
+        ),
+        Case("out_missing_folder", (*sim, "--trajectory", "nope/t.csv"), w, 2, "nope"),
+        Case(
+            "out_exists_no_force", (*sim, "--trajectory", "t.csv"), {**w, "t.csv": b"keep me"}, 2, "--force"
+        ),
+        Case(
+            "out_exists_force",
+            (*sim, "--trajectory", "t.csv", "--force"),
+            {**w, "t.csv": b"replace me"},
+            None,
+            outputs=("t.csv",),
+        ),
+        Case("out_dev_null", (*sim, "--trajectory", "/dev/null", "--force"), w, 2),
+        Case(
+            "out_compile_onto_spec",
+            ("compile", "s.mitl", "-o", "s.mitl", "--force"),
+            {"s.mitl": SPEC},
+            2,
+            "input",
+        ),
+        Case(
+            "out_compile_onto_world",
+            ("compile", "s.mitl", "--world", "w.yaml", "-o", "w.yaml", "--force"),
+            {"s.mitl": SPEC, **w},
+            2,
+            "input",
+        ),
+        Case(
+            "out_compile_symlinked_folder",
+            ("compile", "s.mitl", "-o", "alias/s.mitl", "--force"),
+            {"s.mitl": SPEC},
+            2,
+            "input",
+            setup=lambda d: os.symlink(".", d / "alias"),
+        ),
+        Case(
+            "out_compile_ok",
+            ("compile", "s.mitl", "--format", "json", "-o", "a.json"),
+            {"s.mitl": SPEC},
+            0,
+            outputs=("a.json",),
+        ),
+        Case(
+            "out_plot_twin_exists_force",
+            (*sim, "--plot", "p.png", "--force"),
+            {**w, "p-distance.png": b"old"},
+            None,
+            outputs=("p.png", "p-distance.png"),
+        ),
+        Case(
+            "out_plot_twin_is_folder",
+            (*sim, "--plot", "p.png"),
+            w,
+            2,
+            absent=("p.png",),
+            setup=lambda d: (d / "p-distance.png").mkdir(),
+        ),
+        Case("out_check_has_no_outputs", ("check", "w.yaml", "w.yaml"), w, 2),
+    ]
+    return cs
+
+
+CASES: list[Case] = [*_issue_cases(), *_spec_cases(), *_world_cases(), *_csv_cases(), *_output_cases()]
+
+
+def selected(full: bool) -> list[Case]:
+    """The cases to run: all of them when ``full`` (CI), else the numbered reports and every third other
+    light case (the default test run, kept to a few tens of seconds)."""
+    if full:
+        return list(CASES)
+    others = [c for c in CASES if not c.name.startswith("issue11_") and not c.heavy]
+    return [c for c in CASES if c.name.startswith("issue11_")] + others[::3]
+
+
+assert len({c.name for c in CASES}) == len(CASES), "case names must be unique"
