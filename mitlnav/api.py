@@ -20,6 +20,7 @@ from mitlnav.files import SPEC_LIMIT, read_text
 from mitlnav.plan.automaton import HybridAutomaton, build
 from mitlnav.plan.decompose import Decomposition, decompose
 from mitlnav.plan.disjunction import branches, estimated_cost
+from mitlnav.plan.order import OrderSearch, branch_and_bound
 from mitlnav.plan.schedule import Schedule, schedule
 from mitlnav.spec.parser import parse
 from mitlnav.spec.passes import conjuncts, horizon, normalize
@@ -131,7 +132,12 @@ def _kinds(world: World) -> dict[str, str]:
 
 
 def plan(
-    spec: Spec, world: World | None = None, *, guide: bool = True, hold_window: str | None = None
+    spec: Spec,
+    world: World | None = None,
+    *,
+    guide: bool = True,
+    hold_window: str | None = None,
+    order: OrderSearch = branch_and_bound,
 ) -> Plan:
     """Normalise, decompose (eqs. 33, 35), schedule and build the hybrid automaton (Def. 4).
 
@@ -141,7 +147,8 @@ def plan(
     guided through via-points (:func:`mitlnav.plan.guidance.refine`; a trapped mode with no free
     route is refused). ``guide=False`` keeps the paper's automaton as built (for comparisons).
     ``hold_window`` (``"exact"`` or ``"paper"``) overrides the world's ``planner.hold_window``
-    (default ``"exact"``).
+    (default ``"exact"``); ``order`` is the visiting-order search the scheduler uses
+    (:mod:`mitlnav.plan.order`; default branch and bound, EDD as the first incumbent).
     """
     try:
         normal = normalize(spec.formula)
@@ -154,7 +161,7 @@ def plan(
     failed: list[tuple[Formula, MitlError]] = []
     for alt in alternatives:
         try:
-            result = _plan_branch(alt, world, guide=guide, hold_window=hold_window)
+            result = _plan_branch(alt, world, guide=guide, hold_window=hold_window, order=order)
         except MitlError as e:
             if len(alternatives) == 1:
                 raise (
@@ -193,11 +200,13 @@ def _reason(e: MitlError) -> str:
     return e.reason if isinstance(e, SpecError) else str(e)
 
 
-def _plan_branch(phi: Formula, world: World | None, *, guide: bool, hold_window: str) -> _Planned:
+def _plan_branch(
+    phi: Formula, world: World | None, *, guide: bool, hold_window: str, order: OrderSearch
+) -> _Planned:
     """Decompose, schedule, build (and guide) one conjunction."""
     tasked = frozenset(n for n, r in world.regions.items() if r.task is not None) if world else frozenset()
     d = decompose(phi, _kinds(world) if world else None, hold_window=hold_window, tasked=tasked)
-    s = schedule(d, world=world)
+    s = schedule(d, world=world, order=order)
     h = build(
         s,
         obstacles=tuple(world.obstacles) if world else (),

@@ -5,10 +5,13 @@ from __future__ import annotations
 import itertools
 import math
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mitlnav.plan.order import OrderProblem, branch_and_bound, earliest_deadline_first
+from mitlnav import api
+from mitlnav.errors import ScheduleError
+from mitlnav.plan.order import OrderProblem, OrderResult, branch_and_bound, earliest_deadline_first
 
 
 def _problem(jobs, preds=None):
@@ -83,3 +86,14 @@ def test_precedences_are_respected_and_a_tiny_budget_says_the_order_is_heuristic
     assert found.order.index("2") < found.order.index("3") and found.order.index("4") < found.order.index("5")
     small = branch_and_bound(p, budget=3)
     assert not small.exact and "not proven best" in small.note
+
+
+def test_the_planner_takes_the_order_search_as_a_parameter():
+    spec = api.parse_spec("F[0, 20] G[0, 12] A & F[0, 10] B")
+    assert [v.region for v in api.plan(spec).schedule.visits] == ["B", "A"]
+
+    def first_come(p: OrderProblem) -> OrderResult:
+        return OrderResult(p.ids, False, "in order of appearance")
+
+    with pytest.raises(ScheduleError, match="cannot be entered by its deadline"):
+        api.plan(spec, order=first_come)  # A first: its 12 s hold ends after B's deadline
