@@ -103,8 +103,10 @@ def _plan(path):
 
 def _agree(b, ref):
     assert b.outcome == ref.outcome, (b.reason, ref.reason)
-    assert b.events.keys() == ref.events.keys()
-    for k, v in ref.events.items():
+    # the reference records a leave mode's eventless reset under the name "" (not a τ of the plan)
+    ref_events = {k: v for k, v in ref.events.items() if k}
+    assert b.events.keys() == ref_events.keys()
+    for k, v in ref_events.items():
         assert abs(b.events[k] - v) < 1e-6
     assert b.min_clearance == pytest.approx(ref.min_clearance, abs=1e-6)
     assert b.nearest_obstacle == ref.nearest_obstacle
@@ -132,7 +134,7 @@ def test_paper_world_starts_agree_with_the_reference():
     assert runs[1].cause == "stalled" and "nearest sets: B" in runs[1].reason
 
 
-@pytest.mark.parametrize("name", ["chain", "fig3", "patrol", "space", "stay", "window_avoid"])
+@pytest.mark.parametrize("name", ["chain", "fig3", "patrol", "space", "stay", "window_avoid", "wait_leave"])
 def test_spec_worlds_agree_with_the_reference(name):
     w, p, T = _plan(SPECS / f"{name}.yaml")
     b = simulate_batch(p.automaton, w, np.array([w.start]), t_final=T)[0]

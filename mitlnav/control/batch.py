@@ -17,7 +17,8 @@ the stall watchdog on right-hand-side evaluations (4 000 evaluations advancing s
 less than 1 ms) and the evaluation budget — counted per start, so an outcome never depends on the
 machine or on the other starts. There is no wall-clock watchdog.
 
-A mode kind is one small class (:class:`_Reach`, :class:`_Leg`, :class:`_Task`): what happens on entry, its
+A mode kind is one small class (:class:`_Reach` — also leave modes, whose goal is a point —,
+:class:`_Leg`, :class:`_Task`, :class:`_Wait`): what happens on entry, its
 field, its terminal events and where each event leads.
 """
 
@@ -155,25 +156,31 @@ class _Kind:
         w = eng.world
         fl = mode.flow
         avoided = fl.avoid
-        if avoided and (fl.goal is not None or fl.via is not None):
+        # x_d of u_β: the region, the point goal of a leave mode, or a leg's via-point
+        goal: str | Ball | None = fl.goal if fl.point is None else fl.point.ball()
+        if avoided and (goal is not None or fl.via is not None):
             if fl.delta is not None:  # a guided approach keeps the shells off its route
                 delta = fl.delta
-            elif mode.kind == "task":
-                delta = task_delta(w, avoided, fl.goal or "")[0]
+            elif mode.kind == "task" and isinstance(goal, str):
+                delta = task_delta(w, avoided, goal)[0]
             else:
-                delta = mode_delta(w, avoided, fl.goal)
+                delta = mode_delta(w, avoided, goal)
             if not delta > 0.0:
                 raise SimulationError(
                     f"mode {mode.name}: δ = {delta:g}: the shell width must be positive (eq. 29)"
                 )
-            goal = np.asarray(fl.via if fl.via is not None else w.ball(fl.goal or "").center, dtype=float)
-            eng.goal[self.qi] = goal
+            if fl.via is not None:
+                centre: tuple[float, ...] = fl.via
+            else:
+                centre = w.ball(goal).center if isinstance(goal, str) else goal.center  # type: ignore[union-attr]
+            goal_c = np.asarray(centre, dtype=float)
+            eng.goal[self.qi] = goal_c
             for name in avoided:
                 j = eng.set_index[name]
                 ball = w.ball(name)
                 eng.avoid[self.qi, j] = True
                 eng.shell[self.qi, j] = delta * (delta + 2.0 * ball.radius)
-                eng.normal[self.qi, j] = fixed_normal(np.asarray(ball.center, dtype=float) - goal)
+                eng.normal[self.qi, j] = fixed_normal(np.asarray(ball.center, dtype=float) - goal_c)
         self.has_avoid = bool(avoided)
         if avoided:
             cols = np.array([eng.set_index[n] for n in avoided])
@@ -224,9 +231,11 @@ class _Reach(_Kind):
         self.guard, self.reset = guard, reset
         w = eng.world
         fl = mode.flow
-        assert fl.attract is not None
-        self.ball = w.ball(fl.attract)
-        gball = w.ball(guard.region or "")
+        # a leave mode reaches a point goal (a standoff ball), exactly as a reach mode a region
+        self.ball = w.ball(fl.attract) if fl.attract is not None else fl.point.ball()  # type: ignore[union-attr]
+        gball = guard.goal.ball() if guard.goal is not None else w.ball(guard.region or "")
+        self.goal_text = guard.goal.label if guard.goal is not None else (guard.region or "")
+        self.override = w.controller.phases.get(fl.attract) if fl.attract is not None else None
         self.g_centre = np.asarray(gball.center, dtype=float)
         self.g_radius = gball.radius
         self.r_guard = gball.radius * (1.0 - w.controller.margin)
@@ -261,9 +270,7 @@ class _Reach(_Kind):
         if fire.size:
             eng.set_event(self.reset.event, fire, eng.t[fire])
             for i in fire.tolist():
-                eng.stay(
-                    i, self.name, self.reset.event, f"already in {self.guard.region} on entry", zero=True
-                )
+                eng.stay(i, self.name, self.reset.event, f"already in {self.goal_text} on entry", zero=True)
             eng.goto(fire, self.tgt)
         late = ~already & (deadline <= t)
         for i, dl in zip(idx[late].tolist(), deadline[late].tolist(), strict=True):
@@ -285,7 +292,7 @@ class _Reach(_Kind):
             deadline[go] - eng.t[run],
             k=c.k,
             margin=c.margin,
-            override=c.phases.get(self.mode.flow.attract or ""),
+            override=self.override,
         )
         eng.rho0[run], eng.rho_inf[run], eng.lam[run] = p.rho0, p.rho_inf, p.l
         eng.t0[run] = eng.t[run]
@@ -293,13 +300,14 @@ class _Reach(_Kind):
 
     def leave(self, idx: IntArray, what: int) -> None:
         eng = self.eng
+        what_text = self.mode.region if self.guard.goal is None else self.goal_text
         if what < 0:
             for i in idx.tolist():
                 eng.stay(i, self.name, None, "deadline expired")
                 eng.fail(
                     i,
                     "violated",
-                    f"{self.mode.name}: {self.mode.region} not entered by its deadline t = {number_text(float(eng.t[i]))} s",
+                    f"{self.mode.name}: {what_text} not entered by its deadline t = {number_text(float(eng.t[i]))} s",
                     "deadline",
                 )
             eng.goto(idx, "violated")
@@ -308,7 +316,12 @@ class _Reach(_Kind):
         if name == "enter":
             eng.set_event(self.reset.event, idx, eng.t[idx])
             for i in idx.tolist():
-                eng.stay(i, self.name, self.reset.event, f"entered {self.guard.region}")
+                eng.stay(
+                    i,
+                    self.name,
+                    self.reset.event,
+                    f"entered {self.goal_text}" if self.guard.goal is None else "left",
+                )
             eng.goto(idx, self.tgt)
         else:
             self._violate(idx, name)
@@ -398,6 +411,53 @@ class _Leg(_Kind):
             self._violate(idx, self.events[what].name)
 
 
+class _Wait(_Kind):
+    """Wait mode: hold still (ẋ = 0) until the clock guard; a robot inside a set it must avoid meanwhile
+    is a violation (the planner never puts it there)."""
+
+    def __init__(self, eng: _Engine, mode: Mode) -> None:
+        super().__init__(eng, mode)
+        self.tgt, guard, _ = self.succ["elapsed"]
+        self.end_at: At = guard.time  # type: ignore[assignment]
+        free = mode.invariant.free_of
+        self.free_c = np.array([eng.world.ball(n).center for n in free], dtype=float).reshape(
+            len(free), eng.n
+        )
+        self.free_r = np.array([eng.world.ball(n).radius for n in free], dtype=float)
+
+    def enter(self, idx: IntArray) -> IntArray:
+        eng = self.eng
+        t, x = eng.t[idx], eng.y[idx]
+        if self.end_at.is_infinite:
+            end = np.maximum(eng.t_final, t)
+        else:
+            end = np.maximum(t, eng.resolve(self.end_at, idx))
+        inside = np.zeros(idx.size, dtype=bool)
+        if self.free_r.size:
+            q = x[:, None, :] - self.free_c
+            inside = np.any(np.sqrt(_dot(q, q)) - self.free_r <= 0.0, axis=1)
+        for i in idx[inside].tolist():
+            d = f"waits inside an avoided set: {eng.nearest(eng.y[i], 1)}"
+            eng.stay(i, self.name, None, d, zero=True)
+            eng.fail(i, "violated", f"{self.name} at t = {eng.t[i]:.4g} s: {d}", "collision")
+        eng.goto(idx[inside], "violated")
+        ok = idx[~inside]
+        lab = self.qi
+        for i, e in zip(ok.tolist(), end[~inside].tolist(), strict=True):
+            t_i = float(eng.t[i])
+            tt = np.array([t_i, e]) if e > t_i else np.array([t_i])
+            eng.sample(
+                np.full(tt.size, i), tt, np.repeat(eng.y[i][None, :], tt.size, axis=0), np.full(tt.size, lab)
+            )
+            eng.t[i] = e
+            eng.stay(i, self.name, None, "wait over")
+        eng.goto(ok, self.tgt)
+        return idx[:0]
+
+    def leave(self, idx: IntArray, what: int) -> None:  # pragma: no cover - a wait never integrates
+        raise AssertionError("a wait mode does not integrate")
+
+
 class _Task(_Kind):
     """Task mode: u_ψ(region) + Σu_β until the clock guard t ≥ τ + d (a hair after)."""
 
@@ -446,7 +506,7 @@ class _Task(_Kind):
             self._violate(idx, self.events[what].name)
 
 
-_KINDS: dict[str, type[_Kind]] = {"reach": _Reach, "leg": _Leg, "task": _Task}
+_KINDS: dict[str, type[_Kind]] = {"reach": _Reach, "leave": _Reach, "leg": _Leg, "task": _Task, "wait": _Wait}
 
 
 # ---------------------------------------------------------------------------------------------------
