@@ -237,7 +237,7 @@ def _num(v: float) -> float | str:
 
 def _free(world: World, x: Array) -> NDArray[np.bool_]:
     """Rows of ``x`` strictly inside the workspace and outside every (closed) obstacle."""
-    ok = np.sqrt(np.sum(x * x, axis=1)) < world.workspace_radius
+    ok: NDArray[np.bool_] = np.sqrt(np.sum(x * x, axis=1)) < world.workspace_radius
     for ob in world.obstacles.values():
         d = x - np.asarray(ob.ball.center, dtype=float)
         ok &= np.sqrt(np.sum(d * d, axis=1)) > ob.ball.radius
@@ -412,7 +412,7 @@ def run_sweep(
             for a, b in _chunks(len(x0), workers, chunk)
         ]
         parts: list[list[SweepRow]] = []
-        for fut in as_completed(futures):
+        for fut in as_completed(futures):  # type: ignore[no-untyped-call]
             part = fut.result()
             parts.append(part)
             if progress is not None:
@@ -426,10 +426,10 @@ def local_client(workers: int) -> Any:
     """A ``distributed`` client on a new in-process ``LocalCluster`` of ``workers`` single-threaded processes."""
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(
+    cluster = LocalCluster(  # type: ignore[no-untyped-call]
         n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
     )
-    return Client(cluster)
+    return Client(cluster)  # type: ignore[no-untyped-call]
 
 
 def remote_client(address: str) -> Any:
@@ -437,7 +437,7 @@ def remote_client(address: str) -> Any:
     from distributed import Client
 
     try:
-        return Client(address, timeout=10)
+        return Client(address, timeout=10)  # type: ignore[no-untyped-call]
     except (OSError, TimeoutError) as e:
         raise MitlError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({e})") from None
 
@@ -464,7 +464,7 @@ def close_client(client: Any, *, local: bool) -> None:
 
 def _have_pyarrow() -> bool:
     try:
-        import pyarrow  # noqa: F401
+        import pyarrow  # type: ignore[import-untyped]  # noqa: F401
     except ImportError:
         return False
     return True
@@ -490,7 +490,7 @@ def write_table(table: SweepTable, path: Path, shown: Path) -> None:
     """Write the table to ``path`` as CSV, or as Parquet when ``shown`` (the user's name) ends in .parquet."""
     if shown.suffix.lower() == ".parquet":
         import pyarrow as pa
-        import pyarrow.parquet as pq
+        import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
         cols = table.columns()
         recs = table.records()

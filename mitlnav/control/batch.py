@@ -188,7 +188,8 @@ class _Kind:
 
             def hit(idx: IntArray, t: Array, x: Array) -> Array:
                 q = x[:, None, :] - av_c
-                return np.min(np.sqrt(_dot(q, q)) - av_r, axis=1)
+                out: Array = np.min(np.sqrt(_dot(q, q)) - av_r, axis=1)
+                return out
 
             self.hit = hit
         r_w = w.workspace_radius
@@ -246,7 +247,8 @@ class _Reach(_Kind):
 
         def inside(idx: IntArray, t: Array, x: Array) -> Array:
             d = x - gc
-            return np.minimum(rg - np.sqrt(_dot(d, d)), t - eng.release[idx])
+            out: Array = np.minimum(rg - np.sqrt(_dot(d, d)), t - eng.release[idx])
+            return out
 
         def funnel(idx: IntArray, t: Array, x: Array) -> Array:
             return (1.0 - 1e-9) - attract_xi_batch(self.centre, eng.phase(idx), eng.t0[idx], t, x)
@@ -1148,7 +1150,8 @@ def _dot(a: Array, b: Array) -> Array:
 
 def _rms(v: Array) -> Array:
     """scipy's ``norm(v)/√n`` per row (the RMS norm of the step-size control)."""
-    return np.sqrt(_dot(v, v) / v.shape[-1])
+    out: Array = np.sqrt(_dot(v, v) / v.shape[-1])
+    return out
 
 
 def _comb(coef: Array, K: Array) -> Array:

@@ -51,11 +51,11 @@ def write_sweep_map(
         r_w = world.workspace_radius
         ax.add_patch(Circle((0.0, 0.0), r_w, fill=False, ec="black", lw=1.2, zorder=1))
         for name, ob in world.obstacles.items():
-            c, r = ob.ball.center[:2], ob.ball.radius
+            c, r = (ob.ball.center[0], ob.ball.center[1]), ob.ball.radius
             ax.add_patch(Circle(c, r, fc=_OBSTACLE_FILL, ec="black", lw=0.8, alpha=0.7, zorder=2))
             ax.text(c[0], c[1], name, ha="center", va="center", fontsize=8, color="#303030", zorder=6)
         for name, reg in world.regions.items():
-            c, r = reg.ball.center[:2], reg.ball.radius
+            c, r = (reg.ball.center[0], reg.ball.center[1]), reg.ball.radius
             ax.add_patch(Circle(c, r, fill=False, ec=_REGION_BLUE, lw=1.6, zorder=5))
             ax.text(
                 c[0],
@@ -72,7 +72,7 @@ def write_sweep_map(
         hi = float(np.max(rob[finite])) if finite.any() else 1.0
         span = max(abs(lo), abs(hi), 1e-12)
         norm = TwoSlopeNorm(vcenter=0.0, vmin=min(lo, -1e-3 * span), vmax=max(hi, 1e-3 * span))
-        shown = np.where(finite, rob, norm.vmin)
+        shown = np.where(finite, rob, float(norm.vmin if norm.vmin is not None else lo))
         size = float(np.clip(9000.0 / max(len(xy), 1), 2.0, 40.0))
         sc = ax.scatter(xy[:, 0], xy[:, 1], c=shown, cmap="RdBu", norm=norm, s=size, lw=0, zorder=3)
         if bad.any():
