@@ -251,3 +251,15 @@ def test_the_sweep_map_draws_any_robustness(rob, tmp_path):
     starts = np.array([[-4.0, 11.0], [12.0, 8.0], [0.0, -12.0]])
     write_sweep_map(w, starts, r, ~(r > 0), tmp_path / "m.png", "png")
     assert (tmp_path / "m.png").stat().st_size > 5_000
+
+
+def test_the_table_writes_csv_and_parquet_alike(fig2_serial, tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    _, _, _, table = fig2_serial
+    sw.write_table(table, tmp_path / "t.parquet", tmp_path / "t.parquet")
+    sw.write_table(table, tmp_path / "t.csv", tmp_path / "t.csv")
+    got = pq.read_table(tmp_path / "t.parquet").to_pydict()
+    assert list(got) == table.columns()
+    assert got["robustness"] == [r.robustness for r in table.rows]
+    assert got["satisfied"] == [r.satisfied for r in table.rows]
+    assert (tmp_path / "t.csv").read_text(encoding="utf-8") == table.to_csv()
