@@ -493,6 +493,23 @@ class _Task(_Kind):
             end = eng.resolve(self.end_at, idx)
             limit = end + 1e-9 * np.maximum(1.0, np.abs(end))
         eng.t_bound[idx] = limit
+        # as the reference: a task longer than the work budget left can integrate is refused at once
+        # (RK45 makes at most max_step of progress per six evaluations)
+        opts = eng.world.simulation
+        needed = 6.0 * (limit - t) / opts.max_step
+        over = needed > opts.max_rhs_evaluations - eng.evals[idx]
+        for i, nd in zip(idx[over].tolist(), needed[over].tolist(), strict=True):
+            left = int(opts.max_rhs_evaluations - eng.evals[i])
+            why = (
+                f"mode {self.name} lasts {eng.t_bound[i] - eng.t[i]:.6g} s from t = {eng.t[i]:.6g} s: with "
+                f"simulation.max_step = {opts.max_step:g} s that is at least {nd:.3g} right-hand-side "
+                f"evaluations, more than the {left} left of simulation.max_rhs_evaluations = "
+                f"{opts.max_rhs_evaluations}"
+            )
+            eng.stay(i, self.name, None, why, zero=True)
+            eng.fail(i, "failed", why, "budget")
+        eng.goto(idx[over], "violated")
+        idx = idx[~over]
         if isinstance(self.task, Circle) and idx.size:
             d_a, u1, u2 = circle_plane_batch(self.centre, eng.y[idx])
             eng.circ_r[idx], eng.u1[idx], eng.u2[idx] = d_a, u1, u2
