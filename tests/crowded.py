@@ -7,9 +7,10 @@ with a formula shaped like the paper's (37), ``F[0, te+tb] G[0, tb] B ∧ (¬B U
 * a cluster of 3–6 obstacles near the straight line from the start to A, each placed against an
   earlier one at a centre distance rᵢ + rⱼ + g with g ∈ [0.005, 0.1] (obstacles must be disjoint,
   Assumption 2, but these are closer than any comfortable 2δ);
-* the region B, avoided while A is reached (¬B U …), overlaps an obstacle — a cluster member in
-  half of the worlds, a lone obstacle in the others — as the paper's B overlaps O1 and O2 (B's
-  centre stays 0.2–0.5 outside that obstacle so its converge task can run);
+* the region B, avoided while A is reached (¬B U …), overlaps an obstacle on the approach — a
+  cluster member in half of the worlds, a lone obstacle in the others — on its side facing the
+  start, give or take, as the paper's B overlaps O1 and O2 (B's centre stays 0.2–0.5 outside that
+  obstacle so its converge task can run);
 * 2–4 more obstacles, separated from everything else by at least 0.8.
 
 The start and A are in free space with clearance; the time budgets are generous (t_u = 14 s to
@@ -84,12 +85,14 @@ def crowded_world(seed: int, n: int = 2, *, workspace_radius: float = 12.0, max_
     for _ in range(max_tries):
         if on_cluster:
             c, r = cluster[int(rng.integers(len(cluster)))]
-        else:
+        else:  # a lone obstacle on the straight approach, a quarter to three quarters of the way
             r = float(rng.uniform(0.8, 1.6))
-            c = _unit(rng, n) * rng.uniform(0.0, r_w - r - 0.5)
+            c = x0 + rng.uniform(0.25, 0.75) * (a - x0) + _unit(rng, n) * rng.uniform(0.0, 1.5)
             if not (inside(c, r) and clear_of_ends(c, r) and separated(c, r, 0.8)):
                 continue
-        b = c + _unit(rng, n) * (r + rng.uniform(0.2, 0.5))
+        # B on the obstacle's side facing the start, give or take: a pocket opening toward the robot
+        toward = (x0 - c) / np.linalg.norm(x0 - c) + 0.8 * _unit(rng, n)
+        b = c + toward / np.linalg.norm(toward) * (r + rng.uniform(0.2, 0.5))
         if not inside(b, r_b, 0.1):
             continue
         if np.linalg.norm(b - a) < r_a + r_b + 0.5 or np.linalg.norm(b - x0) < r_b + 0.3:

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from mitlnav import api
 from mitlnav.io import export
-from mitlnav.plan.guidance import GuidanceError, refine, trap
+from mitlnav.plan.guidance import GuidanceError, refine, travel_distance, trap
 from mitlnav.plan.route import segment_clearance
 from mitlnav.trajectory import parse_mode_label
 from mitlnav.world.loader import world_from_mapping
@@ -160,3 +160,16 @@ def test_crowded_worlds_are_satisfied_or_refused(seed, n):
         return
     r = api.run(p, w)
     assert api.check(p.spec, r.trajectory, w).satisfied, r.reason
+
+
+def test_travel_distance_is_the_route_around_the_avoided_sets():
+    w = _at(BEHIND)
+    a_ball = PAPER.ball("A")
+    straight = float(np.linalg.norm(np.subtract(BEHIND, a_ball.center))) - a_ball.radius
+    around = travel_distance(w, BEHIND, "A", ("B",))
+    # B ∪ O1 ∪ O2 is in the way: the bound is longer than the straight line, and no longer than
+    # the guided route (which keeps a wider clearance)
+    (g,) = api.plan(api.spec_of_world(w), w).guidance
+    assert straight + 1.0 < around <= g.route.length - a_ball.radius + 1e-9
+    # nothing in the way: the straight distance
+    assert travel_distance(w, (-1.5, 1.5), "A") == pytest.approx(math.hypot(1.5, 1.5) - 1.0)

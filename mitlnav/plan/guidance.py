@@ -34,7 +34,7 @@ from mitlnav.plan.route import Route, RouteError, route
 from mitlnav.world.geometry import mode_delta, positive_separation
 from mitlnav.world.model import Ball, World
 
-__all__ = ["Approach", "GuidanceError", "trap", "refine", "describe_route"]
+__all__ = ["Approach", "GuidanceError", "trap", "refine", "describe_route", "travel_distance"]
 
 Array = NDArray[np.float64]
 
@@ -293,6 +293,36 @@ def refine(h: HybridAutomaton, world: World) -> tuple[HybridAutomaton, tuple[App
     if not approaches:
         return h, ()
     return with_legs(h, legs, replaced), tuple(approaches)
+
+
+def travel_distance(
+    world: World, start: Sequence[float], goal: str, avoided: Sequence[str] = ()
+) -> float:
+    """A lower bound on the length of any collision-free path from ``start`` into region ``goal``.
+
+    The robot's centre must keep the body radius and the margin from every avoided set (and every
+    obstacle). In 2-D this is the exact shortest route to the goal's centre (tangent graph, the goal
+    ball unchecked) less the goal's radius: a path that enters the ball, extended straight to the
+    centre, is one of the paths the route minimises over. In n ≥ 3 the sampled route is only an
+    upper bound, so the straight distance less the radius is returned. At the speed limit v_max
+    the time to reach ``goal`` is at least this over v_max (the deadline check of a schedule).
+    Raises :class:`RouteError` when ``goal`` cannot be reached at all.
+    """
+    g = world.ball(goal)
+    x = np.asarray(start, dtype=float)
+    straight = max(float(np.linalg.norm(np.asarray(g.center) - x)) - g.radius, 0.0)
+    if world.dimension != 2 or straight == 0.0:
+        return straight
+    names = [n for n in dict.fromkeys((*avoided, *world.obstacles)) if n != goal]
+    found = route(
+        tuple(float(v) for v in x),
+        g.center,
+        [world.ball(n) for n in names],
+        clearance=max(world.robot.radius + world.margin, 1e-9),
+        workspace_radius=world.workspace_radius,
+        goal_radius=g.radius,
+    )
+    return max(found.length - g.radius, straight)
 
 
 def describe_route(a: Approach) -> str:

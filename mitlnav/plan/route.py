@@ -172,7 +172,7 @@ def route(
     clearance: float,
     workspace_radius: float | None = None,
     goal_radius: float = 0.0,
-    samples: int = 160,
+    samples: int = 96,
 ) -> Route:
     """A shortest collision-free route from ``start`` to ``goal`` around ``balls`` inflated by ``clearance``.
 
