@@ -199,18 +199,22 @@ def main() -> None:
     starts = paper_starts(paper, args.starts)
     with ProcessPoolExecutor(args.jobs) as ex:
         results = list(ex.map(_paper_job, [(s, g) for s in starts for g in (False, True)], chunksize=4))
+        if not starts:
+            results = []
         rows = {
             "paper's field alone": Counter(c for _, g, c, _, _ in results if not g),
             "with guidance": Counter(c for _, g, c, _, _ in results if g),
         }
         guided = sum(1 for _, g, _, _, k in results if g and k)
-        print(f"## specs/paper.yaml, {len(starts)} seeded random free starts (seed 0)\n")
-        print(table("runs", rows, len(starts)))
-        print(f"\nguided starts: {guided}; every failure:")
-        for s, g, c, d, _ in results:
-            if g and c != "satisfied":
-                print(f"  {np.round(s, 3).tolist()}: {c}: {d[:200]}")
-        if args.map is not None:
+        if starts:
+            print(f"## specs/paper.yaml, {len(starts)} seeded random free starts (seed 0)\n")
+            print(table("runs", rows, len(starts)))
+            needed = sum(1 for s, g, c, _, k in results if not g and c != "satisfied")
+            print(f"\nguided starts: {guided} (the field alone fails from {needed}); every failure:")
+            for s, g, c, d, _ in results:
+                if g and c != "satisfied":
+                    print(f"  {np.round(s, 3).tolist()}: {c}: {d[:200]}")
+        if args.map is not None and starts:
             draw_map(args.map, results)
             print(f"\nwrote {args.map}")
         for n, count in ((2, args.worlds), (3, args.worlds3d)):

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from mitlnav import api
 from mitlnav.io import export
-from mitlnav.plan.guidance import GuidanceError, refine, travel_distance, trap
+from mitlnav.plan.guidance import GuidanceError, refine, trap, travel_distance
 from mitlnav.plan.route import segment_clearance
 from mitlnav.trajectory import parse_mode_label
 from mitlnav.world.loader import world_from_mapping

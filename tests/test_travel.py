@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mitlnav.plan.route import RouteError, route
 from mitlnav.plan.travel import DEFAULT_MAX_SPEED, leg, leg_time, speed_limit, standoff
 from mitlnav.world.loader import world_from_mapping
 from mitlnav.world.model import Ball
@@ -27,10 +29,21 @@ def test_speed_limit_is_the_worlds_or_the_documented_default():
     assert speed_limit(w3).value == 3.0 and speed_limit(w3).explicit
 
 
-def test_leg_is_the_straight_gap_between_the_balls_at_the_speed_limit():
+def test_leg_is_the_shortest_route_between_the_balls_at_the_speed_limit():
     w = world_from_mapping({**BASE, "robot": {"max_speed": 4.0}})
     lg = leg(w, "start", "B")
-    assert lg.distance == math.dist((6, -6), (-4, 3)) - 1.0
+    # O1 (radius 1.5 at the origin, kept the margin 0.001 away) lies across the straight line:
+    # two tangents and the arc between them (the one-disc shortest path), less B's radius
+    s, g, r = (6.0, -6.0), (-4.0, 3.0), 1.5 + 1e-3
+    ds, dg = math.hypot(*s), math.hypot(*g)
+    theta = math.acos((s[0] * g[0] + s[1] * g[1]) / (ds * dg))
+    around = (
+        math.sqrt(ds**2 - r**2)
+        + math.sqrt(dg**2 - r**2)
+        + r * (theta - math.acos(r / ds) - math.acos(r / dg))
+    )
+    assert lg.distance == pytest.approx(around - 1.0, rel=1e-12)
+    assert lg.distance > math.dist(s, g) - 1.0
     assert lg.time == lg.distance / 4.0
     assert leg(w, "A", "B").distance == math.dist((4, 2), (-4, 3)) - 2.0
     assert "needs speed" in lg.describe(2.0)
@@ -46,9 +59,17 @@ def test_leg_is_the_straight_gap_between_the_balls_at_the_speed_limit():
 def test_leg_time_is_a_lower_bound_for_any_pair_of_points(a, b, ra, rb):
     w = world_from_mapping(BASE)
     t = leg_time(w, Ball(a, ra), Ball(b, rb))
-    # no two points of the balls are nearer than the gap: the time is ≤ every point-to-point time
-    assert t >= 0
-    assert t <= max(0.0, math.dist(a, b) - ra - rb) / DEFAULT_MAX_SPEED + 1e-12
+    # never below the straight gap between the balls
+    assert t >= max(0.0, math.dist(a, b) - ra - rb) / DEFAULT_MAX_SPEED - 1e-12
+    # and never above the length of a collision-free path between the centres (a route that keeps
+    # 0.005 from the obstacles, more than the margin), when the centres are in free space
+    obstacles = [w.ball(n) for n in w.obstacles]
+    if all(math.dist(p, o.center) > o.radius + 0.02 for p in (a, b) for o in obstacles):
+        try:
+            path = route(a, b, obstacles, clearance=0.01, workspace_radius=10.0)
+        except RouteError:
+            return
+        assert t <= path.polyline_length / DEFAULT_MAX_SPEED + 1e-9
 
 
 def test_standoff_is_outside_the_region_clear_of_the_others_and_in_the_workspace():

@@ -295,9 +295,7 @@ def refine(h: HybridAutomaton, world: World) -> tuple[HybridAutomaton, tuple[App
     return with_legs(h, legs, replaced), tuple(approaches)
 
 
-def travel_distance(
-    world: World, start: Sequence[float], goal: str, avoided: Sequence[str] = ()
-) -> float:
+def travel_distance(world: World, start: Sequence[float], goal: str, avoided: Sequence[str] = ()) -> float:
     """A lower bound on the length of any collision-free path from ``start`` into region ``goal``.
 
     The robot's centre must keep the body radius and the margin from every avoided set (and every

@@ -94,6 +94,7 @@ class _Scene:
         start: Array,
         goal: Array,
         goal_radius: float,
+        start_radius: float = 0.0,
     ) -> None:
         n = start.shape[0]
         self.c = np.array([b.center for b in balls], dtype=float).reshape(-1, n)
@@ -101,6 +102,7 @@ class _Scene:
         self.R = self.r + clearance
         self.ws = math.inf if workspace_radius is None else workspace_radius - clearance
         self.start, self.goal, self.goal_radius = start, goal, goal_radius
+        self.start_radius = start_radius
         # the start's own (relaxed) inflation: never more than half its clearance from each set
         cl0 = np.linalg.norm(self.c - start, axis=1) - self.r
         self.R_start = self.r + np.minimum(clearance, np.maximum(0.5 * cl0, 0.0))
@@ -114,13 +116,21 @@ class _Scene:
         free: Array = ~inside & (np.linalg.norm(p, axis=1) <= self.ws * (1 + _TOL))
         return free
 
-    def visible(self, a: Array, b: Array, radii: Array | None = None, to_goal: bool = False) -> Array:
+    def visible(
+        self, a: Array, b: Array, radii: Array | None = None, to_goal: bool = False, from_start: bool = False
+    ) -> Array:
         """Mask of segments a[k] → b[k] (shape (k, n)) clear of the inflated balls.
 
-        ``to_goal``: the part within ``goal_radius`` of b (the goal) is not checked.
+        ``to_goal``: the part within ``goal_radius`` of b (the goal) is not checked; ``from_start``:
+        nor the part within ``start_radius`` of a (the start).
         """
         if not self.c.shape[0] or a.shape[0] == 0:
             return np.ones(a.shape[0], dtype=bool)
+        if from_start and self.start_radius > 0:
+            d = b - a
+            length = np.linalg.norm(d, axis=1)
+            skip = np.clip(self.start_radius / np.where(length > 0, length, 1.0), 0.0, 1.0)
+            a = a + skip[:, None] * d
         if to_goal and self.goal_radius > 0:
             d = b - a
             length = np.linalg.norm(d, axis=1)
@@ -172,6 +182,7 @@ def route(
     clearance: float,
     workspace_radius: float | None = None,
     goal_radius: float = 0.0,
+    start_radius: float = 0.0,
     samples: int = 96,
 ) -> Route:
     """A shortest collision-free route from ``start`` to ``goal`` around ``balls`` inflated by ``clearance``.
@@ -183,6 +194,8 @@ def route(
     clearance : float > 0, how far from every set (and from the workspace boundary) the route stays
     workspace_radius : the workspace ball's radius, or None for ℝⁿ
     goal_radius : the goal is a ball of this radius (a region): its inside is not checked
+    start_radius : likewise for the start (a lower bound from anywhere in a region: the route
+        length less both radii)
     samples : points per sphere for the n ≥ 3 visibility graph
 
     Raises
@@ -196,10 +209,10 @@ def route(
     g = np.asarray(goal, dtype=float)
     if s.shape != g.shape or s.ndim != 1 or s.shape[0] < 2:
         raise ValueError("start and goal must be points of the same dimension n ≥ 2")
-    scene = _Scene(balls, clearance, workspace_radius, s, g, goal_radius)
-    if np.linalg.norm(g - s) <= goal_radius:
+    scene = _Scene(balls, clearance, workspace_radius, s, g, goal_radius, start_radius)
+    if np.linalg.norm(g - s) <= goal_radius + start_radius:
         return Route((tuple(s.tolist()), tuple(g.tolist())), float(np.linalg.norm(g - s)), "direct")
-    direct = scene.visible(s[None], g[None], scene.R_start, to_goal=True)[0]
+    direct = scene.visible(s[None], g[None], scene.R_start, to_goal=True, from_start=True)[0]
     if direct:
         return Route((tuple(s.tolist()), tuple(g.tolist())), float(np.linalg.norm(g - s)), "direct")
     if s.shape[0] == 2:
@@ -317,11 +330,11 @@ def _tangent_route(scene: _Scene, clearance: float) -> Route:
         to_goal = np.array([tg for *_, tg in cand])
         from_start = np.array([u == 0 for u, _, _ in cand])
         ok = np.zeros(len(cand), dtype=bool)
-        for mask, radii in ((from_start, scene.R_start), (~from_start, scene.R)):
+        for mask, radii, fs in ((from_start, scene.R_start, True), (~from_start, scene.R, False)):
             for tg in (True, False):
                 sel = mask & (to_goal == tg)
                 if np.any(sel):
-                    ok[sel] = scene.visible(a[sel], b[sel], radii, to_goal=tg)
+                    ok[sel] = scene.visible(a[sel], b[sel], radii, to_goal=tg, from_start=fs)
         for (u, v, _), good in zip(cand, ok, strict=True):
             if good:
                 edges.append((u, v, float(np.linalg.norm(pts[v] - pts[u])), "segment", -1))
@@ -418,12 +431,12 @@ def _sampled_route(scene: _Scene, samples: int, clearance: float) -> Route:
     plain = ~from_start & ~to_goal
     ok[plain] = scene.visible(pts[iu[plain]], pts[ju[plain]])
     sg = from_start & ~to_goal
-    ok[sg] = scene.visible(pts[iu[sg]], pts[ju[sg]], scene.R_start)
+    ok[sg] = scene.visible(pts[iu[sg]], pts[ju[sg]], scene.R_start, from_start=True)
     # edges into the goal: from the goal's side (b is the goal) with its ball unchecked
     tg = to_goal & ~from_start
     ok[tg] = scene.visible(pts[iu[tg]], pts[ju[tg]], to_goal=True)
     both = from_start & to_goal
-    ok[both] = scene.visible(pts[iu[both]], pts[ju[both]], scene.R_start, to_goal=True)
+    ok[both] = scene.visible(pts[iu[both]], pts[ju[both]], scene.R_start, to_goal=True, from_start=True)
     adj: list[list[tuple[int, float, int]]] = [[] for _ in range(k)]
     w = np.linalg.norm(pts[ju] - pts[iu], axis=1)
     for e in np.flatnonzero(ok).tolist():
@@ -467,7 +480,7 @@ def _pull(scene: _Scene, points: list[Array], keep: float) -> tuple[tuple[float,
         j = last
         while j > i + 1:
             rr = np.minimum(radii, scene.R_start) if i == 0 else radii
-            if scene.visible(arr[i][None], arr[j][None], rr, to_goal=j == last)[0]:
+            if scene.visible(arr[i][None], arr[j][None], rr, to_goal=j == last, from_start=i == 0)[0]:
                 break
             j -= 1
         out.append(arr[j])

@@ -1,10 +1,9 @@
 """Travel-time estimates of the plan's legs, and the standoff points of leave modes.
 
 Responsibility: ``World, start, goal → seconds``. The least time of a leg is a lower bound:
-the least straight-line distance between the two balls (centre distance minus both radii) at the
-robot's speed limit. :func:`leg_time` has the signature a route-aware estimate (shortest
-collision-free path around the sets ``avoided``) can keep; today ``avoided`` is not used, so the
-bound is optimistic around obstacles. The scheduler uses these bounds to refuse (or warn about)
+the shortest collision-free distance between the two balls (around the obstacles and the sets
+``avoided``, exact in 2-D by the tangent graph of :mod:`mitlnav.plan.route`; the straight-line
+gap in n ≥ 3) at the robot's speed limit. The scheduler uses these bounds to refuse (or warn about)
 deadlines no robot at that speed can meet, and the order search uses them as its bounds.
 
 The speed limit is the world's ``robot.max_speed`` when the world gives one; otherwise
@@ -29,6 +28,7 @@ __all__ = [
     "Leg",
     "speed_limit",
     "leg_time",
+    "leg_distance",
     "leg",
     "standoff",
     "leave_time",
@@ -50,8 +50,8 @@ class Speed:
 class Leg:
     """One leg of the plan: from ``origin`` (a region name or ``"start"``) to ``goal``.
 
-    ``distance`` is the least straight-line distance between the two balls, ``time`` the least
-    travel time at ``speed``.
+    ``distance`` is the least collision-free distance between the two balls (:func:`leg_distance`),
+    ``time`` the least travel time at ``speed``.
     """
 
     origin: str
@@ -85,10 +85,40 @@ def _gap(a: Ball, b: Ball) -> float:
 def leg_time(world: World, start: Ball, goal: Ball, avoided: Sequence[str] = ()) -> float:
     """The least travel time from anywhere in ``start`` to ``goal`` (a lower bound).
 
-    The straight-line gap between the balls at the speed limit; ``avoided`` (the sets the leg
-    must keep out of) is part of the interface for route-aware estimates and not used yet.
+    The shortest collision-free distance at the speed limit (:func:`leg_distance`).
     """
-    return _gap(start, goal) / speed_limit(world).value
+    return leg_distance(world, start, goal, avoided) / speed_limit(world).value
+
+
+def leg_distance(world: World, start: Ball, goal: Ball, avoided: Sequence[str] = ()) -> float:
+    """A lower bound on the length of any path from a point of ``start`` into ``goal`` that keeps the
+    body radius and the margin from every obstacle and every set in ``avoided``.
+
+    In 2-D: the exact shortest route between the balls' centres around those sets
+    (:func:`mitlnav.plan.route.route`, tangent graph, the inside of both balls unchecked) less both
+    radii — any admissible path, extended straight to both centres, is one of the paths the route
+    minimises over. Never less than the straight-line gap. In n ≥ 3 (where the sampled route is
+    only an upper bound), and when no route exists, the straight-line gap.
+    """
+    gap = _gap(start, goal)
+    names = [n for n in dict.fromkeys((*avoided, *world.obstacles)) if world.ball(n) not in (start, goal)]
+    if gap == 0.0 or world.dimension != 2 or not names:
+        return gap
+    from mitlnav.plan.route import RouteError, route  # numpy: only when a world is planned
+
+    try:
+        found = route(
+            start.center,
+            goal.center,
+            [world.ball(n) for n in names],
+            clearance=max(world.robot.radius + world.margin, 1e-9),
+            workspace_radius=world.workspace_radius,
+            goal_radius=goal.radius,
+            start_radius=start.radius,
+        )
+    except RouteError:
+        return gap
+    return max(gap, found.length - start.radius - goal.radius)
 
 
 def _ball_of(world: World, name: str) -> Ball:
@@ -99,7 +129,8 @@ def leg(world: World, origin: str, goal: str, avoided: Sequence[str] = ()) -> Le
     """The :class:`Leg` from ``origin`` (a region name or ``"start"``) to region ``goal``."""
     a, b = _ball_of(world, origin), world.ball(goal)
     speed = speed_limit(world).value
-    return Leg(origin, goal, _gap(a, b), leg_time(world, a, b, avoided), speed)
+    distance = leg_distance(world, a, b, avoided)
+    return Leg(origin, goal, distance, distance / speed, speed)
 
 
 def _directions(n: int, count: int) -> list[tuple[float, ...]]:
