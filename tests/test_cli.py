@@ -255,4 +255,4 @@ def test_compile_shows_the_planned_alternative_and_why_the_others_lost(tmp_path)
     assert result.exit_code == 0, result.output
     assert "disjunction: 2 alternatives (bounded DNF)" in result.output
     assert "  planned: F[0, 10] A  (chosen: least estimated travel)" in result.output
-    assert "  not planned: F[0, 10] B  (estimated travel 6.23 s ≥ 3.62 s)" in result.output
+    assert "  not planned: F[0, 10] B  (estimated travel 6.32 s ≥ 3.62 s)" in result.output

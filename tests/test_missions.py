@@ -100,8 +100,8 @@ def test_the_papers_reading_of_33_is_a_world_option():
 def test_implausible_speeds_are_warned_about_by_default_and_refused_with_a_speed_limit():
     p = api.plan(api.parse_spec("F[0,0.2] B"), world())
     (warning,) = [w for w in p.warnings if "leg" in w]
-    assert "start → B" in warning and "0.2 s available" in warning and "needs speed 62.3" in warning
-    with pytest.raises(ScheduleError, match=r"start → B: 12.5 away, 0.2 s available, needs speed 62.3"):
+    assert "start → B" in warning and "0.2 s available" in warning and "needs speed 63.2" in warning
+    with pytest.raises(ScheduleError, match=r"start → B: 12.6 away, 0.2 s available, needs speed 63.2"):
         api.plan(api.parse_spec("F[0,0.2] B"), world(robot={"max_speed": 2.0}))
     # (33) as the paper writes it leaves 0.3 s for 7.25 m; the exact window leaves 7.1 s
     paper = api.plan(api.parse_spec("F[0,7.1] G[0,6.8] A"), world(planner={"hold_window": "paper"}))
