@@ -86,21 +86,23 @@ def median_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     return statistics.median(times), out
 
 
-def run_process(
-    args: list[str], stdin: Path | None = None, env: dict[str, str] | None = None
-) -> tuple[float, float, int]:
-    """Wall time (s), peak resident memory (MB) and exit code of one process."""
-    fin = open(stdin, "rb") if stdin is not None else subprocess.DEVNULL  # noqa: SIM115
-    t0 = time.perf_counter()
-    p = subprocess.Popen(
-        args, stdin=fin, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT, env=env
-    )
-    _, status, usage = os.wait4(p.pid, 0)
-    wall = time.perf_counter() - t0
-    p.returncode = os.waitstatus_to_exitcode(status)
-    if stdin is not None:
-        fin.close()  # type: ignore[union-attr]
-    return wall, usage.ru_maxrss / 1024.0, p.returncode
+def run_process(args: list[str], stdin: Path | None = None) -> tuple[float, float, int]:
+    """Wall time (s), peak resident memory (MB, GNU time's %M) and exit code of one process."""
+    with tempfile.NamedTemporaryFile("r", suffix=".time") as rec:
+        fin = open(stdin, "rb") if stdin is not None else subprocess.DEVNULL  # noqa: SIM115
+        t0 = time.perf_counter()
+        code = subprocess.call(
+            ["/usr/bin/time", "-o", rec.name, "-f", "%M", *args],
+            stdin=fin,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            cwd=ROOT,
+        )
+        wall = time.perf_counter() - t0
+        if stdin is not None:
+            fin.close()  # type: ignore[union-attr]
+        peak = float(rec.read().split()[-1]) / 1024.0
+    return wall, peak, code
 
 
 def median_process(args: list[str], repeat: int, stdin: Path | None = None) -> tuple[float, float, int]:

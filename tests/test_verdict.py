@@ -168,3 +168,22 @@ def test_the_verdict_is_at_the_start_of_the_trace() -> None:
         assert cb.robustness == pytest.approx(ca.robustness, abs=1e-9)
         if ca.witness is not None:
             assert cb.witness == pytest.approx(ca.witness + 5.0)
+
+
+def test_a_trace_short_by_a_rounding_error_shows_the_digits_and_one_robustness_convention():
+    from mitlnav import api
+
+    world = World(10.0, (0.0, 0.0), {"C": Region("C", Ball((5.0, 5.0), 1.0), None)}, {})
+    t = np.array([0.0, 1.5, 4.5 * (1 - 1e-15)])
+    v = api.check(api.parse_spec("F[0, 4.5] C & F[0, 1] !C"), t, np.zeros((3, 2)), world)
+    c = v.conjuncts[0]
+    assert c.status == "undecided"
+    assert c.explanation.startswith("the trace ends at T = 4.499999999999996 s, before the horizon 4.5 s")
+    # robustness: the finite-trace value (minimum over the conjuncts); bounds: the completions' minima
+    assert v.robustness == min(k.robustness for k in v.conjuncts)
+    assert v.robustness_bounds == (
+        min(k.robustness_bounds[0] for k in v.conjuncts),
+        min(k.robustness_bounds[1] for k in v.conjuncts),
+    )
+    assert v.robustness_bounds[0] <= v.robustness_bounds[1]
+    assert "any continuation: between" in v.render().splitlines()[0]

@@ -159,21 +159,22 @@ def _segment_events(
         p = x0 - c
         pd = np.einsum("ij,ij->i", p, d)
         pp = np.einsum("ij,ij->i", p, p)
-    moving = dd > 0
+    # closest approach strictly inside the segment: (x_k − c)·d < 0 < (x_{k+1} − c)·d, i.e. 0 < s* < 1
+    closest = np.flatnonzero((pd < 0) & (pd + dd > 0))
+    s_star = -pd[closest] / dd[closest]
+    # crossings: dd s² + 2 pd s + (pp − r²) = 0 (disc > 0 implies dd > 0), the stable form of the roots
+    q0 = pp - ball.radius * ball.radius
+    disc = pd * pd
+    disc -= dd * q0
+    cand = np.flatnonzero(disc > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        s_star = np.where(moving, -pd / np.where(moving, dd, 1.0), -1.0)
-        closest = np.flatnonzero((s_star > 0) & (s_star < 1))
-        # crossings: dd s² + 2 pd s + (pp − r²) = 0, the stable form of the two roots
-        q0 = pp - ball.radius * ball.radius
-        disc = pd * pd - dd * q0
-        cand = np.flatnonzero(moving & (disc > 0))
         sq = np.sqrt(disc[cand])
         pdc = pd[cand]
         q = -(pdc + np.copysign(sq, pdc))
         r1 = q / dd[cand]
         r2 = np.where(q != 0, q0[cand] / np.where(q != 0, q, 1.0), -1.0)
     segs = [closest, cand, cand]
-    fracs = [s_star[closest], r1, r2]
+    fracs = [s_star, r1, r2]
     kinds = [np.zeros(closest.shape, bool), np.ones(cand.shape, bool), np.ones(cand.shape, bool)]
     k = np.concatenate(segs)
     s = np.concatenate(fracs)
@@ -372,27 +373,36 @@ def atom_signals_of(
     labelled = any(traj.mode) if labelled is None else labelled
     runs: _Runs | None = None
     out: dict[str, Signal] = {}
+    plain: dict[Ball, Signal] = {}  # a region and its task atom share the ball's signal
     for name, ball in balls.items():
         base = base_name(name)
+        if ball in plain:
+            sig = plain[ball]
+            if name.endswith(TASK_SUFFIX) and labelled:
+                sig = _task_signal(sig, traj, base, runs := _Runs(traj) if runs is None else runs)
+            out[name] = sig
+            continue
         rho = ball_robustness(traj, ball.center, ball.radius)
         if ball in zeros:  # the inserted crossings are on the sphere: ρ = 0 there, not a rounding of it
             z = zeros[ball]
             idx = np.minimum(np.searchsorted(traj.t, z), traj.t.shape[0] - 1)
             rho[idx[traj.t[idx] == z]] = 0.0
-        sig = from_samples(traj.t, rho)
+        sig = from_samples(traj.t, rho, own=True)
+        plain[ball] = sig
         if name.endswith(TASK_SUFFIX) and labelled:
             runs = _Runs(traj) if runs is None else runs
-            pts, seg = _task_active(traj, base, runs)
-            ninf = -np.inf
-            sig = Signal(
-                sig.t,
-                np.where(pts, sig.v, ninf),
-                np.where(seg, sig.a, ninf),
-                np.where(seg, sig.b, ninf),
-                None,
-            )
+            sig = _task_signal(sig, traj, base, runs)
         out[name] = sig
     return out
+
+
+def _task_signal(sig: Signal, traj: Trajectory, region: str, runs: _Runs) -> Signal:
+    """The region's signal where its task's mode is active, ``-inf`` elsewhere (Def. 6)."""
+    pts, seg = _task_active(traj, region, runs)
+    ninf = -np.inf
+    return Signal(
+        sig.t, np.where(pts, sig.v, ninf), np.where(seg, sig.a, ninf), np.where(seg, sig.b, ninf), None
+    )
 
 
 def _props(phi: Formula) -> list[Prop]:

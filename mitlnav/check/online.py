@@ -44,7 +44,14 @@ from mitlnav.check.atoms import (
     refine,
     smallest_ball,
 )
-from mitlnav.check.monitor import Evaluation, robustness, robustness_at, satisfaction, satisfied_at
+from mitlnav.check.monitor import (
+    Completion,
+    Evaluation,
+    robustness,
+    robustness_at,
+    satisfaction,
+    satisfied_at,
+)
 from mitlnav.check.signals import IntervalSet
 from mitlnav.check.verdict import (
     SATISFIED,
@@ -511,9 +518,11 @@ class OnlineMonitor:
         if s.cursor > end:  # the window begins after the samples: the conjunct itself, at t0
             at, tail = t0, s.part[1]
         else:  # the rest of the window, [cursor, ∞), as a window of its own
-            at, tail = s.cursor, type(s.part[1])(Interval(0.0, math.inf, s.closed, False), s.arg)
-        vals = {m: robustness_at(tail, atoms, at, m, dom) for m in ("finite", "low", "high")}  # type: ignore[arg-type]
-        sats = {m: satisfied_at(tail, atoms, at, m, dom) for m in ("finite", "low", "high")}  # type: ignore[arg-type]
+            rest = Interval(0.0, math.inf, s.closed, False)
+            at, tail = s.cursor, (Always(rest, s.arg) if s.always else Eventually(rest, s.arg))
+        modes: tuple[Completion, ...] = ("finite", "low", "high")
+        vals = {m: robustness_at(tail, atoms, at, m, dom) for m in modes}
+        sats = {m: satisfied_at(tail, atoms, at, m, dom) for m in modes}
         if s.cursor <= end:  # first failure (witness) and clearance on the rest, for the explanation
             self._accumulate(s, atoms, dom, s.cursor, end)
         comb = min if s.always else max

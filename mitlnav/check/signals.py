@@ -231,8 +231,13 @@ def _compact(s: Signal, passes: int = 3, phantom: int = 0) -> Signal:
     return s
 
 
-def from_samples(t: NDArray[np.float64], values: NDArray[np.float64], tail: float | None = None) -> Signal:
+def from_samples(
+    t: NDArray[np.float64], values: NDArray[np.float64], tail: float | None = None, *, own: bool = False
+) -> Signal:
     """The continuous signal that interpolates ``values`` linearly in time between samples ``t``.
+
+    The one-sided limits are read-only views of the values (a third of the memory of copies);
+    ``values`` is copied first unless ``own`` says the signal may keep (and freeze) the caller's array.
 
     This is the convention for atom robustness (docs/semantics.md §1): computed at the samples, interpolated linearly.
     """
@@ -242,8 +247,11 @@ def from_samples(t: NDArray[np.float64], values: NDArray[np.float64], tail: floa
         raise ValueError(f"need matching 1-D arrays, got t {t.shape} and values {v.shape}")
     if not bool(np.all(t[1:] > t[:-1])):
         raise ValueError("sample times must be strictly increasing")
-    a = v[:-1].copy()
-    b = v[1:].copy()
+    if not own and v is values:
+        v = v.copy()  # the caller keeps its array
+    v.setflags(write=False)
+    a = v[:-1]  # views: a continuous signal's one-sided limits are its sample values (read-only)
+    b = v[1:]
     inf_seg = ~(np.isfinite(a) & np.isfinite(b))
     if bool(inf_seg.any()):
         # a segment touching an infinite sample is not linear; keep it infinite only where both ends agree

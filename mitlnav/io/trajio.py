@@ -181,7 +181,10 @@ def _times(stamps: NDArray[Any], scale: float) -> NDArray[np.float64]:
     if stamps.dtype.kind in "iu" and stamps.shape[0]:
         s0 = int(stamps[0])
         rel = (stamps - stamps[0]).astype(np.float64)
-        return np.float64(s0 * scale) + rel * scale if scale != 1.0 else np.float64(s0) + rel
+        out: NDArray[np.float64] = (
+            np.float64(s0 * scale) + rel * scale if scale != 1.0 else np.float64(s0) + rel
+        )
+        return out
     t = stamps.astype(np.float64)
     return t * scale if scale != 1.0 else t
 
@@ -336,8 +339,8 @@ def _arrow_csv(body: memoryview | bytes, lay: _Layout, integer_time: bool) -> pa
 
     names = _arrow_names(lay)
     types: dict[str, pa.DataType] = {names[i]: pa.float64() for i in lay.position}
-    if lay.mode is not None:
-        types[names[lay.mode]] = pa.string()
+    if lay.mode is not None:  # a few distinct labels: dictionary-encoded as they are read
+        types[names[lay.mode]] = pa.dictionary(pa.int32(), pa.string())
     wanted = [lay.time, *lay.position, *(() if lay.mode is None else (lay.mode,))]
     for tt in [pa.int64(), pa.float64()] if integer_time else [pa.float64()]:
         try:
@@ -382,7 +385,6 @@ def _table_samples(
     ``row_numbers``, a :class:`TrajectoryError` that names the row (Parquet).
     """
     import pyarrow as pa
-    import pyarrow.compute as pc
 
     n = table.num_rows
 
@@ -420,24 +422,30 @@ def _table_samples(
     if lay.mode is None:
         modes = ("",) * n
     else:
-        mc = table.column(names[lay.mode])
-        if mc.null_count:
-            mc = mc.fill_null("")
-        if pa.types.is_dictionary(mc.type):
-            mc = mc.cast(pa.string())
-        if not pa.types.is_string(mc.type) and not pa.types.is_large_string(mc.type):
-            raise fail(f"column {lay.names[lay.mode]} is not text", None)
-        enc = pc.dictionary_encode(mc).combine_chunks()
-        uniques = [str(u).strip() for u in enc.dictionary.to_pylist()]
         regions = set(world.regions) if world is not None else None
-        codes = enc.indices.to_numpy()
-        for u, label in enumerate(uniques):
-            if label:
-                try:
-                    _check_mode(label, regions, where, None)
-                except TrajectoryError as e:
-                    raise fail(e.reason, int(np.argmax(codes == u))) from None
-        modes = tuple(np.asarray(uniques, dtype=object)[codes].tolist())
+        parts: list[NDArray[np.object_]] = []
+        offset = 0
+        for chunk in table.column(names[lay.mode]).chunks:
+            if not pa.types.is_dictionary(chunk.type):
+                if not (pa.types.is_string(chunk.type) or pa.types.is_large_string(chunk.type)):
+                    raise fail(f"column {lay.names[lay.mode]} is not text", None)
+                chunk = chunk.dictionary_encode()
+            uniques = [("" if u is None else str(u)).strip() for u in chunk.dictionary.to_pylist()]
+            codes = chunk.indices.fill_null(0).to_numpy() if chunk.null_count else chunk.indices.to_numpy()
+            labels = np.asarray(uniques + [""], dtype=object)
+            if chunk.null_count:  # an empty cell of a Parquet column: unknown mode
+                codes = np.where(chunk.is_null().to_numpy(zero_copy_only=False), len(uniques), codes)
+            for u, label in enumerate(uniques):
+                if label:
+                    try:
+                        _check_mode(label, regions, where, None)
+                    except TrajectoryError as e:
+                        hit = np.flatnonzero(codes == u)
+                        if hit.size:
+                            raise fail(e.reason, offset + int(hit[0])) from None
+            parts.append(labels[codes])
+            offset += len(chunk)
+        modes = tuple(np.concatenate(parts).tolist()) if parts else ()
     return st, x, modes
 
 

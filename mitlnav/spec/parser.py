@@ -183,7 +183,8 @@ def _lark() -> Lark:
         return _build()
     if t.LARK_VERSION != lark.__version__ or t.GRAMMAR_SHA256 != grammar_digest():
         return _build()
-    return Lark._load_from_dict(t.DATA, t.MEMO, postlex=_IntervalParens())  # type: ignore[no-untyped-call]
+    loaded: Lark = Lark._load_from_dict(t.DATA, t.MEMO, postlex=_IntervalParens())  # type: ignore[no-untyped-call]
+    return loaded
 
 
 # ------------------------------------------------------------------------------------ diagnostics
