@@ -244,10 +244,18 @@ def _free(world: World, x: Array) -> NDArray[np.bool_]:
     return ok
 
 
+#: The most starts one sweep runs (a uniform draw or a lattice).
+MAX_STARTS = 2_000_000
+
+
 def uniform_starts(world: World, n: int, seed: int = 0) -> Array:
     """``n`` starts uniform in the free space (the workspace ball minus the obstacles), for ``seed``."""
     if n < 1:
         raise StartsError(f"--starts {n}: the number of starts must be at least 1")
+    if n > MAX_STARTS:
+        raise StartsError(f"--starts {n}: more than {MAX_STARTS} starts are too many for one sweep")
+    if seed < 0:
+        raise StartsError(f"--seed {seed}: the seed must be a non-negative integer")
     rng = np.random.default_rng(seed)
     r, dim = world.workspace_radius, world.dimension
     out: list[Array] = []
@@ -268,7 +276,7 @@ def grid_starts(world: World, step: float) -> Array:
         raise StartsError(f"--grid {step:g}: the grid step must be a positive number")
     r, dim = world.workspace_radius, world.dimension
     k = int(math.floor(r / step))
-    if (2 * k + 1) ** dim > 2_000_000:
+    if (2 * k + 1) ** dim > MAX_STARTS:
         raise StartsError(
             f"--grid {step:g}: {(2 * k + 1) ** dim} lattice points are too many; use a larger step"
         )

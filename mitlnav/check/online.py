@@ -77,7 +77,7 @@ from mitlnav.spec.passes import horizon
 from mitlnav.spec.printer import to_text
 from mitlnav.spec.syntax import Always, Eventually, Formula, Interval, Not, Prop
 from mitlnav.trajectory import Trajectory, parse_mode_label
-from mitlnav.world.model import Ball, World
+from mitlnav.world.model import MAX_LENGTH, Ball, World
 
 __all__ = ["Decision", "OnlineMonitor"]
 
@@ -292,6 +292,8 @@ class OnlineMonitor:
             raise MitlError(f"{len(labels)} mode labels for {ta.shape[0]} samples")
         if not (bool(np.isfinite(ta).all()) and bool(np.isfinite(xa).all())):
             raise MitlError("times and positions must be finite")
+        if bool((np.abs(xa) > MAX_LENGTH).any()):
+            raise MitlError(f"a position is beyond the largest supported length, {MAX_LENGTH:g} m")
         both = np.concatenate((self._t[-1:], ta))
         if not bool(np.all(both[1:] > both[:-1])):
             k = int(np.argmin(both[1:] > both[:-1]))

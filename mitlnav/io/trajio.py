@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from mitlnav.errors import FileError, TrajectoryError, listing
 from mitlnav.files import TRAJECTORY_LIMIT, read_bytes, strict_float
 from mitlnav.trajectory import Trajectory, parse_mode_label
-from mitlnav.world.model import World
+from mitlnav.world.model import MAX_LENGTH, World
 
 if TYPE_CHECKING:
     import pyarrow as pa
@@ -245,6 +245,12 @@ def _decode_rows(
                 raise TrajectoryError(
                     f"column {head[i]}: {cell.strip()!r} is not finite", path=where, line=line
                 )
+            if i != lay.time and abs(v) > MAX_LENGTH:
+                raise TrajectoryError(
+                    f"column {head[i]}: {v:g} m is beyond the largest supported length, {MAX_LENGTH:g} m",
+                    path=where,
+                    line=line,
+                )
             nums.append(v)
         cell = row[lay.time].strip()
         stamp: int | float = nums[0]
@@ -418,6 +424,10 @@ def _table_samples(
     if bool(bad.any()):
         k = int(np.argmax(bad))
         raise fail(f"a position is not finite: {x[k].tolist()}", k)
+    far = (np.abs(x) > MAX_LENGTH).any(axis=1)
+    if bool(far.any()):
+        k = int(np.argmax(far))
+        raise fail(f"a position {x[k].tolist()} is beyond the largest supported length, {MAX_LENGTH:g} m", k)
     modes: tuple[str, ...]
     if lay.mode is None:
         modes = ("",) * n

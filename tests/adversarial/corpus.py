@@ -34,6 +34,7 @@ class Case:
     (links, permissions); ``cpu`` the bound on CPU seconds (the 20 s of the contract; CPU time, so that a
     busy machine does not fail the case) and ``timeout`` the wall-clock bound that catches a hang.
     ``heavy`` cases (big generated inputs beyond the numbered reports) run only in the full corpus.
+    ``stdin`` names the file read as standard input (relative to the case's folder), else /dev/null.
     """
 
     name: str
@@ -49,6 +50,7 @@ class Case:
     cpu: float = 20.0
     timeout: float = 90.0
     heavy: bool = False
+    stdin: str | None = None
 
 
 #: A small valid 2-D world whose plan completes in a few seconds of simulated time.
@@ -999,7 +1001,61 @@ def _output_cases() -> list[Case]:
     return cs
 
 
-CASES: list[Case] = [*_issue_cases(), *_spec_cases(), *_world_cases(), *_csv_cases(), *_output_cases()]
+def _stream_cases() -> list[Case]:
+    """``mitlnav monitor`` on hostile standard input and followed files; ``mitlnav sweep`` on hostile options."""
+    w = {"w.yaml": world_text()}
+    mon = ("monitor", "w.yaml")
+    inputs: dict[str, bytes] = {
+        "good": GOOD_CSV,
+        "empty": b"",
+        "binary": bytes(range(256)) * 40,
+        "no_newline": b"t,x1,x2,mode\n0,-3,0,\n1,0,0,",
+        "huge_number": b"t,x1,x2,mode\n0,-3,0,\n1,1" + b"0" * 5000 + b",0,\n",
+        "underscore": b"t,x1,x2,mode\n0,-3,0,\n1,5_0,0,\n",
+        "time_backwards": b"t,x1,x2,mode\n1,-3,0,\n0,0,0,\n",
+        "coordinates_1e308": b"t,x1,x2,mode\n0,1e308,0,\n1,-1e308,0,\n",
+        "header_only": b"t,x1,x2,mode\n",
+        "invalid_utf8": b"t,x1,x2,mode\n0,-3,0,\xff\n",
+    }
+    codes = {"coordinates_1e308": 2, "huge_number": 2, "underscore": 2, "binary": 2, "good": 0}
+    cs = [
+        Case(f"monitor_{k}", mon, {**w, "in.csv": v}, codes.get(k), stdin="in.csv") for k, v in inputs.items()
+    ]
+    cs += [
+        Case("monitor_dev_zero", mon, w, 2, stdin="/dev/zero"),
+        Case("monitor_follow_dev_zero", (*mon, "--follow", "/dev/zero", "--idle", "1"), w, 2),
+        Case("monitor_follow_missing", (*mon, "--follow", "nope.csv", "--idle", "1"), w),
+        Case("monitor_follow_good", (*mon, "--follow", "t.csv", "--idle", "1"), {**w, "t.csv": GOOD_CSV}),
+        Case("monitor_follow_folder", (*mon, "--follow", ".", "--idle", "1"), w, 2),
+    ]
+    sweep = ("sweep", "w.yaml", "--workers", "1")
+    for k, extra, code in (
+        ("starts_huge", ("--starts", "1000000000000"), 2),
+        ("starts_zero", ("--starts", "0"), 2),
+        ("starts_negative", ("--starts", "-5"), 2),
+        ("seed_negative", ("--starts", "3", "--seed", "-1"), 2),
+        ("grid_tiny", ("--grid", "1e-9"), 2),
+        ("grid_negative", ("--grid", "-1"), 2),
+        ("grid_nan", ("--grid", "nan"), 2),
+        ("two_kinds", ("--starts", "3", "--grid", "1"), 2),
+        ("starts_file_dev_zero", ("--starts-file", "/dev/zero"), 2),
+        ("out_onto_world", ("--starts", "3", "--out", "w.yaml", "--force"), 2),
+        ("out_is_retry", ("--starts", "3", "--out", "a.csv", "--retry", "a.csv"), 2),
+        ("out_onto_starts_file", ("--starts-file", "s.csv", "--out", "s.csv", "--force"), 2),
+    ):
+        files = {**w, "s.csv": b"x1,x2\n-3,0\n"}
+        cs.append(Case(f"sweep_{k}", (*sweep, *extra), files, code))
+    return cs
+
+
+CASES: list[Case] = [
+    *_issue_cases(),
+    *_spec_cases(),
+    *_world_cases(),
+    *_csv_cases(),
+    *_output_cases(),
+    *_stream_cases(),
+]
 
 
 def selected(full: bool) -> list[Case]:

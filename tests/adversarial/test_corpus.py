@@ -114,6 +114,8 @@ def results(
         }
         if case.fsize is not None:
             req["fsize"] = case.fsize
+        if case.stdin is not None:
+            req["stdin"] = case.stdin if case.stdin.startswith("/") else str(folder / case.stdin)
         out[case.name] = (zygotes[k % WORKERS].run(req), folder, before)
         for name in ("ro",):  # let pytest clean up read-only folders
             if (folder / name).is_dir():

@@ -8,7 +8,7 @@ parent waits with a wall-clock timeout, kills the child when it runs over and re
 both streams, the wall time and the child's peak resident memory (``ru_maxrss``).
 
 Protocol: one JSON object per line on stdin (``argv``, ``cwd``, ``timeout`` in wall seconds, ``cpu`` in
-CPU seconds, optional ``env`` and ``fsize``), one JSON object per line on stdout in the same order (with
+CPU seconds, optional ``env``, ``fsize`` and ``stdin``, a file to read as standard input, else /dev/null), one JSON object per line on stdout in the same order (with
 ``cpu``, the child's user + system time). Run as ``python zygote.py``.
 """
 
@@ -53,6 +53,9 @@ def _child(req: dict[str, Any], out_path: str, err_path: str) -> None:
     os.chdir(req["cwd"])
     for k, v in req.get("env", {}).items():
         os.environ[k] = v
+    in_fd = os.open(req.get("stdin") or os.devnull, os.O_RDONLY)  # never the zygote's request pipe
+    os.dup2(in_fd, 0)
+    sys.stdin = open(0, encoding="utf-8", errors="strict", closefd=False)  # noqa: SIM115
     out_fd = os.open(out_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
     err_fd = os.open(err_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
     os.dup2(out_fd, 1)
