@@ -52,6 +52,7 @@ __all__ = [
     "trajectory_of",
     "simulation_horizon",
     "sweep",
+    "accepted",
 ]
 
 
@@ -377,3 +378,9 @@ def sweep(
         client=client,
         progress=progress,
     )
+
+
+def accepted(r: Run, verdict: Verdict) -> bool:
+    """A run meets its world's promise: the plan completed (``done``), the original formula is
+    satisfied, and its robustness is at least the margin the world asked (``mitlnav simulate`` exits 0)."""
+    return r.outcome == "done" and verdict.satisfied is True and verdict.robustness >= r.margin

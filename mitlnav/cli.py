@@ -220,7 +220,7 @@ def simulate_cmd(
         last = next((m for m in reversed(r.modes) if m.name not in ("done", "violated")), None)
         where = f" in mode {last.name} at t = {last.end:.4g} s" if last is not None else ""
         click.echo(f"error: the plan did not complete ({r.outcome}{where}): {r.reason}", err=True)
-    sys.exit(0 if verdict.satisfied and r.outcome == "done" else 1)
+    sys.exit(0 if api.accepted(r, verdict) else 1)
 
 
 def _log_options(fn: F) -> F:

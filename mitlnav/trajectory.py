@@ -78,12 +78,15 @@ class Trajectory:
         Mode label at each sample (``""`` when unknown).
     events : mapping str -> float
         Realised event times, e.g. ``{"tau1": 4.07, "tau2": 9.8}`` (paper Remark 4).
+    theta : ndarray, shape (T,), or None
+        The heading of a unicycle (radians), ``None`` for a point-mass robot; ``x`` is the body centre.
     """
 
     t: NDArray[np.float64]
     x: NDArray[np.float64]
     mode: tuple[str, ...]
     events: Mapping[str, float] = field(default_factory=dict)
+    theta: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float)
@@ -92,6 +95,12 @@ class Trajectory:
             raise ValueError(f"trajectory shapes disagree: t {t.shape}, x {x.shape}")
         if len(self.mode) != t.shape[0]:
             raise ValueError(f"{len(self.mode)} mode labels for {t.shape[0]} samples")
+        if self.theta is not None:
+            theta = np.asarray(self.theta, dtype=float)
+            if theta.shape != t.shape or not np.all(np.isfinite(theta)):
+                raise ValueError(f"heading shape {theta.shape} for {t.shape[0]} samples, or not finite")
+            theta.setflags(write=False)
+            object.__setattr__(self, "theta", theta)
         t.setflags(write=False)
         x.setflags(write=False)
         object.__setattr__(self, "t", t)

@@ -29,7 +29,6 @@ controller:
   # Table I (binding pair O2–O9). auto = 0.9·min(r̄, clearance of the goal centre) per mode;
   # for goal B that is 0.9 · 0.1623 (x_b = [3, 4] is 0.1623 from O1's surface).
   delta: auto
-  margin: 0.001                    # aim each reach at r(1 - 0.001): task modes keep positive robustness
   # The CDC paper's values, used as given and checked against eqs. (7)-(9) at the switch:
   # A: rho0 = 270 > (r_W + 0)^2 = 225, so (7) holds from anywhere in W; l = 0.8 ≥ ln(270)/7 = 0.7999,
   #    i.e. eq. (9) with τ = t_u - t_a = 7 and r = 1. B: l = 0.35 gives ln(332/4)/0.35 = 12.63 s of
@@ -37,5 +36,6 @@ controller:
   phases:
     A: {rho0: 270, rho_inf: 1.0e-9, l: 0.8}
     B: {rho0: 332, rho_inf: 1.0e-9, l: 0.35}
+margin: 0.001                      # metres: every goal entered this deep, every set kept this far
 simulation: {rtol: 1.0e-8, atol: 1.0e-10, max_step: 0.05}
 planner: {hold_window: paper}     # Section V reads (33) as the paper writes it: t_e = 25 − 3 = 22

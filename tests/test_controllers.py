@@ -457,12 +457,13 @@ def _reach(
     world: World, goal: str, avoided: list[str], x0: np.ndarray, tau: float, *, band: bool = True
 ) -> tuple[bool, float, float, int]:
     ball = world.ball(goal)
-    params = phase_parameters(x0, ball, tau, k=world.controller.k, margin=world.controller.margin)
+    margin = world.margin / ball.radius  # the guard's depth, relative
+    params = phase_parameters(x0, ball, tau, k=world.controller.k, margin=margin)
     rep = Repel.around(
         ball.center, [world.ball(k) for k in avoided], mode_delta(world, avoided, goal), band=band
     )
     field = Sum(Attract(np.array(ball.center), params), rep)
-    r_guard = ball.radius * (1 - world.controller.margin)
+    r_guard = ball.radius * (1 - margin)
     calls = [0]
 
     def rhs(t: float, x: np.ndarray) -> np.ndarray:

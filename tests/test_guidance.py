@@ -17,6 +17,7 @@ from mitlnav.io import export
 from mitlnav.plan.guidance import GuidanceError, refine, trap, travel_distance
 from mitlnav.plan.route import segment_clearance
 from mitlnav.trajectory import parse_mode_label
+from mitlnav.world.inflate import aim_radius
 from mitlnav.world.loader import world_from_mapping
 from mitlnav.world.model import Ball
 
@@ -36,7 +37,7 @@ def test_section_v_is_not_guided_and_reproduces():
     assert p.automaton == api.plan(api.spec_of_world(PAPER), PAPER, guide=False).automaton
     r = api.run(p, PAPER)
     assert r.events["tau1"] == pytest.approx(3.9817, abs=5e-5)
-    assert r.events["tau2"] == pytest.approx(9.7506, abs=5e-5)
+    assert r.events["tau2"] == pytest.approx(9.7488, abs=5e-5)  # B entered margin = 0.001 deep
 
 
 def _paper_sets() -> tuple[list[Ball], tuple[str, ...]]:
@@ -74,7 +75,7 @@ def test_a_guided_reach_splits_into_legs_with_shares_of_the_deadline():
     # in proportion to length: share_k = (length up to via k) / (length to A's guard sphere)
     pts = np.asarray(a.route.points)
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    seg[-1] -= PAPER.ball("A").radius * (1 - PAPER.controller.margin)
+    seg[-1] -= aim_radius(PAPER, "A")
     assert deadlines == pytest.approx(list(7.0 * np.cumsum(seg)[:-1] / seg.sum()))
     # each leg arrives in the next, the last in reach:A; the text, DOT and JSON show them
     assert h.delta("reach:A@1", "arrive") == "reach:A@2"

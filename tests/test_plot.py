@@ -34,7 +34,7 @@ def small_world(n: int = 2, z0: float = 0.0):
                 "O1": {"center": [-3.0, 1.5, *pad], "radius": 1.0},
                 "O2": {"center": [3.0, 0.5, *pad], "radius": 1.0},
             },
-            "controller": {"k": 1.0, "delta": "auto", "margin": 1e-3},
+            "controller": {"k": 1.0, "delta": "auto"},
         },
         path=f"<small world, n = {n}>",
     )

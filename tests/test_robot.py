@@ -124,3 +124,147 @@ def test_idle_modes_hold_position_with_two_samples_whatever_the_horizon() -> Non
     done = [i for i, m in enumerate(r.trajectory.mode) if m == "done"]
     assert len(done) == 2 and r.trajectory.t[-1] == 1e7
     assert np.array_equal(r.trajectory.x[done[0]], r.trajectory.x[done[1]])
+
+
+# ---------------------------------------------------------------------------------------------------
+# body radius, margin and speed limit, all the way through
+
+
+def run_world(w):
+    spec = api.spec_of_world(w)
+    p = api.plan(spec, w)
+    r = api.run(p, w)
+    return p, r, api.check(spec, r.trajectory, w)
+
+
+def fd_speed(traj) -> np.ndarray:
+    return np.linalg.norm(np.diff(traj.x, axis=0), axis=1) / np.diff(traj.t)
+
+
+@pytest.fixture(scope="module")
+def paper_robot():
+    return run_world(api.load_world(SPECS / "paper_robot.yaml"))
+
+
+@pytest.fixture(scope="module")
+def paper_unicycle():
+    return run_world(api.load_world(SPECS / "paper_unicycle.yaml"))
+
+
+@pytest.mark.parametrize("name", ["paper_robot", "paper_unicycle"])
+def test_robot_worlds_keep_margin_and_speed_limit(name, request) -> None:
+    p, r, v = request.getfixturevalue(name)
+    w = api.load_world(SPECS / f"{name}.yaml")
+    assert r.outcome == "done" and v.satisfied is True and api.accepted(r, v)
+    assert v.robustness >= w.margin
+    assert r.min_clearance >= w.margin  # the body surface's clearance to every obstacle
+    assert np.all(fd_speed(r.trajectory) <= w.robot.max_speed)
+    assert r.peak_speed <= w.robot.max_speed
+
+
+def test_unicycle_trajectory_has_a_heading_that_turns(paper_unicycle) -> None:
+    _, r, _ = paper_unicycle
+    theta = r.trajectory.theta
+    assert theta is not None and theta.shape == r.trajectory.t.shape
+    assert np.ptp(theta) > 1.0  # it turned around A
+    # the body moves along its heading (no side slip) wherever it moves
+    dx = np.diff(r.trajectory.x, axis=0)
+    moving = np.linalg.norm(dx, axis=1) > 1e-3
+    h = np.stack([np.cos(theta[:-1]), np.sin(theta[:-1])], axis=1)
+    cross = np.abs(dx[:, 0] * h[:, 1] - dx[:, 1] * h[:, 0])[moving] / np.linalg.norm(dx[moving], axis=1)
+    assert np.median(cross) < 0.05
+
+
+def test_a_point_robot_with_the_default_margin_is_accepted_with_robustness_at_least_the_margin() -> None:
+    _, r, v = run_world(api.load_world(SPECS / "paper.yaml"))
+    assert api.accepted(r, v) and v.robustness >= 1e-3
+
+
+SLOW_A = {"center": [0, 0], "radius": 1, "task": {"circle": {"speed": 0.4}}}
+TINY_A = {"center": [0, 0], "radius": 0.0009, "task": "hold"}
+
+REFUSED = [
+    ({"regions": {"A": TINY_A}}, "regions.A.radius", "not larger than the margin"),
+    ({"robot": {"max_speed": 1.9}}, "regions.A.task.circle.speed", "exceeds robot.max_speed"),
+    ({"robot": {"radius": 0.2}}, "regions.B", "within the body radius 0.2"),
+]
+
+
+@pytest.mark.parametrize(("top", "key", "words"), REFUSED, ids=[r[1] for r in REFUSED])
+def test_infeasible_robot_worlds_are_refused_before_the_run(top, key, words) -> None:
+    data = paper_data()
+    for k, v in top.items():
+        if k == "regions":
+            data["regions"].update(v)
+        else:
+            data[k] = v
+    w = load(data)
+    with pytest.raises(WorldError) as info:
+        api.plan(api.spec_of_world(w), w)
+    assert info.value.key == key and words in info.value.reason
+
+
+def test_a_leg_too_long_for_the_speed_limit_is_refused() -> None:
+    from mitlnav.errors import MitlError
+
+    data = paper_data()
+    data["robot"] = {"max_speed": 0.5}
+    data["regions"]["A"] = SLOW_A
+    w = load(data)
+    with pytest.raises(MitlError, match="max_speed = 0.5"):
+        api.plan(api.spec_of_world(w), w)
+
+
+def test_old_relative_controller_margin_loads_with_a_deprecation_warning() -> None:
+    data = paper_data()
+    data["controller"]["margin"] = 0.001
+    w = load(data)
+    p = api.plan(api.spec_of_world(w), w)
+    assert any("controller.margin is deprecated" in x for x in p.warnings)
+
+
+def test_robustness_below_the_margin_asked_is_not_accepted() -> None:
+    # the same run, but the world asks for more than the plan was built for
+    import dataclasses
+
+    w = api.load_world(SPECS / "paper.yaml")
+    p, r, v = run_world(w)
+    demanding = dataclasses.replace(r, margin=0.01)
+    assert v.satisfied is True and not api.accepted(demanding, v)
+
+
+# ---------------------------------------------------------------------------------------------------
+# disturbances
+
+
+@pytest.mark.parametrize("kind", ["random", "constant"])
+def test_disturbance_signals_are_bounded_smooth_and_seeded(kind) -> None:
+    from mitlnav.control.disturbance import disturbance_signal
+
+    d = Disturbance(0.3, kind, seed=7)  # type: ignore[arg-type]
+    w1, w2 = disturbance_signal(d, 3), disturbance_signal(d, 3)
+    assert w1 is not None and w2 is not None
+    ts = np.linspace(0.0, 50.0, 5001)
+    a = np.array([w1(t) for t in ts])
+    assert np.array_equal(a, np.array([w2(t) for t in ts]))
+    assert np.all(np.linalg.norm(a, axis=1) <= 0.3 + 1e-12)
+    assert np.max(np.abs(np.diff(a, axis=0))) < 0.3 * 3.0 * 0.01 * 1.01  # |ẇ| ≤ d·ω_max
+    assert disturbance_signal(Disturbance(0.0), 2) is None
+
+
+@pytest.mark.parametrize("kind", ["random", "constant"])
+def test_paper_world_tolerates_a_disturbance_of_0_2(kind) -> None:
+    data = paper_data()
+    data["simulation"]["disturbance"] = {"bound": 0.2, "kind": kind, "seed": 1}
+    _, r, v = run_world(load(data))
+    assert api.accepted(r, v) and v.robustness >= 1e-3
+
+
+def test_obstacles_too_close_for_the_body_are_warned_about() -> None:
+    data = paper_data()
+    data["robot"] = {"radius": 0.5}
+    data["formula"], data["spec"] = "F[0, 10] A & G !O2 & G !O9", None
+    del data["spec"]
+    w = load(data)
+    p = api.plan(api.spec_of_world(w), w)
+    assert any("O2 and O9" in x and "cannot pass between them" in x for x in p.warnings)

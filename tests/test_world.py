@@ -42,7 +42,7 @@ def paper() -> dict:
             "B": {"center": [3, 4], "radius": 2, "task": {"converge": {"gain": 0.9428090415820634}}},
         },
         "obstacles": {f"O{i + 1}": {"center": c, "radius": r} for i, (c, r) in enumerate(TABLE_I)},
-        "controller": {"k": 1, "delta": "auto", "margin": 0.001},
+        "controller": {"k": 1, "delta": "auto"},
     }
 
 
@@ -60,7 +60,7 @@ def test_paper_world_loads_with_its_spec() -> None:
     assert w.regions["A"].ball == Ball((0.0, 0.0), 1.0)
     assert w.regions["A"].task == Circle(2.0, "clockwise")
     assert w.regions["B"].task == Converge(0.9428090415820634)
-    assert w.controller.k == 1.0 and w.controller.delta is None and w.controller.margin == 0.001
+    assert w.controller.k == 1.0 and w.controller.delta is None and w.margin == 0.001
     assert w.controller.phases == {}
     assert "let te = 22" in w.formula_text and "G !O10" in w.formula_text
     assert w.spec_name.endswith("paper.mitl")
@@ -170,7 +170,7 @@ BAD = [
     ("controller.phases", {"A": {"rho0": 1, "rho_inf": 0}}, "controller.phases.A.l", "missing"),
     ("controller.delta", -0.1, "controller.delta", "positive number"),
     ("controller.delta", "big", "controller.delta", "positive number or auto"),
-    ("controller.margin", 1.5, "controller.margin", "[0, 1)"),
+    ("margin", -0.5, "margin", "positive number"),
     ("controller.gain", 1, "controller.gain", "unknown key"),
     ("regions.A.task", {"spin": {}}, "regions.A.task.spin", "unknown task"),
     ("regions.A.task", {"circle": {"direction": "cw"}}, "regions.A.task.circle.direction", "clockwise"),

@@ -118,6 +118,6 @@ def random_sphere_world(
             },
         },
         "obstacles": [{"center": [float(v) for v in c], "radius": r} for c, r in obstacles],
-        "controller": {"k": 1.0, "delta": "auto", "margin": 1e-3},
+        "controller": {"k": 1.0, "delta": "auto"},
     }
     return world_from_mapping(data, path=f"<random world {seed}>")

@@ -44,12 +44,14 @@ from mitlnav.control.fields import (
     phase_parameters_batch,
     repel_pairs,
 )
+from mitlnav.control.flows import guard_radius
 from mitlnav.control.kernels import field_rows, step_rows
 from mitlnav.errors import SimulationError
 from mitlnav.plan.automaton import Guard, HybridAutomaton, Mode, Reset
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.geometry import mode_delta, task_delta
+from mitlnav.world.inflate import inflated
 from mitlnav.world.model import Ball, Circle, Converge, World
 
 __all__ = ["BatchRun", "ModeStay", "simulate_batch"]
@@ -154,6 +156,7 @@ class _Kind:
             g.kind: (tgt, g, r) for tgt, g, r in eng.h.successors(mode.name)
         }
         w = eng.world
+        grown = eng.grown  # the controllers see the sets grown by the body and the margin
         fl = mode.flow
         avoided = fl.avoid
         # x_d of u_β: the region, the point goal of a leave mode, or a leg's via-point
@@ -162,9 +165,9 @@ class _Kind:
             if fl.delta is not None:  # a guided approach keeps the shells off its route
                 delta = fl.delta
             elif mode.kind == "task" and isinstance(goal, str):
-                delta = task_delta(w, avoided, goal)[0]
+                delta = task_delta(grown, avoided, goal)[0]
             else:
-                delta = mode_delta(w, avoided, goal)
+                delta = mode_delta(grown, avoided, goal)
             if not delta > 0.0:
                 raise SimulationError(
                     f"mode {mode.name}: δ = {delta:g}: the shell width must be positive (eq. 29)"
@@ -177,14 +180,14 @@ class _Kind:
             eng.goal[self.qi] = goal_c
             for name in avoided:
                 j = eng.set_index[name]
-                ball = w.ball(name)
+                ball = grown.ball(name)
                 eng.avoid[self.qi, j] = True
                 eng.shell[self.qi, j] = delta * (delta + 2.0 * ball.radius)
                 eng.normal[self.qi, j] = fixed_normal(np.asarray(ball.center, dtype=float) - goal_c)
         self.has_avoid = bool(avoided)
         if avoided:
             cols = np.array([eng.set_index[n] for n in avoided])
-            av_c, av_r = eng.all_c[cols], eng.all_r[cols]
+            av_c, av_r = eng.all_c[cols], eng.all_r[cols] + w.robot.radius
 
             def hit(idx: IntArray, t: Array, x: Array) -> Array:
                 q = x[:, None, :] - av_c
@@ -192,7 +195,7 @@ class _Kind:
                 return out
 
             self.hit = hit
-        r_w = w.workspace_radius
+        r_w = w.workspace_radius - w.robot.radius
 
         def out(idx: IntArray, t: Array, x: Array) -> Array:
             return r_w - np.sqrt(_dot(x, x))
@@ -239,7 +242,7 @@ class _Reach(_Kind):
         self.override = w.controller.phases.get(fl.attract) if fl.attract is not None else None
         self.g_centre = np.asarray(gball.center, dtype=float)
         self.g_radius = gball.radius
-        self.r_guard = gball.radius * (1.0 - w.controller.margin)
+        self.r_guard = guard_radius(w, guard.region if guard.goal is None else None, gball)
         self.centre = np.asarray(self.ball.center, dtype=float)
         eng.has_att[self.qi] = True
         eng.att_c[self.qi] = self.centre
@@ -293,7 +296,7 @@ class _Reach(_Kind):
             self.ball,
             deadline[go] - eng.t[run],
             k=c.k,
-            margin=c.margin,
+            margin=1.0 - self.r_guard / self.ball.radius,
             override=self.override,
         )
         eng.rho0[run], eng.rho_inf[run], eng.lam[run] = p.rho0, p.rho_inf, p.l
@@ -387,7 +390,7 @@ class _Leg(_Kind):
         run = idx[go]
         eng.t_bound[run] = np.minimum(deadline[go], eng.t_final + 1e3)
         c = eng.world.controller
-        p = phase_parameters_batch(eng.y[run], self.ball, deadline[go] - eng.t[run], k=c.k, margin=c.margin)
+        p = phase_parameters_batch(eng.y[run], self.ball, deadline[go] - eng.t[run], k=c.k, margin=1e-3)
         eng.rho0[run], eng.rho_inf[run], eng.lam[run] = p.rho0, p.rho_inf, p.l
         eng.t0[run] = eng.t[run]
         return run
@@ -550,6 +553,8 @@ class _Engine:
         self.set_index = {s: j for j, s in enumerate(all_names)}
         self.all_c = np.array([world.ball(s).center for s in all_names], dtype=float).reshape(-1, n)
         self.all_r = np.array([world.ball(s).radius for s in all_names], dtype=float)
+        self.grown = inflated(world)
+        self.field_r = np.array([self.grown.ball(s).radius for s in all_names], dtype=float)
         nq, ns = len(self.names), len(all_names)
         # the terms of each mode's field, filled in by the kinds
         self.has_att = np.zeros(nq, dtype=bool)
@@ -722,7 +727,7 @@ class _Engine:
             self.normal,
             self.goal,
             self.all_c,
-            self.all_r,
+            self.field_r,  # u_β sees the sets grown by the body and the margin
             bool(self.band),
             0.2,
             1e-9,
@@ -755,7 +760,7 @@ class _Engine:
             out[conv] += converge_batch(self.task_c[qv], self.conv_gain[qv], x[conv])
         if self.all_r.size:
             q = x[:, None, :] - self.all_c
-            d = _dot(q, q) - self.all_r**2
+            d = _dot(q, q) - self.field_r**2
             rows, cols = np.nonzero((d < self.shell[qs]) & self.avoid[qs])
             if rows.size:
                 qr = qs[rows]
@@ -763,7 +768,7 @@ class _Engine:
                     x[rows],
                     self.goal[qr],
                     self.all_c[cols],
-                    self.all_r[cols],
+                    self.field_r[cols],
                     self.shell[qr, cols],
                     self.normal[qr, cols],
                     band=self.band,
@@ -1120,7 +1125,7 @@ class _Engine:
             traj = Trajectory(ti, xi, tuple(names[li].tolist()), events)
             if orad.size:
                 q = xi[:, None, :] - oc
-                cl = np.sqrt(_dot(q, q)) - orad
+                cl = np.sqrt(_dot(q, q)) - orad - self.world.robot.radius  # the body surface
                 j = int(np.argmin(cl))
                 min_cl, nearest = float(cl.flat[j]), obstacles[j % orad.size]
             else:
@@ -1242,6 +1247,12 @@ def simulate_batch(
     SimulationError
         For a mode kind the engine does not know, or a non-finite state.
     """
+    r = world.robot
+    if r.is_unicycle or r.max_speed is not None or world.simulation.disturbance is not None:
+        raise SimulationError(
+            "the batch engine flies a single integrator without a speed limit or a disturbance "
+            "(body radius and margin are supported): use simulate for this world"
+        )
     x0 = np.asarray(starts, dtype=float)
     if x0.ndim != 2 or x0.shape[1] != world.dimension:
         raise SimulationError(f"starts must have shape (N, {world.dimension}), got {x0.shape}")

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mitlnav.world.model import Ball, Circle, Converge, Hold, Phase, Task
+from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, Hold, Phase, Task
 
 __all__ = [
     "Field",
@@ -30,6 +30,7 @@ __all__ = [
     "phase_parameters",
     "check_phase",
     "controller_bound",
+    "nominal_peak",
     "Attract",
     "Repel",
     "CircleTask",
@@ -169,6 +170,7 @@ def phase_parameters(
     k: float,
     margin: float,
     override: Phase | None = None,
+    max_speed: float | None = None,
     xi0: float = 0.5,
     kappa: float = 1.0,
     c_inf: float = 1e-2,
@@ -182,6 +184,12 @@ def phase_parameters(
     * ρ0 = max(γ₀/ξ0, (1 + κ)r′²), so ξ(0) ≤ ξ0 = 0.5 keeps the barrier far from stiffness (eq. 7);
     * ρ∞ = c·r′² (eq. 8);
     * l = (1 + s)·(1/τ)·ln((ρ0 − ρ∞)/(r′² − ρ∞)) (eq. 9 with slack s).
+
+    With ``max_speed`` ū, the nominal peak (k·ε0 + α0/2)·√γ0 of u_γ (:func:`nominal_peak`; ξ, ε and
+    α√ρ only decrease along the run, Prop. 2) is kept ≤ ū where possible: k is lowered, and ξ0 raised
+    up to 0.9 when lowering k alone is not enough. When even k → 0 exceeds ū the leg cannot be flown
+    by the nominal field within the limit: the parameters with the smallest peak are returned with a
+    warning (the simulator then saturates the field and the deadline is not guaranteed).
 
     An ``override`` (the CDC paper's values) is used as given and checked against (7)–(9) for the
     actual start and time left with the region's radius r; violations go to ``warnings``.
@@ -215,10 +223,68 @@ def phase_parameters(
             tuple(warnings),
         )
     r2 = (ball.radius * (1.0 - margin)) ** 2
-    rho0 = max(gamma0 / xi0, (1.0 + kappa) * r2)
-    rho_inf = c_inf * r2
-    lam = (1.0 + slack) * math.log((rho0 - rho_inf) / (r2 - rho_inf)) / time_left
-    return PhaseParameters(rho0, rho_inf, lam, float(k), centre, gamma0)
+
+    def phase(xi: float, gain: float) -> tuple[PhaseParameters, float, float]:
+        """Parameters for ξ(0) ≤ xi, and the two parts of the nominal peak (eq. 15 at t = 0)."""
+        rho0 = max(gamma0 / xi, (1.0 + kappa) * r2)
+        rho_inf = c_inf * r2
+        lam = (1.0 + slack) * math.log((rho0 - rho_inf) / (r2 - rho_inf)) / time_left
+        eps0 = -math.log1p(-min(gamma0 / rho0, XI_MAX))
+        root = math.sqrt(gamma0)
+        return (
+            PhaseParameters(rho0, rho_inf, lam, float(gain), centre, gamma0),
+            eps0 * root,
+            0.5 * lam * (rho0 - rho_inf) / rho0 * root,
+        )
+
+    params, eps_part, alpha_part = phase(xi0, k)
+    if max_speed is None or k * eps_part + alpha_part <= max_speed:
+        return params
+    # The nominal peak (k·ε0 + α0/2)·√γ0 (nominal_peak) exceeds the speed limit: lower k, and if
+    # that is not enough let ξ(0) start closer to the funnel's edge (smaller ρ0, hence smaller l).
+    best: tuple[float, PhaseParameters] | None = None
+    fallback: tuple[float, PhaseParameters] | None = None
+    for xi in (xi0, 0.6, 0.7, 0.8, 0.9):
+        cand, eps_part, alpha_part = phase(xi, k)
+        if fallback is None or alpha_part < fallback[0]:
+            fallback = (alpha_part, cand)
+        if alpha_part >= max_speed:
+            continue
+        gain = min(k, (max_speed - alpha_part) / eps_part) if eps_part > 0.0 else k
+        if best is None or gain > best[0] * (1.0 + 1e-9):
+            best = (gain, phase(xi, gain)[0])
+    if best is not None and best[0] >= 1e-3 * k:
+        return best[1]
+    assert fallback is not None
+    p = fallback[1]
+    need = fallback[0]
+    return PhaseParameters(
+        p.rho0,
+        p.rho_inf,
+        p.l,
+        1e-3 * k,
+        centre,
+        gamma0,
+        (
+            f"u_γ needs a speed of at least {need:.4g} at the start of this leg (eq. 15 with eqs. 7–9 for "
+            f"τ = {time_left:.4g} s), above max_speed = {max_speed:g}: the field is saturated and the "
+            "deadline is not guaranteed",
+        ),
+    )
+
+
+def nominal_peak(params: PhaseParameters) -> float:
+    """The bound (k·ε0 + α0/2)·√γ0 on ‖u_γ‖ along the whole phase (eq. 15 at t = 0).
+
+    Along the closed loop ξ is non-increasing (ξ̇/ξ = −2kε(ξ) plus u_β's part, which is ≤ 0 by
+    property 2 of eq. 29), and α√ρ decreases, so ‖u_γ‖ = (kε(ξ) + α/2)√(ξρ) never exceeds its value at
+    the start. Tighter than :func:`controller_bound` by √ξ0.
+    """
+    if params.gamma0 is None:
+        raise ValueError("nominal_peak needs γ(x₀) (params.gamma0 is not set)")
+    eps0 = -math.log1p(-min(params.gamma0 / params.rho0, XI_MAX))
+    alpha0 = params.l * (params.rho0 - params.rho_inf) / params.rho0
+    return (params.k * eps0 + alpha0 / 2.0) * math.sqrt(params.gamma0)
 
 
 def controller_bound(params: PhaseParameters, x0: ArrayLike, centre: ArrayLike | None = None) -> float:
@@ -679,13 +745,23 @@ class CircleTask:
     u2: Array
     speed: float = 2.0
     clockwise: bool = True
-    k_radial: float = 1.0
+    k_radial: float = CIRCLE_RADIAL_GAIN
 
     @classmethod
     def at(
-        cls, centre: ArrayLike, x_activation: ArrayLike, speed: float, direction: str = "clockwise"
+        cls,
+        centre: ArrayLike,
+        x_activation: ArrayLike,
+        speed: float,
+        direction: str = "clockwise",
+        max_radius: float | None = None,
     ) -> CircleTask:
-        """The circle task activated at ``x_activation`` (d_a is the distance then)."""
+        """The circle task activated at ``x_activation`` (d_a is the distance then).
+
+        ``max_radius`` caps the circle's radius: under a disturbance ‖w‖ ≤ d the radial error obeys
+        ė = −k_radial·e + w_r, so it stays within d/k_radial of the circle, and a circle run at
+        r − margin − d/k_radial keeps the robot ``margin`` inside the region.
+        """
         c = _as_points(centre).copy()
         offset = _as_points(x_activation) - c
         d_a = float(np.linalg.norm(offset))
@@ -698,7 +774,8 @@ class CircleTask:
         u2 = fixed_normal(u1)
         if direction not in ("clockwise", "counterclockwise"):
             raise ValueError(f"direction must be clockwise or counterclockwise, got {direction!r}")
-        return cls(c, d_a, u1, u2, float(speed), direction == "clockwise")
+        radius = d_a if max_radius is None else min(d_a, max_radius)
+        return cls(c, radius, u1, u2, float(speed), direction == "clockwise")
 
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
@@ -801,11 +878,23 @@ class Sum:
         return out
 
 
-def task_field(task: Task | None, centre: ArrayLike, x_activation: ArrayLike) -> Field:
-    """The Section V task law for a region's task, built at activation (``None`` holds position)."""
+def task_field(
+    task: Task | None,
+    centre: ArrayLike,
+    x_activation: ArrayLike,
+    *,
+    disturbance: float = 0.0,
+    aim: float = math.inf,
+) -> Field:
+    """The Section V task law for a region's task, built at activation (``None`` holds position).
+
+    With a disturbance bound ``disturbance`` > 0 a circle runs at most at ``aim − disturbance/k_radial``
+    (:meth:`CircleTask.at`), ``aim`` being the radius the robot must stay within.
+    """
     match task:
         case Circle(speed=speed, direction=direction):
-            return CircleTask.at(centre, x_activation, speed, direction)
+            cap = aim - disturbance / CIRCLE_RADIAL_GAIN if disturbance > 0.0 else None
+            return CircleTask.at(centre, x_activation, speed, direction, max_radius=cap)
         case Converge(gain=gain):
             return ConvergeTask(_as_points(centre), gain)
         case Hold() | None:

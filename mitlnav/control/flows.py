@@ -19,11 +19,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mitlnav.control.fields import Attract, Field, Repel, Sum, phase_parameters, task_field
+from mitlnav.control.robots import SPEED_HEADROOM
 from mitlnav.plan.automaton import Mode
 from mitlnav.world.geometry import mode_delta, task_delta
+from mitlnav.world.inflate import aim_radius, inflated
 from mitlnav.world.model import Ball, World
 
+#: A leg's u_γ aims 0.1 % inside the via-point's ball, so that its arrive guard fires before ρ's end.
+_VIA_DEPTH = 1e-3
+
 __all__ = [
+    "guard_radius",
     "ModeField",
     "mode_field",
     "ModeEvent",
@@ -48,15 +54,25 @@ class ModeField:
     notes: tuple[str, ...] = ()
 
 
+def guard_radius(world: World, region: str | None, ball: Ball) -> float:
+    """The radius a reach guard fires at and u_γ aims at: a region's r − margin (− ℓ,
+    :func:`~mitlnav.world.inflate.aim_radius`), or 0.1 % inside a point goal's ball."""
+    if region is not None:
+        return aim_radius(world, region)
+    return ball.radius * (1.0 - _VIA_DEPTH)
+
+
 def mode_field(
     mode: Mode, world: World, t0: float, x0: Array, events: Mapping[str, float], *, via_radius: float = 0.0
 ) -> ModeField:
-    """The vector field of ``mode`` entered at time ``t0`` in state ``x0``, given the realised τ's.
+    """The vector field of ``mode`` entered at time ``t0`` with the controlled point at ``x0``, given the τ's.
 
-    Reach modes (and leave modes, whose goal is a point ball): u_γ (eq. 15) with parameters from
-    eqs. (7)–(9) for the deadline's time left, plus u_β (eqs. 29–32) of the mode's avoided sets;
-    task modes: the region's task law plus u_β with the task-mode δ (Assumption 4); wait modes
-    (no goal): ẋ = 0. Legs of a guided reach (docs/guidance.md): u_γ to the
+    Reach modes (and leave modes, whose goal is a point ball): u_γ (eq. 15) toward the goal's aim
+    ball (radius r − margin, :func:`guard_radius`) with parameters from eqs. (7)–(9) for the
+    deadline's time left (and the robot's speed limit), plus u_β (eqs. 29–32) of the mode's
+    avoided sets grown by the body and the margin (:func:`~mitlnav.world.inflate.inflated`); task
+    modes: the region's task law plus u_β with the task-mode δ (Assumption 4), on the same grown
+    sets; wait modes (no goal): ẋ = 0. Legs of a guided reach (docs/guidance.md): u_γ to the
     via-point, a ball of the arrive guard's ``radius``, by the leg's share of the deadline, plus
     u_β with x_d the via-point; a flow's ``delta`` overrides the δ of eq. (29).
 
@@ -67,6 +83,8 @@ def mode_field(
     """
     fl = mode.flow
     goal: str | Ball | None = fl.goal if fl.point is None else fl.point.ball()
+    grown = inflated(world)
+    limit = None if world.robot.max_speed is None else SPEED_HEADROOM * world.robot.max_speed
     attract = None
     parts: list[Field] = []
     if fl.attract is not None or fl.point is not None:  # reach a region, or a point goal (leave)
@@ -75,20 +93,39 @@ def mode_field(
         time_left = fl.deadline.resolve(dict(events)) - t0
         c = world.controller
         override = c.phases.get(fl.attract) if fl.attract is not None else None
-        params = phase_parameters(x0, ball, time_left, k=c.k, margin=c.margin, override=override)
+        params = phase_parameters(
+            x0,
+            ball,
+            time_left,
+            k=c.k,
+            margin=1.0 - guard_radius(world, fl.attract, ball) / ball.radius,
+            override=override,
+            max_speed=limit,
+        )
         attract = Attract(np.asarray(ball.center, dtype=float), params, t0)
         parts.append(attract)
     elif mode.kind == "leg":
         assert fl.via is not None and fl.deadline is not None
         ball = Ball(fl.via, via_radius)
         c = world.controller
-        params = phase_parameters(x0, ball, fl.leg_deadline(dict(events)) - t0, k=c.k, margin=c.margin)
+        params = phase_parameters(
+            x0, ball, fl.leg_deadline(dict(events)) - t0, k=c.k, margin=_VIA_DEPTH, max_speed=limit
+        )
         attract = Attract(np.asarray(fl.via, dtype=float), params, t0)
         parts.append(attract)
     elif mode.kind == "task":
         assert fl.task is not None
         region = world.regions[fl.task]
-        parts.append(task_field(region.task, np.asarray(region.ball.center, dtype=float), x0))
+        w = world.simulation.disturbance
+        parts.append(
+            task_field(
+                region.task,
+                np.asarray(region.ball.center, dtype=float),
+                x0,
+                disturbance=w.bound if w is not None else 0.0,
+                aim=aim_radius(world, fl.task),
+            )
+        )
     if fl.avoid and (goal is not None or fl.via is not None):
         if fl.via is not None:
             centre = np.asarray(fl.via, dtype=float)
@@ -100,12 +137,12 @@ def mode_field(
         if fl.delta is not None:
             delta = fl.delta
         elif mode.kind == "task" and isinstance(goal, str):
-            delta = task_delta(world, fl.avoid, goal)[0]
+            delta = task_delta(grown, fl.avoid, goal)[0]
         else:
-            delta = mode_delta(world, fl.avoid, goal)
+            delta = mode_delta(grown, fl.avoid, goal)
         parts.append(
             Repel.around(
-                centre, [world.ball(n) for n in fl.avoid], delta, band=world.controller.band, names=fl.avoid
+                centre, [grown.ball(n) for n in fl.avoid], delta, band=world.controller.band, names=fl.avoid
             )
         )
     notes = tuple(attract.params.warnings) if attract is not None else ()
@@ -118,9 +155,14 @@ def mode_field(
 
 @dataclass(frozen=True, slots=True, eq=False)
 class ModeEvent:
-    """A terminal zero-crossing event of a mode; ``name`` says which exit it is."""
+    """A terminal zero-crossing event of a mode; ``name`` says which exit it is.
+
+    ``on`` says which point of the robot ``x`` is: ``"point"`` (the controlled point the field acts
+    on: the guard and the funnel) or ``"centre"`` (the body centre: collisions and the workspace).
+    """
 
     terminal: ClassVar[bool] = True
+    on: ClassVar[str] = "centre"
     direction: ClassVar[float] = -1.0
     name: ClassVar[str] = ""
 
@@ -134,6 +176,7 @@ class EnterRegion(ModeEvent):
 
     direction: ClassVar[float] = 1.0
     name: ClassVar[str] = "enter"
+    on: ClassVar[str] = "point"
     centre: Array
     r_guard: float
     release: float = -math.inf
@@ -144,7 +187,8 @@ class EnterRegion(ModeEvent):
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Collision(ModeEvent):
-    """The smallest clearance ‖x − pᵢ‖ − rᵢ to the mode's avoided sets; ≤ 0 is a collision."""
+    """The smallest clearance ‖x − pᵢ‖ − rᵢ to the mode's avoided sets (grown by the body radius); ≤ 0 is a
+    collision of the body."""
 
     name: ClassVar[str] = "collision"
     centres: Array
@@ -170,6 +214,7 @@ class LeaveFunnel(ModeEvent):
     """(1 − 1e-9) − ξ(t, x) for u_γ's funnel (eq. 10); ≤ 0 means the funnel was left (Prop. 2 broken)."""
 
     name: ClassVar[str] = "funnel"
+    on: ClassVar[str] = "point"
     attract: Attract
 
     def __call__(self, t: float, x: Array) -> float:

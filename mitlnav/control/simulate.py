@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from mitlnav.control.disturbance import disturbance_signal
 from mitlnav.control.fields import Attract
 from mitlnav.control.flows import (
     Collision,
@@ -33,15 +35,17 @@ from mitlnav.control.flows import (
     LeaveWorkspace,
     ModeEvent,
     ModeField,
+    guard_radius,
     mode_field,
 )
+from mitlnav.control.robots import SPEED_HEADROOM, Kinematics, SingleIntegrator, kinematics
 from mitlnav.errors import SimulationError
 from mitlnav.plan.automaton import HybridAutomaton, Mode
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.model import World
 
-__all__ = ["ModeRun", "Run", "simulate"]
+__all__ = ["ModeRun", "Run", "simulate", "initial_heading"]
 
 Array = NDArray[np.float64]
 
@@ -63,7 +67,8 @@ class Run:
 
     ``outcome`` is ``"done"`` (the plan completed), ``"violated"`` (a deadline expired, a collision,
     the funnel was left) or ``"stalled"`` (a watchdog fired); ``reason`` says which and where.
-    ``notes`` are what the run found on the way (e.g. a phase override that breaks eq. 9); the
+    ``margin`` and ``max_speed`` are what the world asked (the robustness to guarantee, the speed
+    limit). ``notes`` are what the run found on the way (e.g. a phase override that breaks eq. 9); the
     warnings before the run are :func:`mitlnav.plan.preflight.preflight`'s (``api.plan`` collects them).
     """
 
@@ -78,6 +83,8 @@ class Run:
     rhs_evaluations: int
     wall_time: float
     notes: tuple[str, ...] = field(default=())
+    margin: float = 0.0
+    max_speed: float | None = None
 
 
 class _Stall(Exception):
@@ -200,34 +207,74 @@ class _Context:
     ds: float
     dt_max: float
     events: dict[str, float]
+    robot: Kinematics
+    disturbance: Callable[[float], Array] | None = None
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _OnState:
+    """A mode event evaluated at the robot's body centre or controlled point of the full state."""
+
+    event: ModeEvent
+    robot: Kinematics
+
+    @property
+    def terminal(self) -> bool:
+        return self.event.terminal
+
+    @property
+    def direction(self) -> float:
+        return self.event.direction
+
+    @property
+    def name(self) -> str:
+        return self.event.name
+
+    def __call__(self, t: float, s: Array) -> float:
+        return self.event(t, self.robot.point(s) if self.event.on == "point" else self.robot.centre(s))
 
 
 def _events_of(
-    world: World, mode: Mode, attract: Attract | None, guard: EnterRegion | None
-) -> list[ModeEvent]:
-    """The terminal events of a mode, in the order their exits are reported."""
+    ctx: _Context, mode: Mode, attract: Attract | None, guard: EnterRegion | None
+) -> list[ModeEvent | _OnState]:
+    """The terminal events of a mode, in the order their exits are reported.
+
+    Collisions and the workspace are the body's (true sets grown by the body radius, the workspace
+    shrunk by it); the guard and the funnel act on the controlled point.
+    """
+    world = ctx.world
+    body = world.robot.radius
     out: list[ModeEvent] = [guard] if guard is not None else []
     if mode.flow.avoid:
         balls = [world.ball(n) for n in mode.flow.avoid]
         out.append(
             Collision(
                 np.array([b.center for b in balls], dtype=float),
-                np.array([b.radius for b in balls], dtype=float),
+                np.array([b.radius + body for b in balls], dtype=float),
             )
         )
-    out.append(LeaveWorkspace(world.workspace_radius))
+    out.append(LeaveWorkspace(world.workspace_radius - body))
     if attract is not None:
         out.append(LeaveFunnel(attract))
-    return out
+    if isinstance(ctx.robot, SingleIntegrator):
+        return list(out)
+    return [_OnState(e, ctx.robot) for e in out]
 
 
 def _integrate(
-    ctx: _Context, mode: Mode, t: float, x: Array, t_limit: float, flow: ModeField, events: list[ModeEvent]
+    ctx: _Context,
+    mode: Mode,
+    t: float,
+    x: Array,
+    t_limit: float,
+    flow: ModeField,
+    events: list[ModeEvent | _OnState],
 ) -> _Segment:
-    """Integrate ``flow`` from (t, x) to ``t_limit`` or the first terminal event, RK45 with dense output."""
+    """Integrate the robot driven by ``flow`` from state (t, x) to ``t_limit`` or the first terminal event
+    (RK45 with dense output)."""
     opts = ctx.world.simulation
     watch = ctx.watch
-    f = flow.field
+    f = ctx.robot.closed_loop(flow.field, ctx.disturbance)
 
     def rhs(tt: float, xx: Array) -> Array:
         watch.tick(tt, xx)
@@ -275,26 +322,45 @@ def _integrate(
 
 def _field_at(mode: Mode, ctx: _Context, t: float, x: Array, via_radius: float = 0.0) -> ModeField:
     try:
-        return mode_field(mode, ctx.world, t, x, ctx.events, via_radius=via_radius)
+        return mode_field(mode, ctx.world, t, ctx.robot.point(x), ctx.events, via_radius=via_radius)
     except ValueError as e:
         raise SimulationError(f"mode {mode.name} at t = {t:.6g}: {e}") from None
+
+
+def _notes(ctx: _Context, mode: Mode, seg: _Segment, flow: ModeField) -> tuple[str, ...]:
+    """The phase warnings of the mode, and where the speed limit saturated the field (then the
+    funnel's rate, and so the deadline, is not guaranteed)."""
+    out = [f"mode {mode.name}: {w}" for w in flow.notes]
+    limit = ctx.world.robot.max_speed
+    if limit is not None and len(seg.t) > 1:
+        u = np.linalg.norm(ctx.robot.commanded(flow.field, seg.t, seg.x), axis=-1)
+        over = u > SPEED_HEADROOM * limit * (1.0 + 1e-9)
+        if np.any(over):
+            dt = np.diff(seg.t)
+            busy = float(np.sum(dt[over[:-1]]))
+            out.append(
+                f"mode {mode.name}: the field asked for up to {float(u.max()):.4g} > {SPEED_HEADROOM:g}·max_speed on "
+                f"{busy:.3g} s of [{seg.t[0]:.4g}, {seg.t[-1]:.4g}] and was saturated: its deadline is not guaranteed"
+            )
+    return tuple(out)
 
 
 def _ended(ctx: _Context, mode: Mode, t0: float, seg: _Segment, flow: ModeField) -> _Step | None:
     """The step for a segment that ended by a stall, a collision, the workspace or the funnel; else None."""
     q = mode.name
     t, x = float(seg.t[-1]), np.asarray(seg.x[-1], dtype=float)
-    notes = tuple(f"mode {q}: {w}" for w in flow.notes)
+    notes = _notes(ctx, mode, seg, flow)
+    c = ctx.robot.centre(x)
     if seg.stall is not None:
         reason = (
-            f"stalled in mode {q} at t = {t:.4g} s, x = {np.round(x, 4).tolist()}: {seg.stall}; "
-            f"nearest sets: {_nearest(ctx.world, x)}"
+            f"stalled in mode {q} at t = {t:.4g} s, x = {np.round(c, 4).tolist()}: {seg.stall}; "
+            f"nearest sets: {_nearest(ctx.world, c)}"
         )
         run = ModeRun(q, t0, t, None, reason)
         return _Step(run, "violated", t, x, seg.t, seg.x, outcome=("stalled", reason), notes=notes)
     if seg.fired in ("collision", "workspace", "funnel"):
         detail = {
-            "collision": f"entered an avoided set: {_nearest(ctx.world, x, 1)}",
+            "collision": f"entered an avoided set: {_nearest(ctx.world, c, 1)}",
             "workspace": "left the workspace",
             "funnel": "left the prescribed-performance funnel (ξ ≥ 1)",
         }[seg.fired]
@@ -321,12 +387,11 @@ def _reach_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
     else:
         ball = ctx.world.ball(guard.region or "")
         goal_text = guard.region or ""
-    enter = EnterRegion(
-        np.asarray(ball.center, dtype=float), ball.radius * (1.0 - ctx.world.controller.margin), release
-    )
+    r_guard = guard_radius(ctx.world, guard.region if guard.goal is None else None, ball)
+    enter = EnterRegion(np.asarray(ball.center, dtype=float), r_guard, release)
     # Guard already true on entry: fire at once (zero dwell). The tolerance admits a robot left
     # exactly on the guard sphere by the previous mode (a circle task runs at that radius).
-    if enter(t, x) >= -1e-9 * max(1.0, ball.radius):
+    if enter(t, ctx.robot.point(x)) >= -1e-9 * max(1.0, ball.radius):
         run = ModeRun(q, t, t, reset.event, f"already in {goal_text} on entry")
         return _Step(run, tgt, t, x, event=(reset.event or "", t))
     if deadline <= t:
@@ -341,13 +406,13 @@ def _reach_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
         x,
         min(deadline, ctx.t_final + 1e3),
         flow,
-        _events_of(ctx.world, mode, flow.attract, enter),
+        _events_of(ctx, mode, flow.attract, enter),
     )
     ended = _ended(ctx, mode, t, seg, flow)
     if ended is not None:
         return ended
     t_exit, x_exit = float(seg.t[-1]), np.asarray(seg.x[-1], dtype=float)
-    notes = tuple(f"mode {q}: {w}" for w in flow.notes)
+    notes = _notes(ctx, mode, seg, flow)
     if seg.fired == "enter":
         run = ModeRun(q, t, t_exit, reset.event, f"entered {goal_text}" if guard.goal is None else "left")
         return _Step(run, tgt, t_exit, x_exit, seg.t, seg.x, event=(reset.event or "", t_exit), notes=notes)
@@ -364,7 +429,7 @@ def _leg_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
     assert guard.point is not None
     deadline = mode.flow.leg_deadline(ctx.events)
     arrive = EnterRegion(np.asarray(guard.point, dtype=float), guard.radius)
-    if arrive(t, x) >= 0.0:
+    if arrive(t, ctx.robot.point(x)) >= 0.0:
         return _Step(ModeRun(q, t, t, None, "already at the via-point on entry"), tgt, t, x)
     if deadline <= t:
         run = ModeRun(q, t, t, None, "leg deadline expired on entry")
@@ -378,7 +443,7 @@ def _leg_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
         x,
         min(deadline, ctx.t_final + 1e3),
         flow,
-        _events_of(ctx.world, mode, flow.attract, arrive),
+        _events_of(ctx, mode, flow.attract, arrive),
     )
     ended = _ended(ctx, mode, t, seg, flow)
     if ended is not None:
@@ -428,12 +493,13 @@ def _task_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
         t_limit = end + 1e-9 * max(1.0, abs(end))
     _within_budget(ctx, mode, t, t_limit)
     flow = _field_at(mode, ctx, t, x)
-    seg = _integrate(ctx, mode, t, x, t_limit, flow, _events_of(ctx.world, mode, None, None))
+    seg = _integrate(ctx, mode, t, x, t_limit, flow, _events_of(ctx, mode, None, None))
     ended = _ended(ctx, mode, t, seg, flow)
     if ended is not None:
         return ended
     t_exit, x_exit = float(seg.t[-1]), np.asarray(seg.x[-1], dtype=float)
-    return _Step(ModeRun(q, t, t_exit, None, "task completed"), tgt, t_exit, x_exit, seg.t, seg.x)
+    run = ModeRun(q, t, t_exit, None, "task completed")
+    return _Step(run, tgt, t_exit, x_exit, seg.t, seg.x, notes=_notes(ctx, mode, seg, flow))
 
 
 def _wait_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
@@ -492,12 +558,14 @@ class _Stitch:
         self.xs.append(xx)
         self.labels.extend([name] * len(tt))
 
-    def trajectory(self, events: dict[str, float]) -> Trajectory:
+    def trajectory(self, events: dict[str, float], robot: Kinematics) -> Trajectory:
+        """The stitched trajectory: the body centre, and the heading for a unicycle."""
         t_all = np.concatenate(self.ts)
-        x_all = np.vstack(self.xs)
+        s_all = np.vstack(self.xs)
         keep = np.concatenate([[True], np.diff(t_all) > 0])
         lab = tuple(np.asarray(self.labels, dtype=object)[keep].tolist())
-        return Trajectory(t_all[keep], x_all[keep], lab, dict(events))
+        s_all = s_all[keep]
+        return Trajectory(t_all[keep], robot.centre(s_all), lab, dict(events), robot.heading(s_all))
 
 
 def _idle_samples(t: float, t_end: float, x: Array) -> tuple[Array, Array]:
@@ -507,9 +575,10 @@ def _idle_samples(t: float, t_end: float, x: Array) -> tuple[Array, Array]:
 
 
 def _statistics(world: World, traj: Trajectory) -> tuple[float, str | None, float]:
-    """Minimum clearance to the obstacles (and which), and the peak speed on finite differences."""
+    """Minimum clearance of the body's surface to the obstacles (and which), and the peak speed of the
+    body centre on finite differences."""
     names = tuple(world.obstacles)
-    cl = _clearances(world, names, traj.x)
+    cl = _clearances(world, names, traj.x) - world.robot.radius
     if cl.shape[-1]:
         i_t, i_o = np.unravel_index(np.argmin(cl), cl.shape)
         min_cl, nearest = float(cl[i_t, i_o]), names[int(i_o)]
@@ -518,6 +587,15 @@ def _statistics(world: World, traj: Trajectory) -> tuple[float, str | None, floa
     dt = np.diff(traj.t)
     speed = np.linalg.norm(np.diff(traj.x, axis=0), axis=1) / np.where(dt > 0, dt, np.inf)
     return min_cl, nearest, float(np.max(speed)) if len(speed) else 0.0
+
+
+def initial_heading(h: HybridAutomaton, world: World) -> float:
+    """A unicycle starts facing the goal of the first mode (the +x axis when there is none)."""
+    goal = h.mode(h.initial).flow.goal
+    if goal is None:
+        return 0.0
+    d = np.asarray(world.ball(goal).center, dtype=float) - np.asarray(world.start, dtype=float)
+    return math.atan2(float(d[1]), float(d[0])) if float(np.hypot(d[0], d[1])) > 0.0 else 0.0
 
 
 def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t_final: float) -> Run:
@@ -529,8 +607,9 @@ def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t
     h : HybridAutomaton
     world : World
         Geometry, tasks, controller and integrator options.
-    x0 : array_like, shape (n,), optional
-        The start state; ``world.start`` when omitted.
+    x0 : array_like, shape (n,) or (3,), optional
+        The start position (the body centre); ``world.start`` when omitted. A unicycle starts facing
+        the first goal (:func:`initial_heading`) unless ``x0`` is a full state (x, y, θ).
     t_final : float
         End of the simulated trace; the final ``done`` (or ``violated``) mode holds position until then.
 
@@ -544,6 +623,7 @@ def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t
     radii = [b.ball.radius for b in world.regions.values()] + [
         o.ball.radius for o in world.obstacles.values()
     ]
+    robot = kinematics(world.robot, world.dimension)
     ctx = _Context(
         h,
         world,
@@ -552,10 +632,16 @@ def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t
         ds=max(1e-3, min(radii) / 25.0) if radii else 0.05,
         dt_max=min(opts.max_step, 0.05),
         events={},
+        robot=robot,
+        disturbance=disturbance_signal(opts.disturbance, world.dimension),
     )
-    x = np.array(world.start if x0 is None else x0, dtype=float)
-    if x.shape != (world.dimension,) or not np.all(np.isfinite(x)):
-        raise SimulationError(f"start state {x.tolist()} is not a finite point of R^{world.dimension}")
+    start = np.array(world.start if x0 is None else x0, dtype=float)
+    if start.shape not in ((world.dimension,), (robot.state_size,)) or not np.all(np.isfinite(start)):
+        raise SimulationError(
+            f"start state {start.tolist()} is not a finite point of R^{world.dimension} "
+            f"(or a state of size {robot.state_size})"
+        )
+    x = robot.initial(start, initial_heading(h, world))
     stitch = _Stitch()
     timeline: list[ModeRun] = []
     notes: list[str] = []
@@ -576,7 +662,7 @@ def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t
     t_end = max(t_final, t)
     stitch.add(q, *_idle_samples(t, t_end, x))
     timeline.append(ModeRun(q, t, t_end, None, "end of the trace"))
-    traj = stitch.trajectory(ctx.events)
+    traj = stitch.trajectory(ctx.events, robot)
     min_cl, nearest, peak = _statistics(world, traj)
     return Run(
         traj,
@@ -590,4 +676,6 @@ def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t
         ctx.watch.evals,
         _time.perf_counter() - started,
         tuple(notes),
+        world.margin,
+        world.robot.max_speed,
     )

@@ -41,6 +41,9 @@ def run_json(run: Run, verdict: Verdict, warnings: tuple[str, ...] = ()) -> dict
             "min_clearance": json_number(run.min_clearance),
             "nearest_obstacle": run.nearest_obstacle,
             "peak_speed": run.peak_speed,
+            "max_speed": run.max_speed,
+            "margin": run.margin,
+            "margin_met": verdict.robustness >= run.margin,
             "rhs_evaluations": run.rhs_evaluations,
             "warnings": list(warnings) + list(run.notes),
         }
@@ -63,7 +66,10 @@ def run_text(name: str, run: Run, verdict: Verdict) -> str:
     lines.append(f"  outcome: {run.outcome} ({run.reason})")
     cl = f"{run.min_clearance:.4g}" + (f" (to {run.nearest_obstacle})" if run.nearest_obstacle else "")
     lines.append(f"  minimum clearance to obstacles: {cl}")
-    lines.append(f"  peak speed: {run.peak_speed:.4g}")
+    limit = f" (limit {run.max_speed:g})" if run.max_speed is not None else ""
+    lines.append(f"  peak speed: {run.peak_speed:.4g}{limit}")
+    met = "met" if verdict.robustness >= run.margin else "NOT met"
+    lines.append(f"  margin asked: {run.margin:g}, robustness achieved: {verdict.robustness:.4g} ({met})")
     lines.append("")
     lines.append(verdict.render())
     return "\n".join(lines)

@@ -32,6 +32,7 @@ from mitlnav.errors import WorldError
 from mitlnav.plan.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, point_text, with_legs
 from mitlnav.plan.route import Route, RouteError, route
 from mitlnav.world.geometry import mode_delta, positive_separation
+from mitlnav.world.inflate import aim_radius
 from mitlnav.world.model import Ball, World
 
 __all__ = ["Approach", "GuidanceError", "trap", "refine", "describe_route", "travel_distance"]
@@ -204,7 +205,7 @@ def _guide(world: World, m: Mode, entry: tuple[float, ...]) -> Approach | None:
     balls = [world.ball(n) for n in avoided]
     goal = world.ball(goal_name)
     body = world.robot.radius + world.margin
-    guard_radius = goal.radius * (1.0 - world.controller.margin)
+    guard_radius = aim_radius(world, goal_name)
     delta = mode_delta(world, avoided, goal_name)
     why = trap(entry, goal.center, guard_radius, balls, avoided, delta + body)
     if why is None:

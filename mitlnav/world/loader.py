@@ -241,6 +241,7 @@ class _Builder:
         self.shown = shown
         self.base_dir = base_dir
         self.keys: dict[str, str] = {}  # obstacle name -> its key path (obstacles.O1 or obstacles[0])
+        self.notes: list[str] = []  # deprecations, reported by the preflight
 
     # -- primitives -------------------------------------------------------------------------------
 
@@ -339,6 +340,8 @@ class _Builder:
         simulation = self.simulation(top.get("simulation"), n)
         robot = self.robot(top.get("robot"), n)
         margin = self.number(top.get("margin", DEFAULT_MARGIN), "margin", positive=True)
+        if margin > MAX_LENGTH:
+            raise self.fail("margin", _too_long(margin))
         planner = self.planner(top.get("planner"))
         world = World(
             workspace_radius=r_w,
@@ -350,6 +353,7 @@ class _Builder:
             robot=robot,
             margin=margin,
             planner=planner,
+            notes=tuple(self.notes),
             formula_text=formula_text,
             spec_name=spec_name,
             path=world_path,
@@ -467,9 +471,13 @@ class _Builder:
                 ) from None
         if delta is not None and delta > MAX_LENGTH:
             raise self.fail("controller.delta", _too_long(delta))
-        margin = self.number(body.get("margin", ControllerOptions().margin), "controller.margin", nonneg=True)
-        if margin >= 1.0:
-            raise self.fail("controller.margin", f"expected a number in [0, 1), got {_show(margin)}")
+        if "margin" in body:
+            # The relative entry margin of earlier versions: the world-level margin (metres) replaced it.
+            self.number(body["margin"], "controller.margin", nonneg=True)
+            self.notes.append(
+                "controller.margin is deprecated and ignored: the world-level margin (metres, default "
+                f"{DEFAULT_MARGIN:g}) sets the robustness every plan guarantees"
+            )
         band = body.get("band", ControllerOptions().band)
         if not isinstance(band, bool):
             raise self.fail("controller.band", f"expected true or false, got {_show(band)}")
@@ -491,7 +499,7 @@ class _Builder:
             if not rho_inf < rho0:
                 raise self.fail(f"{key}.rho_inf", f"expected rho_inf < rho0 = {rho0:g}, got {rho_inf:g}")
             phases[nm] = Phase(rho0, rho_inf, lam)
-        return ControllerOptions(k=k, delta=delta, margin=margin, phases=phases, band=band)
+        return ControllerOptions(k=k, delta=delta, phases=phases, band=band)
 
     def simulation(self, value: Any, n: int) -> SimulationOptions:
         if value is None:
@@ -555,6 +563,8 @@ class _Builder:
         body = self.mapping(value, "robot", _ROBOT_KEYS)
         d = Robot()
         radius = self.number(body.get("radius", d.radius), "robot.radius", nonneg=True)
+        if radius > MAX_LENGTH:
+            raise self.fail("robot.radius", _too_long(radius))
         max_speed = None
         if body.get("max_speed") is not None:
             max_speed = self.number(body["max_speed"], "robot.max_speed", positive=True)

@@ -32,10 +32,14 @@ __all__ = [
     "World",
     "DEFAULT_MARGIN",
     "DEFAULT_LOOKAHEAD",
+    "CIRCLE_RADIAL_GAIN",
 ]
 
 #: The robustness (metres) a plan must guarantee when the world file does not ask for another.
 DEFAULT_MARGIN = 1e-3
+
+#: The circle task's radial correction gain: its radius error decays at this rate (1/s).
+CIRCLE_RADIAL_GAIN = 1.0
 
 #: ℓ of the unicycle's near-identity diffeomorphism when ``robot.lookahead`` is not given.
 DEFAULT_LOOKAHEAD = 0.1
@@ -111,7 +115,6 @@ class ControllerOptions:
 
     k: float = 1.0
     delta: float | None = None
-    margin: float = 1e-3
     phases: Mapping[str, Phase] = field(default_factory=dict)
     band: bool = True
 
@@ -202,7 +205,7 @@ class World:
     ``formula_text`` is the spec's text and ``spec_name`` the name to show in diagnostics (the spec
     file's path, or ``"<path>:formula"`` for an inline ``formula:``); ``path`` and ``spec_path`` are the
     files read (outputs must never replace them). ``robot`` is the body and its kinematics; ``margin``
-    (metres, > 0) is the robustness every plan must guarantee.
+    (metres, > 0) is the robustness every plan must guarantee; ``notes`` are the loader's deprecations.
     """
 
     workspace_radius: float
@@ -214,6 +217,7 @@ class World:
     robot: Robot = field(default_factory=Robot)
     margin: float = DEFAULT_MARGIN
     planner: PlannerOptions = field(default_factory=PlannerOptions)
+    notes: tuple[str, ...] = ()
     formula_text: str = ""
     spec_name: str = "<spec>"
     path: Path | None = None

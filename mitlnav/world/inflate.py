@@ -1,0 +1,61 @@
+"""The world as the controllers see it: every set grown by the body and the margin, goals shrunk by the margin.
+
+Responsibility: ``World → World`` for the controllers and the preflight (the checker keeps the true
+sets). A robot whose controlled point stays outside a ball grown by ``s = radius + margin (+ ℓ)``
+keeps its body ``margin`` away from the true ball, so ``G ¬O`` holds with robustness ≥ ``radius +
+margin`` ≥ ``margin`` on the body centre; a controlled point that enters the ball of radius
+``r − margin (− ℓ)`` puts the body centre ``margin`` deep inside the true region. For the unicycle
+the controlled point is ℓ ahead of the axle (the near-identity diffeomorphism), so ℓ is added to
+both. r̄ and δ (Prop. 5, eq. 29) are then computed on the inflated sets by
+:mod:`mitlnav.world.geometry` as before.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from mitlnav.world.model import Ball, Obstacle, Region, World
+
+__all__ = ["inflation", "aim_radius", "inflated", "GUARD_DEPTH"]
+
+#: The guard fires ``GUARD_DEPTH·margin`` deep, not exactly ``margin``: the extra 0.1 % keeps
+#: robustness ≥ margin against the rounding of the event location (a tie would otherwise fail it).
+GUARD_DEPTH = 1.001
+
+
+def _lookahead(world: World) -> float:
+    return world.robot.lookahead if world.robot.is_unicycle else 0.0
+
+
+def inflation(world: World) -> float:
+    """s = body radius + margin (+ ℓ for the unicycle): how much every avoided set grows."""
+    return world.robot.radius + world.margin + _lookahead(world)
+
+
+def aim_radius(world: World, region: str) -> float:
+    """The radius the controlled point aims at and the reach guard fires at: r − margin (− ℓ).
+
+    ≤ 0 means the region is too small for the margin (the preflight refuses such a world).
+    """
+    return world.ball(region).radius - GUARD_DEPTH * world.margin - _lookahead(world)
+
+
+def inflated(world: World) -> World:
+    """``world`` with obstacles and regions grown by :func:`inflation` and the workspace shrunk by it.
+
+    Regions are grown because they are avoided sets in some modes; a mode's *goal* is aimed at
+    :func:`aim_radius` of the true world instead. With ``s = 0`` the world itself is returned.
+    """
+    s = inflation(world)
+    if s == 0.0:
+        return world
+
+    def grow(b: Ball) -> Ball:
+        return Ball(b.center, b.radius + s)
+
+    return replace(
+        world,
+        workspace_radius=world.workspace_radius - s,
+        regions={n: Region(n, grow(r.ball), r.task) for n, r in world.regions.items()},
+        obstacles={n: Obstacle(n, grow(o.ball)) for n, o in world.obstacles.items()},
+    )
