@@ -21,6 +21,7 @@ import math
 
 from mitlnav.errors import WorldError
 from mitlnav.plan.automaton import HybridAutomaton
+from mitlnav.world.geometry import overlapping_pairs
 from mitlnav.world.inflate import aim_radius, inflated, inflation
 from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, World
 
@@ -167,20 +168,20 @@ def body_warnings(world: World) -> list[str]:
     family and u_β (eq. 29) can trap the robot where they meet. A warning, not a refusal: the plan
     may never need that gap (a guided reach routes around it, or refuses when it cannot)."""
     grown = inflated(world)
-    s = inflation(world)
     out: list[str] = []
-    obstacles = list(grown.obstacles.items())
-    for i, (na, a) in enumerate(obstacles):
-        if math.hypot(*a.ball.center) + a.ball.radius >= grown.workspace_radius:
+    names = list(grown.obstacles)
+    balls = [grown.ball(n) for n in names]
+    for na, a in zip(names, balls, strict=True):
+        if math.hypot(*a.center) + a.radius >= grown.workspace_radius:
             out.append(
                 f"obstacle {na} grown by the {_body(world)} reaches the shrunk workspace boundary: the body "
                 "cannot pass between them (Assumption 2 fails for the grown sets)"
             )
-        for nb, b in obstacles[i + 1 :]:
-            gap = math.dist(a.ball.center, b.ball.center) - world.ball(na).radius - world.ball(nb).radius
-            if gap <= 2.0 * s:
-                out.append(
-                    f"obstacles {na} and {nb} are {gap:.4g} apart, not more than twice the {_body(world)}: "
-                    "the body cannot pass between them (Assumption 2 fails for the grown sets)"
-                )
+    for i, j in overlapping_pairs(balls):  # sort and sweep: grown balls that meet
+        na, nb = names[i], names[j]
+        gap = math.dist(balls[i].center, balls[j].center) - world.ball(na).radius - world.ball(nb).radius
+        out.append(
+            f"obstacles {na} and {nb} are {gap:.4g} apart, not more than twice the {_body(world)}: "
+            "the body cannot pass between them (Assumption 2 fails for the grown sets)"
+        )
     return out
