@@ -130,12 +130,12 @@ def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> Any:
 
 if hasattr(yaml, "CSafeLoader"):  # libyaml parses and composes (its own nesting cap is 1000 levels)
 
-    class _Loader(_Checked, yaml.CSafeLoader):  # type: ignore[misc]
+    class _Loader(_Checked, yaml.CSafeLoader):  # type: ignore[misc,unused-ignore]
         """libyaml's safe loader, with the size and depth checks; duplicate keys rejected."""
 
 else:  # pragma: no cover - PyYAML without libyaml
 
-    class _Loader(_Checked, yaml.SafeLoader):  # type: ignore[no-redef]
+    class _Loader(_Checked, yaml.SafeLoader):  # type: ignore[no-redef,misc,unused-ignore]
         """The pure-Python safe loader, with the size and depth checks; duplicate keys rejected."""
 
 
