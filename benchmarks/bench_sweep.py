@@ -47,6 +47,7 @@ def _reference_chunk(plan, world, t_final, starts):
 
 
 def main() -> None:
+    sys.stdout.reconfigure(line_buffering=True)  # each table as soon as it is measured
     n_time = int(sys.argv[1]) if len(sys.argv) > 1 else 200
     n_agree = int(sys.argv[2]) if len(sys.argv) > 2 else 1000
     w = api.load_world(ROOT / "specs" / "paper.yaml")
