@@ -268,3 +268,28 @@ def test_obstacles_too_close_for_the_body_are_warned_about() -> None:
     w = load(data)
     p = api.plan(api.spec_of_world(w), w)
     assert any("O2 and O9" in x and "cannot pass between them" in x for x in p.warnings)
+
+
+def test_unicycle_csv_has_a_theta_column_and_checks_the_same(paper_unicycle, tmp_path) -> None:
+    from mitlnav.io.trajio import read_csv, write_csv
+
+    _, r, v = paper_unicycle
+    path = tmp_path / "uni.csv"
+    write_csv(r.trajectory, path)
+    assert path.read_text().splitlines()[0] == "t,x1,x2,theta,mode"
+    w = api.load_world(SPECS / "paper_unicycle.yaml")
+    back = read_csv(path, w)
+    assert np.array_equal(back.x, r.trajectory.x)  # the body centre, the checked position
+    assert api.check(api.spec_of_world(w), back, w).robustness == pytest.approx(v.robustness)
+
+
+def test_fast_subset_of_the_robot_study() -> None:
+    # benchmarks/bench_robot.py runs 240 worlds; a few here: refused with a reason, or accepted
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from bench_robot import classify, robot_world
+
+    for seed, kind in ((0, "si2"), (1, "si3"), (2, "uni")):
+        outcome, detail = classify(robot_world(seed, kind))
+        assert outcome in ("accepted", "refused"), (seed, kind, outcome, detail)

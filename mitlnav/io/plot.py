@@ -19,6 +19,7 @@ import numpy as np
 from mitlnav.files import Staging, check_outputs
 from mitlnav.io.palette import mode_colour
 from mitlnav.plan.automaton import HybridAutomaton
+from mitlnav.world.inflate import inflation
 from mitlnav.world.model import World
 
 __all__ = ["plot_run", "write_figures", "figure_format", "distance_path"]
@@ -185,9 +186,12 @@ def _draw_scene(ax: Any, world: World, run: Any, colours: dict[str, str], *, mai
     xy = np.asarray(traj.x, dtype=float)[:, :2]
     small = 8.5 if main else 7.5
     ax.add_patch(Circle((0.0, 0.0), world.workspace_radius, fill=False, ec="black", lw=1.4, zorder=1))
+    grow = inflation(world)  # what the controllers keep clear of: grown by the body and the margin
     for name, ob in world.obstacles.items():
         c, r = ob.ball.center[:2], ob.ball.radius
         ax.add_patch(Circle(c, r, fc=_OBSTACLE_FILL, ec="black", lw=1.0, zorder=2))
+        if grow > 0.0 and main:
+            ax.add_patch(Circle(c, r + grow, fill=False, ec="#606060", lw=0.7, ls=(0, (3, 2)), zorder=2))
         ax.text(
             c[0],
             c[1],
@@ -224,6 +228,24 @@ def _draw_scene(ax: Any, world: World, run: Any, colours: dict[str, str], *, mai
             color=_colour(colours, name),
             lw=2.0 if main else 1.6,
             zorder=4,
+        )
+    body = world.robot.radius
+    if body > 0.0:  # the body's outline at the start and at the end
+        for k in (0, len(xy) - 1):
+            ax.add_patch(Circle(xy[k], body, fill=False, ec="black", lw=0.9, zorder=8))
+    theta = getattr(traj, "theta", None)
+    if theta is not None and len(xy) > 1 and main:  # the unicycle's heading, about 40 arrows
+        step = max(1, len(xy) // 40)
+        th = np.asarray(theta, dtype=float)[::step]
+        ax.quiver(
+            xy[::step, 0],
+            xy[::step, 1],
+            np.cos(th),
+            np.sin(th),
+            angles="xy",
+            width=0.003,
+            color="#202020",
+            zorder=7,
         )
     ax.plot(
         *world.start[:2], marker="*", ms=15 if main else 11, color="black", mec="white", mew=0.6, zorder=8
@@ -403,7 +425,17 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
         ax = fig.add_subplot(1, 1, 1)
         ax.text(0.5, 0.5, "no goal regions", ha="center", va="center", transform=ax.transAxes)
         return
-    axes = fig.subplots(len(goals), 1, sharex=True, squeeze=False)[:, 0]
+    limit = world.robot.max_speed
+    panels = fig.subplots(len(goals) + (limit is not None), 1, sharex=True, squeeze=False)[:, 0]
+    axes = panels[: len(goals)]
+    if limit is not None and len(t) > 1:  # speed over time (finite differences) against the limit
+        sp = panels[-1]
+        speed = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.diff(t)
+        sp.step(t[:-1], speed, where="post", color="black", lw=1.0)
+        sp.axhline(limit, color="#c0392b", lw=1.1, ls="--")
+        sp.set_ylabel("speed [m/s]")
+        sp.set_ylim(0.0, 1.1 * max(limit, float(speed.max())))
+        sp.grid(True, lw=0.4, alpha=0.4)
     event_style = {"color": "#404040", "lw": 1.0, "ls": (0, (2, 2))}
     for ax, q in zip(axes, goals, strict=True):
         reg = world.regions[q]
@@ -413,6 +445,7 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
             ax.plot(t[i : j + 1], d[i : j + 1], color=_colour(colours, name), lw=1.8, zorder=4)
         r = reg.ball.radius
         ax.axhline(r, color=_REGION_BLUE, lw=1.1, ls=":", zorder=2)
+        ax.axhline(r - world.margin, color=_REGION_BLUE, lw=0.8, ls=(0, (1, 2)), zorder=2)  # r − margin
         ax.text(
             1.0,
             r,
@@ -435,7 +468,7 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
         ax.set_ylabel(rf"$\|x(t) - x_{{{q}}}\|$ [m]")
         ax.grid(True, lw=0.4, alpha=0.4)
         ax.set_xlim(0.0, t_end)
-    axes[-1].set_xlabel("time $t$ [s]")
+    panels[-1].set_xlabel("time $t$ [s]")
 
     # short names of the marked times on a top axis, so no label sits on the curves
     marks: dict[float, tuple[list[str], str]] = {}

@@ -672,12 +672,17 @@ def _header(n: int) -> list[str]:
 
 
 def write_csv(traj: Trajectory, path: str | Path) -> None:
-    """Write ``traj`` as ``t,x1,…,xn,mode``; numbers in shortest round-trip form, so reading back is exact."""
+    """Write ``traj`` as ``t,x1,…,xn,mode`` (``t,x1,x2,theta,mode`` for a unicycle, whose heading is
+    ``theta`` in radians); numbers in shortest round-trip form, so reading back is exact."""
     n = traj.dimension
+    head = _header(n)
+    cells = [traj.t.tolist(), *(traj.x[:, j].tolist() for j in range(n))]
+    if traj.theta is not None:  # a unicycle's heading, before the mode (x1..xn stay the body centre)
+        head = [*head[:-1], "theta", head[-1]]
+        cells.append(traj.theta.tolist())
     with open(path, "w", newline="", encoding="utf-8") as fh:
-        fh.write(",".join(_header(n)) + "\n")
+        fh.write(",".join(head) + "\n")
         w = csv.writer(fh, lineterminator="\n")
-        cells = [traj.t.tolist(), *(traj.x[:, j].tolist() for j in range(n))]
         for row, mode in zip(zip(*cells, strict=True), traj.mode, strict=True):
             w.writerow([*map(repr, row), mode])
 
