@@ -86,13 +86,14 @@ def median_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     return statistics.median(times), out
 
 
-def run_process(args: list[str], stdin: Path | None = None) -> tuple[float, float, int]:
-    """Wall time (s), peak resident memory (MB, GNU time's %M) and exit code of one process."""
+def run_process(args: list[str], stdin: Path | None = None) -> tuple[float, float, float, int]:
+    """Wall time (s), CPU time (user + system, s), peak resident memory (MB, GNU time's %M) and exit code
+    of one process (the CPU time does not count the waits of a loaded machine; the wall time does)."""
     with tempfile.NamedTemporaryFile("r", suffix=".time") as rec:
         fin = open(stdin, "rb") if stdin is not None else subprocess.DEVNULL  # noqa: SIM115
         t0 = time.perf_counter()
         code = subprocess.call(
-            ["/usr/bin/time", "-o", rec.name, "-f", "%M", *args],
+            ["/usr/bin/time", "-o", rec.name, "-f", "%M %U %S", *args],
             stdin=fin,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
@@ -101,13 +102,21 @@ def run_process(args: list[str], stdin: Path | None = None) -> tuple[float, floa
         wall = time.perf_counter() - t0
         if stdin is not None:
             fin.close()  # type: ignore[union-attr]
-        peak = float(rec.read().split()[-1]) / 1024.0
-    return wall, peak, code
+        kb, user, system = rec.read().split()[-3:]
+    return wall, float(user) + float(system), float(kb) / 1024.0, code
 
 
-def median_process(args: list[str], repeat: int, stdin: Path | None = None) -> tuple[float, float, int]:
+def median_process(
+    args: list[str], repeat: int, stdin: Path | None = None
+) -> tuple[float, float, float, int]:
+    """Median wall and CPU times, the largest peak memory, and the last exit code of ``repeat`` runs."""
     runs = [run_process(args, stdin) for _ in range(repeat)]
-    return statistics.median(r[0] for r in runs), max(r[1] for r in runs), runs[-1][2]
+    return (
+        statistics.median(r[0] for r in runs),
+        statistics.median(r[1] for r in runs),
+        max(r[2] for r in runs),
+        runs[-1][3],
+    )
 
 
 BASELINE_CHECK = (
@@ -183,23 +192,25 @@ def main() -> None:
                 f"| {n:,} | {p.stat().st_size / 1e6:.1f} | {t_new:.3f} | {t_old:.3f} | {t_old / t_new:.1f}× |"
             )
 
-        print("\n### Whole commands (fresh processes, wall time and peak memory)\n")
-        print("| command | samples | wall (s) | peak RSS (MB) | exit |")
-        print("| --- | ---: | ---: | ---: | ---: |")
-        w, m, c = median_process([*MITLNAV, "compile", "specs/paper.mitl"], rep)
-        print(f"| `mitlnav compile specs/paper.mitl` | — | {w:.3f} | {m:.0f} | {c} |")
-        w, m, c = median_process([sys.executable, "-c", "pass"], rep)
-        print(f"| `python -c pass` (the floor) | — | {w:.3f} | {m:.0f} | {c} |")
+        print("\n### Whole commands (fresh processes: wall time, CPU time and peak memory)\n")
+        print("| command | samples | wall (s) | CPU user+sys (s) | peak RSS (MB) | exit |")
+        print("| --- | ---: | ---: | ---: | ---: | ---: |")
+        w, u, m, c = median_process([*MITLNAV, "compile", "specs/paper.mitl"], rep)
+        print(f"| `mitlnav compile specs/paper.mitl` | — | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
+        w, u, m, c = median_process([sys.executable, "-c", "pass"], rep)
+        print(f"| `python -c pass` (the floor) | — | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
         for n, (p, q, _) in logs.items():
             r = rep if n < 1_000_000 else max(3, rep // 2)
-            w, m, c = median_process([*MITLNAV, "check", "specs/paper.yaml", str(p)], r)
-            print(f"| `mitlnav check` CSV | {n:,} | {w:.3f} | {m:.0f} | {c} |")
-            w, m, c = median_process([*MITLNAV, "check", "specs/paper.yaml", str(q)], r)
-            print(f"| `mitlnav check` Parquet | {n:,} | {w:.3f} | {m:.0f} | {c} |")
-            w, m, c = median_process([sys.executable, "-c", BASELINE_CHECK, str(p)], max(1, r // 2))
-            print(f"| check with the baseline reader | {n:,} | {w:.3f} | {m:.0f} | {c} |")
-            w, m, c = median_process([*MITLNAV, "monitor", "specs/paper.yaml"], max(1, r // 2), stdin=p)
-            print(f"| `mitlnav monitor < CSV` | {n:,} | {w:.3f} ({n / w:,.0f} samples/s) | {m:.0f} | {c} |")
+            w, u, m, c = median_process([*MITLNAV, "check", "specs/paper.yaml", str(p)], r)
+            print(f"| `mitlnav check` CSV | {n:,} | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
+            w, u, m, c = median_process([*MITLNAV, "check", "specs/paper.yaml", str(q)], r)
+            print(f"| `mitlnav check` Parquet | {n:,} | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
+            w, u, m, c = median_process([sys.executable, "-c", BASELINE_CHECK, str(p)], max(1, r // 2))
+            print(f"| check with the baseline reader | {n:,} | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
+            w, u, m, c = median_process([*MITLNAV, "monitor", "specs/paper.yaml"], max(1, r // 2), stdin=p)
+            print(
+                f"| `mitlnav monitor < CSV` | {n:,} | {w:.3f} ({n / w:,.0f} samples/s) | {u:.3f} | {m:.0f} | {c} |"
+            )
 
         print("\n### Online monitoring of (37) (in-process, samples per second)\n")
         print("| samples | mitlnav OnlineMonitor | rtamt discrete-time online | ratio |")
@@ -210,7 +221,11 @@ def main() -> None:
             rt = f"{theirs:,.0f} (first {min(n, args.rtamt_max):,})" if theirs else "—"
             ratio = f"{ours / theirs:.0f}×" if theirs else "—"
             print(f"| {n:,} | {ours:,.0f} | {rt} | {ratio} |")
-    print(f"\nmedians of {rep} runs (fewer at 10^6 and for the baseline); {os.cpu_count()} CPUs")
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    print(
+        f"\nmedians of {rep} runs (fewer at 10^6 and for the baseline); {os.cpu_count()} CPUs; "
+        f"load average at the end {load} (1, 5, 15 min)"
+    )
 
 
 if __name__ == "__main__":

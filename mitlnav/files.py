@@ -135,8 +135,12 @@ def read_bytes(path: str | os.PathLike[str], limit: Limit, *, what: str | None =
             os.set_blocking(fd, True)
         chunks: list[bytes] = []
         total = 0
+        # a regular file is read in one piece of its size (+1 byte, to see it grow), so the bytes are
+        # not held twice (chunks and their join); a pipe or a device in chunks
+        step = st.st_size + 1 if stat.S_ISREG(st.st_mode) else _CHUNK
         while total <= cap:
-            chunk = os.read(fd, min(_CHUNK, cap + 1 - total))
+            chunk = os.read(fd, min(step, cap + 1 - total))
+            step = _CHUNK
             if not chunk:
                 break
             chunks.append(chunk)
@@ -153,7 +157,7 @@ def read_bytes(path: str | os.PathLike[str], limit: Limit, *, what: str | None =
             f"(set the environment variable {limit.variable} to a larger number of bytes to raise it)",
             path=shown,
         )
-    return b"".join(chunks)
+    return chunks[0] if len(chunks) == 1 else b"".join(chunks)
 
 
 def read_text(path: str | os.PathLike[str], limit: Limit, *, what: str | None = None) -> str:

@@ -343,6 +343,44 @@ def test_until_start_value_equals_the_until_signal(
 
 
 @given(
+    data=st.data(),
+    n=st.integers(2, 12),
+    block=st.integers(1, 5),
+    strict=st.booleans(),
+    tail=st.sampled_from([None, -INF, INF, 0.0]),
+)
+def test_until_start_chain_in_blocks_changes_no_bit(
+    data: st.DataObject, n: int, block: int, strict: bool, tail: float | None
+) -> None:
+    """The start-only clamp chain run block by block gives the value of one scan of the whole chain."""
+    f = data.draw(jump_signals(n))
+    g = data.draw(jump_signals(n))
+    f, g = sg.Signal(f.t, f.v, f.a, f.b, tail), sg.Signal(g.t, g.v, g.a, g.b, tail)
+    p = sg._pair(f, g)
+    m = p.t.shape[0]
+    z_tail = -INF if tail is None else tail
+    rb = slice(None, None, -1)
+    los = [p.gv[m - 1 : m]]
+    his = [p.fv[m - 1 : m]]
+    if m > 1:
+        los.append(np.stack((p.gb[rb], p.ga[rb], p.gv[: m - 1][rb]), axis=1).reshape(-1))
+        his.append(np.stack((p.fb[rb], p.fa[rb], p.fv[: m - 1][rb]), axis=1).reshape(-1))
+    out = sg._clip_scan(np.concatenate(los), np.concatenate(his), z_tail)
+    if strict:
+        want = float(np.minimum(p.fv[:1], out[-2:-1] if m > 1 else np.array([z_tail]))[0])
+    else:
+        want = float(out[-1])
+    old = sg._CHAIN_BLOCK
+    try:
+        sg._CHAIN_BLOCK = block
+        got = sg._until_start(p, m, z_tail, strict)
+    finally:
+        sg._CHAIN_BLOCK = old
+    assert got == want or (math.isnan(got) and math.isnan(want))
+    assert math.copysign(1, got) == math.copysign(1, want)
+
+
+@given(
     xs=st.lists(st.sampled_from([0.25, 0.5, 1.0, 0.1, 0.3]), min_size=0, max_size=15),
     ys=st.lists(st.sampled_from([0.25, 0.5, 1.0, 0.2, 0.7]), min_size=0, max_size=15),
 )

@@ -187,3 +187,44 @@ def test_a_trace_short_by_a_rounding_error_shows_the_digits_and_one_robustness_c
     )
     assert v.robustness_bounds[0] <= v.robustness_bounds[1]
     assert "any continuation: between" in v.render().splitlines()[0]
+
+
+def _all_atoms_at_once(phi, traj: Trajectory, world: World, interpolation: str):  # type: ignore[no-untyped-def]
+    """The verdict as it was computed before the conjunct-by-conjunct evaluation: every atom of every
+    conjunct built at once on the refined trace, one memo shared by the conjuncts."""
+    from mitlnav.check import verdict as vd
+    from mitlnav.check.atoms import atom_balls, atom_signals_of, base_name, coarse_sampling
+
+    parts = vd.conjunct_parts(phi, world)
+    tagged = [p[1] for p in parts]
+    atoms = atom_signals_of(tagged, traj, world, interpolation)  # type: ignore[arg-type]
+    t0, end = float(traj.t[0]), float(traj.t[-1])
+    coarse = coarse_sampling(
+        traj,
+        [(base_name(n), b) for n, b in atom_balls(tagged, world).items()],
+        interpolation,  # type: ignore[arg-type]
+    )
+    ctx = vd._Ctx(atoms, (t0, end), traj, world, {})
+    results = tuple(vd._conjunct(c, ct, o, ctx) for c, ct, o in parts)
+    return vd.assemble(phi, results, t0, end, interpolation, vd.trace_notes(t0, coarse))
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("interpolation", ["geometric", "robustness"])
+def test_conjunct_by_conjunct_equals_all_atoms_at_once_on_random_logs(seed: int, interpolation: str) -> None:
+    """Building each conjunct's atoms on its own (and freeing them) changes no verdict, robustness or text."""
+    rng = np.random.default_rng(seed)
+    base = mission(n=int(rng.integers(200, 2000)), t_end=float(rng.uniform(12.0, 35.0)))
+    x = base.x + rng.normal(0.0, float(rng.uniform(0.0, 0.6)), base.x.shape)
+    modes = list(base.mode)
+    for i in rng.integers(0, len(modes), 20):  # some labels dropped: task atoms false there
+        modes[int(i)] = ""
+    traj = Trajectory(base.t, x, tuple(modes))
+    phi = parse(SPEC)
+    got = check(phi, traj, WORLD, interpolation=interpolation)  # type: ignore[arg-type]
+    want = _all_atoms_at_once(phi, traj, WORLD, interpolation)
+    assert got.to_json() == want.to_json()
+    assert got.render() == want.render()
+    for a, b in zip(got.conjuncts, want.conjuncts, strict=True):
+        assert math.copysign(1, a.robustness) == math.copysign(1, b.robustness)
+        assert a.robustness_bounds == b.robustness_bounds

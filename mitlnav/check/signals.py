@@ -755,23 +755,34 @@ def always(s: Signal, lo: float, hi: float, lo_closed: bool = True, hi_closed: b
     return negate(eventually(negate(s), lo, hi, lo_closed, hi_closed))
 
 
-def _clip_scan(lo: Array, hi: Array, z0: float) -> Array:
+def _clip_scan(lo: Array, hi: Array, z0: float, width: int | None = None) -> Array:
     """Outputs of ``z_i = min(hi_i, max(lo_i, z_{i-1}))`` for i = 0..n-1 from ``z_{-1} = z0``, vectorised.
 
     Each step is the clamp ``clip(·, lo_i, hi_i)`` (normalised so ``lo <= hi``); clamps compose
     associatively (``clip(clip(z, l1, h1), l2, h2) = clip(z, clip(l1, l2, h2), clip(h1, l2, h2))``). A
-    two-level scan: blocks of ``B ≈ √n`` steps are composed column by column (vectorised across blocks),
-    the block totals are chained, and every prefix is applied to its block's input: O(n) numpy work and
-    O(√n) Python steps.
+    two-level scan: blocks of ``B ≈ √n`` steps (``width``, when given) are composed column by column
+    (vectorised across blocks), the block totals are chained, and every prefix is applied to its block's
+    input: O(n) numpy work and O(√n) Python steps.
     """
-    lo = np.minimum(lo, hi)
     n = lo.shape[0]
     if n == 0:
-        return lo
-    width = max(1, int(math.isqrt(n)))
+        empty: Array = np.minimum(lo, hi)
+        return empty
+    width = max(1, int(math.isqrt(n))) if width is None else width
+    L, H = _compose_blocks(lo, hi, width)
+    z_in, _ = _chain(L[-1], H[-1], z0)
+    out = np.minimum(H, np.maximum(L, np.array(z_in, dtype=float)[None, :]))
+    return out.T.reshape(-1)[:n]
+
+
+def _compose_blocks(lo: Array, hi: Array, width: int) -> tuple[Array, Array]:
+    """The prefix compositions of the clamps of every block of ``width`` steps: row c of ``L``, ``H`` (shape
+    ``(width, blocks)``) is the composition of steps 0..c of each block (identity clamps pad the last)."""
+    lo = np.minimum(lo, hi)
+    n = lo.shape[0]
     nb = -(-n // width)
     pad = nb * width - n
-    # identity clamps pad the last block; column c of the blocks is row c here (contiguous)
+    # column c of the blocks is row c here (contiguous)
     L = np.concatenate((lo, np.full(pad, -_INF))).reshape(nb, width).T.copy()
     H = np.concatenate((hi, np.full(pad, _INF))).reshape(nb, width).T.copy()
     t1 = np.empty(nb)
@@ -782,13 +793,16 @@ def _clip_scan(lo: Array, hi: Array, z0: float) -> Array:
         np.maximum(L[c], H[c - 1], out=t2)
         np.minimum(H[c], t1, out=L[c])
         np.minimum(H[c], t2, out=H[c])
+    return L, H
+
+
+def _chain(lows: Array, highs: Array, z: float) -> tuple[list[float], float]:
+    """Block totals applied in turn from ``z``: every block's input, and the output of the last."""
     z_in = []
-    z = z0
-    for lt, ht in zip(L[-1].tolist(), H[-1].tolist(), strict=True):
+    for lt, ht in zip(lows.tolist(), highs.tolist(), strict=True):
         z_in.append(z)
         z = min(ht, max(lt, z))
-    out = np.minimum(H, np.maximum(L, np.array(z_in, dtype=float)[None, :]))
-    return out.T.reshape(-1)[:n]
+    return z_in, z
 
 
 @overload
@@ -813,6 +827,8 @@ def _until_untimed(phi: Signal, psi: Signal, strict: bool, start_only: bool = Fa
     z_tail = -_INF if phi.tail is None or psi.tail is None else min(phi.tail, psi.tail)
     # step sequence, applied from the end of the trace backwards:
     #   point m-1, then for k = m-2..0: segment end (b), segment start (a), point k (v)
+    if start_only:
+        return _until_start(p, m, z_tail, strict)
     los = [p.gv[m - 1 : m]]
     his = [p.fv[m - 1 : m]]
     if m > 1:
@@ -822,11 +838,6 @@ def _until_untimed(phi: Signal, psi: Signal, strict: bool, start_only: bool = Fa
         los.append(inter_lo)
         his.append(inter_hi)
     out = _clip_scan(np.concatenate(los), np.concatenate(his), z_tail)
-    if start_only:  # z at t0, as the signal below would have it (its point value at p.t[0])
-        if not strict:
-            return float(out[-1])
-        zplus0 = out[-2:-1] if m > 1 else np.array([z_tail])
-        return float(np.minimum(p.fv[:1], zplus0)[0])
     z_pt_rev = out[0::3]  # z at points m-1, m-2, ..., 0
     z_pt = z_pt_rev[::-1]
     if m > 1:
@@ -852,6 +863,42 @@ def _until_untimed(phi: Signal, psi: Signal, strict: bool, start_only: bool = Fa
     v = z.v.copy()
     v[pos[present]] = z_pt[present]
     return _make(z.t, v, z.a, z.b, tail)
+
+
+#: Segments per block of the start-only clamp chain (three steps each): about 4 MB of steps at a time.
+_CHAIN_BLOCK = 1 << 16
+
+
+def _until_start(p: _Pair, m: int, z_tail: float, strict: bool) -> float:
+    """The value at ``t0`` of :func:`_until_untimed` (its ``start_only`` case) without the whole chain of
+    clamps in memory: the same blocks as one :func:`_clip_scan` of it, composed a few thousand at a time
+    from the end of the trace and chained, then the last blocks scanned — the same operations on the same
+    floats, so the same value (signed zeros included)."""
+    n = 1 + 3 * (m - 1)
+    width = max(1, int(math.isqrt(n)))
+    keep = 2 * width  # the last two outputs may lie in the last two blocks: scanned at the end
+    los: list[Array] = [p.gv[m - 1 : m]]
+    his: list[Array] = [p.fv[m - 1 : m]]
+    held, done, z = 1, 0, z_tail
+    for hi in range(m - 1, 0, -_CHAIN_BLOCK):
+        lo = max(0, hi - _CHAIN_BLOCK)
+        rb = slice(hi - 1, lo - 1 if lo > 0 else None, -1)  # k = hi-1 .. lo
+        los.append(np.stack((p.gb[rb], p.ga[rb], p.gv[rb]), axis=1).reshape(-1))
+        his.append(np.stack((p.fb[rb], p.fa[rb], p.fv[rb]), axis=1).reshape(-1))
+        held += 3 * (hi - lo)
+        whole = (held - keep) // width * width  # whole blocks that leave the last two unconsumed
+        if whole > 0 and n - done - whole > keep:
+            a, b = np.concatenate(los), np.concatenate(his)
+            L, H = _compose_blocks(a[:whole], b[:whole], width)
+            _, z = _chain(L[-1], H[-1], z)
+            los, his = [a[whole:]], [b[whole:]]
+            held -= whole
+            done += whole
+    out = _clip_scan(np.concatenate(los), np.concatenate(his), z, width)
+    if not strict:
+        return float(out[-1])
+    zplus0 = out[-2:-1] if m > 1 else np.array([z_tail])
+    return float(np.minimum(p.fv[:1], zplus0)[0])
 
 
 def until(

@@ -29,12 +29,13 @@ from mitlnav.check.atoms import (
     atom_signals_of,
     base_name,
     coarse_sampling,
+    refine,
     tag_task_atoms,
 )
 from mitlnav.check.monitor import Completion, Evaluation, evaluate, satisfaction
 from mitlnav.check.signals import IntervalSet, Signal
 from mitlnav.errors import Source as _Source
-from mitlnav.errors import SpecError
+from mitlnav.errors import SpecError, TrajectoryError
 from mitlnav.spec.passes import atoms as atom_names
 from mitlnav.spec.passes import conjuncts, horizon
 from mitlnav.spec.printer import interval_text, number_text, to_text
@@ -334,15 +335,23 @@ def conjunct_verdict(
 
 
 def _check(phi: Formula, traj: Trajectory, world: World, interpolation: Interpolation) -> Verdict:
+    """The conjuncts one by one on one refinement of the trace (made once, with every sphere): each
+    conjunct builds only its own atoms, and they are freed before the next, so the memory in use is the
+    refined trace plus one conjunct's signals (the atoms and the verdict are those of building them all)."""
+    if traj.dimension != world.dimension:
+        raise TrajectoryError(f"the trajectory has dimension {traj.dimension}, the world {world.dimension}")
     parts = conjunct_parts(phi, world)
-    tagged = [p[1] for p in parts]
-    all_atoms = atom_signals_of(tagged, traj, world, interpolation)
+    balls = atom_balls([p[1] for p in parts], world)  # every unknown atom refused before any work
+    if interpolation not in ("geometric", "robustness"):
+        raise ValueError(f"unknown interpolation {interpolation!r}")
     t0, end = float(traj.t[0]), float(traj.t[-1])
-    coarse = coarse_sampling(
-        traj, [(base_name(n), b) for n, b in atom_balls(tagged, world).items()], interpolation
+    coarse = coarse_sampling(traj, [(base_name(n), b) for n, b in balls.items()], interpolation)
+    refined = refine(traj, list(dict.fromkeys(balls.values()))) if interpolation == "geometric" else None
+    labelled = any(traj.mode)
+    results = tuple(
+        conjunct_verdict(part, traj, world, interpolation, labelled=labelled, refined=refined)
+        for part in parts
     )
-    ctx = _Ctx(all_atoms, (t0, end), traj, world, {})
-    results = tuple(_conjunct(c, ct, origin, ctx) for c, ct, origin in parts)
     return assemble(phi, results, t0, end, interpolation, trace_notes(t0, coarse))
 
 

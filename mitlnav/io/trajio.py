@@ -322,9 +322,10 @@ class _Rejected(Exception):
     """The fast path cannot take this file as it is: let the careful reader say why."""
 
 
-def _header_split(data: bytes) -> tuple[int, bytes, memoryview]:
-    """Line number of the first non-blank line, that line, and the bytes after it (not copied)."""
-    pos, line = 0, 1
+def _header_split(data: bytes, start: int = 0) -> tuple[int, bytes, memoryview]:
+    """Line number of the first non-blank line at or after byte ``start``, that line, and the bytes after
+    it (not copied)."""
+    pos, line = start, 1
     while pos < len(data):
         end = data.find(b"\n", pos)
         stop = len(data) if end < 0 else end + 1
@@ -352,7 +353,8 @@ def _arrow_csv(body: memoryview | bytes, lay: _Layout, integer_time: bool) -> pa
         try:
             return pacsv.read_csv(
                 pa.py_buffer(body),
-                read_options=pacsv.ReadOptions(column_names=names, use_threads=True),
+                memory_pool=pa.system_memory_pool(),  # malloc: freed buffers go back to the system
+                read_options=pacsv.ReadOptions(column_names=names, use_threads=False),
                 parse_options=pacsv.ParseOptions(newlines_in_values=False),
                 convert_options=pacsv.ConvertOptions(
                     column_types={**types, names[lay.time]: tt},
@@ -367,8 +369,8 @@ def _arrow_csv(body: memoryview | bytes, lay: _Layout, integer_time: bool) -> pa
     raise _Rejected
 
 
-def _fast_csv(data: bytes, cols: Columns, world: World | None, where: str) -> Trajectory:
-    line0, head_bytes, body = _header_split(data)
+def _fast_csv(data: bytes, cols: Columns, world: World | None, where: str, start: int = 0) -> Trajectory:
+    line0, head_bytes, body = _header_split(data, start)
     if not head_bytes or b'"' in head_bytes:
         raise _Rejected  # empty, or a quoted header: the careful reader decides
     head = [c.strip() for c in head_bytes.decode("utf-8").rstrip("\r\n").split(",")]
@@ -518,12 +520,12 @@ def read_csv(path: str | Path, world: World | None = None, columns: Columns | No
         data = read_bytes(path, TRAJECTORY_LIMIT, what="trajectory file")
     except FileError as e:
         raise TrajectoryError(e.reason, path=where) from None
-    if data.startswith(b"\xef\xbb\xbf"):  # a spreadsheet's byte-order mark
-        data = data[3:]
+    bom = 3 if data.startswith(b"\xef\xbb\xbf") else 0  # a spreadsheet's byte-order mark
     try:
-        return _fast_csv(data, cols, world, where)
+        return _fast_csv(data, cols, world, where, bom)
     except (_Rejected, UnicodeDecodeError):
         pass
+    data = data[bom:]
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
