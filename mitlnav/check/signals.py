@@ -772,7 +772,8 @@ def _clip_scan(lo: Array, hi: Array, z0: float, width: int | None = None) -> Arr
     L, H = _compose_blocks(lo, hi, width)
     z_in, _ = _chain(L[-1], H[-1], z0)
     out = np.minimum(H, np.maximum(L, np.array(z_in, dtype=float)[None, :]))
-    return out.T.reshape(-1)[:n]
+    scan: Array = out.T.reshape(-1)[:n]
+    return scan
 
 
 def _compose_blocks(lo: Array, hi: Array, width: int) -> tuple[Array, Array]:
