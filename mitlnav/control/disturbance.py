@@ -46,7 +46,7 @@ class SmoothRandom:
         return cls(amp, omega, phase)
 
     def __call__(self, t: float) -> Array:
-        return np.sum(self.amplitude * np.sin(self.omega * t + self.phase), axis=-1)
+        return np.asarray(np.sum(self.amplitude * np.sin(self.omega * t + self.phase), axis=-1), dtype=float)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -136,7 +136,7 @@ def _clearances(world: World, names: tuple[str, ...], x: Array) -> Array:
         return np.full((*x.shape[:-1], 0), np.inf)
     centres = np.array([world.ball(n).center for n in names], dtype=float)
     radii = np.array([world.ball(n).radius for n in names], dtype=float)
-    return np.linalg.norm(x[..., None, :] - centres, axis=-1) - radii
+    return np.asarray(np.linalg.norm(x[..., None, :] - centres, axis=-1) - radii, dtype=float)
 
 
 def _nearest(world: World, x: Array, k: int = 3) -> str:
@@ -151,7 +151,7 @@ def _nearest(world: World, x: Array, k: int = 3) -> str:
 def _resample(sol: Any, t_steps: Array, ds: float, dt_max: float) -> tuple[Array, Array]:
     """Samples from the dense output with consecutive samples at most ``ds`` apart in space
     and ``dt_max`` apart in time (chords of each solver step are subdivided)."""
-    xs_steps = sol.sol(t_steps).T if sol is not None else None
+    xs_steps: Array = np.asarray(sol.sol(t_steps).T, dtype=float)
     if len(t_steps) < 2:
         return t_steps, xs_steps
     chord = np.linalg.norm(np.diff(xs_steps, axis=0), axis=1)
