@@ -406,9 +406,14 @@ def sweep_cmd(
         from tqdm import tqdm
 
         bar = tqdm(total=len(starts), unit="run", file=sys.stderr, smoothing=0.1)
+
+    def advance(n: int) -> None:
+        if bar is not None:
+            bar.update(n)
+
     began = time.perf_counter()
     try:
-        table = api.sweep(p, w, starts, client=client, progress=bar.update if bar is not None else None)
+        table = api.sweep(p, w, starts, client=client, progress=advance if bar is not None else None)
     finally:
         if bar is not None:
             bar.close()

@@ -241,7 +241,8 @@ def _free(world: World, x: Array) -> NDArray[np.bool_]:
     for ob in world.obstacles.values():
         d = x - np.asarray(ob.ball.center, dtype=float)
         ok &= np.sqrt(np.sum(d * d, axis=1)) > ob.ball.radius
-    return ok
+    result: NDArray[np.bool_] = ok
+    return result
 
 
 #: The most starts one sweep runs (a uniform draw or a lattice).

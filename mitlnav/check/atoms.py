@@ -121,9 +121,11 @@ def ball_robustness(traj: Trajectory, center: tuple[float, ...], radius: float) 
         dy *= dy
         dx += dy
         np.sqrt(dx, out=dx)
-        return np.subtract(radius, dx, out=dx)
+        result: np.ndarray = np.subtract(radius, dx, out=dx)
+        return result
     d = x - c
-    return radius - np.sqrt(np.einsum("ij,ij->i", d, d))
+    rows: np.ndarray = radius - np.sqrt(np.einsum("ij,ij->i", d, d))
+    return rows
 
 
 @dataclass(frozen=True, eq=False)

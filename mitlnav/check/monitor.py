@@ -151,7 +151,7 @@ def satisfaction(
         if m in ("finite", "given"):
             return sg.positive_set(_atom(f, atoms, m))
         # the completions only add the constant future (T, ∞): false (low) or true (high)
-        key = (f.name, "finite")
+        key: tuple[str, Completion] = (f.name, "finite")
         if key not in cache:
             cache[key] = sg.positive_set(_atom(f, atoms, "finite"))
         base = cache[key]

@@ -341,7 +341,8 @@ class Attract:
     def xi(self, t: float, x: ArrayLike) -> Array:
         """ξ(t, x) = γ(x)/ρ(t) (eq. 10); shape (...,). Unclipped, so ξ ≥ 1 is visible."""
         e = _as_points(x) - self.centre
-        return np.sum(e * e, axis=-1) / self.params.rho(t - self.t0)
+        result: Array = np.sum(e * e, axis=-1) / self.params.rho(t - self.t0)
+        return result
 
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
@@ -364,7 +365,8 @@ class Attract:
         xi = np.minimum(np.sum(e * e, axis=-1) / self.params.rho(s), XI_MAX)
         eps = -np.log1p(-xi)
         gain = self.params.k * eps + 0.5 * self.params.alpha(s)
-        return -gain[..., None] * e
+        result: Array = -gain[..., None] * e
+        return result
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -484,7 +486,8 @@ class Repel:
         if self.radii.size == 0:
             return np.full(x.shape[:-1], np.inf)
         dist = np.linalg.norm(x[..., None, :] - self.centres, axis=-1)
-        return np.min(dist - self.radii, axis=-1)
+        result: Array = np.min(dist - self.radii, axis=-1)
+        return result
 
     def _segment(
         self, x: Array, centres: Array | None = None
@@ -512,7 +515,8 @@ class Repel:
         x = _as_points(x)
         e, q, *_, lam, _ = self._segment(x)
         y_minus_p = q - lam[..., None] * e
-        return np.sum(y_minus_p * y_minus_p, axis=-1)
+        result: Array = np.sum(y_minus_p * y_minus_p, axis=-1)
+        return result
 
     def grad_beta(self, x: ArrayLike) -> Array:
         """∇βᵢ(x) of eq. (30), shape (..., m, n)."""
@@ -573,7 +577,8 @@ class Repel:
         # residue along ê, which the 1/dᵢ gain would otherwise amplify near the surfaces.
         along = np.sum(total * e_hat, axis=-1)
         total = total - np.maximum(along, 0.0)[..., None] * e_hat
-        return gain[..., None] * total
+        result: Array = gain[..., None] * total
+        return result
 
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """u_β at state(s) ``x`` of shape (..., n); returns the same shape (eq. 32)."""
@@ -595,13 +600,14 @@ class Repel:
             # so evaluate the full terms for those alone. Same value, ~10× cheaper.
             q = x - self.centres
             d = np.einsum("ij,ij->i", q, q) - self.radii**2
-            near = np.flatnonzero(d < self._shell)
-            if near.size == 0:
+            near_idx = np.flatnonzero(d < self._shell)
+            if near_idx.size == 0:
                 return np.zeros_like(x)
             if x.shape[0] == 2:
-                return np.array(self._point2(float(x[0]), float(x[1]), near.tolist()))
-            return np.array(self._point(x.tolist(), near.tolist()))
-        return np.sum(self.per_obstacle(x), axis=-2)
+                return np.array(self._point2(float(x[0]), float(x[1]), near_idx.tolist()))
+            return np.array(self._point(x.tolist(), near_idx.tolist()))
+        result: Array = np.sum(self.per_obstacle(x), axis=-2)
+        return result
 
     def _point2(self, x0: float, x1: float, near: list[int]) -> tuple[float, float]:
         """:meth:`_point` for n = 2 with scalar arithmetic (the common case, about 3× faster)."""
@@ -799,16 +805,16 @@ class CircleTask:
         a = e @ self.u1
         b = e @ self.u2
         in_plane = a[..., None] * self.u1 + b[..., None] * self.u2
-        rho = np.hypot(a, b)
-        safe = np.where(rho > 0.0, rho, 1.0)
+        dist: Array = np.hypot(a, b)
+        safe = np.where(dist > 0.0, dist, 1.0)
         # clockwise in the (u₁, u₂) frame is (a, b) ↦ (b, −a); in 2-D u₂ = rot90(u₁), so this is the
         # paper's [[0, 1], [−1, 0]]·e.
         sign = 1.0 if self.clockwise else -1.0
         tangent = sign * (b[..., None] * self.u1 - a[..., None] * self.u2) / safe[..., None]
-        radial = -self.k_radial * ((rho - self.radius) / safe)[..., None] * in_plane
+        radial = -self.k_radial * ((dist - self.radius) / safe)[..., None] * in_plane
         out_of_plane = -self.k_radial * (e - in_plane)
         u = self.speed * tangent + radial + out_of_plane
-        return np.where((rho > 0.0)[..., None], u, out_of_plane)
+        return np.where((dist > 0.0)[..., None], u, out_of_plane)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -841,7 +847,8 @@ class ConvergeTask:
         norm = np.linalg.norm(e, axis=-1)
         # −k √‖e‖ ê = −k e/√‖e‖ outside the core, −k e/√core inside it
         scale = self.gain / np.sqrt(np.maximum(norm, self.core))
-        return -scale[..., None] * e
+        result: Array = -scale[..., None] * e
+        return result
 
 
 @dataclass(frozen=True, slots=True)
@@ -965,7 +972,8 @@ def attract_xi_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Arra
     """ξ = ‖x − x_d‖²/ρ(t − t0) (eq. 10) per start; ``t``, ``t0`` of shape (N,), ``x`` of shape (N, n)."""
     e = x - centre
     rho = (p.rho0 - p.rho_inf) * np.exp(-p.l * (t - t0)) + p.rho_inf
-    return np.sum(e * e, axis=-1) / rho
+    result: Array = np.sum(e * e, axis=-1) / rho
+    return result
 
 
 def attract_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Array) -> Array:
@@ -975,7 +983,8 @@ def attract_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Array) 
     rho = decay + p.rho_inf
     xi = np.minimum(np.sum(e * e, axis=-1) / rho, XI_MAX)
     gain = p.k * -np.log1p(-xi) + 0.5 * p.l * decay / rho
-    return -gain[:, None] * e
+    result: Array = -gain[:, None] * e
+    return result
 
 
 def circle_plane_batch(centre: Array, x_activation: Array) -> tuple[Array, Array, Array]:
@@ -1010,14 +1019,16 @@ def circle_batch(
     radial = -k_radial * ((rho - radius) / safe)[:, None] * in_plane
     out_of_plane = -k_radial * (e - in_plane)
     u = speed[:, None] * tangent + radial + out_of_plane
-    return np.where((rho > 0.0)[:, None], u, out_of_plane)
+    result: Array = np.where((rho > 0.0)[:, None], u, out_of_plane)
+    return result
 
 
 def converge_batch(centre: Array, gain: Array, x: Array, core: float = 1e-4) -> Array:
     """The finite-time law of :class:`ConvergeTask` per start (own centre and gain k_b)."""
     e = x - centre
     norm = np.sqrt(np.sum(e * e, axis=-1))
-    return -(gain / np.sqrt(np.maximum(norm, core)))[:, None] * e
+    result: Array = -(gain / np.sqrt(np.maximum(norm, core)))[:, None] * e
+    return result
 
 
 def repel_pairs(
@@ -1082,4 +1093,5 @@ def repel_pairs(
     total = grad + (weight * e_norm)[:, None] * side
     along = np.sum(total * e_hat, axis=-1)
     total = total - np.maximum(along, 0.0)[:, None] * e_hat
-    return gain[:, None] * total
+    result: Array = gain[:, None] * total
+    return result

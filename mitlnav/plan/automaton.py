@@ -284,23 +284,24 @@ class HybridAutomaton:
         object.__setattr__(self, "out_edges", FrozenDict({u: tuple(es) for u, es in out.items()}))
 
     @classmethod
-    def from_graph(cls, graph: nx.DiGraph, initial: str, **rest: Any) -> HybridAutomaton:
+    def from_graph(cls, graph: nx.DiGraph[str], initial: str, **rest: Any) -> HybridAutomaton:
         """An automaton from a graph of the schema above (the inverse of ``.graph``)."""
         modes = tuple(d.get("mode") for _, d in graph.nodes(data=True))
         edges = tuple((str(u), str(v), d.get("guard"), d.get("reset")) for u, v, d in graph.edges(data=True))
         return cls(modes, edges, initial, **rest)
 
     @cached_property
-    def graph(self) -> nx.DiGraph:
+    def graph(self) -> nx.DiGraph[str]:
         """The automaton as a frozen ``networkx.DiGraph``, built once on first access (copy it to change it)."""
         import networkx as nx
 
-        g: nx.DiGraph = nx.DiGraph()
+        g: nx.DiGraph[str] = nx.DiGraph()
         for m in self.mode_table:
             g.add_node(m.name, mode=m)
         for u, v, gd, r in self.transition_table:
             g.add_edge(u, v, guard=gd, reset=r)
-        return nx.freeze(g)
+        frozen: nx.DiGraph[str] = nx.freeze(g)
+        return frozen
 
     # -- the eleven-tuple --------------------------------------------------------------------
     @property

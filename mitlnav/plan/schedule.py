@@ -90,19 +90,20 @@ class Schedule:
         object.__setattr__(self, "origin_separations", FrozenDict(self._forward(None, 0, len(self.visits))))
 
     @cached_property
-    def dag(self) -> nx.DiGraph:
+    def dag(self) -> nx.DiGraph[str]:
         """The precedence DAG as a frozen ``networkx.DiGraph`` (nodes: event names with attribute ``visit``).
 
         Built on first access only (so that planning does not load networkx); copy it to change it.
         """
         import networkx as nx
 
-        g: nx.DiGraph = nx.DiGraph()
+        g: nx.DiGraph[str] = nx.DiGraph()
         for i, v in enumerate(self.visits):
             g.add_node(v.id, visit=v, index=i)
         for u, v2, why in self.precedences:
             g.add_edge(u, v2, why=why)
-        return nx.freeze(g)
+        frozen: nx.DiGraph[str] = nx.freeze(g)
+        return frozen
 
     def earliest(self, b: At) -> float:
         """Earliest absolute value of a bound."""

@@ -87,7 +87,7 @@ def _num(v: float) -> str:
 
 
 def _span_field() -> Span:
-    return field(default=NO_SPAN, kw_only=True, compare=False, repr=False)  # type: ignore[return-value]
+    return field(default=NO_SPAN, kw_only=True, compare=False, repr=False)
 
 
 @dataclass(frozen=True, slots=True)
