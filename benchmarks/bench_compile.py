@@ -5,9 +5,12 @@ Reports medians over repeated runs, each beside a baseline measured in the same 
 * compile of specs/paper.mitl in-process (parse → normalize → decompose → schedule → build → text),
   against parsing alone;
 * compile of a generated 1000-conjunct spec (1000 timed visits with EDD order), against parsing alone;
-* ``mitlnav --help`` start-up in a fresh interpreter, against ``python -c pass``.
+* ``mitlnav --help`` start-up in a fresh interpreter, against ``python -c pass``;
+* the scale checks the tests make without timing them: parse + normalize of 1000 conjuncts with ``let``
+  bounds, Until and disjunction (tests/test_parser.py), normalize of a 5000-deep binary conjunction and of
+  a flat 1000-conjunct formula (tests/test_passes.py), against parsing alone, normalizing the flat formula, one ``horizon`` pass.
 
-Goals: < 50 ms, < 2 s, < 0.3 s.
+Goals: < 50 ms, < 2 s, < 0.3 s; scale checks < 5 s, < 10 s, < 2 s.
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ from pathlib import Path
 from mitlnav import api
 from mitlnav.io import export
 from mitlnav.spec.parser import parse
+from mitlnav.spec.passes import horizon, normalize
+from mitlnav.spec.syntax import Always, And, Const, Eventually, Implies, Interval, Not, Or, Prop
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -58,6 +63,42 @@ def main() -> None:
     t_help = median_time(lambda: subprocess.run(cmd, check=True, capture_output=True), 9)
     t_py = median_time(lambda: subprocess.run([sys.executable, "-c", "pass"], check=True), 9)
     rows.append(("mitlnav --help", t_help, "python -c pass", t_py, 0.3))
+    lets = [f"let t{i} = {i}" for i in range(1, 1001)]
+    lets += [
+        f"{'&' if i > 1 else ' '} F[0, t{i} + 1] G[0, 2] (A{i} | !B{i} U[0, t{i}] C{i})"
+        for i in range(1, 1001)
+    ]
+    let_text = "\n".join(lets)
+    t_norm = median_time(lambda: normalize(parse(let_text)), 3)
+    rows.append(
+        (
+            "parse + normalize 1000 let-bound conjuncts",
+            t_norm,
+            "parse only",
+            median_time(lambda: parse(let_text), 3),
+            5.0,
+        )
+    )
+    leaves = [Always(Interval(0, i + 1), Not(Prop(f"p{i}"))) for i in range(5000)]
+    deep = leaves[0]
+    for leaf in leaves[1:]:
+        deep = And((deep, leaf))
+    deep = Implies(Const(True), Not(Not(deep)))
+    flat = And(
+        tuple(Not(Or((Prop(f"a{i}"), Eventually(Interval(0, 1), Prop(f"b{i}"))))) for i in range(1000))
+    )
+    t_deep = median_time(lambda: normalize(deep), 3)
+    t_flat = median_time(lambda: normalize(flat), 3)
+    rows.append(("normalize a 5000-deep binary conjunction", t_deep, "normalize 1000 flat", t_flat, 10.0))
+    rows.append(
+        (
+            "normalize 1000 flat conjuncts",
+            t_flat,
+            "one horizon pass",
+            median_time(lambda: horizon(flat), 3),
+            2.0,
+        )
+    )
     print("| measurement | median | baseline | median | ratio | goal | met |")
     print("| --- | ---: | --- | ---: | ---: | ---: | :-: |")
     for what, t, base, tb, goal in rows:

@@ -301,9 +301,14 @@ def test_phase_parameters_satisfy_eqs_7_to_9(
 
 
 def test_cdc_override_for_a_passes_with_tau_7() -> None:
-    """ln(270)/7 = 0.79977 ≤ 0.8: the CDC's l_A is eq. (9) with τ = t_u − t_a = 7 (docs/paper.md §5)."""
+    """The CDC's l_A = 0.8 is eq. (9) with τ = t_u − t_a = 7 (docs/paper.md §5): (1/τ)·ln((ρ0 − ρ∞)/(r² − ρ∞))
+    = ln(270)/7 = 0.79977 ≤ 0.8, so the check passes at τ = 7 and fails just below τ = ln(270)/0.8 = 6.9980."""
     a = PAPER.ball("A")
-    assert math.log(270.0) / 7.0 == pytest.approx(0.79977, abs=1e-5)
+    cdc = Phase(270.0, 1e-9, 0.8)
+    assert check_phase(cdc, PAPER.start, a, 7.0) == []
+    assert check_phase(cdc, PAPER.start, a, 6.9985) == []
+    (late,) = check_phase(cdc, PAPER.start, a, 6.9975)
+    assert late.startswith("eq. (9) fails") and "0.800" in late
     p = phase_parameters(PAPER.start, a, 7.0, k=1.0, margin=1e-3, override=Phase(270.0, 1e-9, 0.8))
     assert p.warnings == () and (p.rho0, p.rho_inf, p.l) == (270.0, 1e-9, 0.8)
     # (7) holds from anywhere in W: 270 > r_W² = 225
@@ -508,7 +513,7 @@ def test_band_keeps_clearance_from_a_ray_start(start: list[float]) -> None:
 
 
 def test_paper_task_modes_keep_the_region_with_u_beta() -> None:
-    """Task A (circle) and task B (converge) plus u_β with x_d = the task centre (CDC Fig. 3, §1.5 l)."""
+    """Task A (circle) and task B (converge) plus u_β with x_d = the task centre (CDC Fig. 3, docs/paper.md §4)."""
     a, b = PAPER.ball("A"), PAPER.ball("B")
     obstacles = list(PAPER.obstacles)
     # circle from A's guard radius on the side facing O9 (the circle passes 0.132 from O9 and O10)
@@ -524,7 +529,7 @@ def test_paper_task_modes_keep_the_region_with_u_beta() -> None:
         )
         assert rep_b.clearance(x_b) > 0  # B overlaps O1 and O2, but not at these angles
         bare = solve_ivp(ConvergeTask(np.array(b.center), 0.9428090415820634), (0, 3), x_b, max_step=0.05)
-        assert rep_b.clearance(bare.y.T).min() < 0  # the literal eq. (34) collides with O1 (§1.5 l)
+        assert rep_b.clearance(bare.y.T).min() < 0  # the literal eq. (34) collides with O1 (docs/paper.md §4)
         field = Sum(ConvergeTask(np.array(b.center), 0.9428090415820634), rep_b)
         sol = solve_ivp(field, (0, 3), x_b, rtol=1e-8, atol=1e-10, max_step=0.05, dense_output=True)
         xs = sol.sol(np.linspace(0, 3, 3001)).T

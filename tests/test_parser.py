@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import pytest
@@ -480,7 +479,7 @@ def test_deeply_nested_parentheses_are_an_error_not_a_crash():
 # ------------------------------------------------------------------------------------ scale
 
 
-def test_a_thousand_conjuncts_parse_and_normalize_fast():
+def test_a_thousand_conjuncts_parse_and_normalize():
     from mitlnav.spec.passes import conjuncts, normalize
 
     lines = [f"let t{i} = {i}" for i in range(1, 1001)]
@@ -489,8 +488,5 @@ def test_a_thousand_conjuncts_parse_and_normalize_fast():
         for i in range(1, 1001)
     ]
     text = "\n".join(lines)
-    start = time.perf_counter()
-    phi = normalize(parse(text))
-    elapsed = time.perf_counter() - start
+    phi = normalize(parse(text))  # timed in benchmarks/bench_compile.py
     assert len(conjuncts(phi)) == 1000
-    assert elapsed < 5.0, elapsed

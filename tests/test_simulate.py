@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -79,12 +78,17 @@ def test_cdc_variant_is_satisfied():
     assert r.outcome == "done" and v.satisfied and v.robustness > 0 and r.min_clearance > 0
 
 
-def test_papers_delta_10_warns_and_still_behaves():
+def test_papers_delta_10_warns_and_still_completes():
+    """δ = 10 (Section V) against r̄ = 0.4602 (docs/paper.md §1): warned, and the run still completes and
+    satisfies (37), because the task modes keep their δ-shells off the task's ball (docs/numerics.md §5)
+    and guidance routes the reaches; without stiffness blowing up the evaluation count."""
     w = paper_world(controller={"k": 1, "delta": 10, "margin": 0.001})
     p, r, v = run_world(w)
     assert any("δ = 10 ≥ r̄" in x for x in p.warnings)
-    assert r.outcome in ("done", "violated", "stalled")
-    assert r.wall_time < 60
+    assert any("reduced to" in x and "task mode at A" in x for x in p.warnings)
+    assert r.outcome == "done", r.reason
+    assert v.satisfied is True and v.robustness > 0 and r.min_clearance > 0
+    assert r.rhs_evaluations < 50_000  # a few thousand; the budget is 2 000 000
     assert np.all(np.isfinite(r.trajectory.x))
 
 
@@ -98,13 +102,13 @@ def test_start_on_a_ray_neither_collides_nor_stalls():
 
 def test_trap_where_b_meets_o2_ends_within_seconds_with_a_clear_outcome():
     """Paper world, start [12, 8]: the B-avoidance field traps a naive (unguided) run at the B/O2 corner
-    (§1.5 e); the watchdog ends it in seconds and names the sets."""
+    (docs/paper.md §2); the progress watchdog ends it and names the sets (docs/numerics.md §3)."""
     w = paper_world(start=[12, 8])
-    started = time.perf_counter()
     p, r, v = run_world(w, guide=False)
-    assert time.perf_counter() - started < 30
     assert any("B and O2 overlap" in x for x in p.warnings)  # warned before the run
-    assert r.outcome == "stalled"
+    assert r.outcome == "stalled" and "simulated time stopped advancing" in r.reason
+    # the progress check fired, long before the evaluation budget (2 000 000) or the wall-time limit
+    assert r.rhs_evaluations <= 20_000
     assert "reach:A" in r.reason and "B" in r.reason and "O2" in r.reason
     assert v.satisfied is False
     assert r.trajectory.mode[-1] == "violated"

@@ -478,7 +478,7 @@ def _run(p: OrderProblem, order: tuple[str, ...]) -> _Prefix:
 
 
 def _timing(visits: tuple[Visit, ...]) -> dict[str, Timing]:
-    """Earliest/latest entry times in order; raises on contradictory deadlines (EDD test, §5.2)."""
+    """Earliest/latest entry times in order; raises on contradictory deadlines (EDD test, docs/design.md §5)."""
     timing: dict[str, Timing] = {}
     prev_end_early = 0.0
 
