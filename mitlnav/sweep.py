@@ -421,7 +421,7 @@ def run_sweep(
             for a, b in _chunks(len(x0), workers, chunk)
         ]
         parts: list[list[SweepRow]] = []
-        for fut in as_completed(futures):  # type: ignore[no-untyped-call]
+        for fut in as_completed(futures):
             part = fut.result()
             parts.append(part)
             if progress is not None:
@@ -435,10 +435,10 @@ def local_client(workers: int) -> Any:
     """A ``distributed`` client on a new in-process ``LocalCluster`` of ``workers`` single-threaded processes."""
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(  # type: ignore[no-untyped-call]
+    cluster = LocalCluster(
         n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
     )
-    return Client(cluster)  # type: ignore[no-untyped-call]
+    return Client(cluster)
 
 
 def remote_client(address: str) -> Any:
@@ -446,7 +446,7 @@ def remote_client(address: str) -> Any:
     from distributed import Client
 
     try:
-        return Client(address, timeout=10)  # type: ignore[no-untyped-call]
+        return Client(address, timeout=10)
     except (OSError, TimeoutError) as e:
         raise MitlError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({e})") from None
 
@@ -473,7 +473,7 @@ def close_client(client: Any, *, local: bool) -> None:
 
 def _have_pyarrow() -> bool:
     try:
-        import pyarrow  # type: ignore[import-untyped]  # noqa: F401
+        import pyarrow  # noqa: F401
     except ImportError:
         return False
     return True
@@ -499,7 +499,7 @@ def write_table(table: SweepTable, path: Path, shown: Path) -> None:
     """Write the table to ``path`` as CSV, or as Parquet when ``shown`` (the user's name) ends in .parquet."""
     if shown.suffix.lower() == ".parquet":
         import pyarrow as pa
-        import pyarrow.parquet as pq  # type: ignore[import-untyped]
+        import pyarrow.parquet as pq
 
         cols = table.columns()
         recs = table.records()
