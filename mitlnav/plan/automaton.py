@@ -288,7 +288,7 @@ class HybridAutomaton:
         """An automaton from a graph of the schema above (the inverse of ``.graph``)."""
         modes = tuple(d.get("mode") for _, d in graph.nodes(data=True))
         edges = tuple((str(u), str(v), d.get("guard"), d.get("reset")) for u, v, d in graph.edges(data=True))
-        return cls(modes, edges, initial, **rest)
+        return cls(modes, edges, initial, **rest)  # type: ignore[arg-type]  # validate() checks the data
 
     @cached_property
     def graph(self) -> nx.DiGraph[str]:
