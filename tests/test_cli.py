@@ -131,15 +131,15 @@ def test_bad_world_file_names_the_key(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def paper_run(tmp_path_factory):
+def paper_cli_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
     traj = out / "paper.csv"
     result = CliRunner().invoke(main, ["simulate", "specs/paper.yaml", "--trajectory", str(traj), "--json"])
     return result, traj
 
 
-def test_simulate_json_has_the_contract_keys(paper_run):
-    result, _ = paper_run
+def test_simulate_json_has_the_contract_keys(paper_cli_run):
+    result, _ = paper_cli_run
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     for key in (
@@ -159,8 +159,8 @@ def test_simulate_json_has_the_contract_keys(paper_run):
     assert all({"text", "satisfied", "robustness"} <= set(c) for c in data["conjuncts"])
 
 
-def test_check_agrees_with_simulate_on_the_written_csv(paper_run):
-    result, traj = paper_run
+def test_check_agrees_with_simulate_on_the_written_csv(paper_cli_run):
+    result, traj = paper_cli_run
     checked = CliRunner().invoke(main, ["check", "specs/paper.yaml", str(traj), "--json"])
     assert checked.exit_code == 0, checked.output
     a, b = json.loads(result.stdout), json.loads(checked.stdout)
@@ -168,8 +168,8 @@ def test_check_agrees_with_simulate_on_the_written_csv(paper_run):
     assert b["robustness"] == pytest.approx(a["robustness"], abs=1e-9)
 
 
-def test_check_without_mode_labels_reduces_task_atoms_to_regions(paper_run, tmp_path):
-    _, traj = paper_run
+def test_check_without_mode_labels_reduces_task_atoms_to_regions(paper_cli_run, tmp_path):
+    _, traj = paper_cli_run
     lines = traj.read_text().splitlines()
     log = tmp_path / "log.csv"
     log.write_text("\n".join([lines[0]] + [ln.rsplit(",", 1)[0] + "," for ln in lines[1:]]) + "\n")
@@ -177,8 +177,8 @@ def test_check_without_mode_labels_reduces_task_atoms_to_regions(paper_run, tmp_
     assert result.exit_code == 0, result.output  # the region atoms hold on the same path
 
 
-def test_check_a_violating_log_exits_1(paper_run, tmp_path):
-    _, traj = paper_run
+def test_check_a_violating_log_exits_1(paper_cli_run, tmp_path):
+    _, traj = paper_cli_run
     lines = traj.read_text().splitlines()
     # move the robot through O1's centre at one sample
     t = lines[200].split(",")

@@ -14,8 +14,8 @@ from mitlnav.io import export
 
 
 @pytest.fixture(scope="module")
-def paper():
-    return api.plan(api.read_spec("specs/paper.mitl"), api.load_world("specs/paper.yaml")).automaton
+def paper(paper_plan):
+    return paper_plan.automaton
 
 
 def test_text_shows_decomposition_and_mode_table(paper):

@@ -38,8 +38,8 @@ def test_frozen_dict_owns_its_items() -> None:
     assert m["a"] == 1
 
 
-def test_world_mappings_are_read_only_and_the_world_pickles() -> None:
-    w = api.load_world(SPECS / "paper.yaml")
+def test_world_mappings_are_read_only_and_the_world_pickles(paper_world) -> None:
+    w = paper_world
     for table in (w.regions, w.obstacles, w.controller.phases):
         with pytest.raises(TypeError):
             table["X"] = None  # type: ignore[index]

@@ -107,8 +107,8 @@ def test_every_example_world_still_loads(path: Path) -> None:
 # the simulator's start state and its idle modes
 
 
-def test_explicit_start_state_equals_the_world_start() -> None:
-    w = api.load_world(SPECS / "paper.yaml")
+def test_explicit_start_state_equals_the_world_start(paper_world) -> None:
+    w = paper_world
     p = api.plan(api.spec_of_world(w), w)
     a = simulate(p.automaton, w, t_final=28.0)
     b = simulate(p.automaton, w, x0=np.array(w.start), t_final=28.0)
@@ -117,8 +117,8 @@ def test_explicit_start_state_equals_the_world_start() -> None:
     assert c.trajectory.x[0].tolist() == [-4.0, 10.5] and c.outcome == "done"
 
 
-def test_idle_modes_hold_position_with_two_samples_whatever_the_horizon() -> None:
-    w = api.load_world(SPECS / "paper.yaml")
+def test_idle_modes_hold_position_with_two_samples_whatever_the_horizon(paper_world) -> None:
+    w = paper_world
     p = api.plan(api.spec_of_world(w), w)
     r = simulate(p.automaton, w, t_final=1e7)
     done = [i for i, m in enumerate(r.trajectory.mode) if m == "done"]

@@ -25,7 +25,7 @@ def run_world(w, *, guide=True):
     return p, r, api.check(spec, r.trajectory, w)
 
 
-def paper_world(**changes):
+def paper_variant(**changes):
     import yaml
 
     data = yaml.safe_load((SPECS / "paper.yaml").read_text())
@@ -34,8 +34,8 @@ def paper_world(**changes):
 
 
 @pytest.fixture(scope="module")
-def paper():
-    return run_world(api.load_world(SPECS / "paper.yaml"))
+def paper(paper_plan, paper_run):
+    return (paper_plan, *paper_run)
 
 
 def test_paper_world_satisfies_37_with_positive_robustness(paper):
@@ -82,7 +82,7 @@ def test_papers_delta_10_warns_and_still_completes():
     """δ = 10 (Section V) against r̄ = 0.4602 (docs/paper.md §1): warned, and the run still completes and
     satisfies (37), because the task modes keep their δ-shells off the task's ball (docs/numerics.md §5)
     and guidance routes the reaches; without stiffness blowing up the evaluation count."""
-    w = paper_world(controller={"k": 1, "delta": 10, "margin": 0.001})
+    w = paper_variant(controller={"k": 1, "delta": 10, "margin": 0.001})
     p, r, v = run_world(w)
     assert any("δ = 10 ≥ r̄" in x for x in p.warnings)
     assert any("reduced to" in x and "task mode at A" in x for x in p.warnings)
@@ -94,7 +94,7 @@ def test_papers_delta_10_warns_and_still_completes():
 
 def test_start_on_a_ray_neither_collides_nor_stalls():
     """Paper world, start [0, −12] lies on M_4 for goal A (docs/paper.md §5)."""
-    w = paper_world(start=[0, -12])
+    w = paper_variant(start=[0, -12])
     p, r, v = run_world(w)
     assert r.outcome == "done"
     assert r.min_clearance > 0 and v.satisfied
@@ -103,7 +103,7 @@ def test_start_on_a_ray_neither_collides_nor_stalls():
 def test_trap_where_b_meets_o2_ends_within_seconds_with_a_clear_outcome():
     """Paper world, start [12, 8]: the B-avoidance field traps a naive (unguided) run at the B/O2 corner
     (docs/paper.md §2); the progress watchdog ends it and names the sets (docs/numerics.md §3)."""
-    w = paper_world(start=[12, 8])
+    w = paper_variant(start=[12, 8])
     p, r, v = run_world(w, guide=False)
     assert any("B and O2 overlap" in x for x in p.warnings)  # warned before the run
     assert r.outcome == "stalled" and "simulated time stopped advancing" in r.reason

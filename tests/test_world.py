@@ -50,8 +50,8 @@ def paper() -> dict:
 # happy paths
 
 
-def test_paper_world_loads_with_its_spec() -> None:
-    w = load_world(SPECS / "paper.yaml")
+def test_paper_world_loads_with_its_spec(paper_world) -> None:
+    w = paper_world
     assert w.dimension == 2 and w.workspace_radius == 15.0 and w.start == (-4.0, 11.0)
     assert list(w.obstacles) == [f"O{i}" for i in range(1, 11)]
     assert [(list(o.ball.center), o.ball.radius) for o in w.obstacles.values()] == [
@@ -73,9 +73,9 @@ def test_paper_cdc_world_has_the_cdc_phases() -> None:
     assert w.obstacles == load_world(SPECS / "paper.yaml").obstacles
 
 
-def test_paper_start_is_well_away_from_every_ray() -> None:
+def test_paper_start_is_well_away_from_every_ray(paper_world) -> None:
     """docs/paper.md §5: the example's start must not lie near an Mᵢ ray for goal A or B."""
-    w = load_world(SPECS / "paper.yaml")
+    w = paper_world
     for goal in ("A", "B"):
         g = w.ball(goal).center
         for ob in w.obstacles.values():
@@ -244,9 +244,9 @@ def test_missing_world_file_and_empty_file(tmp_path: Path) -> None:
 # r̄ and preflight
 
 
-def test_separation_of_table_i() -> None:
+def test_separation_of_table_i(paper_world) -> None:
     """docs/paper.md §1: r̄ = (√24.21 − 4)/2 = 0.460183, binding O2–O9 (mirror O3–O10)."""
-    w = load_world(SPECS / "paper.yaml")
+    w = paper_world
     sep = separation({n: o.ball for n, o in w.obstacles.items()}, w.workspace_radius)
     assert sep.r_bar == pytest.approx((math.sqrt(24.21) - 4.0) / 2.0, abs=1e-12)
     assert round(sep.r_bar, 6) == 0.460183
@@ -261,16 +261,16 @@ def test_separation_boundary_binding_and_overlap() -> None:
     assert separation({}, 10.0).r_bar == math.inf
 
 
-def test_paper_delta_10_warns_with_the_binding_pair() -> None:
-    w = load_world(SPECS / "paper.yaml")
+def test_paper_delta_10_warns_with_the_binding_pair(paper_world) -> None:
+    w = paper_world
     w10 = dataclasses.replace(w, controller=dataclasses.replace(w.controller, delta=10.0))
     warnings = check_mode_sets(w10, list(w.obstacles), "A")
     assert any("δ = 10 ≥ r̄ = 0.4602 (binding pair O2–O9)" in m for m in warnings), warnings
     assert any("δ-shell" in m and "O9" in m for m in warnings)
 
 
-def test_paper_precedence_mode_warns_that_b_overlaps_o1_and_o2() -> None:
-    w = load_world(SPECS / "paper.yaml")
+def test_paper_precedence_mode_warns_that_b_overlaps_o1_and_o2(paper_world) -> None:
+    w = paper_world
     warnings = check_mode_sets(w, [*w.obstacles, "B"], "A")
     overlaps = [m for m in warnings if "overlap" in m]
     assert any("O1 and B" in m for m in overlaps) and any("O2 and B" in m for m in overlaps)
@@ -278,8 +278,8 @@ def test_paper_precedence_mode_warns_that_b_overlaps_o1_and_o2() -> None:
     assert any("goal region B overlaps" in m and "O1" in m and "O2" in m for m in goal_b)
 
 
-def test_auto_delta_is_inside_r_bar_and_keeps_goal_centres_out_of_shells() -> None:
-    w = load_world(SPECS / "paper.yaml")
+def test_auto_delta_is_inside_r_bar_and_keeps_goal_centres_out_of_shells(paper_world) -> None:
+    w = paper_world
     obstacles = list(w.obstacles)
     assert mode_delta(w, obstacles, "A") == pytest.approx(0.9 * 0.4601829200285086)
     # x_b = [3, 4] is √10 − 3 = 0.1623 from O1's surface (docs/paper.md §1)
@@ -288,8 +288,8 @@ def test_auto_delta_is_inside_r_bar_and_keeps_goal_centres_out_of_shells() -> No
     assert not any("δ" in m for m in check_mode_sets(w, obstacles, "B"))
 
 
-def test_unknown_mode_set_is_a_key_error() -> None:
-    w = load_world(SPECS / "paper.yaml")
+def test_unknown_mode_set_is_a_key_error(paper_world) -> None:
+    w = paper_world
     with pytest.raises(KeyError, match="O11"):
         check_mode_sets(w, ["O11"], "A")
 
