@@ -95,7 +95,9 @@ def write_figures(
         try:
             paint(fig, world, automaton, run, colours)
             # equal-aspect panels: a tight box keeps the titles and labels constrained layout misplaces
-            tight = {"bbox_inches": "tight", "pad_inches": 0.08} if paint is _workspace_figure else {}
+            tight: dict[str, Any] = (
+                {"bbox_inches": "tight", "pad_inches": 0.08} if paint is _workspace_figure else {}
+            )
             fig.savefig(p, dpi=_DPI, format=fmt, **tight)
         finally:
             fig.clear()
@@ -189,9 +191,11 @@ def _draw_scene(ax: Any, world: World, run: Any, colours: dict[str, str], *, mai
     grow = inflation(world)  # what the controllers keep clear of: grown by the body and the margin
     for name, ob in world.obstacles.items():
         c, r = ob.ball.center[:2], ob.ball.radius
-        ax.add_patch(Circle(c, r, fc=_OBSTACLE_FILL, ec="black", lw=1.0, zorder=2))
+        ax.add_patch(Circle((c[0], c[1]), r, fc=_OBSTACLE_FILL, ec="black", lw=1.0, zorder=2))
         if grow > 0.0 and main:
-            ax.add_patch(Circle(c, r + grow, fill=False, ec="#606060", lw=0.7, ls=(0, (3, 2)), zorder=2))
+            ax.add_patch(
+                Circle((c[0], c[1]), r + grow, fill=False, ec="#606060", lw=0.7, ls=(0, (3, 2)), zorder=2)
+            )
         ax.text(
             c[0],
             c[1],
@@ -205,8 +209,8 @@ def _draw_scene(ax: Any, world: World, run: Any, colours: dict[str, str], *, mai
         )
     for name, reg in world.regions.items():
         c, r = reg.ball.center[:2], reg.ball.radius
-        ax.add_patch(Circle(c, r, fc=_REGION_BLUE, alpha=0.10, ec="none", zorder=3))
-        ax.add_patch(Circle(c, r, fill=False, ec=_REGION_BLUE, lw=1.4, zorder=3))
+        ax.add_patch(Circle((c[0], c[1]), r, fc=_REGION_BLUE, alpha=0.10, ec="none", zorder=3))
+        ax.add_patch(Circle((c[0], c[1]), r, fill=False, ec=_REGION_BLUE, lw=1.4, zorder=3))
         ax.plot([c[0]], [c[1]], marker="+", ms=6, color=_REGION_BLUE, zorder=5)
         if main:
             lx, ly = _label_spot(world, xy, name)
@@ -436,7 +440,7 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
         sp.set_ylabel("speed [m/s]")
         sp.set_ylim(0.0, 1.1 * max(limit, float(speed.max())))
         sp.grid(True, lw=0.4, alpha=0.4)
-    event_style = {"color": "#404040", "lw": 1.0, "ls": (0, (2, 2))}
+    event_style: dict[str, Any] = {"color": "#404040", "lw": 1.0, "ls": (0, (2, 2))}
     for ax, q in zip(axes, goals, strict=True):
         reg = world.regions[q]
         centre = np.asarray(reg.ball.center, dtype=float)
