@@ -547,7 +547,8 @@ def _grid_size(t: Array, sk: Array) -> int:
     fresh |= p >= n
     if y.shape[0] > 1:
         fresh[1:] &= y[1:] != y[:-1]
-    return n + int(np.count_nonzero(fresh))
+    result: int = n + int(np.count_nonzero(fresh))
+    return result
 
 
 def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool, thin: bool = True) -> Signal:
