@@ -44,7 +44,7 @@ from mitlnav.control.fields import (
     phase_parameters_batch,
     repel_pairs,
 )
-from mitlnav.control.flows import guard_radius
+from mitlnav.control.flows import ModeRun, guard_radius
 from mitlnav.control.kernels import field_rows, step_rows
 from mitlnav.errors import SimulationError
 from mitlnav.plan.automaton import Guard, HybridAutomaton, Mode, Reset
@@ -54,7 +54,7 @@ from mitlnav.world.geometry import mode_delta, task_delta
 from mitlnav.world.inflate import inflated
 from mitlnav.world.model import Ball, Circle, Converge, World
 
-__all__ = ["BatchRun", "ModeStay", "simulate_batch"]
+__all__ = ["BatchRun", "simulate_batch"]
 
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -93,17 +93,6 @@ _STALL_EVALS, _STALL_DT = 4_000, 1e-3
 _ENTER, _RUN, _OVER = 0, 1, 2
 
 
-@dataclass(frozen=True, slots=True)
-class ModeStay:
-    """One stay in a mode (as :class:`mitlnav.control.simulate.ModeRun`)."""
-
-    name: str
-    start: float
-    end: float
-    event: str | None = None
-    exit: str = ""
-
-
 @dataclass(frozen=True)
 class BatchRun:
     """One start's run, as the reference's ``Run`` reports it (without wall time).
@@ -114,7 +103,7 @@ class BatchRun:
 
     start: tuple[float, ...]
     trajectory: Trajectory
-    modes: tuple[ModeStay, ...]
+    modes: tuple[ModeRun, ...]
     events: dict[str, float]
     outcome: str
     reason: str
@@ -605,7 +594,7 @@ class _Engine:
         self.outcome = ["done"] * N
         self.reason = ["every task completed"] * N
         self.cause = [""] * N
-        self.timeline: list[list[ModeStay]] = [[] for _ in range(N)]
+        self.timeline: list[list[ModeRun]] = [[] for _ in range(N)]
         self.mode_t0 = np.zeros(N)
         # samples: flat chunks (start, t, x, label) appended in time order per start
         self.s_idx: list[IntArray] = []
@@ -633,7 +622,7 @@ class _Engine:
 
     def stay(self, i: int, name: str, event: str | None, exit_: str, zero: bool = False) -> None:
         t = float(self.t[i])
-        self.timeline[i].append(ModeStay(name, t if zero else float(self.mode_t0[i]), t, event, exit_))
+        self.timeline[i].append(ModeRun(name, t if zero else float(self.mode_t0[i]), t, event, exit_))
 
     def fail(self, i: int, outcome: str, reason: str, cause: str) -> None:
         self.outcome[i], self.reason[i], self.cause[i] = outcome, reason, cause
@@ -812,7 +801,7 @@ class _Engine:
             self.sample(
                 np.full(len(tt), i), tt, np.repeat(self.y[i][None, :], len(tt), axis=0), np.full(len(tt), lab)
             )
-            self.timeline[i].append(ModeStay(name, t, t_end, None, "end of the trace"))
+            self.timeline[i].append(ModeRun(name, t, t_end, None, "end of the trace"))
             self.t[i] = t_end
         self.status[idx] = _OVER
 

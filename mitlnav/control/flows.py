@@ -4,8 +4,9 @@ Responsibility: ``Mode, World, (t0, x0), τ's → ModeField`` — the flow of De
 mode's entry, u_γ + Σu_β in reach modes (eq. 31) and u_ψ + Σu_β in task modes (CDC Fig. 3), with
 u_γ's parameters chosen from eqs. (7)–(9) for the time left — and the small event objects that
 end a mode (guard entered, collision, workspace left, funnel left), as zero-crossing functions
-``g(t, x)`` with the ``terminal`` / ``direction`` attributes an ODE solver reads. No integrator
-here, so a batch engine can reuse both without scipy.
+``g(t, x)`` with the ``terminal`` / ``direction`` attributes an ODE solver reads — and the record of one
+stay in a mode (:class:`ModeRun`) that both engines report. No integrator here, so the batch engine
+can reuse all of it without scipy.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from mitlnav.world.model import Ball, World
 _VIA_DEPTH = 1e-3
 
 __all__ = [
+    "ModeRun",
     "guard_radius",
     "ModeField",
     "mode_field",
@@ -38,6 +40,18 @@ __all__ = [
     "LeaveWorkspace",
     "LeaveFunnel",
 ]
+
+
+@dataclass(frozen=True, slots=True)
+class ModeRun:
+    """One stay in a mode: ``[start, end]``, the event it emitted on leaving (τᵢ) and why it left."""
+
+    name: str
+    start: float
+    end: float
+    event: str | None = None
+    exit: str = ""
+
 
 Array = NDArray[np.float64]
 

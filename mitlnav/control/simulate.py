@@ -35,6 +35,7 @@ from mitlnav.control.flows import (
     LeaveWorkspace,
     ModeEvent,
     ModeField,
+    ModeRun,
     guard_radius,
     mode_field,
 )
@@ -48,17 +49,6 @@ from mitlnav.world.model import World
 __all__ = ["ModeRun", "Run", "simulate", "initial_heading"]
 
 Array = NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True)
-class ModeRun:
-    """One stay in a mode: ``[start, end]``, the event it emitted on leaving (τᵢ) and why it left."""
-
-    name: str
-    start: float
-    end: float
-    event: str | None = None
-    exit: str = ""
 
 
 @dataclass(frozen=True)
