@@ -13,13 +13,20 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from mitlnav.frozen import FrozenDict
 
-__all__ = ["Trajectory", "ModeLabel", "parse_mode_label"]
+__all__ = ["Trajectory", "LabelKind", "ModeLabel", "parse_mode_label"]
+
+LabelKind = Literal["reach", "task", "done", "violated"]
+"""The kind of a mode label: the part before ``:`` (or the whole label of a terminal mode)."""
+
+_REGION_KINDS: tuple[LabelKind, ...] = ("reach", "task")
+_TERMINAL_KINDS: tuple[LabelKind, ...] = ("done", "violated")
 
 
 @dataclass(frozen=True, slots=True)
@@ -27,7 +34,7 @@ class ModeLabel:
     """A parsed mode name: its kind, the region it concerns (if any), the visit number and the leg
     of a guided reach (0: not a leg)."""
 
-    kind: str
+    kind: LabelKind
     region: str | None = None
     visit: int = 1
     leg: int = 0
@@ -43,10 +50,12 @@ def parse_mode_label(name: str) -> ModeLabel | None:
     >>> parse_mode_label("reach:B@2")
     ModeLabel(kind='reach', region='B', visit=1, leg=2)
     """
-    if name in ("done", "violated"):
-        return ModeLabel(name)
-    kind, sep, rest = name.partition(":")
-    if not sep or kind not in ("reach", "task") or not rest:
+    for terminal in _TERMINAL_KINDS:
+        if name == terminal:
+            return ModeLabel(terminal)
+    head, sep, rest = name.partition(":")
+    kind = next((k for k in _REGION_KINDS if k == head), None)
+    if not sep or kind is None or not rest:
         return None
     rest, at, leg = rest.partition("@")
     if at:

@@ -15,13 +15,26 @@ from typing import Any
 
 from mitlnav.errors import MitlError
 from mitlnav.io.palette import mode_colour
-from mitlnav.plan.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, PointGoal, Reset
+from mitlnav.plan.automaton import (
+    REGION_KINDS,
+    Flow,
+    Guard,
+    HybridAutomaton,
+    Invariant,
+    Mode,
+    ModeKind,
+    PointGoal,
+    Reset,
+)
 from mitlnav.plan.bounds import At, tau_text
 
 __all__ = ["to_text", "to_json", "to_dict", "from_dict", "from_json", "to_dot", "JSON_SCHEMA", "JSON_VERSION"]
 
 JSON_SCHEMA = "mitlnav.plan.automaton"
 JSON_VERSION = 2
+
+#: Modes drawn on a dark fill in DOT (white text).
+_DARK_KINDS: tuple[ModeKind, ...] = ("reach", "leg", "task", "violated")
 
 JSON_SCHEMA_DOC = """\
 {
@@ -277,10 +290,10 @@ def to_dot(h: HybridAutomaton, *, name: str = "mitlnav") -> str:
     order = 0
     for m in h.modes():
         colour = mode_colour(m.name, order)
-        if m.kind in ("reach", "task"):
+        if m.kind in REGION_KINDS:
             order += 1
         label = f"{m.name}\\nẋ = {_dot_escape(m.flow.describe())}\\n{_dot_escape(m.invariant.describe())}"
-        font = "white" if m.kind in ("reach", "leg", "task", "violated") else "black"
+        font = "white" if m.kind in _DARK_KINDS else "black"
         lines.append(
             f'  "{_dot_escape(m.name)}" [label="{label}", fillcolor="{colour}", fontcolor="{font}"];'
         )

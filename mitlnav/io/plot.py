@@ -18,7 +18,7 @@ import numpy as np
 
 from mitlnav.files import Staging, check_outputs
 from mitlnav.io.palette import mode_colour
-from mitlnav.plan.automaton import HybridAutomaton
+from mitlnav.plan.automaton import REGION_KINDS, HybridAutomaton
 from mitlnav.world.inflate import inflation
 from mitlnav.world.model import World
 
@@ -113,7 +113,7 @@ def _mode_colours(h: HybridAutomaton) -> dict[str, str]:
     order = 0
     for m in h.modes():
         out[m.name] = mode_colour(m.name, order)
-        if m.kind in ("reach", "task"):
+        if m.kind in REGION_KINDS:
             order += 1
     return out
 
@@ -383,7 +383,7 @@ def _goal_regions(world: World, h: HybridAutomaton) -> list[str]:
     """Regions the automaton steers to, in visiting order (all regions when there are none)."""
     goals: list[str] = []
     for m in h.modes():
-        g = m.flow.goal if m.kind in ("reach", "task") else None
+        g = m.flow.goal if m.kind in REGION_KINDS else None
         if g is not None and g in world.regions and g not in goals:
             goals.append(g)
     return goals or list(world.regions)

@@ -21,7 +21,7 @@ import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal, get_args
 
 from mitlnav.errors import MitlError, ScheduleError
 from mitlnav.frozen import FrozenDict
@@ -36,7 +36,10 @@ if TYPE_CHECKING:  # networkx loads only when ``.graph`` is asked for
 
 __all__ = [
     "PointGoal",
-    "MODE_KINDS",
+    "ModeKind",
+    "GuardKind",
+    "TERMINAL_KINDS",
+    "REGION_KINDS",
     "Flow",
     "Invariant",
     "Guard",
@@ -53,10 +56,18 @@ class AutomatonError(MitlError):
     """An automaton that breaks the graph schema (raised by ``validate``)."""
 
 
-MODE_KINDS = ("reach", "leg", "task", "wait", "leave", "done", "violated")
+ModeKind = Literal["reach", "leg", "task", "wait", "leave", "done", "violated"]
 """reach: u_γ to a region; leg: u_γ to a via-point of a guided reach; task: the region's u_ψ; wait:
 hold still outside every set avoided until a window closes; leave: u_γ to a standoff point out of a
 region that is avoided next; done/violated."""
+
+GuardKind = Literal["enter", "elapsed", "violation", "arrive"]
+"""The kinds of :class:`Guard`."""
+
+#: The modes that end the run (no outgoing edges).
+TERMINAL_KINDS: tuple[ModeKind, ...] = ("done", "violated")
+#: The modes about their region's ball: u_γ reaches it (reach) or u_ψ runs in it (task); the robot ends there.
+REGION_KINDS: tuple[ModeKind, ...] = ("reach", "task")
 
 
 @dataclass(frozen=True, slots=True)
@@ -177,7 +188,7 @@ class Guard:
     ‖x − ``point``‖ ≤ ``radius``).
     """
 
-    kind: str
+    kind: GuardKind
     region: str | None = None
     time: At | None = None
     not_before: tuple[At, ...] = ()
@@ -224,7 +235,7 @@ class Reset:
 
 @dataclass(frozen=True, slots=True)
 class Mode:
-    """A discrete state q ∈ Q: its kind (:data:`MODE_KINDS`), flow and invariant.
+    """A discrete state q ∈ Q: its kind (:data:`ModeKind`), flow and invariant.
 
     ``region`` is the region the mode is about (reached, tasked, waited for, or left). A ``leg`` is
     one piece of a guided reach of ``region`` (``reach:A@1``, ``reach:A@2``, …, then ``reach:A``):
@@ -232,7 +243,7 @@ class Mode:
     """
 
     name: str
-    kind: str
+    kind: ModeKind
     flow: Flow
     invariant: Invariant
     region: str | None = None
@@ -393,7 +404,7 @@ class HybridAutomaton:
                 raise AutomatonError(f"mode {m!r} is not a valid mode")
             if m.name in names:
                 raise AutomatonError(f"mode {m.name!r} is listed twice")
-            if m.kind not in MODE_KINDS:
+            if m.kind not in get_args(ModeKind):
                 raise AutomatonError(f"mode {m.name!r} has unknown kind {m.kind!r}")
             names.add(m.name)
         if self.initial not in names:
@@ -404,6 +415,8 @@ class HybridAutomaton:
                 raise AutomatonError(f"edge {u} → {v} joins an unknown mode")
             if not isinstance(g, Guard) or not isinstance(r, Reset):
                 raise AutomatonError(f"edge {u} → {v} lacks a guard or a reset")
+            if g.kind not in get_args(GuardKind):
+                raise AutomatonError(f"edge {u} → {v} has unknown guard kind {g.kind!r}")
             if (u, v) in pairs:
                 raise AutomatonError(f"edge {u} → {v} is listed twice")
             pairs.add((u, v))
@@ -416,7 +429,7 @@ class HybridAutomaton:
         for m in self.modes():
             out = self.successors(m.name)
             kinds = sorted(gd.kind for _, gd, _ in out)
-            if m.kind in ("reach", "leave"):
+            if m.kind == "reach" or m.kind == "leave":
                 if kinds != ["enter", "violation"]:
                     raise AutomatonError(
                         f"{m.kind} mode {m.name} needs one entry and one violation edge, has {kinds}"
@@ -425,16 +438,16 @@ class HybridAutomaton:
                     raise AutomatonError(f"reach mode {m.name} does not attract to its region")
                 if m.kind == "leave" and m.flow.point is None:
                     raise AutomatonError(f"leave mode {m.name} has no point goal")
-            if m.kind in ("task", "wait") and kinds.count("elapsed") != 1:
+            if (m.kind == "task" or m.kind == "wait") and kinds.count("elapsed") != 1:
                 raise AutomatonError(f"{m.kind} mode {m.name} needs one clock edge, has {kinds}")
             if m.kind == "leg":
                 if kinds != ["arrive", "violation"]:
                     raise AutomatonError(f"leg {m.name} needs one arrive and one violation edge, has {kinds}")
                 if m.flow.via is None or m.flow.deadline is None:
                     raise AutomatonError(f"leg {m.name} has no via-point or no deadline")
-            if m.kind in ("reach", "leg", "task", "wait", "leave") and m.name not in can_finish:
+            if m.kind not in TERMINAL_KINDS and m.name not in can_finish:
                 raise AutomatonError(f"mode {m.name} cannot reach done")
-            if m.kind in ("done", "violated") and out:
+            if m.kind in TERMINAL_KINDS and out:
                 raise AutomatonError(f"terminal mode {m.name} has outgoing edges")
         self._validate_switches()
 
@@ -462,7 +475,7 @@ class HybridAutomaton:
                         f"(the robot is where {where[0]} left it)"
                     )
             before = frozenset(m.invariant.free_of)
-            if m.kind in ("reach", "task") and m.region is not None:
+            if m.kind in REGION_KINDS and m.region is not None:
                 where = (m.name, self.balls.get(m.region), m.region)
             elif m.kind == "leave" and m.flow.point is not None:
                 pt = m.flow.point
@@ -581,7 +594,7 @@ class _Chain:
     position: str | None = None  # the region the robot is in (None: x0 or a standoff point)
     at_start: bool = True
 
-    def name(self, kind: str, region: str) -> str:
+    def name(self, kind: ModeKind, region: str) -> str:
         key = f"{kind}:{region}"
         self.names[key] = self.names.get(key, 0) + 1
         n = self.names[key]

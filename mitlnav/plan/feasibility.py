@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 from mitlnav.errors import WorldError
-from mitlnav.plan.automaton import HybridAutomaton
+from mitlnav.plan.automaton import REGION_KINDS, HybridAutomaton
 from mitlnav.world.geometry import overlapping_pairs
 from mitlnav.world.inflate import aim_radius, inflated, inflation
 from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, World
@@ -56,7 +56,7 @@ def refuse_infeasible(h: HybridAutomaton, world: World) -> None:
                 "start",
                 f"the start is {clearance:.4g} from obstacle {name}, not more than the {_body(world)}",
             )
-    goals = {m.flow.goal for m in h.modes() if m.kind in ("reach", "task") and m.flow.goal is not None}
+    goals = {m.flow.goal for m in h.modes() if m.kind in REGION_KINDS and m.flow.goal is not None}
     for goal in sorted(goals):
         if aim_radius(world, goal) <= 0.0:
             raise _fail(

@@ -29,7 +29,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mitlnav.errors import WorldError
-from mitlnav.plan.automaton import Flow, Guard, HybridAutomaton, Invariant, Mode, point_text, with_legs
+from mitlnav.plan.automaton import (
+    REGION_KINDS,
+    Flow,
+    Guard,
+    HybridAutomaton,
+    Invariant,
+    Mode,
+    point_text,
+    with_legs,
+)
 from mitlnav.plan.route import Route, RouteError, route
 from mitlnav.world.geometry import mode_delta, positive_separation
 from mitlnav.world.inflate import aim_radius
@@ -175,7 +184,7 @@ def _nominal_entries(h: HybridAutomaton, world: World) -> dict[str, tuple[float,
         m = h.mode(q)
         if m.kind == "reach":
             out[q] = here
-        if m.region is not None and m.kind in ("reach", "task"):
+        if m.region is not None and m.kind in REGION_KINDS:
             here = tuple(float(v) for v in world.ball(m.region).center)
         elif m.kind == "leave" and m.flow.point is not None and m.flow.point.center is not None:
             here = m.flow.point.center  # a leave ends at its standoff point
