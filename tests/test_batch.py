@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,7 @@ from hypothesis import strategies as st
 
 from mitlnav import api
 from mitlnav.control.batch import simulate_batch
+from mitlnav.control.disturbance import disturbance_rows, disturbance_signal
 from mitlnav.control.fields import (
     Attract,
     CircleTask,
@@ -26,8 +28,10 @@ from mitlnav.control.fields import (
     phase_parameters_batch,
     repel_pairs,
 )
+from mitlnav.control.robots import SingleIntegrator, Unicycle
 from mitlnav.control.simulate import simulate
-from mitlnav.world.model import Ball
+from mitlnav.errors import SimulationError
+from mitlnav.world.model import Ball, Disturbance
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -169,3 +173,125 @@ def test_guided_legs_agree_with_the_reference():
     for s, b in zip(starts, runs, strict=True):
         _agree(b, simulate(p.automaton, w, x0=s, t_final=T))
     assert runs[0].outcome == "done"
+
+
+def _with_disturbance(w, bound, kind="random", seed=0):
+    d = Disturbance(bound, kind, seed)
+    return dataclasses.replace(w, simulation=dataclasses.replace(w.simulation, disturbance=d))
+
+
+def _agree_loosely(b, ref):
+    """The engine's contract against the reference off the float-exact path (robots.py's law and the
+    disturbance in numpy): the same outcome and modes, τᵢ within 1e-3 s, clearance within 1e-4."""
+    assert b.outcome == ref.outcome, (b.reason, ref.reason)
+    ref_events = {k: v for k, v in ref.events.items() if k}
+    assert b.events.keys() == ref_events.keys()
+    for k, v in ref_events.items():
+        assert abs(b.events[k] - v) < 1e-3
+    assert abs(b.min_clearance - ref.min_clearance) < 1e-4
+    assert b.nearest_obstacle == ref.nearest_obstacle
+    assert [m.name for m in b.modes] == [m.name for m in ref.modes]
+
+
+_STARTS = [None, (0.0, -12.0), (-13.0, -2.0), (9.0, -9.0)]
+
+
+@pytest.mark.parametrize(
+    ("name", "disturbance"),
+    [
+        ("paper_robot", None),
+        ("paper_unicycle", None),
+        ("paper_robot", ("random", 0.2)),
+        ("paper", ("constant", 0.3)),
+        ("paper_unicycle", ("random", 0.1)),
+    ],
+)
+def test_speed_limited_unicycle_and_disturbed_worlds_agree_with_the_reference(name, disturbance):
+    """The single integrator under max_speed, the unicycle, and both under a seeded disturbance, each
+    start with its own disturbance seed: every run as the reference's with that seed."""
+    w = api.load_world(SPECS / f"{name}.yaml")
+    if disturbance is not None:
+        w = _with_disturbance(w, disturbance[1], disturbance[0])
+    p = api.plan(api.spec_of_world(w), w)
+    T = api.simulation_horizon(p)
+    starts = [w.start if s is None else s for s in _STARTS]
+    if w.robot.is_unicycle:
+        # the reference flies the unicycle slowly (a Python right-hand side): three starts
+        del starts[2]
+    else:
+        # the B/O2 trap: a stall, at the same instant. (The unicycle's stall there is a chattering of
+        # ~1e-7 s steps where the last ulp decides when the watchdog fires: the README's figures.)
+        starts.append((12.0, 8.0))
+    seeds = [11 + 7 * i for i in range(len(starts))]
+    runs = simulate_batch(p.automaton, w, np.array(starts), t_final=T, disturbance_seeds=seeds)
+    for s, seed, b in zip(starts, seeds, runs, strict=True):
+        ref_world = w
+        if w.simulation.disturbance is not None:
+            ref_world = _with_disturbance(w, disturbance[1], disturbance[0], seed)
+        _agree_loosely(b, simulate(p.automaton, ref_world, x0=s, t_final=T))
+        if w.robot.is_unicycle:
+            assert b.trajectory.theta is not None and len(b.trajectory.theta) == len(b.trajectory.t)
+    assert runs[0].outcome == "done"
+    if w.robot.max_speed is not None and disturbance is None:
+        assert max(r.peak_speed for r in runs) <= w.robot.max_speed
+
+
+def test_a_disturbed_run_depends_only_on_its_seed():
+    """Runs with their own seeds, alone or among others, in either engine path: bit-identical."""
+    w = _with_disturbance(api.load_world(SPECS / "paper_robot.yaml"), 0.2)
+    p = api.plan(api.spec_of_world(w), w)
+    T = api.simulation_horizon(p)
+    alone = simulate_batch(p.automaton, w, np.array([(-13.0, -2.0)]), t_final=T, disturbance_seeds=[5])[0]
+    among = simulate_batch(
+        p.automaton,
+        w,
+        np.array([w.start, (-13.0, -2.0), (-13.0, -2.0)]),
+        t_final=T,
+        disturbance_seeds=[4, 5, 6],
+    )
+    assert np.array_equal(alone.trajectory.x, among[1].trajectory.x)
+    assert alone.events == among[1].events and alone.rhs_evaluations == among[1].rhs_evaluations
+    # another seed is another disturbance
+    assert not np.array_equal(among[1].trajectory.x[-1], among[2].trajectory.x[-1])
+    with pytest.raises(SimulationError, match="disturbance_seeds"):
+        simulate_batch(p.automaton, w, np.array([w.start]), t_final=T, disturbance_seeds=[1, 2])
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.sampled_from(["random", "constant"]),
+    st.floats(0.01, 3.0),
+    st.integers(1, 3),
+    st.lists(st.floats(-50.0, 50.0), min_size=1, max_size=6),
+)
+def test_disturbance_rows_are_the_single_run_signals(seed, kind, bound, n, times):
+    d = Disturbance(bound, kind, 0)
+    rows = disturbance_rows(d, n, [seed, seed + 1])
+    t = np.array(times)
+    for j, s in enumerate((seed, seed + 1)):
+        w = disturbance_signal(Disturbance(bound, kind, s), n)
+        got = rows(np.full(t.size, j), t)
+        want = np.array([w(float(ti)) for ti in t])
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+        assert np.all(np.linalg.norm(got, axis=1) <= bound * (1 + 1e-12))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.tuples(coord, coord, st.floats(-7.0, 7.0)), min_size=1, max_size=6),
+    st.lists(st.tuples(st.floats(-40.0, 40.0), st.floats(-40.0, 40.0)), min_size=6, max_size=6),
+    st.sampled_from([None, 0.5, 5.0]),
+    st.sampled_from([None, 2.0]),
+)
+def test_robot_laws_in_rows_are_the_closed_loops(states, fields, max_speed, turn):
+    """robots.py's drive_rows (the batch engine's) is closed_loop's law, state by state."""
+    s = np.array(states)
+    u = np.array(fields[: len(s)])
+    uni = Unicycle(0.05, max_speed, turn)
+    si = SingleIntegrator(2, max_speed)
+    for robot, ss in ((uni, s), (si, s[:, :2])):
+        got = robot.drive_rows(ss, u)
+        for j in range(len(ss)):
+            rhs = robot.closed_loop(lambda t, p, j=j: u[j], None)
+            np.testing.assert_allclose(got[j], rhs(0.0, ss[j]), rtol=1e-13, atol=1e-13)

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mitlnav.control import kernels
+from mitlnav.control.disturbance import DisturbanceRows, disturbance_rows
 from mitlnav.control.fields import (
     PhaseArrays,
     attract_batch,
@@ -41,18 +42,20 @@ from mitlnav.control.fields import (
     circle_plane_batch,
     converge_batch,
     fixed_normal,
+    phase_parameters,
     phase_parameters_batch,
     repel_pairs,
 )
-from mitlnav.control.flows import ModeRun, guard_radius
+from mitlnav.control.flows import _VIA_DEPTH, ModeRun, guard_radius, initial_heading
 from mitlnav.control.kernels import field_rows, step_rows
+from mitlnav.control.robots import SPEED_HEADROOM, Unicycle, kinematics
 from mitlnav.errors import SimulationError
 from mitlnav.plan.automaton import Guard, HybridAutomaton, Mode, Reset
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.geometry import mode_delta, task_delta
-from mitlnav.world.inflate import inflated
-from mitlnav.world.model import Ball, Circle, Converge, World
+from mitlnav.world.inflate import aim_radius, inflated
+from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, Phase, World
 
 __all__ = ["BatchRun", "simulate_batch"]
 
@@ -121,11 +124,14 @@ class BatchRun:
 
 @dataclass
 class _Ev:
-    """A terminal event: its name, direction (as solve_ivp's) and g(idx, t, x)."""
+    """A terminal event: its name, direction (as solve_ivp's) and g(idx, t, x), where x is the robot's
+    controlled point (``on = "point"``: the guard and the funnel) or its body centre (``"centre"``:
+    collisions and the workspace), as the reference's mode events."""
 
     name: str
     direction: float
     g: Callable[[IntArray, Array, Array], Array]
+    on: str = "centre"
 
 
 class _Kind:
@@ -209,7 +215,7 @@ class _Kind:
         for i in idx.tolist():
             d = detail
             if name == "collision":
-                d = f"{detail}: {eng.nearest(eng.y[i], 1)}"
+                d = f"{detail}: {eng.nearest(eng.centre(eng.y[i]), 1)}"
             eng.stay(i, self.name, None, d)
             eng.fail(i, "violated", f"{self.name} at t = {eng.t[i]:.4g} s: {d}", name)
         eng.goto(idx, "violated")
@@ -245,15 +251,15 @@ class _Reach(_Kind):
         def funnel(idx: IntArray, t: Array, x: Array) -> Array:
             return (1.0 - 1e-9) - attract_xi_batch(self.centre, eng.phase(idx), eng.t0[idx], t, x)
 
-        self.events = [_Ev("enter", 1.0, inside)]
+        self.events = [_Ev("enter", 1.0, inside, "point")]
         if self.has_avoid:
             self.events.append(_Ev("collision", -1.0, self.hit))
-        self.events += [_Ev("workspace", -1.0, self.out), _Ev("funnel", -1.0, funnel)]
+        self.events += [_Ev("workspace", -1.0, self.out), _Ev("funnel", -1.0, funnel, "point")]
         self.inside = inside
 
     def enter(self, idx: IntArray) -> IntArray:
         eng = self.eng
-        t, x = eng.t[idx], eng.y[idx]
+        t, x = eng.t[idx], eng.point(eng.y[idx])
         deadline = eng.resolve(self.mode.flow.deadline, idx) if self.mode.flow.deadline else np.inf + 0 * t
         rel = np.full(idx.shape, -np.inf)
         for b in self.guard.not_before:
@@ -279,17 +285,14 @@ class _Reach(_Kind):
         go = ~already & ~late
         run = idx[go]
         eng.t_bound[run] = np.minimum(deadline[go], eng.t_final + 1e3)
-        c = eng.world.controller
-        p = phase_parameters_batch(
-            eng.y[run],
+        eng.set_phase(
+            run,
+            x[go],
             self.ball,
             deadline[go] - eng.t[run],
-            k=c.k,
-            margin=1.0 - self.r_guard / self.ball.radius,
-            override=self.override,
+            1.0 - self.r_guard / self.ball.radius,
+            self.override,
         )
-        eng.rho0[run], eng.rho_inf[run], eng.lam[run] = p.rho0, p.rho_inf, p.l
-        eng.t0[run] = eng.t[run]
         return run
 
     def leave(self, idx: IntArray, what: int) -> None:
@@ -345,10 +348,10 @@ class _Leg(_Kind):
         def funnel(idx: IntArray, t: Array, x: Array) -> Array:
             return (1.0 - 1e-9) - attract_xi_batch(self.centre, eng.phase(idx), eng.t0[idx], t, x)
 
-        self.events = [_Ev("enter", 1.0, arrive)]
+        self.events = [_Ev("enter", 1.0, arrive, "point")]
         if self.has_avoid:
             self.events.append(_Ev("collision", -1.0, self.hit))
-        self.events += [_Ev("workspace", -1.0, self.out), _Ev("funnel", -1.0, funnel)]
+        self.events += [_Ev("workspace", -1.0, self.out), _Ev("funnel", -1.0, funnel, "point")]
         self.arrive = arrive
 
     def deadline(self, idx: IntArray) -> Array:
@@ -362,7 +365,7 @@ class _Leg(_Kind):
 
     def enter(self, idx: IntArray) -> IntArray:
         eng = self.eng
-        t, x = eng.t[idx], eng.y[idx]
+        t, x = eng.t[idx], eng.point(eng.y[idx])
         there = self.arrive(idx, t, x) >= 0.0
         for i in idx[there].tolist():
             eng.stay(i, self.name, None, "already at the via-point on entry", zero=True)
@@ -378,10 +381,7 @@ class _Leg(_Kind):
         go = ~there & ~late
         run = idx[go]
         eng.t_bound[run] = np.minimum(deadline[go], eng.t_final + 1e3)
-        c = eng.world.controller
-        p = phase_parameters_batch(eng.y[run], self.ball, deadline[go] - eng.t[run], k=c.k, margin=1e-3)
-        eng.rho0[run], eng.rho_inf[run], eng.lam[run] = p.rho0, p.rho_inf, p.l
-        eng.t0[run] = eng.t[run]
+        eng.set_phase(run, x[go], self.ball, deadline[go] - eng.t[run], _VIA_DEPTH, None)
         return run
 
     def leave(self, idx: IntArray, what: int) -> None:
@@ -415,13 +415,13 @@ class _Wait(_Kind):
         self.end_at: At = guard.time  # type: ignore[assignment]
         free = mode.invariant.free_of
         self.free_c = np.array([eng.world.ball(n).center for n in free], dtype=float).reshape(
-            len(free), eng.n
+            len(free), eng.dim
         )
         self.free_r = np.array([eng.world.ball(n).radius for n in free], dtype=float)
 
     def enter(self, idx: IntArray) -> IntArray:
         eng = self.eng
-        t, x = eng.t[idx], eng.y[idx]
+        t, x = eng.t[idx], eng.centre(eng.y[idx])
         if self.end_at.is_infinite:
             end = np.maximum(eng.t_final, t)
         else:
@@ -431,7 +431,7 @@ class _Wait(_Kind):
             q = x[:, None, :] - self.free_c
             inside = np.any(np.sqrt(_dot(q, q)) - self.free_r <= 0.0, axis=1)
         for i in idx[inside].tolist():
-            d = f"waits inside an avoided set: {eng.nearest(eng.y[i], 1)}"
+            d = f"waits inside an avoided set: {eng.nearest(eng.centre(eng.y[i]), 1)}"
             eng.stay(i, self.name, None, d, zero=True)
             eng.fail(i, "violated", f"{self.name} at t = {eng.t[i]:.4g} s: {d}", "collision")
         eng.goto(idx[inside], "violated")
@@ -465,6 +465,10 @@ class _Task(_Kind):
         self.task = region.task
         self.centre = np.asarray(region.ball.center, dtype=float)
         eng.task_c[self.qi] = self.centre
+        # as task_field: under a disturbance ‖w‖ ≤ d a circle runs at most at aim − d/k_radial
+        d = eng.world.simulation.disturbance
+        bound = d.bound if d is not None else 0.0
+        self.cap = aim_radius(eng.world, fl.task) - bound / CIRCLE_RADIAL_GAIN if bound > 0.0 else None
         if isinstance(self.task, Circle):
             eng.task_code[self.qi] = 1
             eng.speed[self.qi] = self.task.speed
@@ -503,7 +507,9 @@ class _Task(_Kind):
         eng.goto(idx[over], "violated")
         idx = idx[~over]
         if isinstance(self.task, Circle) and idx.size:
-            d_a, u1, u2 = circle_plane_batch(self.centre, eng.y[idx])
+            d_a, u1, u2 = circle_plane_batch(self.centre, eng.point(eng.y[idx]))
+            if self.cap is not None:  # CircleTask.at's max_radius under a disturbance
+                d_a = np.minimum(d_a, self.cap)
             eng.circ_r[idx], eng.u1[idx], eng.u2[idx] = d_a, u1, u2
         return idx
 
@@ -526,15 +532,30 @@ _KINDS: dict[str, type[_Kind]] = {"reach": _Reach, "leave": _Reach, "leg": _Leg,
 
 class _Engine:
     def __init__(
-        self, h: HybridAutomaton, world: World, starts: Array, t_final: float, compiled: bool
+        self,
+        h: HybridAutomaton,
+        world: World,
+        starts: Array,
+        t_final: float,
+        compiled: bool,
+        disturbance: DisturbanceRows | None = None,
     ) -> None:
         self.h, self.world, self.t_final = h, world, float(t_final)
-        self.compiled = compiled
         opts = world.simulation
         self.rtol, self.atol, self.max_step = opts.rtol, opts.atol, opts.max_step
         self.max_evals = opts.max_rhs_evaluations
-        N, n = starts.shape
-        self.N, self.n = N, n
+        # the robot (control/robots.py): the state (x, or x, y, θ), its controlled point and body centre
+        self.robot = kinematics(world.robot, world.dimension)
+        self.unicycle = isinstance(self.robot, Unicycle)
+        self.limit = None if world.robot.max_speed is None else SPEED_HEADROOM * world.robot.max_speed
+        self.disturbance = disturbance
+        # the whole RK45 step is compiled for the paper's model (ẋ = u); a speed limit, a unicycle or a
+        # disturbance take the lockstep numpy step around the compiled field and robots.py's law
+        self.plain = not self.unicycle and self.limit is None and disturbance is None
+        self.compiled = compiled
+        N, size = starts.shape
+        n = world.dimension
+        self.N, self.n, self.dim = N, size, n
         self.names = list(h.Q)
         self.index = {q: i for i, q in enumerate(self.names)}
         all_names = tuple(world.regions) + tuple(world.obstacles)
@@ -566,7 +587,7 @@ class _Engine:
         self.n_ev = max([len(k.events) for k in self.kinds.values()] + [1])
         self.t = np.zeros(N)
         self.y = np.array(starts, dtype=float)
-        self.f = np.zeros((N, n))
+        self.f = np.zeros((N, size))
         self.h_abs = np.zeros(N)
         self.rejected = np.zeros(N, dtype=bool)
         self.q = np.full(N, self.index[h.initial], dtype=np.int64)
@@ -574,6 +595,7 @@ class _Engine:
         self.t_bound = np.zeros(N)
         self.g = np.zeros((N, self.n_ev))
         self.rho0, self.rho_inf, self.lam, self.t0 = np.ones(N), np.zeros(N), np.zeros(N), np.zeros(N)
+        self.kgain = np.full(N, float(world.controller.k))  # u_γ's k: lowered per leg under max_speed
         self.release = np.full(N, -np.inf)
         self.circ_r, self.u1, self.u2 = np.zeros(N), np.zeros((N, n)), np.zeros((N, n))
         self.ev_times: dict[str, Array] = {
@@ -585,7 +607,7 @@ class _Engine:
         self.ck_t = np.full(N, -np.inf)
         self.ck_evals = np.zeros(N, dtype=np.int64)
         self.stall_t = np.full(N, np.nan)
-        self.stall_x = np.zeros((N, n))
+        self.stall_x = np.zeros((N, size))
         self.stall_ok = np.full(N, np.nan)
         self.stall_why: list[str] = [""] * N
         self.steps = np.zeros(N, dtype=np.int64)
@@ -609,7 +631,37 @@ class _Engine:
 
     # -- bookkeeping -------------------------------------------------------------------------
     def phase(self, idx: IntArray) -> PhaseArrays:
-        return PhaseArrays(self.rho0[idx], self.rho_inf[idx], self.lam[idx], float(self.world.controller.k))
+        return PhaseArrays(self.rho0[idx], self.rho_inf[idx], self.lam[idx], self.kgain[idx])
+
+    def point(self, y: Array) -> Array:
+        """The controlled points of states ``y`` (k, m): what the field, the guards and the funnel see."""
+        return y if not self.unicycle else self.robot.point(y)
+
+    def centre(self, y: Array) -> Array:
+        """The body centres of states ``y`` (k, m): what collisions, the workspace and the checker see."""
+        return y if not self.unicycle else self.robot.centre(y)
+
+    def view(self, on: str, y: Array) -> Array:
+        return self.point(y) if on == "point" else self.centre(y)
+
+    def set_phase(
+        self, idx: IntArray, x: Array, ball: Ball, time_left: Array, margin: float, override: Phase | None
+    ) -> None:
+        """u_γ's phase (eqs. 7–9) for the starts ``idx`` entering a reach at points ``x``: the batch
+        formulas, or under a speed limit :func:`~mitlnav.control.fields.phase_parameters` start by start
+        (it lowers k and raises ξ0 per leg, as the reference does)."""
+        c = self.world.controller
+        if self.limit is None or override is not None:
+            p = phase_parameters_batch(x, ball, time_left, k=c.k, margin=margin, override=override)
+            self.rho0[idx], self.rho_inf[idx], self.lam[idx] = p.rho0, p.rho_inf, p.l
+            self.kgain[idx] = c.k
+        else:
+            for j, i in enumerate(idx.tolist()):
+                q = phase_parameters(
+                    x[j], ball, float(time_left[j]), k=c.k, margin=margin, max_speed=self.limit
+                )
+                self.rho0[i], self.rho_inf[i], self.lam[i], self.kgain[i] = q.rho0, q.rho_inf, q.l, q.k
+        self.t0[idx] = self.t[idx]
 
     def resolve(self, at: At, idx: IntArray) -> Array:
         if at.event is None:
@@ -647,8 +699,15 @@ class _Engine:
 
     # -- right-hand side, with the per-start watchdog ---------------------------------------------
     def rhs(self, idx: IntArray, t: Array, x: Array, alive: BoolArray) -> Array:
-        """The field at (t, x) for starts ``idx`` grouped by mode; ticks the watchdog of the alive ones."""
-        out = self.field(idx, t, x)
+        """ṡ at (t, s) for starts ``idx``: the field at the controlled points, driven through the
+        robot's law (robots.py: saturation, the unicycle's v and ω) plus the run's disturbance w(t);
+        ticks the watchdog of the alive ones."""
+        if self.plain:
+            out = self.field(idx, t, x)
+        else:
+            out = self.robot.drive_rows(x, self.field(idx, t, self.point(x)))
+            if self.disturbance is not None:
+                out[:, : self.dim] += self.disturbance(idx, t)
         # tick
         a = np.flatnonzero(alive)
         if a.size:
@@ -702,7 +761,7 @@ class _Engine:
             self.rho_inf,
             self.lam,
             self.t0,
-            float(self.world.controller.k),
+            self.kgain,
             self.task_code,
             self.task_c,
             self.speed,
@@ -762,7 +821,7 @@ class _Engine:
                     self.normal[qr, cols],
                     band=self.band,
                 )
-                for j in range(self.n):
+                for j in range(self.dim):
                     out[:, j] += np.bincount(rows, weights=terms[:, j], minlength=x.shape[0])
         return out
 
@@ -842,7 +901,7 @@ class _Engine:
         self._end_stalls(idx[~alive])
 
     def events_at(self, kind: _Kind, idx: IntArray, t: Array, y: Array) -> Array:
-        return np.stack([e.g(idx, t, y) for e in kind.events], axis=1)
+        return np.stack([e.g(idx, t, self.view(e.on, y)) for e in kind.events], axis=1)
 
     # -- stalls ----------------------------------------------------------------------------------------
     def _end_stalls(self, idx: IntArray) -> None:
@@ -860,9 +919,10 @@ class _Engine:
             if np.all(np.isfinite(sx)):
                 self.sample(np.array([i]), np.array([st]), sx[None, :].copy(), np.array([self.q[i]]))
                 self.t[i], self.y[i] = st, sx
+            c = self.centre(self.y[i : i + 1])[0]
             reason = (
-                f"stalled in mode {name} at t = {self.t[i]:.4g} s, x = {np.round(self.y[i], 4).tolist()}: "
-                f"{self.stall_why[i]}; nearest sets: {self.nearest(self.y[i])}"
+                f"stalled in mode {name} at t = {self.t[i]:.4g} s, x = {np.round(c, 4).tolist()}: "
+                f"{self.stall_why[i]}; nearest sets: {self.nearest(c)}"
             )
             cause = "budget" if "budget" in self.stall_why[i] else "stalled"
             self.fail(i, "stalled", reason, cause)
@@ -1034,6 +1094,7 @@ class _Engine:
                     r = sel[rows]
                     roots[rows, e_i] = _locate(
                         ev,
+                        self.view,
                         ii[rows],
                         t_old[r],
                         t1[r],
@@ -1080,7 +1141,7 @@ class _Engine:
     def run(self) -> list[BatchRun]:
         self.enter_all()
         while np.any(self.status == _RUN):
-            if self.compiled:
+            if self.compiled and self.plain:
                 self.attempt_compiled()
             else:
                 self.attempt()
@@ -1097,7 +1158,7 @@ class _Engine:
         lab = np.concatenate(self.s_lab)[order]
         bounds = np.searchsorted(idx, np.arange(self.N + 1))
         obstacles = tuple(self.world.obstacles)
-        oc = np.array([self.world.ball(o).center for o in obstacles], dtype=float).reshape(-1, self.n)
+        oc = np.array([self.world.ball(o).center for o in obstacles], dtype=float).reshape(-1, self.dim)
         orad = np.array([self.world.ball(o).radius for o in obstacles], dtype=float)
         names = np.array(self.names, dtype=object)
         out: list[BatchRun] = []
@@ -1109,9 +1170,10 @@ class _Engine:
             if i in self.cut:
                 lo, hi = self.cut[i]
                 keep &= ~((ti > lo) & (ti < hi))
-            ti, xi, li = ti[keep], xi[keep], li[keep]
+            ti, si, li = ti[keep], xi[keep], li[keep]
+            xi = self.centre(si)  # the body centre (and the heading of a unicycle), as the reference's
             events = {e: float(v[i]) for e, v in self.ev_times.items() if not math.isnan(v[i])}
-            traj = Trajectory(ti, xi, tuple(names[li].tolist()), events)
+            traj = Trajectory(ti, xi, tuple(names[li].tolist()), events, self.robot.heading(si))
             if orad.size:
                 q = xi[:, None, :] - oc
                 cl = np.sqrt(_dot(q, q)) - orad - self.world.robot.radius  # the body surface
@@ -1176,7 +1238,16 @@ def _comb(coef: Array, K: Array) -> Array:
 
 
 def _locate(
-    ev: _Ev, idx: IntArray, t_old: Array, t_new: Array, y_old: Array, Q: Array, h: Array, ga: Array, gb: Array
+    ev: _Ev,
+    view: Callable[[str, Array], Array],
+    idx: IntArray,
+    t_old: Array,
+    t_new: Array,
+    y_old: Array,
+    Q: Array,
+    h: Array,
+    ga: Array,
+    gb: Array,
 ) -> Array:
     """Roots of g(t, y(t)) on [t_old, t_new] per row, bracketed by a sign change, to a few ulps
     (``solve_ivp`` uses ``brentq`` with xtol = rtol = 4ε): Illinois steps, every fourth a bisection."""
@@ -1203,7 +1274,7 @@ def _locate(
         if it % 4 == 3:
             bad[:] = True
         c = np.where(bad, 0.5 * (a[o] + b[o]), c)
-        gc = ev.g(idx[o], c, _dense(t_old[o], h[o], y_old[o], Q[o], c))
+        gc = ev.g(idx[o], c, view(ev.on, _dense(t_old[o], h[o], y_old[o], Q[o], c)))
         zero = gc == 0.0
         root[o[zero]] = c[zero]
         open_[o[zero]] = False
@@ -1225,31 +1296,48 @@ def simulate_batch(
     *,
     t_final: float,
     engine: str = "auto",
+    disturbance_seeds: Sequence[int] | None = None,
 ) -> list[BatchRun]:
-    """Run the automaton from every start (rows of ``starts``, shape (N, n)) until ``t_final``, together.
+    """Run the automaton from every start (rows of ``starts``) until ``t_final``, together.
 
     The result for each start is what :func:`mitlnav.control.simulate.simulate` reports for it
-    (same outcome, event times and clearances to the integrator's tolerance), without wall time.
+    (same outcome, event times and clearances to the integrator's tolerance), without wall time —
+    for every robot of :mod:`mitlnav.control.robots` (the single integrator with or without a
+    speed limit, the unicycle) and under the world's ``simulation.disturbance``.
+
+    ``starts`` has shape (N, n), the body centres; a unicycle's rows may also be full states
+    (x, y, θ), else it starts facing the first goal (:func:`~mitlnav.control.flows.initial_heading`).
+    ``disturbance_seeds`` (N integers) gives each run its own seed of the world's disturbance (row i
+    flies exactly the w(t) that :func:`simulate` flies with ``simulation.disturbance.seed =
+    disturbance_seeds[i]``); by default every row uses the world's seed.
 
     Raises
     ------
     SimulationError
-        For a mode kind the engine does not know, or a non-finite state.
+        For a mode kind the engine does not know, bad starts or seeds, or a non-finite state.
     """
-    r = world.robot
-    if r.is_unicycle or r.max_speed is not None or world.simulation.disturbance is not None:
-        raise SimulationError(
-            "the batch engine flies a single integrator without a speed limit or a disturbance "
-            "(body radius and margin are supported): use simulate for this world"
-        )
     x0 = np.asarray(starts, dtype=float)
-    if x0.ndim != 2 or x0.shape[1] != world.dimension:
-        raise SimulationError(f"starts must have shape (N, {world.dimension}), got {x0.shape}")
+    robot = kinematics(world.robot, world.dimension)
+    sizes = sorted({world.dimension, robot.state_size})
+    if x0.ndim != 2 or x0.shape[1] not in sizes:
+        want = " or ".join(f"(N, {m})" for m in sizes)
+        raise SimulationError(f"starts must have shape {want}, got {x0.shape}")
+    if not np.all(np.isfinite(x0)):
+        raise SimulationError("starts must be finite")
     if x0.shape[0] == 0:
         return []
     if engine not in ("auto", "numba", "numpy"):
         raise ValueError(f"engine must be auto, numba or numpy, got {engine!r}")
     if engine == "numba" and not kernels.available():
         raise SimulationError("the numba field kernel is not available (numba is not installed)")
+    if x0.shape[1] != robot.state_size:
+        x0 = np.array([robot.initial(x, initial_heading(h, world, x)) for x in x0], dtype=float)
+    d = world.simulation.disturbance
+    if disturbance_seeds is None:
+        seeds: list[int] = [d.seed if d is not None else 0] * len(x0)
+    else:
+        seeds = [int(v) for v in disturbance_seeds]
+        if len(seeds) != len(x0) or any(v < 0 for v in seeds):
+            raise SimulationError(f"disturbance_seeds must be {len(x0)} non-negative integers")
     compiled = engine != "numpy" and kernels.available()
-    return _Engine(h, world, x0, t_final, compiled).run()
+    return _Engine(h, world, x0, t_final, compiled, disturbance_rows(d, world.dimension, seeds)).run()

@@ -9,15 +9,15 @@ error out of the funnel while k·ε(ξ)·√γ outgrows d — the robustness thi
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from mitlnav.world.model import Disturbance
 
-__all__ = ["SmoothRandom", "Drift", "disturbance_signal"]
+__all__ = ["SmoothRandom", "Drift", "DisturbanceRows", "disturbance_signal", "disturbance_rows"]
 
 Array = NDArray[np.float64]
 
@@ -71,3 +71,40 @@ def disturbance_signal(d: Disturbance | None, n: int) -> Callable[[float], Array
             direction = v / np.linalg.norm(v)
         return Drift(d.bound * direction)
     return SmoothRandom.seeded(d.bound, n, d.seed)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class DisturbanceRows:
+    """The signals w(t) of many runs at once, one per row, each from its own seed (the batch engine's).
+
+    Row i is exactly the signal :func:`disturbance_signal` builds for the disturbance with seed
+    ``seeds[i]`` (the same draws, the same sum of sinusoids), so a run's disturbance depends only on
+    its seed and the time, never on the other rows, the chunk it ran in or the machine.
+    """
+
+    amplitude: Array  # (N, n, K); zero for a drift
+    omega: Array  # (N, n, K)
+    phase: Array  # (N, n, K)
+    velocity: Array  # (N, n); zero for the random kind
+
+    def __call__(self, rows: NDArray[np.int64], t: Array) -> Array:
+        """w(t[j]) of run ``rows[j]``, shape (len(rows), n)."""
+        wave = self.amplitude[rows] * np.sin(self.omega[rows] * t[:, None, None] + self.phase[rows])
+        out: Array = np.sum(wave, axis=-1) + self.velocity[rows]
+        return out
+
+
+def disturbance_rows(d: Disturbance | None, n: int, seeds: Sequence[int]) -> DisturbanceRows | None:
+    """:func:`disturbance_signal` of ``d`` with each of ``seeds`` in turn (``None``: no disturbance)."""
+    if d is None or d.bound == 0.0:
+        return None
+    N = len(seeds)
+    amp, om, ph = np.zeros((N, n, TERMS)), np.zeros((N, n, TERMS)), np.zeros((N, n, TERMS))
+    vel = np.zeros((N, n))
+    for i, seed in enumerate(seeds):
+        w = disturbance_signal(replace(d, seed=int(seed)), n)
+        if isinstance(w, SmoothRandom):
+            amp[i], om[i], ph[i] = w.amplitude, w.omega, w.phase
+        elif isinstance(w, Drift):
+            vel[i] = w.velocity
+    return DisturbanceRows(amp, om, ph, vel)

@@ -915,12 +915,13 @@ def task_field(
 
 @dataclass(frozen=True, slots=True)
 class PhaseArrays:
-    """:class:`PhaseParameters` for many starts at once: ρ0, ρ∞, l of shape (N,) and one gain k (eqs. 6–9)."""
+    """:class:`PhaseParameters` for many starts at once: ρ0, ρ∞, l of shape (N,) and the gain k, one
+    for all or per start (eqs. 6–9; :func:`phase_parameters` lowers k per leg under a speed limit)."""
 
     rho0: Array
     rho_inf: Array
     l: Array  # noqa: E741 - the paper's symbol
-    k: float
+    k: float | Array
 
 
 def phase_parameters_batch(

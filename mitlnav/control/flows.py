@@ -17,11 +17,11 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from mitlnav.control.fields import Attract, Field, Repel, Sum, phase_parameters, task_field
 from mitlnav.control.robots import SPEED_HEADROOM
-from mitlnav.plan.automaton import Mode
+from mitlnav.plan.automaton import HybridAutomaton, Mode
 from mitlnav.world.geometry import mode_delta, task_delta
 from mitlnav.world.inflate import aim_radius, inflated
 from mitlnav.world.model import Ball, World
@@ -39,6 +39,7 @@ __all__ = [
     "Collision",
     "LeaveWorkspace",
     "LeaveFunnel",
+    "initial_heading",
 ]
 
 
@@ -74,6 +75,17 @@ def guard_radius(world: World, region: str | None, ball: Ball) -> float:
     if region is not None:
         return aim_radius(world, region)
     return ball.radius * (1.0 - _VIA_DEPTH)
+
+
+def initial_heading(h: HybridAutomaton, world: World, start: ArrayLike | None = None) -> float:
+    """A unicycle starts facing the goal of the first mode from ``start`` (default ``world.start``);
+    the +x axis when there is no goal or the start is its centre."""
+    goal = h.mode(h.initial).flow.goal
+    if goal is None:
+        return 0.0
+    p = np.asarray(world.start if start is None else start, dtype=float)[:2]
+    d = np.asarray(world.ball(goal).center, dtype=float)[:2] - p
+    return math.atan2(float(d[1]), float(d[0])) if float(np.hypot(d[0], d[1])) > 0.0 else 0.0
 
 
 def mode_field(

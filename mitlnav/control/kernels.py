@@ -51,7 +51,7 @@ def _field_row(
     rho_inf: Any,
     lam: Any,
     t0: Any,
-    k: float,
+    k: Any,
     task_code: Any,
     task_c: Any,
     speed: Any,
@@ -77,7 +77,7 @@ def _field_row(
     if True:
         for c in range(n):
             out[c] = 0.0
-        # u_γ (eq. 15) with this start's phase
+        # u_γ (eq. 15) with this start's phase (ρ0, ρ∞, l and the gain k, lowered under max_speed)
         if has_att[qi]:
             ee = 0.0
             for c in range(n):
@@ -86,7 +86,7 @@ def _field_row(
             decay = (rho0[i] - rho_inf[i]) * math.exp(-lam[i] * (t - t0[i]))
             rho = decay + rho_inf[i]
             xi = min(ee / rho, _XI_MAX)
-            g = k * -math.log1p(-xi) + 0.5 * lam[i] * decay / rho
+            g = k[i] * -math.log1p(-xi) + 0.5 * lam[i] * decay / rho
             for c in range(n):
                 out[c] -= g * e[c]
         code = task_code[qi]

@@ -94,6 +94,11 @@ class SingleIntegrator:
         """The unsaturated field at the samples (for reporting where saturation acted)."""
         return np.array([f(float(ti), si) for ti, si in zip(t, s, strict=True)])
 
+    def drive_rows(self, s: Array, u: Array) -> Array:
+        """ṡ for many states at once: rows ``s`` (k, n) with the field ``u`` (k, n) at their controlled
+        points, without the disturbance — the law of :meth:`closed_loop`, row by row (the batch engine's)."""
+        return saturate(u, None if self.max_speed is None else SPEED_HEADROOM * self.max_speed)
+
 
 @dataclass(frozen=True, slots=True)
 class Unicycle:
@@ -145,6 +150,18 @@ class Unicycle:
     def commanded(self, f: Field, t: Array, s: Array) -> Array:
         p = self.point(s)
         return np.array([f(float(ti), pi) for ti, pi in zip(t, p, strict=True)])
+
+    def drive_rows(self, s: Array, u: Array) -> Array:
+        """ṡ = (v cos θ, v sin θ, ω) for many states at once: rows ``s`` (k, 3) with the field ``u``
+        (k, 2) at their points ℓ ahead, without the disturbance — the law of :meth:`closed_loop`, row by
+        row (the batch engine's): u saturated, v = u·h, ω = u·h⊥/ℓ clipped to ±max_turn_rate."""
+        c, st = np.cos(s[:, 2]), np.sin(s[:, 2])
+        u = saturate(u, None if self.max_speed is None else SPEED_HEADROOM * self.max_speed)
+        v = u[:, 0] * c + u[:, 1] * st
+        om = (-u[:, 0] * st + u[:, 1] * c) / self.lookahead
+        if self.max_turn_rate is not None:
+            om = np.minimum(np.maximum(om, -self.max_turn_rate), self.max_turn_rate)
+        return np.stack([v * c, v * st, om], axis=1)
 
 
 Kinematics = SingleIntegrator | Unicycle

@@ -37,6 +37,7 @@ from mitlnav.control.flows import (
     ModeField,
     ModeRun,
     guard_radius,
+    initial_heading,
     mode_field,
 )
 from mitlnav.control.robots import SPEED_HEADROOM, Kinematics, SingleIntegrator, kinematics
@@ -579,15 +580,6 @@ def _statistics(world: World, traj: Trajectory) -> tuple[float, str | None, floa
     return min_cl, nearest, float(np.max(speed)) if len(speed) else 0.0
 
 
-def initial_heading(h: HybridAutomaton, world: World) -> float:
-    """A unicycle starts facing the goal of the first mode (the +x axis when there is none)."""
-    goal = h.mode(h.initial).flow.goal
-    if goal is None:
-        return 0.0
-    d = np.asarray(world.ball(goal).center, dtype=float) - np.asarray(world.start, dtype=float)
-    return math.atan2(float(d[1]), float(d[0])) if float(np.hypot(d[0], d[1])) > 0.0 else 0.0
-
-
 def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t_final: float) -> Run:
     """Run the automaton from ``x0`` (default ``world.start``) until ``t_final`` (the formula's horizon
     or the plan's end).
@@ -631,7 +623,7 @@ def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t
             f"start state {start.tolist()} is not a finite point of R^{world.dimension} "
             f"(or a state of size {robot.state_size})"
         )
-    x = robot.initial(start, initial_heading(h, world))
+    x = robot.initial(start, initial_heading(h, world, start))
     stitch = _Stitch()
     timeline: list[ModeRun] = []
     notes: list[str] = []
