@@ -359,17 +359,58 @@ def sweep(
     client: Any = None,
     t_final: float | None = None,
     progress: Callable[[int], None] | None = None,
+    disturbance: float | None = None,
+    disturbance_kind: str | None = None,
+    repeats: int = 1,
+    seed: int = 0,
 ) -> SweepTable:
     """Run the plan from every start (rows of ``starts``, shape (N, n)) and check each run.
 
-    The runs use the batch engine (the ``solve_ivp`` simulator's semantics, many starts at once);
-    each is checked on the original formula. With ``client`` (a ``distributed.Client``) the work
-    is spread over its workers, else it runs in this process; the table is the same either way.
-    Its columns are :data:`mitlnav.sweep.COLUMNS`; ``table.summary()`` gives the satisfied fraction
-    with a 95 % Wilson interval, the worst robustness, failures by cause and the starts to retry.
-    """
-    from mitlnav.sweep import run_sweep
+    The runs use the batch engine (the ``solve_ivp`` simulator's semantics, many starts at once,
+    for every robot model and under the world's disturbance); each is checked on the original
+    formula. With ``client`` (a ``distributed.Client``) the work is spread over its workers, else it
+    runs in this process; the table is the same either way.
 
+    ``disturbance`` (a bound d ≥ 0, m/s) and ``disturbance_kind`` (``random`` or ``constant``)
+    override or define the world's ``simulation.disturbance`` (:func:`mitlnav.sweep.with_disturbance`;
+    plan with the same world, so that the preflight sees the bound). Under a disturbance every start
+    runs ``repeats`` times, repeat r of start i with the disturbance seed
+    :func:`mitlnav.sweep.disturbance_seed` (``seed``, i, r) — the world's own seed is not used —
+    so a run is the same serially and on any cluster.
+
+    The table has one row per run, start by start (its repeats together), with the columns of
+    :data:`mitlnav.sweep.COLUMNS`:
+
+    ================  ==================================================================
+    run               row number (0-based)
+    start, repeat     the start's number and the run's repeat of it
+    disturbance_seed  the seed of the run's w(t) (empty without a disturbance)
+    x1 … xn           the start
+    outcome           done, violated, stalled or failed (the simulator's)
+    cause             deadline, collision, workspace, funnel, stalled, budget, integrator,
+                      verdict or undecided; empty when satisfied
+    satisfied         the verdict on the original formula (true, false, empty: undecided)
+    robustness        the formula's robustness at t0; ``worst``: its least conjunct
+    min_clearance     to the obstacles (m, the body's surface); ``nearest``: which one
+    peak_speed        the largest speed between samples (m/s)
+    tau…              each event time τᵢ (s), empty if it did not occur
+    rhs_evaluations   the integrator's work; ``steps``: its accepted steps
+    reason            the simulator's one-line reason
+    ================  ==================================================================
+
+    ``table.summary()`` gives the satisfied fraction of the runs and of the starts (a start counts
+    only when all its repeats are) with 95 % Wilson intervals, the worst robustness, failures by
+    cause and the starts to retry.
+
+    Raises
+    ------
+    mitlnav.sweep.SweepOptionError
+        For a bound that is negative or not finite, an unknown kind, repeats that are not a positive
+        integer (or more than one without a disturbance), or a negative seed.
+    """
+    from mitlnav.sweep import run_sweep, with_disturbance
+
+    world = with_disturbance(world, disturbance, disturbance_kind)
     return run_sweep(
         p,
         world,
@@ -377,6 +418,8 @@ def sweep(
         t_final=t_final if t_final is not None else simulation_horizon(p),
         client=client,
         progress=progress,
+        repeats=repeats,
+        seed=seed,
     )
 
 

@@ -313,12 +313,36 @@ def check_cmd(
 @main.command("sweep")
 @click.argument("world", type=click.Path(path_type=Path, dir_okay=False))
 @click.option("--starts", "n_starts", type=int, help="Run from N starts drawn uniformly in the free space.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the --starts draw.")
+@click.option(
+    "--seed",
+    type=int,
+    default=0,
+    show_default=True,
+    help="Seed of the --starts draw and of the disturbances.",
+)
 @click.option("--grid", type=float, help="Run from the lattice points STEP apart in the free space.")
 @click.option(
     "--starts-file",
     type=click.Path(path_type=Path, dir_okay=False),
     help="Run from the starts of a CSV file (header x1,…,xn; a sweep's --retry file).",
+)
+@click.option(
+    "--disturbance",
+    type=float,
+    metavar="D",
+    help="Fly every run under a bounded disturbance ‖w‖ ≤ D (m/s): sets the world's simulation.disturbance bound.",
+)
+@click.option(
+    "--disturbance-kind",
+    metavar="KIND",
+    help="random (a seeded smooth signal; the default) or constant (a drift); the world's kind if it has one.",
+)
+@click.option(
+    "--repeats",
+    type=int,
+    default=1,
+    show_default=True,
+    help="Runs per start under the disturbance, each with its own seed (from --seed, the start and the repeat).",
 )
 @click.option("--workers", type=int, help="Worker processes of the local Dask cluster (default: the cores).")
 @click.option("--scheduler", help="Run on the Dask cluster whose scheduler is at ADDRESS (tcp://host:port).")
@@ -346,6 +370,9 @@ def sweep_cmd(
     seed: int,
     grid: float | None,
     starts_file: Path | None,
+    disturbance: float | None,
+    disturbance_kind: str | None,
+    repeats: int,
     workers: int | None,
     scheduler: str | None,
     out: Path | None,
@@ -372,9 +399,12 @@ def sweep_cmd(
         )
     if workers is not None and workers < 1:
         raise MitlError(f"--workers {workers}: at least one worker is needed")
+    sw.check_seed(seed)
     if out is not None:
         sw.check_table_path(out)
-    w = api.load_world(world)
+    # the disturbance is the world's before planning: the preflight checks the tasks against it
+    w = sw.with_disturbance(api.load_world(world), disturbance, disturbance_kind)
+    sw.check_repeats(repeats, w)
     outputs = [f for f in (out, retry, plot_out) if f is not None]
     check_outputs(outputs, [*w.source_files, *([starts_file] if starts_file else [])], force=force)
     if plot_out is not None:
@@ -392,20 +422,21 @@ def sweep_cmd(
     else:
         assert starts_file is not None
         starts, how = sw.read_starts(starts_file, w), str(starts_file)
+    sw.check_repeats(repeats, w, len(starts))
     k = workers if workers is not None else sw.default_workers()
     client: Any = None
     where = "in this process"
     if scheduler is not None:
         client = sw.remote_client(scheduler)
         where = f"on the cluster at {scheduler}"
-    elif k > 1 and len(starts) > sw.SERIAL_BELOW:
+    elif k > 1 and len(starts) * repeats > sw.SERIAL_BELOW:
         client = sw.local_client(k)
         where = f"on a local cluster of {k} workers"
     bar = None
     if not as_json and sys.stderr.isatty():
         from tqdm import tqdm
 
-        bar = tqdm(total=len(starts), unit="run", file=sys.stderr, smoothing=0.1)
+        bar = tqdm(total=len(starts) * repeats, unit="run", file=sys.stderr, smoothing=0.1)
 
     def advance(n: int) -> None:
         if bar is not None:
@@ -413,7 +444,15 @@ def sweep_cmd(
 
     began = time.perf_counter()
     try:
-        table = api.sweep(p, w, starts, client=client, progress=advance if bar is not None else None)
+        table = api.sweep(
+            p,
+            w,
+            starts,
+            client=client,
+            progress=advance if bar is not None else None,
+            repeats=repeats,
+            seed=seed,
+        )
     finally:
         if bar is not None:
             bar.close()
@@ -427,16 +466,15 @@ def sweep_cmd(
         if retry is not None:
             st.temp(retry).write_text(table.retry_csv(), encoding="utf-8")
         if plot_out is not None:
-            import numpy as np
-
             from mitlnav.io.sweepmap import write_sweep_map
 
-            rows = table.rows
+            # one dot per start: its least robustness over the repeats, marked if any run failed
+            at, robustness, failed = table.per_start()
             write_sweep_map(
                 w,
-                np.array([r.start for r in rows]),
-                np.array([r.robustness for r in rows]),
-                np.array([r.satisfied is not True for r in rows]),
+                at,
+                robustness,
+                failed,
                 st.temp(plot_out),
                 fmt,
                 title=str(world),

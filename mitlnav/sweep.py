@@ -9,6 +9,9 @@ with a 95 % Wilson interval, worst robustness, failures grouped by cause, the st
 Runs are independent of how the starts are split into chunks (the engine never couples two
 starts, bit for bit), and every limit is counted in work (right-hand-side evaluations), never in
 wall time, so a sweep gives the same table serially, on a local cluster or on a remote one.
+Under a disturbance (``simulation.disturbance``, or :func:`with_disturbance`) each start is run
+``repeats`` times, each run with its own seed drawn from (seed, start, repeat) by
+:func:`disturbance_seed`: the disturbance of a run is a function of that seed and t only.
 
 Only this module imports ``distributed`` (Dask).
 """
@@ -21,7 +24,7 @@ import math
 import os
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -30,7 +33,7 @@ from numpy.typing import NDArray
 
 from mitlnav.errors import MitlError
 from mitlnav.files import Limit, read_text, strict_float
-from mitlnav.world.model import World
+from mitlnav.world.model import Disturbance, World
 
 if TYPE_CHECKING:
     from mitlnav.api import Plan
@@ -41,6 +44,9 @@ __all__ = [
     "SweepTable",
     "Summary",
     "StartsError",
+    "SweepOptionError",
+    "with_disturbance",
+    "disturbance_seed",
     "uniform_starts",
     "grid_starts",
     "read_starts",
@@ -54,7 +60,11 @@ Array = NDArray[np.float64]
 #: The columns of a sweep table, in order (``x1 … xn`` and one ``tau…`` per event of the automaton
 #: are expanded in :meth:`SweepTable.columns`).
 COLUMNS: dict[str, str] = {
-    "run": "row number (0-based, the order of the starts)",
+    "run": "row number (0-based: start by start, the repeats of a start together)",
+    "start": "the start's number (0-based, the order of the starts)",
+    "repeat": "the run's repeat of its start (0 … repeats − 1)",
+    "disturbance_seed": "the seed of the run's disturbance w(t) (from the sweep's seed, the start and the "
+    "repeat); empty without a disturbance",
     "x1 … xn": "the start",
     "outcome": "done (every task completed), violated or stalled (the simulator's outcome); failed: integrator failure",
     "cause": "why the run failed: deadline, collision, workspace, funnel, stalled, budget, integrator, "
@@ -79,6 +89,10 @@ class StartsError(MitlError):
     """A starts file (or option) that cannot be used: reported with the file and line."""
 
 
+class SweepOptionError(MitlError):
+    """A sweep option that cannot be used (a disturbance bound, a number of repeats, a seed)."""
+
+
 @dataclass(frozen=True, slots=True)
 class SweepRow:
     """One run of a sweep (the columns of :data:`COLUMNS`)."""
@@ -97,6 +111,9 @@ class SweepRow:
     rhs_evaluations: int
     steps: int
     reason: str
+    start_index: int = 0
+    repeat: int = 0
+    disturbance_seed: int | None = None
 
 
 def wilson(k: int, n: int, z: float = _Z95) -> tuple[float, float]:
@@ -113,7 +130,11 @@ def wilson(k: int, n: int, z: float = _Z95) -> tuple[float, float]:
 @dataclass(frozen=True)
 class Summary:
     """What a sweep says: how many runs, how many satisfied (with a 95 % Wilson interval), the worst
-    robustness and its start, failures grouped by cause and the starts to try again."""
+    robustness and its start, failures grouped by cause and the starts to try again.
+
+    Grouped per start (``starts…``): a start counts as satisfied only when all its ``repeats`` runs
+    are; the starts to retry are those with a run not satisfied. Without repeats the two agree.
+    """
 
     runs: int
     satisfied: int
@@ -123,13 +144,26 @@ class Summary:
     worst_start: tuple[float, ...] | None
     failures: dict[str, int]
     retry: tuple[tuple[float, ...], ...]
+    starts: int = 0
+    starts_satisfied: int = 0
+    starts_fraction: float = 0.0
+    starts_interval: tuple[float, float] = (0.0, 1.0)
+    repeats: int = 1
+    disturbance: Disturbance | None = None
 
     def to_json(self) -> dict[str, Any]:
+        d = self.disturbance
         return {
             "runs": self.runs,
             "satisfied": self.satisfied,
             "fraction": self.fraction,
             "interval95": list(self.interval),
+            "starts": self.starts,
+            "starts_satisfied": self.starts_satisfied,
+            "starts_fraction": self.starts_fraction,
+            "starts_interval95": list(self.starts_interval),
+            "repeats": self.repeats,
+            "disturbance": None if d is None else {"bound": d.bound, "kind": d.kind},
             "worst_robustness": _num(self.worst_robustness),
             "worst_start": list(self.worst_start) if self.worst_start is not None else None,
             "failures": dict(self.failures),
@@ -144,10 +178,12 @@ class SweepTable:
     rows: tuple[SweepRow, ...]
     dimension: int
     event_names: tuple[str, ...] = field(default=())
+    repeats: int = 1
+    disturbance: Disturbance | None = None
 
     def columns(self) -> list[str]:
         """The column names, expanded (``x1``, ``x2``, … and ``tau1``, … for this plan)."""
-        head = ["run", *(f"x{i + 1}" for i in range(self.dimension))]
+        head = ["run", "start", "repeat", "disturbance_seed", *(f"x{i + 1}" for i in range(self.dimension))]
         mid = [
             "outcome",
             "cause",
@@ -164,7 +200,12 @@ class SweepTable:
         """One dict per row, keyed by :meth:`columns` (floats as numbers; ``None`` when absent)."""
         out = []
         for r in self.rows:
-            d: dict[str, Any] = {"run": r.run}
+            d: dict[str, Any] = {
+                "run": r.run,
+                "start": r.start_index,
+                "repeat": r.repeat,
+                "disturbance_seed": r.disturbance_seed,
+            }
             d.update({f"x{i + 1}": v for i, v in enumerate(r.start)})
             d.update(
                 outcome=r.outcome,
@@ -181,11 +222,31 @@ class SweepTable:
             out.append(d)
         return out
 
+    def per_start(self) -> tuple[Array, Array, NDArray[np.bool_]]:
+        """Per start, in start order: the start, its least robustness over its repeats, and whether
+        any of its runs is not satisfied."""
+        first: dict[int, SweepRow] = {}
+        worst: dict[int, float] = {}
+        failed: dict[int, bool] = {}
+        for r in self.rows:
+            i = r.start_index
+            first.setdefault(i, r)
+            worst[i] = min(worst.get(i, math.inf), r.robustness)
+            failed[i] = failed.get(i, False) or r.satisfied is not True
+        order = sorted(first)
+        return (
+            np.array([first[i].start for i in order], dtype=float).reshape(len(order), self.dimension),
+            np.array([worst[i] for i in order], dtype=float),
+            np.array([failed[i] for i in order], dtype=bool),
+        )
+
     def summary(self) -> Summary:
         n = len(self.rows)
         k = sum(1 for r in self.rows if r.satisfied is True)
         worst = min(self.rows, key=lambda r: r.robustness) if self.rows else None
         failures = Counter(r.cause for r in self.rows if r.satisfied is not True)
+        starts, _, failed = self.per_start()
+        ns, ks = len(starts), int(np.sum(~failed))
         return Summary(
             n,
             k,
@@ -194,7 +255,13 @@ class SweepTable:
             worst.robustness if worst else math.inf,
             worst.start if worst else None,
             dict(failures.most_common()),
-            tuple(r.start for r in self.rows if r.satisfied is not True),
+            tuple(tuple(float(v) for v in s) for s in starts[failed]),
+            ns,
+            ks,
+            ks / ns if ns else 0.0,
+            wilson(ks, ns),
+            self.repeats,
+            self.disturbance,
         )
 
     def to_csv(self) -> str:
@@ -335,17 +402,114 @@ def read_starts(path: Path, world: World) -> Array:
 
 
 # ---------------------------------------------------------------------------------------------------
+# Disturbances and repeats
+
+#: The kinds of ``--disturbance-kind`` (the world file's ``simulation.disturbance.kind``).
+DISTURBANCE_KINDS = ("random", "constant")
+#: The most repeats of one start.
+MAX_REPEATS = 100_000
+
+
+def with_disturbance(world: World, bound: float | None, kind: str | None = None) -> World:
+    """``world`` with its ``simulation.disturbance`` bound (and kind) replaced, or defined.
+
+    The kind is ``kind``, else the world's, else ``random``; a constant drift keeps the world's
+    ``direction`` (else it is drawn from each run's seed). ``bound = 0`` means no disturbance.
+
+    Raises
+    ------
+    SweepOptionError
+        For a bound that is negative, NaN or infinite, an unknown kind, or a kind without a bound.
+    """
+    if bound is None and kind is None:
+        return world
+    if bound is not None and not (math.isfinite(bound) and bound >= 0.0):
+        raise SweepOptionError(
+            f"--disturbance {bound:g}: the disturbance bound ‖w‖ ≤ D must be a finite number ≥ 0 (m/s)"
+        )
+    if bound is not None and bound > 1e100:
+        raise SweepOptionError(f"--disturbance {bound:g}: too large a bound")
+    if kind is not None and kind not in DISTURBANCE_KINDS:
+        raise SweepOptionError(f"--disturbance-kind {kind}: the kinds are {', '.join(DISTURBANCE_KINDS)}")
+    d = world.simulation.disturbance
+    if bound is None:
+        if d is None:
+            raise SweepOptionError(
+                f"--disturbance-kind {kind} needs --disturbance D: the world defines no simulation.disturbance"
+            )
+        bound = d.bound
+    new_kind = kind if kind is not None else d.kind if d is not None else "random"
+    direction = d.direction if d is not None and d.kind == new_kind else None
+    dist = Disturbance(
+        float(bound), "constant" if new_kind == "constant" else "random", d.seed if d else 0, direction
+    )
+    return replace(world, simulation=replace(world.simulation, disturbance=dist))
+
+
+def disturbed(world: World) -> bool:
+    """True when the world's runs fly a disturbance (a ``simulation.disturbance`` with a bound > 0)."""
+    d = world.simulation.disturbance
+    return d is not None and d.bound > 0.0
+
+
+def disturbance_seed(seed: int, start: int, repeat: int) -> int:
+    """The seed of the disturbance of repeat ``repeat`` of start ``start`` in a sweep seeded ``seed``:
+    numpy's ``SeedSequence`` of the three (distinct triples give independent streams), as 32 bits."""
+    return int(np.random.SeedSequence([seed, start, repeat]).generate_state(1, np.uint32)[0])
+
+
+def check_repeats(repeats: int, world: World, starts: int | None = None) -> None:
+    """Refuse a number of repeats that is not a positive integer, too many runs, or repeats of runs
+    that would be identical (no disturbance)."""
+    if isinstance(repeats, bool) or not isinstance(repeats, (int, np.integer)):
+        raise SweepOptionError(f"--repeats {repeats!r}: the number of repeats must be an integer")
+    if repeats < 1:
+        raise SweepOptionError(f"--repeats {repeats}: the number of repeats must be at least 1")
+    if repeats > MAX_REPEATS:
+        raise SweepOptionError(f"--repeats {repeats}: more than {MAX_REPEATS} repeats per start are too many")
+    if repeats > 1 and not disturbed(world):
+        raise SweepOptionError(
+            f"--repeats {repeats}: without a disturbance every repeat of a start is the same run; "
+            "give --disturbance D (or a simulation.disturbance in the world)"
+        )
+    if starts is not None and starts * repeats > MAX_STARTS:
+        raise SweepOptionError(
+            f"--repeats {repeats}: {starts} starts × {repeats} repeats are more than {MAX_STARTS} runs"
+        )
+
+
+def check_seed(seed: int) -> None:
+    """Refuse a seed the starts draw and :func:`disturbance_seed` cannot take."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise SweepOptionError(f"--seed {seed}: the seed must be a non-negative integer")
+
+
+# ---------------------------------------------------------------------------------------------------
 # Runs
 
 
 def run_chunk(
-    plan: Plan, world: World, t_final: float, first: int, starts: Array, engine: str = "auto"
+    plan: Plan,
+    world: World,
+    t_final: float,
+    first: int,
+    starts: Array,
+    engine: str = "auto",
+    labels: tuple[Sequence[int], Sequence[int], Sequence[int] | None] | None = None,
 ) -> list[SweepRow]:
-    """Run and assess the starts ``starts`` (rows ``first``, ``first + 1``, … of the sweep): a worker's task."""
+    """Run and assess the starts ``starts`` (rows ``first``, ``first + 1``, … of the sweep): a worker's task.
+
+    ``labels`` are the rows' start numbers, repeats and disturbance seeds (``None``: start
+    ``first + j``, repeat 0, the world's own disturbance seed)."""
     from mitlnav.check.assess import Assessor
     from mitlnav.control.batch import simulate_batch
 
-    runs = simulate_batch(plan.automaton, world, starts, t_final=t_final, engine=engine)
+    if labels is None:
+        labels = (range(first, first + len(starts)), [0] * len(starts), None)
+    start_ids, repeat_ids, seeds = labels
+    runs = simulate_batch(
+        plan.automaton, world, starts, t_final=t_final, engine=engine, disturbance_seeds=seeds
+    )
     assess = Assessor(plan.spec.formula, world)
     rows = []
     for j, r in enumerate(runs):
@@ -374,6 +538,9 @@ def run_chunk(
                 r.rhs_evaluations,
                 r.steps,
                 r.reason,
+                int(start_ids[j]),
+                int(repeat_ids[j]),
+                None if seeds is None else int(seeds[j]),
             )
         )
     return rows
@@ -397,18 +564,39 @@ def run_sweep(
     progress: Callable[[int], None] | None = None,
     engine: str = "auto",
     chunk: int | None = None,
+    repeats: int = 1,
+    seed: int = 0,
 ) -> SweepTable:
     """Run the plan from every start and assess each run; on ``client`` (a ``distributed.Client``)
     when given, else in this process. ``progress(k)`` is called as k more runs finish; ``chunk``
-    overrides the number of starts per task (the table does not depend on it)."""
+    overrides the number of runs per task (the table does not depend on it).
+
+    Under the world's disturbance each start runs ``repeats`` times, repeat r of start i with the
+    disturbance seed :func:`disturbance_seed` (seed, i, r); the rows are start by start."""
     x0 = np.asarray(starts, dtype=float)
     if x0.ndim != 2 or x0.shape[1] != world.dimension or len(x0) == 0:
         raise StartsError(f"starts must be a non-empty array of shape (N, {world.dimension}), got {x0.shape}")
+    check_repeats(repeats, world, len(x0))
+    check_seed(seed)
     events = tuple(e for e in plan.automaton.E if e not in ("elapsed", "violation"))
+    start_ids = np.repeat(np.arange(len(x0)), repeats)
+    repeat_ids = np.tile(np.arange(repeats), len(x0))
+    x_runs = x0[start_ids] if repeats > 1 else x0
+    seeds: list[int] | None = None
+    if disturbed(world):
+        seeds = [disturbance_seed(seed, int(i), int(r)) for i, r in zip(start_ids, repeat_ids, strict=True)]
+
+    def labels(a: int, b: int) -> tuple[list[int], list[int], list[int] | None]:
+        return (
+            start_ids[a:b].tolist(),
+            repeat_ids[a:b].tolist(),
+            None if seeds is None else seeds[a:b],
+        )
+
     rows: list[SweepRow] = []
     if client is None:
-        for a, b in _chunks(len(x0), 1, chunk):
-            rows.extend(run_chunk(plan, world, t_final, a, x0[a:b], engine))
+        for a, b in _chunks(len(x_runs), 1, chunk):
+            rows.extend(run_chunk(plan, world, t_final, a, x_runs[a:b], engine, labels(a, b)))
             if progress is not None:
                 progress(b - a)
     else:
@@ -417,8 +605,10 @@ def run_sweep(
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         plan_f, world_f = client.scatter([plan, world], broadcast=True)
         futures = [
-            client.submit(run_chunk, plan_f, world_f, t_final, a, x0[a:b], engine, pure=False)
-            for a, b in _chunks(len(x0), workers, chunk)
+            client.submit(
+                run_chunk, plan_f, world_f, t_final, a, x_runs[a:b], engine, labels(a, b), pure=False
+            )
+            for a, b in _chunks(len(x_runs), workers, chunk)
         ]
         parts: list[list[SweepRow]] = []
         for fut in as_completed(futures):
@@ -428,7 +618,8 @@ def run_sweep(
                 progress(len(part))
         for part in sorted(parts, key=lambda p: p[0].run):
             rows.extend(part)
-    return SweepTable(tuple(rows), world.dimension, events)
+    d = world.simulation.disturbance if disturbed(world) else None
+    return SweepTable(tuple(rows), world.dimension, events, repeats, d)
 
 
 def local_client(workers: int) -> Any:
@@ -524,17 +715,30 @@ def _pct(v: float) -> str:
 def summary_text(world: str, table: SweepTable, how: str, where: str, elapsed: float) -> str:
     """The human summary of a sweep."""
     s = table.summary()
-    lines = [
-        f"sweep of {world}: {s.runs} runs (starts {how}) {where}, {elapsed:.1f} s",
-        "",
-        f"  satisfied         {s.satisfied} / {s.runs} = {_pct(s.fraction)}"
-        f"   (95 % Wilson interval {_pct(s.interval[0])} – {_pct(s.interval[1])})",
-    ]
+    lines = [f"sweep of {world}: {s.runs} runs (starts {how}) {where}, {elapsed:.1f} s"]
+    d = s.disturbance
+    if d is not None:
+        lines.append(
+            f"  disturbance {d.kind}, ‖w‖ ≤ {d.bound:g} m/s; {s.repeats} run{'s' if s.repeats > 1 else ''} "
+            f"per start, each with its own seed"
+        )
+    lines.append("")
+    if s.repeats > 1:
+        lines.append(
+            f"  satisfied starts  {s.starts_satisfied} / {s.starts} = {_pct(s.starts_fraction)}"
+            f"   (95 % Wilson interval {_pct(s.starts_interval[0])} – {_pct(s.starts_interval[1])};"
+            f" a start counts when all its {s.repeats} runs are)"
+        )
+    lines.append(
+        f"  satisfied{' runs   ' if s.repeats > 1 else '        '} {s.satisfied} / {s.runs} = {_pct(s.fraction)}"
+        f"   (95 % Wilson interval {_pct(s.interval[0])} – {_pct(s.interval[1])})"
+    )
     if s.worst_start is not None:
         worst = min(table.rows, key=lambda r: r.robustness)
+        rep_text = f", repeat {worst.repeat}" if s.repeats > 1 else ""
         lines.append(
             f"  worst robustness  {s.worst_robustness:.4g} from start {[round(v, 4) for v in s.worst_start]}"
-            f" (run {worst.run}: {worst.outcome}{', ' + worst.worst if worst.worst else ''})"
+            f" (run {worst.run}{rep_text}: {worst.outcome}{', ' + worst.worst if worst.worst else ''})"
         )
     lines.append(f"  evaluations       {sum(r.rhs_evaluations for r in table.rows)} right-hand sides in all")
     if s.failures:

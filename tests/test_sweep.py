@@ -101,16 +101,22 @@ def test_rows_agree_with_the_reference_simulator(fig2_serial):
         assert r.robustness == pytest.approx(v.robustness, abs=1e-6)
 
 
-def test_a_local_cluster_gives_the_serial_table(fig2_serial):
+@pytest.fixture(scope="module")
+def local_cluster():
+    """One LocalCluster of two single-threaded worker processes for the module's tests."""
     distributed = pytest.importorskip("distributed")
-    w, p, starts, table = fig2_serial
     with (
         distributed.LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
-        got = sw.run_sweep(p, w, starts, t_final=api.simulation_horizon(p), client=client, chunk=5)
+        yield client
+
+
+def test_a_local_cluster_gives_the_serial_table(fig2_serial, local_cluster):
+    w, p, starts, table = fig2_serial
+    got = sw.run_sweep(p, w, starts, t_final=api.simulation_horizon(p), client=local_cluster, chunk=5)
     assert got == table
 
 
@@ -196,7 +202,7 @@ def test_cli_sweep_json_exit_codes_and_outputs(tmp_path):
     s = doc["summary"]
     assert s["runs"] == 6 and len(doc["rows"]) == 6 and doc["columns"][0] == "run"
     assert res.exit_code == (0 if s["satisfied"] == 6 else 1)
-    assert (tmp_path / "t.csv").read_text().startswith("run,x1,x2,outcome")
+    assert (tmp_path / "t.csv").read_text().startswith("run,start,repeat,disturbance_seed,x1,x2,outcome")
     assert (tmp_path / "m.png").stat().st_size > 10_000
     assert sw.read_starts(tmp_path / "t.csv", api.load_world(SPECS / "fig2.yaml")).shape == (6, 2)
 
@@ -263,3 +269,153 @@ def test_the_table_writes_csv_and_parquet_alike(fig2_serial, tmp_path):
     assert got["robustness"] == [r.robustness for r in table.rows]
     assert got["satisfied"] == [r.satisfied for r in table.rows]
     assert (tmp_path / "t.csv").read_text(encoding="utf-8") == table.to_csv()
+
+
+# ---------------------------------------------------------------------------------------------------
+# Disturbances and repeats
+
+
+@pytest.fixture(scope="module")
+def disturbed_serial():
+    """paper_robot under a random disturbance of 0.3: 4 starts × 3 repeats, serially."""
+    w, p = _plan("paper_robot")
+    w = sw.with_disturbance(w, 0.3)
+    starts = np.array([w.start, (-13.0, -2.0), (9.0, -9.0), (12.0, 8.0)])
+    return w, p, starts, api.sweep(p, w, starts, repeats=3, seed=4)
+
+
+def test_repeats_have_their_own_seeds_and_group_per_start(disturbed_serial):
+    w, p, starts, table = disturbed_serial
+    assert [(r.run, r.start_index, r.repeat) for r in table.rows] == [
+        (3 * i + k, i, k) for i in range(4) for k in range(3)
+    ]
+    assert [r.disturbance_seed for r in table.rows] == [
+        sw.disturbance_seed(4, i, k) for i in range(4) for k in range(3)
+    ]
+    assert len({r.disturbance_seed for r in table.rows}) == 12
+    for r in table.rows:
+        assert r.start == tuple(starts[r.start_index])
+    # each repeat flies another w(t): the same start, other numbers
+    assert len({r.min_clearance for r in table.rows[:3]}) == 3
+    s = table.summary()
+    assert (s.runs, s.starts, s.repeats) == (12, 4, 3)
+    assert s.disturbance is not None and s.disturbance.bound == 0.3
+    ok = [all(r.satisfied is True for r in table.rows if r.start_index == i) for i in range(4)]
+    assert s.starts_satisfied == sum(ok) and s.satisfied == sum(r.satisfied is True for r in table.rows)
+    assert [list(x) for x in s.retry] == [list(starts[i]) for i in range(4) if not ok[i]]
+    assert not ok[3]  # the B/O2 trap stalls under any disturbance
+    rec = table.records()[0]
+    assert (rec["start"], rec["repeat"], rec["disturbance_seed"]) == (0, 0, sw.disturbance_seed(4, 0, 0))
+    assert table.columns()[:5] == ["run", "start", "repeat", "disturbance_seed", "x1"]
+    doc = s.to_json()
+    assert doc["repeats"] == 3 and doc["disturbance"] == {"bound": 0.3, "kind": "random"}
+    assert doc["starts_satisfied"] == sum(ok)
+    text = sw.summary_text("w", table, "given", "here", 1.0)
+    assert "satisfied starts" in text and "‖w‖ ≤ 0.3" in text
+
+
+def test_a_start_counts_only_when_all_its_repeats_are_satisfied():
+    def row(i, k, ok):
+        return sw.SweepRow(
+            2 * i + k, (float(i), 0.0), "done", "" if ok else "verdict", ok, 0.1 if ok else -0.1, "",
+            1.0, "O1", 1.0, {}, 10, 2, "", i, k, 7,
+        )  # fmt: skip
+
+    table = sw.SweepTable(
+        (row(0, 0, True), row(0, 1, True), row(1, 0, True), row(1, 1, False)), 2, (), 2, None
+    )
+    s = table.summary()
+    assert (s.starts, s.starts_satisfied, s.runs, s.satisfied) == (2, 1, 4, 3)
+    assert s.retry == ((1.0, 0.0),)
+    at, rob, failed = table.per_start()
+    assert at.tolist() == [[0.0, 0.0], [1.0, 0.0]] and rob.tolist() == [0.1, -0.1]
+    assert failed.tolist() == [False, True]
+
+
+def test_disturbed_rows_agree_with_the_reference_for_their_seed(disturbed_serial):
+    import dataclasses
+
+    from mitlnav.control.simulate import simulate
+
+    w, p, starts, table = disturbed_serial
+    for r in (table.rows[1], table.rows[5]):
+        d = dataclasses.replace(w.simulation.disturbance, seed=r.disturbance_seed)
+        wr = dataclasses.replace(w, simulation=dataclasses.replace(w.simulation, disturbance=d))
+        ref = simulate(p.automaton, wr, x0=r.start, t_final=api.simulation_horizon(p))
+        v = api.check(p.spec, ref.trajectory, wr)
+        assert r.outcome == ref.outcome and r.satisfied == v.satisfied
+        assert r.min_clearance == pytest.approx(ref.min_clearance, abs=1e-4)
+        assert r.robustness == pytest.approx(v.robustness, abs=1e-4)
+        for k, t in ref.events.items():
+            if k:
+                assert abs(r.events[k] - t) < 1e-3
+
+
+def test_a_disturbed_sweep_is_the_same_on_the_local_cluster(disturbed_serial, local_cluster):
+    w, p, starts, table = disturbed_serial
+    got = api.sweep(p, w, starts, repeats=3, seed=4, client=local_cluster)
+    assert got == table
+
+
+def test_the_disturbance_overrides_and_defines_the_worlds():
+    w, _ = _plan("fig2")
+    assert w.simulation.disturbance is None
+    assert sw.with_disturbance(w, None) is w
+    d = sw.with_disturbance(w, 0.2).simulation.disturbance
+    assert (d.bound, d.kind) == (0.2, "random")
+    c = sw.with_disturbance(sw.with_disturbance(w, 0.2, "constant"), 0.5).simulation.disturbance
+    assert (c.bound, c.kind) == (0.5, "constant")
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(sw.SweepOptionError, match="finite number ≥ 0"):
+            sw.with_disturbance(w, bad)
+    with pytest.raises(sw.SweepOptionError, match="the kinds are random, constant"):
+        sw.with_disturbance(w, 0.2, "gust")
+    with pytest.raises(sw.SweepOptionError, match="needs --disturbance"):
+        sw.with_disturbance(w, None, "random")
+    _, p = _plan("fig2")
+    for repeats, msg in ((0, "at least 1"), (1.5, "an integer"), (2, "without a disturbance")):
+        with pytest.raises(sw.SweepOptionError, match=msg):
+            api.sweep(p, w, [w.start], repeats=repeats)
+    with pytest.raises(sw.SweepOptionError, match="non-negative"):
+        api.sweep(p, w, [w.start], disturbance=0.1, seed=-1)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--disturbance", "-0.2"], "finite number ≥ 0"),
+        (["--disturbance", "nan"], "finite number ≥ 0"),
+        (["--disturbance", "inf"], "finite number ≥ 0"),
+        (["--disturbance", "0.2", "--repeats", "0"], "at least 1"),
+        (["--disturbance", "0.2", "--repeats", "2.5"], "not a valid integer"),
+        (["--repeats", "3"], "without a disturbance"),
+        (["--disturbance", "0.2", "--disturbance-kind", "gust"], "the kinds are"),
+        (["--disturbance", "0.2", "--seed", "-1"], "non-negative"),
+    ],
+)
+def test_cli_sweep_bad_disturbance_options_exit_2_before_planning(args, message):
+    # paper_robot's plan warns (overlapping sets): no warning may come before the error
+    res = CliRunner().invoke(main, ["sweep", str(SPECS / "paper_robot.yaml"), "--starts", "3", *args])
+    assert res.exit_code == 2 and message in res.output, res.output
+    assert "Traceback" not in res.output and "warning" not in res.output
+
+
+def test_cli_sweep_with_a_disturbance_and_repeats(tmp_path):
+    res = CliRunner().invoke(
+        main,
+        [
+            "sweep",
+            str(SPECS / "fig2.yaml"),
+            *("--starts", "2", "--seed", "3", "--disturbance", "0.1", "--disturbance-kind", "constant"),
+            *("--repeats", "2", "--workers", "1", "--json", "--out", str(tmp_path / "t.csv")),
+        ],
+    )
+    assert res.exit_code in (0, 1), res.output
+    doc = json.loads(res.stdout)
+    s = doc["summary"]
+    assert (s["runs"], s["starts"], s["repeats"]) == (4, 2, 2)
+    assert s["disturbance"] == {"bound": 0.1, "kind": "constant"}
+    cols = doc["columns"]
+    seeds = [row[cols.index("disturbance_seed")] for row in doc["rows"]]
+    assert seeds == [sw.disturbance_seed(3, i, k) for i in range(2) for k in range(2)]
+    assert res.exit_code == (0 if s["starts_satisfied"] == 2 else 1)
