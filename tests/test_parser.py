@@ -6,11 +6,14 @@ import math
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
 from lark import Lark
+from strategies import formulas
 
 from mitlnav.errors import SpecSyntaxError
 from mitlnav.spec import parser as parser_module
 from mitlnav.spec.parser import KEYWORDS, parse
+from mitlnav.spec.printer import to_text
 from mitlnav.spec.syntax import (
     UNBOUNDED,
     Always,
@@ -490,3 +493,79 @@ def test_a_thousand_conjuncts_parse_and_normalize():
     text = "\n".join(lines)
     phi = normalize(parse(text))  # timed in benchmarks/bench_compile.py
     assert len(conjuncts(phi)) == 1000
+
+
+# ------------------------------------------------------------------------------------ the inline parse
+
+
+def _same_with_spans(fast: object, slow: object, path: str = "phi") -> None:
+    """Equality that also compares what ``==`` ignores: spans and the bounds' source text."""
+    from dataclasses import fields, is_dataclass
+
+    assert type(fast) is type(slow), path
+    if isinstance(fast, tuple):
+        assert isinstance(slow, tuple) and len(fast) == len(slow), path
+        for i, (x, y) in enumerate(zip(fast, slow, strict=True)):
+            _same_with_spans(x, y, f"{path}[{i}]")
+    elif is_dataclass(fast):
+        for f in fields(fast):
+            _same_with_spans(getattr(fast, f.name), getattr(slow, f.name), f"{path}.{f.name}")
+    else:
+        assert fast == slow, f"{path}: {fast!r} != {slow!r}"
+
+
+def _both_paths(text: str) -> None:
+    fast = parser_module._parse_inline(text)
+    slow = parser_module._parse_tree(text, parser_module._Reporter(text, "<string>"))
+    _same_with_spans(fast, slow)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        PAPER,
+        "((a)) U[(1), (2) + -3 * -2] (b & c)",
+        "!(a & b) -> (c | (d)) -> e",
+        "let a = 1\nlet b = (a * 2) / 4\nF[a, b + a] (x) & (y)  # comment",
+        "F[1, ∞) ¬(a ∨ b) ∧ □◇ p ∧ <>[] q ∧ [](r → s)",
+        "true & ⊥ | false and not (p until[0, 1) q) or eventually (0, 2) always r",
+        "F (p & q) & G[0,inf) (!p) & p U (q) & (((r)))",
+        "let t = 2\nF(0, t + 1] p & G[(t), (t) * 2] q & F[-(-1), 3] r",
+    ],
+)
+def test_inline_parse_gives_the_parse_trees_ast_spans_included(text):
+    _both_paths(text)
+
+
+@given(formulas(max_depth=5))
+@settings(max_examples=60, deadline=None)
+def test_inline_parse_agrees_with_the_parse_tree_on_random_formulas(phi):
+    _both_paths(to_text(phi))
+    _both_paths(to_text(phi, unicode=True))
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "let a = 1\nlet a = 2\nF[0, a] p",
+        "let a = b\nlet b = 1\nF[0, a] p",
+        "let a = 1\nF[0, 1] a",
+        "F[0, 1 / (1 - 1)] p",
+        "F[2, 1] p",
+        "F[1, 1] p",
+        "F[0, inf] p",
+        "F[0, 1e999] p",
+        "F[-1, 1] p",
+        "!" * (parser_module.MAX_NESTING + 1) + "p",
+        "let a = " + "-" * (parser_module.MAX_NESTING + 1) + "1\nF[0, a] p",
+    ],
+)
+def test_what_the_inline_parse_refuses_the_tree_path_reports(text):
+    with pytest.raises(parser_module._Bad):
+        parser_module._parse_inline(text)
+    with pytest.raises(SpecSyntaxError):
+        parse(text)
+
+
+def test_nesting_at_the_cap_is_accepted_by_both_paths():
+    _both_paths("!" * parser_module.MAX_NESTING + "p")

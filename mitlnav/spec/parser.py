@@ -15,22 +15,26 @@ from __future__ import annotations
 import difflib
 import hashlib
 import math
+import operator
 import re
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from functools import cache
 from importlib import resources
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import lark
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+from lark.lexer import LexerThread
+from lark.parsers.lalr_parser import _Parser as _LalrParser
 
 from mitlnav.errors import Source, SpecSyntaxError
 from mitlnav.spec.printer import number_text
 from mitlnav.spec.syntax import (
     KEYWORDS,
+    NO_SPAN,
     Always,
     And,
     Const,
@@ -569,6 +573,319 @@ class _Builder:
         self.report.fail(f"undefined constant '{name}'", span, hint)
 
 
+# ------------------------------------------------------------------------------------ inline AST
+
+
+class _Bad(Exception):
+    """Internal: the fast path met something the diagnostic path must report (never escapes :func:`parse`)."""
+
+
+# The values on the LALR value stack while reducing (no parse tree is built):
+#   a formula  (phi, height, box)            -- box: the node's extent including enclosing parentheses
+#   a bound    (value, height, span, box, literal) -- literal: a number as written (maybe parenthesised)
+#   an interval (Interval, height); a token; a list of formulas (the operands of an n-ary & or |).
+# ``height`` counts the nesting operators (:data:`_NESTING_KINDS`) on the longest path down.
+_Formula3 = tuple[Formula, int, Span]
+_Bound5 = tuple[float, int, Span, Span, bool]
+_INF_UPPER: _Bound5 = (math.inf, 0, NO_SPAN, NO_SPAN, True)
+
+
+def _tspan(tok: Token) -> Span:
+    return Span(tok.start_pos, tok.end_pos, tok.line, tok.column)  # type: ignore[arg-type]
+
+
+def _from(first: Span, last: Span) -> Span:
+    return Span(first.start, last.end, first.line, first.column)
+
+
+def _from_tok(tok: Token, last: Span) -> Span:
+    return Span(tok.start_pos, last.end, tok.line, tok.column)  # type: ignore[arg-type]
+
+
+class _Reducer:
+    """Builds the AST while the LALR parser reduces (paper Definition 2's syntax, docs/design.md §3).
+
+    One callback per grammar rule receives the rule's children as the parser holds them -- tokens
+    included, so every node's span is what lark's ``propagate_positions`` would give its tree node:
+    from the start of its first child to the end of its last, where a parenthesised child counts
+    with its parentheses. ``let`` constants are evaluated as their definitions are reduced (they
+    all precede the formula, so a bound sees exactly the constants defined above it).
+
+    It never reports a problem itself: anything :class:`_Builder` or :func:`_check_nesting` would
+    refuse raises :class:`_Bad`, and :func:`parse` then reparses into a tree to say exactly what,
+    in the same words and order as always. Valid specs -- the only ones that matter for speed --
+    never build a parse tree.
+    """
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+        self.constants: dict[str, float] = {}
+        self.callbacks: dict[Any, Callable[[list[Any]], Any]] = {
+            rule: (fn.__get__(self) if bound else fn) for rule, (fn, bound) in _reductions().items()
+        }
+
+    # ---- spec and constants
+
+    def start(self, c: list[Any]) -> Formula:
+        phi, h, _ = c[-1]
+        if h > MAX_NESTING:
+            raise _Bad
+        return phi  # type: ignore[no-any-return]
+
+    def definition(self, c: list[Any]) -> None:
+        name, (value, h, *_) = str(c[1]), c[3]
+        if name in self.constants or h > MAX_NESTING:
+            raise _Bad
+        self.constants[name] = value
+
+    def ref(self, c: list[Any]) -> _Bound5:
+        tok = c[0]
+        if tok not in self.constants:
+            raise _Bad  # undefined, used before its definition, or in its own
+        span = _tspan(tok)
+        return self.constants[tok], 0, span, span, False
+
+    # ---- formulas
+
+    def prop(self, c: list[Any]) -> _Formula3:
+        tok = c[0]
+        if tok in self.constants:
+            raise _Bad  # a constant used as a proposition
+        span = _tspan(tok)
+        return Prop(str(tok), span=span), 0, span
+
+    def implies(self, c: list[Any]) -> _Formula3:
+        (a, ha, ba), _, (b, hb, bb) = c
+        span = _from(ba, bb)
+        return Implies(a, b, span=span), 1 + max(ha, hb), span
+
+    def or_(self, c: list[Any]) -> _Formula3:
+        first, rest = c
+        span = _from(first[2], rest[-1][2])
+        return (
+            Or((first[0], *(r[0] for r in rest)), span=span),
+            1 + max(first[1], *(r[1] for r in rest)),
+            span,
+        )
+
+    def and_(self, c: list[Any]) -> _Formula3:
+        first, rest = c
+        span = _from(first[2], rest[-1][2])
+        return (
+            And((first[0], *(r[0] for r in rest)), span=span),
+            1 + max(first[1], *(r[1] for r in rest)),
+            span,
+        )
+
+    def until(self, c: list[Any]) -> _Formula3:
+        (a, ha, ba), _, (b, hb, bb) = c
+        span = _from(ba, bb)
+        return Until(a, _UNBOUNDED, b, span=span), 1 + max(ha, hb), span
+
+    def until_itv(self, c: list[Any]) -> _Formula3:
+        (a, ha, ba), _, (itv, hi), (b, hb, bb) = c
+        span = _from(ba, bb)
+        return Until(a, itv, b, span=span), 1 + max(ha, hi, hb), span
+
+    def not_(self, c: list[Any]) -> _Formula3:
+        tok, (a, h, box) = c
+        span = _from_tok(tok, box)
+        return Not(a, span=span), 1 + h, span
+
+    def eventually(self, c: list[Any]) -> _Formula3:
+        tok, (a, h, box) = c
+        span = _from_tok(tok, box)
+        return Eventually(_UNBOUNDED, a, span=span), 1 + h, span
+
+    def eventually_itv(self, c: list[Any]) -> _Formula3:
+        tok, (itv, hi), (a, h, box) = c
+        span = _from_tok(tok, box)
+        return Eventually(itv, a, span=span), 1 + max(hi, h), span
+
+    def always(self, c: list[Any]) -> _Formula3:
+        tok, (a, h, box) = c
+        span = _from_tok(tok, box)
+        return Always(_UNBOUNDED, a, span=span), 1 + h, span
+
+    def always_itv(self, c: list[Any]) -> _Formula3:
+        tok, (itv, hi), (a, h, box) = c
+        span = _from_tok(tok, box)
+        return Always(itv, a, span=span), 1 + max(hi, h), span
+
+    # ---- intervals
+
+    def interval(self, c: list[Any]) -> tuple[Interval, int]:
+        lo_tok, lo_b, _, hi_b, hi_tok = c
+        lo_closed, hi_closed = lo_tok.type == "LSQB", hi_tok.type == "RSQB"
+        lo, hi = lo_b[0], hi_b[0]
+        if hi_b is _INF_UPPER:
+            if hi_closed:
+                raise _Bad  # a closed infinite end
+        elif not (math.isfinite(hi) and hi >= 0):
+            raise _Bad
+        if not (math.isfinite(lo) and lo >= 0 and lo < hi):
+            raise _Bad  # negative, too large, punctual, empty or reversed
+        itv = Interval(
+            lo, hi, lo_closed, hi_closed, lo_text=self.bound_text(lo_b), hi_text=self.bound_text(hi_b)
+        )
+        return itv, max(lo_b[1], hi_b[1])
+
+    def bound_text(self, b: _Bound5) -> str | None:
+        if b[4]:
+            return None
+        span = b[2]
+        return self.text[span.start : span.end].strip()
+
+
+_Shape = tuple[str, str | None, tuple[str, ...]]
+
+
+def _by_shape() -> dict[_Shape, Callable[..., Any]]:
+    """Each grammar rule (name, alias, expansion) -> its reduction; the unit and spelling rules aside."""
+    s = _Reducer
+    return {
+        ("start", None, ("__start_star_0", "formula")): s.start,
+        ("start", None, ("formula",)): s.start,
+        ("__start_star_0", None, ("definition",)): _none,
+        ("__start_star_0", None, ("__start_star_0", "definition")): _none,
+        ("definition", None, ("_LET", "NAME", "EQUAL", "expr")): s.definition,
+        ("formula", "implies", ("disjunction", "_implies", "formula")): s.implies,
+        ("disjunction", "or_", ("conjunction", "__disjunction_plus_1")): s.or_,
+        ("conjunction", "and_", ("until", "__conjunction_plus_2")): s.and_,
+        ("__disjunction_plus_1", None, ("_or", "conjunction")): _new_list,
+        ("__disjunction_plus_1", None, ("__disjunction_plus_1", "_or", "conjunction")): _append,
+        ("__conjunction_plus_2", None, ("_and", "until")): _new_list,
+        ("__conjunction_plus_2", None, ("__conjunction_plus_2", "_and", "until")): _append,
+        ("until", "until", ("unary", "_until", "interval", "unary")): s.until_itv,
+        ("until", "until", ("unary", "_until", "unary")): s.until,
+        ("unary", "not_", ("_not", "unary")): s.not_,
+        ("unary", "eventually", ("_eventually", "interval", "unary")): s.eventually_itv,
+        ("unary", "eventually", ("_eventually", "unary")): s.eventually,
+        ("unary", "always", ("_always", "interval", "unary")): s.always_itv,
+        ("unary", "always", ("_always", "unary")): s.always,
+        ("atom", "prop", ("NAME",)): s.prop,
+        ("atom", "true", ("_true",)): _true,
+        ("atom", "false", ("_false",)): _false,
+        ("atom", None, ("LPAR", "formula", "RPAR")): _paren,
+        ("interval", None, ("lo_end", "expr", "COMMA", "upper", "hi_end")): s.interval,
+        ("lo_end", None, ("LSQB",)): _first,
+        ("lo_end", None, ("ITV_LPAR",)): _first,
+        ("hi_end", None, ("RSQB",)): _first,
+        ("hi_end", None, ("RPAR",)): _first,
+        ("upper", "inf", ("_INF_WORD",)): _inf,
+        ("upper", "inf", ("_INF_SYM",)): _inf,
+        ("expr", "add", ("expr", "PLUS", "term")): _add_bound,
+        ("expr", "sub", ("expr", "MINUS", "term")): _sub_bound,
+        ("term", "mul", ("term", "STAR", "factor")): _mul_bound,
+        ("term", "div", ("term", "SLASH", "factor")): _div_bound,
+        ("factor", "num", ("NUMBER",)): _num,
+        ("factor", "ref", ("NAME",)): s.ref,
+        ("factor", "neg", ("MINUS", "factor")): _neg,
+        ("factor", None, ("LPAR", "expr", "RPAR")): _paren_bound,
+    }
+
+
+@cache
+def _reductions() -> dict[Any, tuple[Callable[..., Any], bool]]:
+    """Every rule of the loaded parser -> (its reduction, whether it is a :class:`_Reducer` method)."""
+    by_shape = _by_shape()
+    methods = set(vars(_Reducer).values())
+    table: dict[Any, tuple[Callable[..., Any], bool]] = {}
+    for rule in _lark().rules:
+        shape = (rule.origin.name, rule.alias, tuple(sym.name for sym in rule.expansion))
+        if shape in by_shape:
+            table[rule] = (by_shape[shape], by_shape[shape] in methods)
+        elif rule.options.expand1 and len(rule.expansion) == 1 and not rule.alias:
+            table[rule] = (_first, False)  # ?formula: disjunction and the like
+        elif rule.origin.name.startswith("_") and not rule.origin.name.startswith("__"):
+            table[rule] = (_first, False)  # an operator spelling (_not: "!" | ...): its token
+        else:  # pragma: no cover - the grammar grew a rule this module does not know
+            raise AssertionError(f"no reduction for grammar rule {shape}")
+    return table
+
+
+def _first(c: list[Any]) -> Any:
+    return c[0]
+
+
+def _none(c: list[Any]) -> None:
+    return None
+
+
+def _new_list(c: list[Any]) -> list[Any]:
+    return [c[1]]
+
+
+def _append(c: list[Any]) -> list[Any]:
+    c[0].append(c[2])
+    return c[0]  # type: ignore[no-any-return]
+
+
+def _true(c: list[Any]) -> _Formula3:
+    span = _tspan(c[0])
+    return Const(True, span=span), 0, span
+
+
+def _false(c: list[Any]) -> _Formula3:
+    span = _tspan(c[0])
+    return Const(False, span=span), 0, span
+
+
+def _paren(c: list[Any]) -> _Formula3:
+    lpar, (phi, h, _), rpar = c
+    return phi, h, Span(lpar.start_pos, rpar.end_pos, lpar.line, lpar.column)
+
+
+def _inf(c: list[Any]) -> _Bound5:
+    return _INF_UPPER
+
+
+def _num(c: list[Any]) -> _Bound5:
+    span = _tspan(c[0])
+    return float(c[0]), 0, span, span, True
+
+
+def _neg(c: list[Any]) -> _Bound5:
+    tok, (x, h, _, box, _) = c
+    span = _from_tok(tok, box)
+    return -x, h + 1, span, span, False
+
+
+def _paren_bound(c: list[Any]) -> _Bound5:
+    lpar, (x, h, span, _, literal), rpar = c
+    return x, h, span, Span(lpar.start_pos, rpar.end_pos, lpar.line, lpar.column), literal
+
+
+def _arith(op: Callable[[float, float], float]) -> Callable[[list[Any]], _Bound5]:
+    def reduce(c: list[Any]) -> _Bound5:
+        (x, hx, _, bx, _), _, (y, hy, _, by, _) = c
+        span = _from(bx, by)
+        return op(x, y), 1 + max(hx, hy), span, span, False
+
+    return reduce
+
+
+def _divide(x: float, y: float) -> float:
+    if y == 0:
+        raise _Bad  # division by zero
+    return x / y
+
+
+_add_bound = _arith(operator.add)
+_sub_bound = _arith(operator.sub)
+_mul_bound = _arith(operator.mul)
+_div_bound = _arith(_divide)
+
+
+def _parse_inline(text: str) -> Formula:
+    """Parse ``text`` straight into the AST (raises lark's errors, or :class:`_Bad`)."""
+    frontend = _lark().parser
+    reducer = _Reducer(text)
+    lalr = _LalrParser(frontend.parser._parse_table, reducer.callbacks)
+    result: Formula = lalr.parse(LexerThread.from_text(frontend.lexer, text), "start")
+    return result
+
+
 def parse(text: str, source_name: str = "<string>") -> Formula:
     """Parse a spec (``let`` definitions, then one formula) into the surface AST.
 
@@ -601,8 +918,19 @@ def parse(text: str, source_name: str = "<string>") -> Formula:
     """
     report = _Reporter(text, source_name)
     try:
-        tree = _lark().parse(text)
+        return _parse_inline(text)
     except UnexpectedInput as e:
+        report.from_lark(e)
+    except _Bad:
+        pass
+    return _parse_tree(text, report)
+
+
+def _parse_tree(text: str, report: _Reporter) -> Formula:
+    """The diagnostic path: lark's parse tree, the nesting check, then :class:`_Builder` (raises what is wrong)."""
+    try:
+        tree = _lark().parse(text)
+    except UnexpectedInput as e:  # pragma: no cover - the inline parse saw the same tokens
         report.from_lark(e)
     _check_nesting(tree, report)
     return _Builder(report).spec(tree)
