@@ -179,6 +179,16 @@ def test_normalize_is_idempotent_and_in_normal_form(phi):
     assert not any(isinstance(s, Implies) for s in subformulas(once))
 
 
+@given(formulas(max_depth=5))
+def test_normalize_is_the_pipeline_in_one_walk_spans_included(phi):
+    parsed = parse(to_text(phi))  # real spans, so that a wrong one shows
+    fused, piped = normalize(parsed), parsed
+    for rewrite in PIPELINE:
+        piped = rewrite(piped)
+    assert fused == piped
+    assert [s.span for s in subformulas(fused)] == [s.span for s in subformulas(piped)]
+
+
 @given(formulas(max_depth=4))
 def test_each_pass_is_idempotent(phi):
     for rewrite in PIPELINE:

@@ -3,8 +3,8 @@
 Responsibility: the named passes between parsing and decomposition (docs/design.md §1,
 ``normalize``) and the small queries later stages need (``conjuncts``, ``horizon``, ``atoms``,
 ``subformulas``). Every function takes a formula and returns a new value; nothing is mutated.
-Rewrites rebuild nodes with :func:`dataclasses.replace`, so a node keeps its source span, and a
-synthesized node takes the span of the node it replaces: later errors still point at the spec.
+Rewrites rebuild a node with its own span, and a synthesized node takes the span of the node it
+replaces: later errors still point at the spec. :func:`normalize` fuses the three passes into one walk.
 
 All walks use an explicit stack instead of Python recursion, so a formula nested thousands of
 levels deep (say a conjunction built two operands at a time) is no problem.
@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Callable, Iterator
-from dataclasses import replace
 from typing import TypeVar, assert_never
 
 from mitlnav.spec.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Span, Until
@@ -92,12 +91,18 @@ def _rebuilt(phi: Formula, kids: tuple[Formula, ...]) -> Formula:
     match phi:
         case Prop() | Const():
             return phi
-        case Not() | Always() | Eventually():
-            return replace(phi, arg=kids[0])
+        case Not():
+            return Not(kids[0], span=phi.span)
+        case Always(itv):
+            return Always(itv, kids[0], span=phi.span)
+        case Eventually(itv):
+            return Eventually(itv, kids[0], span=phi.span)
         case And() | Or():
-            return replace(phi, args=kids)
-        case Implies() | Until():
-            return replace(phi, lhs=kids[0], rhs=kids[1])
+            return type(phi)(kids, span=phi.span)
+        case Implies():
+            return Implies(kids[0], kids[1], span=phi.span)
+        case Until(_, itv):
+            return Until(kids[0], itv, kids[1], span=phi.span)
     assert_never(phi)
 
 
@@ -192,7 +197,7 @@ def _flatten_node(phi: Formula) -> Formula:
         op = type(phi)
         if any(isinstance(a, op) for a in phi.args):  # children are already flat: one level to splice
             args = tuple(b for a in phi.args for b in (a.args if isinstance(a, op) else (a,)))
-            phi = replace(phi, args=args)
+            phi = op(args, span=phi.span)
         if len(phi.args) == 1:
             return phi.args[0]
         if not phi.args:  # the empty conjunction is true, the empty disjunction false
@@ -217,17 +222,39 @@ def flatten(phi: Formula) -> Formula:
 PIPELINE: tuple[Callable[[Formula], Formula], ...] = (desugar, push_negations, flatten)
 
 
+def _normal_step(phi: Formula, neg: Span | None) -> _Step[Span | None, Formula]:
+    """One step of :func:`normalize`: :func:`_nnf_step` with ``->`` desugared and ``&``/``|`` flattened on the way.
+
+    Every node is built exactly as the three passes of :data:`PIPELINE` would build it, spans included.
+    """
+
+    def flat(op: type[And] | type[Or], span: Span) -> Callable[[tuple[Formula, ...]], Formula]:
+        return lambda kids: _flatten_node(op(kids, span=span))
+
+    match phi:
+        case Not(Prop()) if neg is None:
+            return (), lambda _: phi  # already normal (push_negations would rebuild an equal node)
+        case And(args) | Or(args) if neg is not None:
+            dual: type[And] | type[Or] = Or if isinstance(phi, And) else And
+            return tuple((a, a.span) for a in args), flat(dual, neg)
+        case And(args) | Or(args):
+            return tuple((a, None) for a in args), lambda kids: _flatten_node(_rebuilt(phi, kids))
+        case Implies(lhs, rhs) if neg is not None:
+            return ((lhs, None), (rhs, rhs.span)), flat(And, neg)  # !(a -> b) == a & !b
+        case Implies(lhs, rhs):
+            return ((lhs, lhs.span), (rhs, None)), flat(Or, phi.span)  # a -> b == !a | b
+    return _nnf_step(phi, neg)
+
+
 def normalize(phi: Formula) -> Formula:
-    """``flatten(push_negations(desugar(phi)))``; idempotent: ``normalize(normalize(phi)) == normalize(phi)``.
+    """``flatten(push_negations(desugar(phi)))`` in one walk; idempotent: ``normalize(normalize(phi)) == normalize(phi)``.
 
     >>> from mitlnav.spec.parser import parse
     >>> from mitlnav.spec.printer import to_text
     >>> to_text(normalize(parse("!(a -> G[0, 2] b) & (c & d)")))
     'a & F[0, 2] !b & c & d'
     """
-    for rewrite in PIPELINE:
-        phi = rewrite(phi)
-    return phi
+    return _walk(phi, None, _normal_step)
 
 
 # ----------------------------------------------------------------------------------------- queries
