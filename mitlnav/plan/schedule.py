@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections import OrderedDict
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -34,6 +35,8 @@ if TYPE_CHECKING:  # networkx loads only when ``Schedule.dag`` is asked for
     import networkx as nx
 
 __all__ = ["Schedule", "schedule", "Timing"]
+
+_MEMO_SIZE = 4  # forward rows and backward columns kept by Schedule.separation
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,7 +146,56 @@ class Schedule:
         i, j = self.positions.get(first), self.positions.get(second)
         if i is None or j is None or j <= i:
             return -math.inf
-        return self._forward(first, i + 1, j + 1).get(second, -math.inf)
+        rows, columns = self._separation_memo
+        row = rows.get(first)
+        if row is not None:
+            rows.move_to_end(first)
+            return row.get(second, -math.inf)
+        column = columns.get(second)
+        if column is not None:
+            columns.move_to_end(second)
+            return column[i]
+        # A miss: one forward pass (every later second) and one backward pass (every earlier first),
+        # since the automaton asks about every (mode, avoid window) pair with one end fixed per mode.
+        rows[first] = row = self._forward(first, i + 1, len(self.visits))
+        columns[second] = self._backward(j)
+        for memo in (rows, columns):
+            while len(memo) > _MEMO_SIZE:
+                memo.popitem(last=False)
+        return row.get(second, -math.inf)
+
+    @cached_property
+    def _separation_memo(self) -> tuple[OrderedDict[str, dict[str, float]], OrderedDict[str, list[float]]]:
+        """The last few forward rows (by first event) and backward columns (by second) of :meth:`separation`.
+
+        Derived data, filled on use and bounded in size; without it n avoid windows cost O(n³) time,
+        with an unbounded memo O(n²) memory.
+        """
+        return OrderedDict(), OrderedDict()
+
+    @cached_property
+    def _successors(self) -> tuple[tuple[tuple[int, float], ...], ...]:
+        """For each position i, the ``(k, c)`` of every lower bound ``τ_k ≥ τ_i + c`` with ``k > i``."""
+        out: list[list[tuple[int, float]]] = [[] for _ in self.visits]
+        for k in range(len(self.visits)):
+            for lb in self._lower_bounds_at(k):
+                i = self.positions.get(lb.event) if lb.event is not None else None
+                if i is not None and i < k:
+                    out[i].append((k, lb.offset))
+        return tuple(tuple(x) for x in out)
+
+    def _backward(self, j: int) -> list[float]:
+        """``separation(v, visits[j])`` for every visit ``v`` at a position before ``j`` (by position)."""
+        column = [-math.inf] * (j + 1)
+        column[j] = 0.0
+        successors = self._successors
+        for u in range(j - 1, -1, -1):
+            best = -math.inf
+            for k, c in successors[u]:
+                if k <= j and column[k] + c > best:
+                    best = column[k] + c
+            column[u] = best
+        return column
 
     def _forward(self, first: str | None, lo: int, hi: int) -> dict[str, float]:
         """``separation(first, v)`` for the visits ``v`` at positions ``lo ≤ i < hi``."""
