@@ -13,6 +13,7 @@ This is the only module that imports lark.
 from __future__ import annotations
 
 import difflib
+import gc
 import hashlib
 import math
 import operator
@@ -878,11 +879,22 @@ _div_bound = _arith(_divide)
 
 
 def _parse_inline(text: str) -> Formula:
-    """Parse ``text`` straight into the AST (raises lark's errors, or :class:`_Bad`)."""
+    """Parse ``text`` straight into the AST (raises lark's errors, or :class:`_Bad`).
+
+    The parse allocates a few objects per token and none of them form reference cycles, so the
+    cyclic garbage collector, which would rescan the growing AST again and again, is paused while
+    it runs (a third of the time of a 50 000-conjunct spec).
+    """
     frontend = _lark().parser
     reducer = _Reducer(text)
     lalr = _LalrParser(frontend.parser._parse_table, reducer.callbacks)
-    result: Formula = lalr.parse(LexerThread.from_text(frontend.lexer, text), "start")
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        result: Formula = lalr.parse(LexerThread.from_text(frontend.lexer, text), "start")
+    finally:
+        if paused:
+            gc.enable()
     return result
 
 
