@@ -883,7 +883,7 @@ def _parse_inline(text: str) -> Formula:
 
     The parse allocates a few objects per token and none of them form reference cycles, so the
     cyclic garbage collector, which would rescan the growing AST again and again, is paused while
-    it runs (a third of the time of a 50 000-conjunct spec).
+    it runs (about an eighth of the time of a 50 000-conjunct spec).
     """
     frontend = _lark().parser
     reducer = _Reducer(text)
