@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from crowded import crowded_world
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from mitlnav import api
@@ -149,12 +149,17 @@ def test_guidance_leaves_an_automaton_without_traps_unchanged():
 
 @settings(max_examples=4, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.sampled_from([2, 2, 3]))
+@example(seed=7, n=2)  # the slowest seed below 10: 107 000 right-hand-side evaluations
 def test_crowded_worlds_are_satisfied_or_refused(seed, n):
     # a fast subset of benchmarks/bench_guidance.py: every feasible crowded mission is satisfied
     try:
         w = crowded_world(seed, n)
     except RuntimeError:
         return
+    # Only the work budget (simulation.max_rhs_evaluations, 300 000 by default) may end the run: the
+    # wall-time safety net would end a run that is merely slow on a loaded machine (seed 7 in 2-D
+    # needs 107 000 evaluations, 3.4 s of CPU, which took more than 15 s of wall time under load).
+    w = dataclasses.replace(w, simulation=dataclasses.replace(w.simulation, max_wall_time=math.inf))
     try:
         p = api.plan(api.spec_of_world(w), w)
     except GuidanceError:
