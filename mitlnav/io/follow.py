@@ -37,6 +37,8 @@ def _reader(fd: int) -> Callable[[int], bytes]:
     def read(n: int) -> bytes:
         try:
             return os.read(fd, n)
+        except BlockingIOError:  # a FIFO opened without blocking whose writer has nothing yet
+            return b""
         except OSError as e:
             raise TrajectoryError(f"cannot read the log: {e.strerror or e}") from None
 
@@ -77,8 +79,8 @@ def follow_lines(
         else:
             read = _reader(fd)
     else:
-        try:
-            fd = os.open(path, os.O_RDONLY)
+        try:  # without blocking: opening a FIFO that has no writer yet would wait for one forever
+            fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
         except OSError as e:
             raise TrajectoryError(f"cannot read the log: {e.strerror or e}", path=where) from None
         read = _reader(fd)
