@@ -1048,6 +1048,60 @@ def _stream_cases() -> list[Case]:
     return cs
 
 
+def _special(kind: str, name: str) -> Writer:
+    """A setup that makes ``name`` a FIFO without a writer, a symlink loop, a folder or a dangling link."""
+
+    def setup(d: Path) -> None:
+        target = d / name
+        if kind == "fifo":
+            os.mkfifo(target)
+        elif kind == "loop":
+            os.symlink(name + ".2", target)
+            os.symlink(name, d / (name + ".2"))
+        elif kind == "folder":
+            target.mkdir()
+        else:
+            os.symlink("nowhere", target)
+
+    return setup
+
+
+def _special_input_cases() -> list[Case]:
+    """Every input of every command as a FIFO without a writer (must not wait for one), a symlink loop,
+    a folder and a dangling link: exit 2 with the path, never a hang or a traceback."""
+    w, spec, csv = world_text(), b"F[0, 5] A & G !O1\n", GOOD_CSV
+    uses: list[tuple[str, tuple[str, ...], dict[str, bytes | Writer], str]] = [
+        ("compile_spec", ("compile", "s.mitl"), {}, "s.mitl"),
+        ("compile_world", ("compile", "s.mitl", "--world", "w.yaml"), {"s.mitl": spec}, "w.yaml"),
+        ("simulate_world", ("simulate", "w.yaml"), {}, "w.yaml"),
+        (
+            "simulate_world_spec",
+            ("simulate", "w.yaml"),
+            {"w.yaml": world_text(formula=None, spec="s.mitl")},
+            "s.mitl",
+        ),
+        ("check_world", ("check", "w.yaml", "t.csv"), {"t.csv": csv}, "w.yaml"),
+        ("check_log", ("check", "w.yaml", "t.csv"), {"w.yaml": w}, "t.csv"),
+        ("check_parquet", ("check", "w.yaml", "t.parquet"), {"w.yaml": w}, "t.parquet"),
+        ("monitor_world", ("monitor", "w.yaml"), {}, "w.yaml"),
+        ("monitor_follow", ("monitor", "w.yaml", "--follow", "f.csv", "--idle", "1"), {"w.yaml": w}, "f.csv"),
+        ("sweep_world", ("sweep", "w.yaml", "--workers", "1", "--starts", "2"), {}, "w.yaml"),
+        (
+            "sweep_starts_file",
+            ("sweep", "w.yaml", "--workers", "1", "--starts-file", "s.csv"),
+            {"w.yaml": w},
+            "s.csv",
+        ),
+    ]
+    cs: list[Case] = []
+    for use, argv, files, name in uses:
+        for kind in ("fifo", "loop", "folder", "dangling"):
+            cs.append(
+                Case(f"special_{use}_{kind}", argv, dict(files), 2, setup=_special(kind, name), timeout=60)
+            )
+    return cs
+
+
 CASES: list[Case] = [
     *_issue_cases(),
     *_spec_cases(),
@@ -1055,6 +1109,7 @@ CASES: list[Case] = [
     *_csv_cases(),
     *_output_cases(),
     *_stream_cases(),
+    *_special_input_cases(),
 ]
 
 

@@ -71,6 +71,8 @@ def _snapshot(folder: Path) -> dict[str, str]:
                 out[rel] = "link:" + os.readlink(p)
             elif p.is_dir():
                 out[rel] = "dir"
+            elif not p.is_file():  # a FIFO or a socket: opening it to hash it would wait for a writer
+                out[rel] = "special"
             else:
                 h = hashlib.sha256()
                 with open(p, "rb") as fh:
