@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mitlnav import api
 from mitlnav.control.simulate import simulate
@@ -290,6 +292,92 @@ def test_fast_subset_of_the_robot_study() -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
     from bench_robot import classify, robot_world
 
-    for seed, kind in ((0, "si2"), (1, "si3"), (2, "uni")):
+    # 10, 26, 37, 41: the exponential funnel (eq. 6) needed more than max_speed on a leg and the
+    # saturated robot left it (ξ ≥ 1) before the speed-limited funnel (docs/design.md §4)
+    cases = ((0, "si2"), (1, "si3"), (2, "uni"), (10, "si2"), (26, "uni"), (37, "si3"), (41, "si2"), (41, "uni"))
+    for seed, kind in cases:
         outcome, detail = classify(robot_world(seed, kind))
         assert outcome in ("accepted", "refused"), (seed, kind, outcome, detail)
+
+
+# ---------------------------------------------------------------------------------------------------
+# the speed-limited funnel (docs/design.md §4)
+
+
+def test_a_slow_enough_leg_keeps_the_papers_exponential_funnel() -> None:
+    from mitlnav.control.fields import phase_parameters
+    from mitlnav.world.model import Ball
+
+    ball = Ball((0.0, 0.0), 1.0)
+    free = phase_parameters((6.0, 0.0), ball, 10.0, k=1.0, margin=0.01)
+    limited = phase_parameters((6.0, 0.0), ball, 10.0, k=1.0, margin=0.01, max_speed=50.0)
+    assert free == limited and free.v == 0.0 and free.t1 == 0.0
+
+
+def test_a_fast_leg_gets_a_linearly_shrinking_funnel_with_continuous_rho_and_alpha() -> None:
+    from mitlnav.control.fields import Attract, phase_parameters
+    from mitlnav.world.model import Ball
+
+    ball = Ball((0.0, 0.0), 1.0)
+    p = phase_parameters((12.0, 0.0), ball, 8.0, k=1.0, margin=0.01, max_speed=2.0)
+    r = 0.99
+    assert p.v > 0.0 and p.t1 == pytest.approx(8.0 / 1.01)
+    assert p.v <= 0.8 * 2.0 and p.k == 1.0 and p.warnings == ()
+    assert p.entry_bound(r) == pytest.approx(p.t1) and p.rho(p.t1) == pytest.approx(r * r)
+    eps = 1e-9
+    for f in (p.rho, p.alpha):
+        assert float(f(p.t1 - eps)) == pytest.approx(float(f(p.t1 + eps)), rel=1e-6)
+    s = np.linspace(0.0, 12.0, 400)
+    assert np.all(np.diff(p.rho(s)) < 0) and np.all(p.rho(s) > p.rho_inf)
+    # α√ρ/2 is the funnel radius' shrink speed: v on the linear part, less after it
+    assert np.allclose((p.alpha(s) * np.sqrt(p.rho(s)) / 2)[s < p.t1], p.v)
+    assert np.all((p.alpha(s) * np.sqrt(p.rho(s)) / 2)[s > p.t1] <= p.v * (1 + 1e-12))
+    # the hot path of u_γ (eq. 15) agrees with the broadcasting one
+    a = Attract(np.zeros(2), p, 0.0)
+    for t in (0.0, 3.0, p.t1 + 0.5):
+        x = np.array([5.0, 1.0])
+        assert np.allclose(a(t, x), a(t, x[None, :])[0])
+
+
+@given(
+    e0=st.floats(2.0, 30.0),
+    r=st.floats(0.2, 2.0),
+    limit=st.floats(0.5, 8.0),
+    spare=st.floats(0.01, 3.0),
+)
+@settings(max_examples=40, deadline=None)
+def test_the_saturated_robot_stays_in_the_speed_limited_funnel_and_enters_by_t1(e0, r, limit, spare) -> None:
+    # any leg the robot can fly straight at the saturated speed within t1 = τ/(1 + s): it stays
+    # inside the funnel (ξ < 1) and enters the aim ball by t1 (the preflight's criterion)
+    from mitlnav.control.fields import Attract, phase_parameters
+    from mitlnav.control.robots import saturate
+    from mitlnav.world.model import Ball
+
+    ball = Ball((0.0, 0.0), r / 0.99)
+    t1_needed = (e0 - r) / limit
+    tau = 1.01 * t1_needed * (1.0 + spare) + 1e-6
+    p = phase_parameters((e0, 0.0), ball, tau, k=1.0, margin=0.01, max_speed=limit)
+    a = Attract(np.zeros(2), p, 0.0)
+    x, t, dt = np.array([e0, 0.0]), 0.0, tau / 1500
+    t_end = p.t1 if p.v > 0 else tau
+    while t < t_end and float(np.hypot(*x)) > r:
+        k1 = saturate(a(t, x), limit)
+        k2 = saturate(a(t + dt / 2, x + dt / 2 * k1), limit)
+        k3 = saturate(a(t + dt / 2, x + dt / 2 * k2), limit)
+        k4 = saturate(a(t + dt, x + dt * k3), limit)
+        x, t = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + dt
+        assert float(a.xi(t, x)) < 1.0, (t, x)
+    assert float(np.hypot(*x)) <= r, (t, t_end, x)  # entered by t1
+
+
+def test_a_leg_the_saturated_funnel_cannot_fly_is_refused_with_the_numbers() -> None:
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from bench_robot import robot_world
+
+    w = robot_world(48, "si3")  # start → A: 14.6 in 9.07 s needs 1.62, flown at 0.99·1.617
+    with pytest.raises(WorldError) as info:
+        api.plan(api.spec_of_world(w), w)
+    assert info.value.key == "robot.max_speed"
+    assert "start → A" in info.value.reason and "needs speed 1.6" in info.value.reason

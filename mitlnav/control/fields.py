@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from mitlnav.plan.travel import FUNNEL_SPEED_SHARE, FUNNEL_XI_STARTS, funnel_speed
 from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, Hold, Phase, Task
 
 __all__ = [
@@ -100,11 +101,17 @@ def fixed_normal(direction: ArrayLike) -> Array:
 
 @dataclass(frozen=True, slots=True)
 class PhaseParameters:
-    """Parameters of ρ(t) = (ρ0 − ρ∞)e^{−lt} + ρ∞ (eq. 6) and of u_γ (eq. 15).
+    """Parameters of the performance function ρ(t) (eq. 6, or its speed-limited form) and of u_γ (eq. 15).
+
+    The paper's ρ(t) = (ρ0 − ρ∞)e^{−lt} + ρ∞ (eq. 6) when ``v = 0``. With ``v > 0`` (a leg the
+    exponential funnel cannot fly under ``max_speed``, :func:`phase_parameters`) the funnel's radius
+    √ρ first shrinks *linearly* at speed v, √ρ(t) = √ρ0 − v·t for t ≤ ``t1``, and then decays as
+    eq. (6) from ρ1 = ρ(t1) with l = 2v√ρ1/(ρ1 − ρ∞), so that ρ and α = −ρ̇/ρ (eq. 14) are
+    continuous at t1. Prop. 2 needs only ρ > 0 and α bounded: ξ̇ = −2kε(ξ)ξ holds for any such ρ.
 
     ``centre`` and ``gamma0`` (γ(x₀) = ‖x₀ − x_d‖², eq. 5) record where the phase started, for
     :func:`controller_bound`; ``warnings`` lists violations of eqs. (7)–(9) found when an
-    override was checked (empty when the parameters satisfy them).
+    override was checked, or that the speed limit could not be kept (empty when all is well).
     """
 
     rho0: float
@@ -114,15 +121,43 @@ class PhaseParameters:
     centre: tuple[float, ...] | None = None
     gamma0: float | None = None
     warnings: tuple[str, ...] = ()
+    v: float = 0.0
+    t1: float = 0.0
+
+    @property
+    def rho1(self) -> float:
+        """ρ where the exponential part (eq. 6) starts: ρ0, or (√ρ0 − v·t1)² after the linear part."""
+        if self.t1 <= 0.0:
+            return self.rho0
+        return (math.sqrt(self.rho0) - self.v * self.t1) ** 2
 
     def rho(self, s: ArrayLike) -> NDArray[np.float64]:
-        """ρ at time ``s`` since the mode started (eq. 6)."""
-        return (self.rho0 - self.rho_inf) * np.exp(-self.l * np.asarray(s, dtype=np.float64)) + self.rho_inf
+        """ρ at time ``s`` since the mode started (eq. 6, after the linear part when ``t1 > 0``)."""
+        s = np.asarray(s, dtype=np.float64)
+        if self.t1 <= 0.0:
+            return (self.rho0 - self.rho_inf) * np.exp(-self.l * s) + self.rho_inf
+        root = math.sqrt(self.rho0) - self.v * np.minimum(s, self.t1)
+        tail = (self.rho1 - self.rho_inf) * np.exp(-self.l * np.maximum(s - self.t1, 0.0)) + self.rho_inf
+        return np.where(s < self.t1, root * root, tail)
 
     def alpha(self, s: ArrayLike) -> NDArray[np.float64]:
         """α = −ρ̇/ρ at time ``s`` since the mode started (eq. 14)."""
-        decay = (self.rho0 - self.rho_inf) * np.exp(-self.l * np.asarray(s, dtype=np.float64))
-        return self.l * decay / (decay + self.rho_inf)
+        s = np.asarray(s, dtype=np.float64)
+        if self.t1 <= 0.0:
+            decay = (self.rho0 - self.rho_inf) * np.exp(-self.l * s)
+            return self.l * decay / (decay + self.rho_inf)
+        root = math.sqrt(self.rho0) - self.v * np.minimum(s, self.t1)
+        decay = (self.rho1 - self.rho_inf) * np.exp(-self.l * np.maximum(s - self.t1, 0.0))
+        return np.where(s < self.t1, 2.0 * self.v / root, self.l * decay / (decay + self.rho_inf))
+
+    def gain_terms(self, s: float) -> tuple[float, float]:
+        """(ρ, α/2) at one time ``s`` since the mode started, in floats (u_γ's hot path, eq. 15)."""
+        if s < self.t1:
+            root = math.sqrt(self.rho0) - self.v * s
+            return root * root, self.v / root
+        decay = (self.rho1 - self.rho_inf) * math.exp(-self.l * (s - self.t1))
+        rho = decay + self.rho_inf
+        return rho, 0.5 * self.l * decay / rho
 
     def entry_bound(self, radius: float) -> float:
         """The time at which ρ(t) = radius², so ‖x − x_d‖ < radius from then on (eqs. 6, 9)."""
@@ -130,7 +165,9 @@ class PhaseParameters:
             return math.inf
         if radius**2 >= self.rho0:
             return 0.0
-        return math.log((self.rho0 - self.rho_inf) / (radius**2 - self.rho_inf)) / self.l
+        if self.t1 > 0.0 and radius**2 >= self.rho1:
+            return (math.sqrt(self.rho0) - radius) / self.v
+        return self.t1 + math.log((self.rho1 - self.rho_inf) / (radius**2 - self.rho_inf)) / self.l
 
 
 def check_phase(
@@ -185,11 +222,12 @@ def phase_parameters(
     * ρ∞ = c·r′² (eq. 8);
     * l = (1 + s)·(1/τ)·ln((ρ0 − ρ∞)/(r′² − ρ∞)) (eq. 9 with slack s).
 
-    With ``max_speed`` ū, the nominal peak (k·ε0 + α0/2)·√γ0 of u_γ (:func:`nominal_peak`; ξ, ε and
-    α√ρ only decrease along the run, Prop. 2) is kept ≤ ū where possible: k is lowered, and ξ0 raised
-    up to 0.9 when lowering k alone is not enough. When even k → 0 exceeds ū the leg cannot be flown
-    by the nominal field within the limit: the parameters with the smallest peak are returned with a
-    warning (the simulator then saturates the field and the deadline is not guaranteed).
+    With ``max_speed`` ū, when the nominal peak (k·ε0 + α0/2)·√γ0 of u_γ (:func:`nominal_peak`; ξ, ε
+    and α√ρ only decrease along the run, Prop. 2) of these parameters exceeds ū, the leg gets the
+    speed-limited funnel instead (:func:`_speed_limited_phase`): √ρ shrinks linearly at a speed v < ū
+    chosen from the time left, then decays as eq. (6); k is lowered so that the peak stays ≤ ū. When
+    even that funnel needs v ≥ ū, its parameters come back with a warning (the simulator saturates
+    the field and the deadline is not guaranteed; the preflight refuses such legs).
 
     An ``override`` (the CDC paper's values) is used as given and checked against (7)–(9) for the
     actual start and time left with the region's radius r; violations go to ``warnings``.
@@ -240,37 +278,58 @@ def phase_parameters(
     params, eps_part, alpha_part = phase(xi0, k)
     if max_speed is None or k * eps_part + alpha_part <= max_speed:
         return params
-    # The nominal peak (k·ε0 + α0/2)·√γ0 (nominal_peak) exceeds the speed limit: lower k, and if
-    # that is not enough let ξ(0) start closer to the funnel's edge (smaller ρ0, hence smaller l).
-    best: tuple[float, PhaseParameters] | None = None
-    fallback: tuple[float, PhaseParameters] | None = None
-    for xi in (xi0, 0.6, 0.7, 0.8, 0.9):
-        cand, eps_part, alpha_part = phase(xi, k)
-        if fallback is None or alpha_part < fallback[0]:
-            fallback = (alpha_part, cand)
-        if alpha_part >= max_speed:
-            continue
-        gain = min(k, (max_speed - alpha_part) / eps_part) if eps_part > 0.0 else k
-        if best is None or gain > best[0] * (1.0 + 1e-9):
-            best = (gain, phase(xi, gain)[0])
-    if best is not None and best[0] >= 1e-3 * k:
-        return best[1]
-    assert fallback is not None
-    p = fallback[1]
-    need = fallback[0]
-    return PhaseParameters(
-        p.rho0,
-        p.rho_inf,
-        p.l,
-        1e-3 * k,
-        centre,
-        gamma0,
-        (
-            f"u_γ needs a speed of at least {need:.4g} at the start of this leg (eq. 15 with eqs. 7–9 for "
-            f"τ = {time_left:.4g} s), above max_speed = {max_speed:g}: the field is saturated and the "
-            "deadline is not guaranteed",
-        ),
-    )
+    return _speed_limited_phase(gamma0, r2, time_left, k, max_speed, centre, xi0, kappa, c_inf, slack)
+
+
+def _speed_limited_phase(
+    gamma0: float,
+    r2: float,
+    time_left: float,
+    k: float,
+    max_speed: float,
+    centre: tuple[float, ...],
+    xi0: float,
+    kappa: float,
+    c_inf: float,
+    slack: float,
+) -> PhaseParameters:
+    """The funnel for a leg whose exponential ρ (eq. 6) would ask u_γ for more than ``max_speed`` ū.
+
+    The exponential funnel shrinks fastest at the start, where the robot is farthest: its α√ρ/2 is
+    about l·√ρ0/2 there, ln(ρ0/r²)/2 times the average speed the leg needs, and once the field is
+    saturated the robot falls out of it. Here the funnel's radius shrinks *linearly* at a speed v
+    (:class:`PhaseParameters`; ρ0 from eq. 7 with ξ(0) = ξ, then eq. 6 from the aim radius on),
+    v = (1 + s)(√ρ0 − r)/τ (:func:`~mitlnav.plan.travel.funnel_speed`, the analogue of eq. 9), and
+    the funnel is invariant under the radial saturation ‖u‖ ≤ ū as long as v < ū: near ξ = 1, ε(ξ)
+    makes u_γ dominate, the saturated robot approaches x_d at ū, and ξ̇ ≤ 2ξ(v − ū)/√ρ < 0 (u_β only
+    adds a non-positive part, property 2 of eq. 29). k is kept: the saturated robot runs ahead of
+    the funnel at the speed limit and arrives about as early as any robot could, leaving the later
+    legs their time. With v ≥ ū the funnel still holds the robot as long as it reaches the aim ball
+    by t1 at ū (‖x − x_d‖ − ū·t < √ρ0 − v·t, both sides linear in t). The deepest ξ(0) of
+    :data:`~mitlnav.plan.travel.FUNNEL_XI_STARTS` whose v is at most
+    :data:`~mitlnav.plan.travel.FUNNEL_SPEED_SHARE`·ū is taken, else the shallowest. When the robot
+    cannot get there by t1 even at ū, the parameters come back with a warning (the preflight refuses
+    such legs before the run, :func:`~mitlnav.plan.feasibility.refuse_funnel_speed`).
+    """
+    r = math.sqrt(r2)
+    rho_inf = c_inf * r2
+    starts = tuple(x for x in FUNNEL_XI_STARTS if x >= xi0) or (xi0,)
+    rho0, v = math.inf, math.inf
+    for xi in starts:
+        rho0 = max(gamma0 / xi, (1.0 + kappa) * r2)
+        v = funnel_speed(math.sqrt(rho0), r, time_left, 1.0, slack)
+        if v <= FUNNEL_SPEED_SHARE * max_speed:
+            break
+    t1 = (math.sqrt(rho0) - r) / v
+    lam = 2.0 * v * r / (r2 - rho_inf)
+    warnings: tuple[str, ...] = ()
+    if v >= max_speed and math.sqrt(gamma0) - r >= max_speed * t1:
+        warnings = (
+            f"u_γ's speed-limited funnel reaches the aim radius {r:.4g} by t1 = {t1:.4g} s, and the robot, "
+            f"{math.sqrt(gamma0):.4g} from the goal's centre, cannot get there by then at the saturated "
+            f"speed {max_speed:.4g}: the deadline is not guaranteed",
+        )
+    return PhaseParameters(rho0, rho_inf, lam, float(k), centre, gamma0, warnings, v, t1)
 
 
 def nominal_peak(params: PhaseParameters) -> float:
@@ -283,7 +342,7 @@ def nominal_peak(params: PhaseParameters) -> float:
     if params.gamma0 is None:
         raise ValueError("nominal_peak needs γ(x₀) (params.gamma0 is not set)")
     eps0 = -math.log1p(-min(params.gamma0 / params.rho0, XI_MAX))
-    alpha0 = params.l * (params.rho0 - params.rho_inf) / params.rho0
+    alpha0 = float(params.alpha(0.0))
     return (params.k * eps0 + alpha0 / 2.0) * math.sqrt(params.gamma0)
 
 
@@ -300,7 +359,7 @@ def controller_bound(params: PhaseParameters, x0: ArrayLike, centre: ArrayLike |
     gamma0 = float(np.sum((_as_points(x0) - _as_points(c)) ** 2))
     xi0 = min(gamma0 / params.rho0, XI_MAX)
     eps0 = -math.log1p(-xi0)
-    alpha0 = params.l * (params.rho0 - params.rho_inf) / params.rho0
+    alpha0 = float(params.alpha(0.0))
     return (params.k * eps0 + alpha0 / 2.0) * math.sqrt(params.rho0)
 
 
@@ -350,18 +409,26 @@ class Attract:
         if isinstance(x, np.ndarray) and x.shape == (2,) and isinstance(s, float):  # one 2-D state
             p = self.params
             e0, e1 = float(x[0]) - self._c0, float(x[1]) - self._c1
-            decay = (p.rho0 - p.rho_inf) * math.exp(-p.l * s)
-            rho = decay + p.rho_inf
+            if p.t1 > 0.0:
+                rho, half_alpha = p.gain_terms(s)
+            else:
+                decay = (p.rho0 - p.rho_inf) * math.exp(-p.l * s)
+                rho = decay + p.rho_inf
+                half_alpha = 0.5 * p.l * decay / rho
             xi1 = min((e0 * e0 + e1 * e1) / rho, XI_MAX)
-            g = -(p.k * -math.log1p(-xi1) + 0.5 * p.l * decay / rho)
+            g = -(p.k * -math.log1p(-xi1) + half_alpha)
             return np.array((g * e0, g * e1))
         e = _as_points(x) - self.centre
         if e.ndim == 1 and np.ndim(s) == 0:  # one state: the same formula in floats (hot path)
             p = self.params
-            decay = (p.rho0 - p.rho_inf) * math.exp(-p.l * s)
-            rho = decay + p.rho_inf
+            if p.t1 > 0.0:
+                rho, half_alpha = p.gain_terms(float(s))
+            else:
+                decay = (p.rho0 - p.rho_inf) * math.exp(-p.l * s)
+                rho = decay + p.rho_inf
+                half_alpha = 0.5 * p.l * decay / rho
             xi1 = min(float(e @ e) / rho, XI_MAX)
-            return -(p.k * -math.log1p(-xi1) + 0.5 * p.l * decay / rho) * e
+            return -(p.k * -math.log1p(-xi1) + half_alpha) * e
         xi = np.minimum(np.sum(e * e, axis=-1) / self.params.rho(s), XI_MAX)
         eps = -np.log1p(-xi)
         gain = self.params.k * eps + 0.5 * self.params.alpha(s)

@@ -26,16 +26,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mitlnav.control.fields import Field
+from mitlnav.plan.travel import SPEED_HEADROOM
 from mitlnav.world.model import Robot
 
 __all__ = ["Kinematics", "SingleIntegrator", "Unicycle", "kinematics", "saturate", "SPEED_HEADROOM"]
 
 Array = NDArray[np.float64]
-
-#: The field is saturated at this fraction of ``max_speed``: an RK45 step (one of its weights is
-#: negative) and its dense-output interpolant can move a sample a few 1e-4 faster than the largest
-#: field value they combine, and the trajectory's finite differences must stay within the limit.
-SPEED_HEADROOM = 0.99
 
 Signal = Callable[[float], Array]
 

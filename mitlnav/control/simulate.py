@@ -319,8 +319,9 @@ def _field_at(mode: Mode, ctx: _Context, t: float, x: Array, via_radius: float =
 
 
 def _notes(ctx: _Context, mode: Mode, seg: _Segment, flow: ModeField) -> tuple[str, ...]:
-    """The phase warnings of the mode, and where the speed limit saturated the field (then the
-    funnel's rate, and so the deadline, is not guaranteed)."""
+    """The phase warnings of the mode, and where the speed limit saturated the field (then, but for
+    u_γ's speed-limited funnel, docs/design.md §4, the funnel's rate and so the deadline is not
+    guaranteed)."""
     out = [f"mode {mode.name}: {w}" for w in flow.notes]
     limit = ctx.world.robot.max_speed
     if limit is not None and len(seg.t) > 1:
@@ -329,9 +330,15 @@ def _notes(ctx: _Context, mode: Mode, seg: _Segment, flow: ModeField) -> tuple[s
         if np.any(over):
             dt = np.diff(seg.t)
             busy = float(np.sum(dt[over[:-1]]))
+            speed_limited = flow.attract is not None and flow.attract.params.v > 0.0
             out.append(
                 f"mode {mode.name}: the field asked for up to {float(u.max()):.4g} > {SPEED_HEADROOM:g}·max_speed on "
-                f"{busy:.3g} s of [{seg.t[0]:.4g}, {seg.t[-1]:.4g}] and was saturated: its deadline is not guaranteed"
+                f"{busy:.3g} s of [{seg.t[0]:.4g}, {seg.t[-1]:.4g}] and was saturated"
+                + (
+                    " (u_γ's speed-limited funnel: the robot runs ahead of it at the limit)"
+                    if speed_limited
+                    else ": its deadline is not guaranteed"
+                )
             )
     return tuple(out)
 

@@ -10,22 +10,24 @@ checked, on the sets grown by the body radius and the margin (:mod:`mitlnav.worl
 * a circle task is not faster than ``max_speed``; under a disturbance ‖w‖ ≤ d a circle task still
   fits inside the margin (its radius error is at most d/k_radial) and a converge task is stronger
   than d at the margin (k·√(r − margin) > d);
-* (whether each leg can be flown at ``max_speed`` within its window is the scheduler's travel-time
-  check, :mod:`mitlnav.plan.travel`; :func:`leg_speeds` gives the preflight the legs' windows for
-  its warning about u_γ's own speed.)
+* each leg can be flown by u_γ's speed-limited funnel within its window
+  (:func:`refuse_funnel_speed`; the scheduler's travel-time check, :mod:`mitlnav.plan.travel`,
+  already refused legs no robot at ``max_speed`` could fly).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from mitlnav.errors import WorldError
 from mitlnav.plan.automaton import REGION_KINDS, HybridAutomaton
+from mitlnav.plan.travel import FUNNEL_SLACK, SPEED_HEADROOM, leg_distance
 from mitlnav.world.geometry import overlapping_pairs
 from mitlnav.world.inflate import aim_radius, inflated, inflation
 from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, World
 
-__all__ = ["refuse_infeasible", "leg_speeds", "body_warnings"]
+__all__ = ["refuse_infeasible", "refuse_funnel_speed", "leg_speeds", "LegSpeed", "body_warnings"]
 
 
 def _fail(world: World, key: str | None, reason: str) -> WorldError:
@@ -98,6 +100,7 @@ def refuse_infeasible(h: HybridAutomaton, world: World) -> None:
                 f"regions.{goal}.task.circle.speed",
                 f"the circle task's speed {task.speed:g} exceeds robot.max_speed = {limit:g}",
             )
+    refuse_funnel_speed(h, world)
 
 
 def _start_point(h: HybridAutomaton, world: World) -> tuple[float, ...]:
@@ -115,39 +118,89 @@ def _start_point(h: HybridAutomaton, world: World) -> tuple[float, ...]:
     return (x + ell * math.cos(theta), y + ell * math.sin(theta))
 
 
-def leg_speeds(h: HybridAutomaton, world: World) -> list[tuple[str, float, float, float, float]]:
-    """Per reach leg: (mode, distance lower bound, earliest start, deadline, speed needed).
+@dataclass(frozen=True, slots=True)
+class LegSpeed:
+    """One leg of the plan's earliest walk (:func:`leg_speeds`).
 
-    Walks the plan from q0 with every τ at its earliest possible time at ``max_speed`` (or 0 s of
-    travel without a limit): a leg starts where the previous goal's aim ball is, or at the start.
+    ``distance`` is the straight gap between the ball the leg starts from and the goal's aim ball
+    (a lower bound on the path), ``reach`` the distance between their centres, ``spread`` the
+    radius of the ball the leg starts from (it may start anywhere in it: a hold task stays where it
+    entered, a circle task ends on its circle), ``detour`` how much longer than the straight gap
+    the shortest way around the sets avoided is (2-D, :func:`~mitlnav.plan.travel.leg_distance`),
+    ``aim`` the aim radius, ``start`` and ``deadline`` the leg's window.
+    """
+
+    mode: str
+    origin: str
+    goal: str
+    distance: float
+    reach: float
+    spread: float
+    detour: float
+    aim: float
+    start: float
+    deadline: float
+
+    @property
+    def window(self) -> float:
+        return self.deadline - self.start
+
+    @property
+    def path(self) -> float:
+        """The longest way the funnel may have to take the robot: from the far side of the start
+        ball to the aim ball, around the sets avoided."""
+        return max(self.reach + self.spread - self.aim, 0.0) + self.detour
+
+
+def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
+    """The plan's legs (reach modes, leave modes to their standoff, legs of a guided reach to their
+    via-points), walked from q0 with every τ at its earliest: each leg travels its distance at the
+    saturated speed ``SPEED_HEADROOM``·``max_speed`` and starts where the previous goal's aim ball
+    is (or at the start). Empty without a speed limit. The walk stops at a branch it cannot
+    resolve (a bound on an event of another branch).
     """
     limit = world.robot.max_speed
     if limit is None:
         return []
+    speed = SPEED_HEADROOM * limit
     events: dict[str, float] = {}
-    where = Ball(_start_point(h, world), 0.0)
+    where, origin = Ball(_start_point(h, world), 0.0), "start"
     t = 0.0
     q = h.initial
     seen: set[str] = set()
-    out: list[tuple[str, float, float, float, float]] = []
+    out: list[LegSpeed] = []
     while q not in seen:
         seen.add(q)
         mode = h.mode(q)
         succ = {g.kind: (tgt, g, r) for tgt, g, r in h.successors(q)}
         try:
-            if mode.kind == "reach" and "enter" in succ:
-                tgt, guard, reset = succ["enter"]
-                region = guard.region or ""
-                aim = Ball(world.ball(region).center, max(aim_radius(world, region), 0.0))
+            if mode.kind in ("reach", "leave", "leg") and ("enter" in succ or "arrive" in succ):
+                tgt, guard, reset = succ["enter"] if "enter" in succ else succ["arrive"]
+                if guard.kind == "arrive":
+                    assert guard.point is not None
+                    aim, label = Ball(guard.point, guard.radius), "a via-point"
+                    deadline = mode.flow.leg_deadline(events)
+                elif guard.region:
+                    aim = Ball(world.ball(guard.region).center, max(aim_radius(world, guard.region), 0.0))
+                    label = guard.region
+                    deadline = mode.flow.deadline.resolve(events) if mode.flow.deadline else math.inf
+                elif mode.flow.point is not None and mode.flow.point.center is not None:
+                    ball = mode.flow.point.ball()
+                    aim, label = Ball(ball.center, ball.radius * (1.0 - 1e-3)), mode.flow.point.label
+                    deadline = mode.flow.deadline.resolve(events) if mode.flow.deadline else math.inf
+                else:
+                    break
                 dist = max(0.0, math.dist(where.center, aim.center) - where.radius - aim.radius)
-                deadline = mode.flow.deadline.resolve(events) if mode.flow.deadline else math.inf
-                window = deadline - t
-                need = dist / window if window > 0 else (math.inf if dist > 0 else 0.0)
-                out.append((q, dist, t, deadline, need))
+                reach = math.dist(where.center, aim.center)
+                detour = max(0.0, leg_distance(world, where, aim, mode.flow.avoid) - dist)
+                out.append(
+                    LegSpeed(q, origin, label, dist, reach, where.radius, detour, aim.radius, t, deadline)
+                )
                 release = max([b.resolve(events) for b in guard.not_before] + [-math.inf])
-                t = max(t + dist / limit, release)
-                events[reset.event or ""] = t
-                where = aim
+                t = max(t + (dist + detour) / speed, release)
+                if reset.event:
+                    events[reset.event] = t
+                where, origin = aim, label
                 q = tgt
             elif mode.kind == "task" and "elapsed" in succ:
                 tgt, guard, _ = succ["elapsed"]
@@ -160,6 +213,40 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[tuple[str, float, float
         except KeyError:  # a bound on an event this walk has not met (another branch): stop here
             break
     return out
+
+
+def refuse_funnel_speed(h: HybridAutomaton, world: World) -> None:
+    """Refuse a leg that u_γ's speed-limited funnel cannot be trusted to fly within ``max_speed``.
+
+    The funnel's radius reaches the aim radius at t1 = τ/(1 + s) (eq. 9's slack; docs/design.md §4),
+    and the saturated robot, flown at ū = ``SPEED_HEADROOM``·``max_speed`` toward x_d (ε(ξ) makes u_γ
+    dominate near the funnel's edge), stays inside it until then if it can cover the leg by t1:
+    ‖x₀ − x_d‖ − ū·t < √ρ0 − v·t holds at t = 0 (eq. 7) and, both sides linear in t, up to the entry
+    as long as the entry comes first. A leg is refused when its longest path (:attr:`LegSpeed.path`:
+    from the far side of the ball it starts from, around the sets avoided) takes longer than t1 at
+    ū, with its window from the earliest walk of :func:`leg_speeds` — so a leg refused here is one
+    that no robot flown at ū can be sure to fly, even when every earlier leg ends as early as the
+    limit allows.
+    """
+    limit = world.robot.max_speed
+    if limit is None:
+        return
+    speed = SPEED_HEADROOM * limit
+    for leg in leg_speeds(h, world):
+        if not math.isfinite(leg.deadline) or leg.path <= 0.0:
+            continue
+        t1 = leg.window / (1.0 + FUNNEL_SLACK)
+        if leg.path >= speed * t1:
+            available = f"{leg.window:.3g} s available" if leg.window > 0 else "no time left"
+            need = leg.path / t1 if t1 > 0 else math.inf
+            raise _fail(
+                world,
+                "robot.max_speed",
+                f"mode {leg.mode}: the leg {leg.origin} → {leg.goal} is {leg.distance:.3g} away, up to "
+                f"{leg.path:.3g} to fly into its aim ball, {available} (from t = {leg.start:.4g} at the "
+                f"earliest to t = {leg.deadline:.4g}): u_γ's funnel (eq. 15) needs speed {need:.3g}, above "
+                f"the {SPEED_HEADROOM:g}·max_speed = {speed:.4g} the robot is flown at",
+            )
 
 
 def body_warnings(world: World) -> list[str]:

@@ -32,6 +32,11 @@ __all__ = [
     "leg",
     "standoff",
     "leave_time",
+    "SPEED_HEADROOM",
+    "FUNNEL_SPEED_SHARE",
+    "FUNNEL_XI_STARTS",
+    "funnel_speed",
+    "FUNNEL_SLACK",
 ]
 
 DEFAULT_MAX_SPEED = 2.0
@@ -76,6 +81,36 @@ def speed_limit(world: World | None) -> Speed:
     if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0 and math.isfinite(value):
         return Speed(float(value), True)
     return Speed(DEFAULT_MAX_SPEED, False)
+
+
+#: The field is saturated at this fraction of ``max_speed``: an RK45 step (one of its weights is
+#: negative) and its dense-output interpolant can move a sample a few 1e-4 faster than the largest
+#: field value they combine, and the trajectory's finite differences must stay within the limit.
+SPEED_HEADROOM = 0.99
+
+#: The speed-limited funnel's radius shrinks at most this fraction of the (saturated) speed limit
+#: when the time allows: the rest is the robot's room to run ahead of the funnel, and to catch up
+#: with it when u_β's detour slows its approach (docs/design.md §4).
+FUNNEL_SPEED_SHARE = 0.8
+
+#: ξ(0) = ‖x₀ − x_d‖²/ρ0 tried for the speed-limited funnel, deepest first; the last is the
+#: closest to the funnel's edge a leg may start (eq. 7 with the least ρ0).
+FUNNEL_XI_STARTS = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+
+#: eq. (9)'s slack s: a funnel reaches its aim radius by τ/(1 + s).
+FUNNEL_SLACK = 1e-2
+
+
+def funnel_speed(
+    distance: float, radius: float, time_left: float, xi: float, slack: float = FUNNEL_SLACK
+) -> float:
+    """The speed v at which the speed-limited funnel's radius √ρ must shrink (docs/design.md §4) to
+    come down from √ρ0 = ``distance``/√``xi`` (eq. 7 with ξ(0) = ``xi``) to the aim ``radius`` within
+    ``time_left``/(1 + ``slack``) (eq. 9's slack): (1 + s)·(d/√ξ − r)/τ.
+    """
+    if not time_left > 0.0:
+        return math.inf
+    return (1.0 + slack) * max(distance / math.sqrt(xi) - radius, 0.0) / time_left
 
 
 def _gap(a: Ball, b: Ball) -> float:
