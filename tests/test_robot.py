@@ -294,7 +294,16 @@ def test_fast_subset_of_the_robot_study() -> None:
 
     # 10, 26, 37, 41: the exponential funnel (eq. 6) needed more than max_speed on a leg and the
     # saturated robot left it (ξ ≥ 1) before the speed-limited funnel (docs/design.md §4)
-    cases = ((0, "si2"), (1, "si3"), (2, "uni"), (10, "si2"), (26, "uni"), (37, "si3"), (41, "si2"), (41, "uni"))
+    cases = (
+        (0, "si2"),
+        (1, "si3"),
+        (2, "uni"),
+        (10, "si2"),
+        (26, "uni"),
+        (37, "si3"),
+        (41, "si2"),
+        (41, "uni"),
+    )
     for seed, kind in cases:
         outcome, detail = classify(robot_world(seed, kind))
         assert outcome in ("accepted", "refused"), (seed, kind, outcome, detail)
