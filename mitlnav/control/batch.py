@@ -595,7 +595,10 @@ class _Engine:
         self.t_bound = np.zeros(N)
         self.g = np.zeros((N, self.n_ev))
         self.rho0, self.rho_inf, self.lam, self.t0 = np.ones(N), np.zeros(N), np.zeros(N), np.zeros(N)
-        self.kgain = np.full(N, float(world.controller.k))  # u_γ's k: lowered per leg under max_speed
+        # per start: u_γ's k and the speed-limited funnel's v, t1 (PhaseParameters), one table for the kernel
+        self.k_v_t1 = np.zeros((N, 3))
+        self.k_v_t1[:, 0] = float(world.controller.k)
+        self.kgain, self.lin_v, self.lin_t1 = self.k_v_t1[:, 0], self.k_v_t1[:, 1], self.k_v_t1[:, 2]
         self.release = np.full(N, -np.inf)
         self.circ_r, self.u1, self.u2 = np.zeros(N), np.zeros((N, n)), np.zeros((N, n))
         self.ev_times: dict[str, Array] = {
@@ -631,7 +634,14 @@ class _Engine:
 
     # -- bookkeeping -------------------------------------------------------------------------
     def phase(self, idx: IntArray) -> PhaseArrays:
-        return PhaseArrays(self.rho0[idx], self.rho_inf[idx], self.lam[idx], self.kgain[idx])
+        return PhaseArrays(
+            self.rho0[idx],
+            self.rho_inf[idx],
+            self.lam[idx],
+            self.kgain[idx],
+            self.lin_v[idx],
+            self.lin_t1[idx],
+        )
 
     def point(self, y: Array) -> Array:
         """The controlled points of states ``y`` (k, m): what the field, the guards and the funnel see."""
@@ -655,12 +665,14 @@ class _Engine:
             p = phase_parameters_batch(x, ball, time_left, k=c.k, margin=margin, override=override)
             self.rho0[idx], self.rho_inf[idx], self.lam[idx] = p.rho0, p.rho_inf, p.l
             self.kgain[idx] = c.k
+            self.lin_v[idx], self.lin_t1[idx] = 0.0, 0.0
         else:
             for j, i in enumerate(idx.tolist()):
                 q = phase_parameters(
                     x[j], ball, float(time_left[j]), k=c.k, margin=margin, max_speed=self.limit
                 )
                 self.rho0[i], self.rho_inf[i], self.lam[i], self.kgain[i] = q.rho0, q.rho_inf, q.l, q.k
+                self.lin_v[i], self.lin_t1[i] = q.v, q.t1
         self.t0[idx] = self.t[idx]
 
     def resolve(self, at: At, idx: IntArray) -> Array:
@@ -761,7 +773,7 @@ class _Engine:
             self.rho_inf,
             self.lam,
             self.t0,
-            self.kgain,
+            self.k_v_t1,
             self.task_code,
             self.task_c,
             self.speed,

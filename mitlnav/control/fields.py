@@ -129,7 +129,8 @@ class PhaseParameters:
         """ρ where the exponential part (eq. 6) starts: ρ0, or (√ρ0 − v·t1)² after the linear part."""
         if self.t1 <= 0.0:
             return self.rho0
-        return (math.sqrt(self.rho0) - self.v * self.t1) ** 2
+        root = math.sqrt(self.rho0) - self.v * self.t1
+        return root * root
 
     def rho(self, s: ArrayLike) -> NDArray[np.float64]:
         """ρ at time ``s`` since the mode started (eq. 6, after the linear part when ``t1 > 0``)."""
@@ -989,6 +990,24 @@ class PhaseArrays:
     rho_inf: Array
     l: Array  # noqa: E741 - the paper's symbol
     k: float | Array
+    v: Array | None = None  # the speed-limited funnel's shrink speed and end of its linear part
+    t1: Array | None = None  # (PhaseParameters.v, .t1); None: the exponential funnel of eq. 6 for all
+
+    def rho_half_alpha(self, s: Array) -> tuple[Array, Array]:
+        """(ρ, α/2) at times ``s`` since each start's mode began: :meth:`PhaseParameters.gain_terms`
+        (eq. 6, or the speed-limited funnel where ``t1 > 0``) start by start."""
+        if self.t1 is None or self.v is None or not np.any(self.t1 > 0.0):
+            decay = (self.rho0 - self.rho_inf) * np.exp(-self.l * s)
+            rho = decay + self.rho_inf
+            return rho, 0.5 * self.l * decay / rho
+        lin = s < self.t1
+        root = np.sqrt(self.rho0) - self.v * np.where(lin, s, self.t1)
+        base = np.where(self.t1 > 0.0, root * root, self.rho0)
+        decay = (base - self.rho_inf) * np.exp(-self.l * np.where(self.t1 > 0.0, s - self.t1, s))
+        rho_exp = decay + self.rho_inf
+        safe = np.where(lin, root, 1.0)
+        rho = np.where(lin, root * root, rho_exp)
+        return rho, np.where(lin, self.v / safe, 0.5 * self.l * decay / rho_exp)
 
 
 def phase_parameters_batch(
@@ -1039,7 +1058,7 @@ def phase_parameters_batch(
 def attract_xi_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Array) -> Array:
     """ξ = ‖x − x_d‖²/ρ(t − t0) (eq. 10) per start; ``t``, ``t0`` of shape (N,), ``x`` of shape (N, n)."""
     e = x - centre
-    rho = (p.rho0 - p.rho_inf) * np.exp(-p.l * (t - t0)) + p.rho_inf
+    rho = p.rho_half_alpha(t - t0)[0]
     result: Array = np.sum(e * e, axis=-1) / rho
     return result
 
@@ -1047,10 +1066,9 @@ def attract_xi_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Arra
 def attract_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Array) -> Array:
     """u_γ of eq. (15) per start, each with its own phase (ρ0, ρ∞, l, t0): the formula of :class:`Attract`."""
     e = x - centre
-    decay = (p.rho0 - p.rho_inf) * np.exp(-p.l * (t - t0))
-    rho = decay + p.rho_inf
+    rho, half_alpha = p.rho_half_alpha(t - t0)
     xi = np.minimum(np.sum(e * e, axis=-1) / rho, XI_MAX)
-    gain = p.k * -np.log1p(-xi) + 0.5 * p.l * decay / rho
+    gain = p.k * -np.log1p(-xi) + half_alpha
     result: Array = -gain[:, None] * e
     return result
 

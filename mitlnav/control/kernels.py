@@ -51,7 +51,7 @@ def _field_row(
     rho_inf: Any,
     lam: Any,
     t0: Any,
-    k: Any,
+    k_v_t1: Any,
     task_code: Any,
     task_c: Any,
     speed: Any,
@@ -77,16 +77,31 @@ def _field_row(
     if True:
         for c in range(n):
             out[c] = 0.0
-        # u_γ (eq. 15) with this start's phase (ρ0, ρ∞, l and the gain k, lowered under max_speed)
+        # u_γ (eq. 15) with this start's phase (ρ0, ρ∞, l, the gain k and, under max_speed, the
+        # speed-limited funnel's v and t1: k_v_t1[i] = (k, v, t1))
         if has_att[qi]:
             ee = 0.0
             for c in range(n):
                 e[c] = x[c] - att_c[qi, c]
                 ee += e[c] * e[c]
-            decay = (rho0[i] - rho_inf[i]) * math.exp(-lam[i] * (t - t0[i]))
-            rho = decay + rho_inf[i]
+            s = t - t0[i]
+            lin_v, lin_t1 = k_v_t1[i, 1], k_v_t1[i, 2]
+            if lin_t1 > 0.0:  # the speed-limited funnel (PhaseParameters.gain_terms)
+                if s < lin_t1:
+                    root = math.sqrt(rho0[i]) - lin_v * s
+                    rho = root * root
+                    half_alpha = lin_v / root
+                else:
+                    root = math.sqrt(rho0[i]) - lin_v * lin_t1
+                    decay = (root * root - rho_inf[i]) * math.exp(-lam[i] * (s - lin_t1))
+                    rho = decay + rho_inf[i]
+                    half_alpha = 0.5 * lam[i] * decay / rho
+            else:
+                decay = (rho0[i] - rho_inf[i]) * math.exp(-lam[i] * s)
+                rho = decay + rho_inf[i]
+                half_alpha = 0.5 * lam[i] * decay / rho
             xi = min(ee / rho, _XI_MAX)
-            g = k[i] * -math.log1p(-xi) + 0.5 * lam[i] * decay / rho
+            g = k_v_t1[i, 0] * -math.log1p(-xi) + half_alpha
             for c in range(n):
                 out[c] -= g * e[c]
         code = task_code[qi]
