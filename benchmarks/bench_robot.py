@@ -13,13 +13,15 @@ Run: python benchmarks/bench_robot.py [--worlds N] [--quick]
    cannot fly (docs/design.md §4).
 2. Disturbance tolerance. For each example world, the largest bound d of a seeded smooth random
    disturbance (and of a constant drift) with which the run is still accepted, by bisection on
-   [0, 4] (8 steps; the table gives the bracket's lower end).
+   [0, 4] (8 steps; the table gives the bracket's lower end rounded down to 3 decimals, the bound
+   that tests/test_robot.py flies every example world at).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 from collections import Counter
 from pathlib import Path
@@ -138,7 +140,9 @@ def disturbances(quick: bool) -> None:
     print("| --- | ---: | ---: |")
     for name in worlds:
         path = ROOT / "specs" / name
-        print(f"| {name} | {tolerance(path, 'random'):.3g} | {tolerance(path, 'constant'):.3g} |")
+        # the bracket's lower end, rounded down to 3 decimals: the bound tests/test_robot.py flies
+        lo = [math.floor(tolerance(path, kind) * 1000.0) / 1000.0 for kind in ("random", "constant")]
+        print(f"| {name} | {lo[0]:g} | {lo[1]:g} |")
 
 
 def main() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import math
 from pathlib import Path
 
 import numpy as np
@@ -330,8 +331,13 @@ def test_a_fast_leg_gets_a_linearly_shrinking_funnel_with_continuous_rho_and_alp
     ball = Ball((0.0, 0.0), 1.0)
     p = phase_parameters((12.0, 0.0), ball, 8.0, k=1.0, margin=0.01, max_speed=2.0)
     r = 0.99
-    assert p.v > 0.0 and p.t1 == pytest.approx(8.0 / 1.01)
+    # 12 away in 8 s at limit 2: the deepest start whose v = 1.01(12/√ξ − 0.99)/8 fits 0.8·2 is
+    # ξ(0) = 0.8 (0.7 needs 1.69, 0.8 needs 1.57); the funnel enters at t1 = τ/1.01, k is kept
+    assert p.rho0 == pytest.approx(12.0**2 / 0.8) and p.v == pytest.approx(
+        1.01 * (math.sqrt(180.0) - r) / 8.0
+    )
     assert p.v <= 0.8 * 2.0 and p.k == 1.0 and p.warnings == ()
+    assert p.t1 == pytest.approx(8.0 / 1.01)
     assert p.entry_bound(r) == pytest.approx(p.t1) and p.rho(p.t1) == pytest.approx(r * r)
     eps = 1e-9
     for f in (p.rho, p.alpha):
@@ -390,3 +396,69 @@ def test_a_leg_the_saturated_funnel_cannot_fly_is_refused_with_the_numbers() -> 
         api.plan(api.spec_of_world(w), w)
     assert info.value.key == "robot.max_speed"
     assert "start → A" in info.value.reason and "needs speed 1.6" in info.value.reason
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_unicycle_log_keeps_its_heading_through_a_write_and_a_read(
+    paper_unicycle, tmp_path, suffix
+) -> None:
+    from mitlnav.io.trajio import read_trajectory, write_trajectory
+
+    _, r, _ = paper_unicycle
+    path = tmp_path / f"uni{suffix}"
+    write_trajectory(r.trajectory, path)
+    w = api.load_world(SPECS / "paper_unicycle.yaml")
+    back = read_trajectory(path, w)
+    assert back.theta is not None and np.array_equal(back.theta, r.trajectory.theta)
+    assert np.array_equal(back.x, r.trajectory.x) and back.mode == r.trajectory.mode
+
+
+def test_a_bad_heading_cell_is_named_by_its_line(tmp_path) -> None:
+    from mitlnav.errors import TrajectoryError
+    from mitlnav.io.trajio import read_csv
+
+    path = tmp_path / "bad.csv"
+    path.write_text("t,x1,x2,theta,mode\n0,0,0,0.5,\n1,1,0,nan,\n")
+    with pytest.raises(TrajectoryError) as info:
+        read_csv(path)
+    assert info.value.line == 3 and "theta" in info.value.reason
+    path.write_text("t,x1,x2,theta\n0,0,0,0.5\n1,1,0,0.25\n")
+    assert read_csv(path).theta.tolist() == [0.5, 0.25]
+    path.write_text("t,x1,x2\n0,0,0\n1,1,0\n")
+    assert read_csv(path).theta is None
+
+
+def _documented_disturbance_bounds() -> list[tuple[str, str, float]]:
+    """The README's table of the largest disturbance each example world tolerates (bench_robot.py)."""
+    text = (SPECS.parent / "README.md").read_text(encoding="utf-8")
+    table = text[text.index("| world | largest d, smooth random | largest d, constant drift |") :]
+    rows: list[tuple[str, str, float]] = []
+    for line in table.splitlines()[2:]:
+        if not line.startswith("| "):
+            break
+        name, random_d, constant_d = (c.strip() for c in line.strip("|").split("|"))
+        rows += [(name, "random", float(random_d)), (name, "constant", float(constant_d))]
+    return rows
+
+
+DOCUMENTED = _documented_disturbance_bounds()
+
+
+def test_the_readme_documents_a_bound_for_every_example_world() -> None:
+    named = {name for name, _, _ in DOCUMENTED}
+    assert named == {"paper.yaml", "paper_robot.yaml", "paper_unicycle.yaml", "chain.yaml", "fig2.yaml"} | {
+        "space.yaml",
+        "stay.yaml",
+    }
+    assert all(0.0 < d < 4.0 for _, _, d in DOCUMENTED)
+
+
+@pytest.mark.parametrize(("name", "kind", "bound"), DOCUMENTED, ids=[f"{n}-{k}" for n, k, _ in DOCUMENTED])
+def test_each_example_world_is_accepted_at_its_documented_disturbance_bound(name, kind, bound) -> None:
+    # the done-when: with disturbances up to the documented bound, satisfied with robustness ≥ margin
+    data = yaml.safe_load((SPECS / name).read_text())
+    data.setdefault("simulation", {})["disturbance"] = {"bound": bound, "kind": kind, "seed": 0}
+    w = world_from_mapping(data, path=SPECS / name, base_dir=SPECS)
+    _, r, v = run_world(w)
+    assert api.accepted(r, v), (r.outcome, r.reason, v.robustness)
+    assert v.satisfied is True and v.robustness >= w.margin

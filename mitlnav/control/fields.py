@@ -303,12 +303,14 @@ def _speed_limited_phase(
     v = (1 + s)(√ρ0 − r)/τ (:func:`~mitlnav.plan.travel.funnel_speed`, the analogue of eq. 9), and
     the funnel is invariant under the radial saturation ‖u‖ ≤ ū as long as v < ū: near ξ = 1, ε(ξ)
     makes u_γ dominate, the saturated robot approaches x_d at ū, and ξ̇ ≤ 2ξ(v − ū)/√ρ < 0 (u_β only
-    adds a non-positive part, property 2 of eq. 29). k is kept: the saturated robot runs ahead of
-    the funnel at the speed limit and arrives about as early as any robot could, leaving the later
-    legs their time. With v ≥ ū the funnel still holds the robot as long as it reaches the aim ball
+    adds a non-positive part, property 2 of eq. 29). k is kept: where the field is saturated the
+    robot runs ahead of the funnel at the limit, and it then follows it (ξ only decreases) into the
+    aim ball by t1 = τ/(1 + s). With v ≥ ū the funnel still holds the robot as long as it reaches the aim ball
     by t1 at ū (‖x − x_d‖ − ū·t < √ρ0 − v·t, both sides linear in t). The deepest ξ(0) of
     :data:`~mitlnav.plan.travel.FUNNEL_XI_STARTS` whose v is at most
-    :data:`~mitlnav.plan.travel.FUNNEL_SPEED_SHARE`·ū is taken, else the shallowest. When the robot
+    :data:`~mitlnav.plan.travel.FUNNEL_SPEED_SHARE`·ū is taken, else the shallowest. (A funnel that
+    shrinks at the share itself, entering well before τ, was tried: the robot then flies saturated
+    for longer, and where u_β chatters at a trap, RK45's stages overshoot the limit.) When the robot
     cannot get there by t1 even at ū, the parameters come back with a warning (the preflight refuses
     such legs before the run, :func:`~mitlnav.plan.feasibility.refuse_funnel_speed`).
     """
@@ -321,6 +323,7 @@ def _speed_limited_phase(
         v = funnel_speed(math.sqrt(rho0), r, time_left, 1.0, slack)
         if v <= FUNNEL_SPEED_SHARE * max_speed:
             break
+
     t1 = (math.sqrt(rho0) - r) / v
     lam = 2.0 * v * r / (r2 - rho_inf)
     warnings: tuple[str, ...] = ()

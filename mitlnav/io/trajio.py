@@ -5,7 +5,8 @@ Responsibility: read and write :class:`~mitlnav.trajectory.Trajectory` values. I
 a time scale for integer stamps) and optionally the world (to check the dimension and the mode names);
 output: a Trajectory, or a file. The default mapping is mitlnav's own ``t,x1,…,xn[,mode]``; any other
 header is mapped with ``Columns`` (the CLI's ``--time``, ``--position``, ``--mode``, ``--time-scale``),
-and columns not named are ignored.
+and columns not named are ignored — but a planar log's ``theta`` column (a unicycle's heading, in
+radians, as :func:`write_csv` writes it) is read back into ``Trajectory.theta`` when present.
 
 Reading runs on Arrow's C parser (pyarrow). A file it rejects — or one that fails a check afterwards —
 is read again by :func:`_read_csv_lines`, a line-by-line reader whose only job is to say exactly
@@ -26,7 +27,7 @@ import io
 import math
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -99,6 +100,7 @@ class _Layout:
     position: tuple[int, ...]
     mode: int | None
     names: tuple[str, ...]
+    theta: int | None = None  # a unicycle's heading (radians), read back when the header has it
 
 
 def _resolve(head: Sequence[str], cols: Columns, world: World | None, where: str, line: int) -> _Layout:
@@ -152,7 +154,10 @@ def _resolve(head: Sequence[str], cols: Columns, world: World | None, where: str
         raise TrajectoryError(
             f"bad header {shown!r}: one column is named for two roles", path=where, line=line
         )
-    return _Layout(t, pos, mode, names)
+    theta = index.get("theta")  # the heading of a planar robot (written for a unicycle)
+    if theta in used or len(pos) != 2:
+        theta = None
+    return _Layout(t, pos, mode, names, theta)
 
 
 # ------------------------------------------------------------------------------------------ checks shared
@@ -208,6 +213,7 @@ class _Rows:
     lines: list[int]
     integer: bool
     last: tuple[int | float, str] | None
+    thetas: list[float] = field(default_factory=list)
 
 
 def _decode_rows(
@@ -223,7 +229,7 @@ def _decode_rows(
     """Every check, cell by cell, with the line of the first problem (``last``: the stamp before these rows)."""
     regions = set(world.regions) if world is not None else None
     width = len(head)
-    out = _Rows([], [], [], [], integer, last)
+    out = _Rows([], [], [], [], integer, last, [])
     for line, row in numbered:
         if len(row) != width:
             what = "missing" if len(row) < width else "extra"
@@ -233,7 +239,7 @@ def _decode_rows(
                 line=line,
             )
         nums: list[float] = []
-        for i in (lay.time, *lay.position):
+        for i in (lay.time, *lay.position, *(() if lay.theta is None else (lay.theta,))):
             cell = row[i]
             try:
                 v = strict_float(cell)
@@ -245,7 +251,7 @@ def _decode_rows(
                 raise TrajectoryError(
                     f"column {head[i]}: {cell.strip()!r} is not finite", path=where, line=line
                 )
-            if i != lay.time and abs(v) > MAX_LENGTH:
+            if i != lay.time and i != lay.theta and abs(v) > MAX_LENGTH:
                 raise TrajectoryError(
                     f"column {head[i]}: {v:g} m is beyond the largest supported length, {MAX_LENGTH:g} m",
                     path=where,
@@ -268,6 +274,8 @@ def _decode_rows(
         if mode:
             _check_mode(mode, regions, where, line)
         out.stamps.append(stamp)
+        if lay.theta is not None:
+            out.thetas.append(nums.pop())
         out.xs.append(nums[1:])
         out.modes.append(mode)
         out.lines.append(line)
@@ -312,7 +320,10 @@ def _read_csv_lines(text: str, cols: Columns, world: World | None, where: str) -
         raise _too_few(n, where, line0)
     t = _times(np.asarray(rows.stamps, dtype=np.int64 if rows.integer else np.float64), cols.time_scale)
     _strictly_increasing(t, rows.lines, cols.time_scale, where)
-    return Trajectory(t, np.asarray(rows.xs, dtype=float).reshape(n, len(lay.position)), tuple(rows.modes))
+    theta = np.asarray(rows.thetas, dtype=float) if lay.theta is not None else None
+    return Trajectory(
+        t, np.asarray(rows.xs, dtype=float).reshape(n, len(lay.position)), tuple(rows.modes), theta=theta
+    )
 
 
 # ------------------------------------------------------------------------------------------ CSV, fast
@@ -346,9 +357,12 @@ def _arrow_csv(body: memoryview | bytes, lay: _Layout, integer_time: bool) -> pa
 
     names = _arrow_names(lay)
     types: dict[str, pa.DataType] = {names[i]: pa.float64() for i in lay.position}
+    if lay.theta is not None:
+        types[names[lay.theta]] = pa.float64()
     if lay.mode is not None:  # a few distinct labels: dictionary-encoded as they are read
         types[names[lay.mode]] = pa.dictionary(pa.int32(), pa.string())
     wanted = [lay.time, *lay.position, *(() if lay.mode is None else (lay.mode,))]
+    wanted += [] if lay.theta is None else [lay.theta]
     for tt in [pa.int64(), pa.float64()] if integer_time else [pa.float64()]:
         try:
             return pacsv.read_csv(
@@ -461,6 +475,31 @@ def _table_samples(
     return st, x, modes
 
 
+def _table_theta(
+    table: pa.Table, lay: _Layout, names: Sequence[str], where: str, row_numbers: bool
+) -> NDArray[np.float64] | None:
+    """The heading column (radians) when the layout has one: numeric, no empty cell, finite."""
+    if lay.theta is None:
+        return None
+    name = lay.names[lay.theta]
+
+    def fail(reason: str, row: int | None) -> TrajectoryError:
+        if not row_numbers:
+            raise _Rejected
+        return TrajectoryError(reason + (f" (row {row + 1})" if row is not None else ""), path=where)
+
+    c = table.column(names[lay.theta])
+    if c.null_count:
+        raise fail(f"column {name}: an empty cell", _first_null(c))
+    v = c.to_numpy()
+    if v.dtype.kind not in "iuf":
+        raise fail(f"column {name} is not numeric", None)
+    v = v.astype(np.float64)
+    if not bool(np.all(np.isfinite(v))):
+        raise fail(f"column {name}: a value is not finite", int(np.argmin(np.isfinite(v))))
+    return np.asarray(v, dtype=np.float64)
+
+
 def _from_table(
     table: pa.Table,
     lay: _Layout,
@@ -478,6 +517,7 @@ def _from_table(
             raise _Rejected
         raise _too_few(n, where, None)
     st, x, modes = _table_samples(table, lay, names, world, where, row_numbers)
+    theta = _table_theta(table, lay, names, where, row_numbers)
     t = _times(st, cols.time_scale)
     inc = t[1:] > t[:-1]
     if not bool(inc.all()):
@@ -489,7 +529,7 @@ def _from_table(
             f"t = {float(t[k])!r} (row {k + 1})",
             path=where,
         )
-    return Trajectory(t, x, modes)
+    return Trajectory(t, x, modes, theta=theta)
 
 
 def _first_null(c: Any) -> int:
@@ -652,6 +692,7 @@ def read_parquet(path: str | Path, world: World | None = None, columns: Columns 
         raise TrajectoryError(f"not a Parquet file ({e})", path=where) from None
     lay = _resolve(head, cols, world, where, 1)
     wanted = sorted({lay.time, *lay.position, *(() if lay.mode is None else (lay.mode,))})
+    wanted += [] if lay.theta is None else [lay.theta]
     try:
         table = pf.read(columns=[head[i] for i in wanted])
     except (pa.ArrowException, OSError, ValueError) as e:
@@ -690,11 +731,14 @@ def write_csv(traj: Trajectory, path: str | Path) -> None:
 
 
 def write_parquet(traj: Trajectory, path: str | Path) -> None:
-    """Write ``traj`` as a Parquet table with columns ``t, x1…xn, mode`` (float64, float64…, string)."""
+    """Write ``traj`` as a Parquet table with columns ``t, x1…xn, mode`` (float64, float64…, string), and
+    ``theta`` (float64, before ``mode``) for a unicycle, as :func:`write_csv`."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     arrays = {"t": pa.array(traj.t), **{f"x{j + 1}": pa.array(traj.x[:, j]) for j in range(traj.dimension)}}
+    if traj.theta is not None:
+        arrays["theta"] = pa.array(traj.theta)
     arrays["mode"] = pa.array(list(traj.mode), type=pa.string())
     pq.write_table(pa.table(arrays), str(path))
 
