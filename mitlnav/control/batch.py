@@ -659,7 +659,7 @@ class _Engine:
     ) -> None:
         """u_γ's phase (eqs. 7–9) for the starts ``idx`` entering a reach at points ``x``: the batch
         formulas, or under a speed limit :func:`~mitlnav.control.fields.phase_parameters` start by start
-        (it lowers k and raises ξ0 per leg, as the reference does)."""
+        (a leg too fast for eq. 6 gets the speed-limited funnel, ``v`` and ``t1``, as in the reference)."""
         c = self.world.controller
         if self.limit is None or override is not None:
             p = phase_parameters_batch(x, ball, time_left, k=c.k, margin=margin, override=override)

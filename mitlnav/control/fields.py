@@ -987,7 +987,8 @@ def task_field(
 @dataclass(frozen=True, slots=True)
 class PhaseArrays:
     """:class:`PhaseParameters` for many starts at once: ρ0, ρ∞, l of shape (N,) and the gain k, one
-    for all or per start (eqs. 6–9; :func:`phase_parameters` lowers k per leg under a speed limit)."""
+    for all or per start (eqs. 6–9), and under a speed limit the speed-limited funnel's ``v``, ``t1`` per
+    start (:class:`PhaseParameters`; zero: eq. 6)."""
 
     rho0: Array
     rho_inf: Array
