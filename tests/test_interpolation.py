@@ -133,3 +133,29 @@ def test_refine_inserts_crossings_on_the_sphere_and_keeps_labels() -> None:
 def test_a_robot_at_rest_adds_nothing() -> None:
     traj = Trajectory(np.array([0.0, 1.0, 2.0]), np.zeros((3, 2)), ("",) * 3)
     assert refine(traj, [BALL]).inserted == 0
+
+
+@given(
+    pts=st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=2, max_size=12),
+    labels=st.lists(st.sampled_from(["reach:R", "task:R", "done", ""]), min_size=12, max_size=12),
+)
+def test_refined_robustness_and_runs_are_those_of_the_refined_trajectory(
+    pts: list[tuple[float, float]], labels: list[str]
+) -> None:
+    """The refinement stores no refined positions or labels: its robustness and its mode runs equal those
+    computed on the refined trajectory itself, bit for bit."""
+    from mitlnav.check.atoms import _Runs, ball_robustness
+
+    n = len(pts)
+    traj = Trajectory(np.arange(n, dtype=float), np.array(pts), tuple(labels[:n]))
+    balls = [BALL, Ball((1.0, -1.0), 0.5)]
+    ref = refine(traj, balls)
+    whole = ref.traj
+    assert whole.t is ref.t and whole.x.shape == (ref.t.shape[0], 2)
+    for b in balls:
+        np.testing.assert_array_equal(ref.robustness(b), ball_robustness(whole, b.center, b.radius))
+    if any(traj.mode):
+        runs, want = ref.runs(), _Runs(whole)
+        np.testing.assert_array_equal(runs.starts, want.starts)
+        np.testing.assert_array_equal(runs.lengths, want.lengths)
+        assert runs.parsed == want.parsed

@@ -430,3 +430,64 @@ def test_cross_inserts_like_np_insert(n: int) -> None:
         np.testing.assert_array_equal(x, y)
     if n == 400:
         assert j.size > 64  # the slot-mask path
+
+
+@st.composite
+def jittered_jump_signals(draw: st.DrawFn, n: int) -> sg.Signal:
+    """:func:`jump_signals` on an uneven grid (steps 0.25 .. 1.5, so shifted ends fall on and off it)."""
+    s = draw(jump_signals(n))
+    steps = draw(st.lists(st.sampled_from([0.25, 0.5, 0.75, 1.0, 1.5]), min_size=n - 1, max_size=n - 1))
+    return sg.Signal(np.concatenate(([0.0], np.cumsum(steps))), s.v, s.a, s.b, None)
+
+
+@given(
+    data=st.data(),
+    n=st.integers(3, 14),
+    width=st.sampled_from([0.25, 0.5, 1.0, 1.3, 2.5, 4.0, 40.0]),
+    lc=st.booleans(),
+    hc=st.booleans(),
+    tail=st.sampled_from([None, -INF, INF, 0.0]),
+)
+def test_window_start_value_is_the_window_signal_at_t0_bit_for_bit(
+    data: st.DataObject, n: int, width: float, lc: bool, hc: bool, tail: float | None
+) -> None:
+    """``_sup_window_start`` is ``_sup_window(...).v[0]`` (the root shortcut of a bounded Until's window)."""
+    s = data.draw(jittered_jump_signals(n))
+    s = sg.Signal(s.t, s.v, s.a, s.b, tail)
+    got = sg._sup_window_start(s, lc, width, hc)
+    want = float(sg._sup_window(s, lc, width, hc).v[0])
+    assert got == want or (math.isnan(got) and math.isnan(want))
+    assert math.copysign(1, got) == math.copysign(1, want)
+
+
+@given(data=st.data(), n=st.integers(2, 14), block=st.integers(1, 5))
+def test_resampling_in_blocks_changes_no_bit(data: st.DataObject, n: int, block: int) -> None:
+    """``_resample`` block by block gives the arrays of one pass over the whole grid."""
+    s = data.draw(jittered_jump_signals(n))
+    extra = data.draw(st.lists(st.floats(0.0, float(s.t[-1])), max_size=8))
+    u = np.union1d(s.t, np.array(extra, dtype=float))
+    old = sg._BLOCK
+    try:
+        sg._BLOCK = 1 << 30
+        want = sg._resample(s, u)
+        sg._BLOCK = block
+        got = sg._resample(s, u)
+    finally:
+        sg._BLOCK = old
+    for x, y in zip(got, want, strict=True):
+        np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(np.signbit(x), np.signbit(y))
+
+
+def test_negating_a_sampled_signal_keeps_its_limits_views() -> None:
+    """``negate`` of a :func:`from_samples` signal: one array, its limits views of it, the same floats."""
+    rng = np.random.default_rng(5)
+    s = sg.from_samples(np.arange(6.0), rng.normal(size=6))
+    z = sg.negate(s)
+    assert np.shares_memory(z.a, z.v) and np.shares_memory(z.b, z.v)
+    np.testing.assert_array_equal(z.v, -s.v)
+    np.testing.assert_array_equal(z.a, -s.a)
+    np.testing.assert_array_equal(z.b, -s.b)
+    jump = sg.Signal(s.t, s.v, s.a.copy(), s.b.copy(), None)
+    assert not np.shares_memory(sg.negate(jump).a, sg.negate(jump).v)
+    np.testing.assert_array_equal(sg.negate(sg.negate(s)).v, s.v)

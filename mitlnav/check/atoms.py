@@ -25,7 +25,8 @@ and build its robustness :class:`~mitlnav.check.signals.Signal`. Input: formula,
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Literal, assert_never
 
 import numpy as np
@@ -110,8 +111,12 @@ def task_occurrences(phi: Formula, world: World) -> frozenset[str]:
 
 def ball_robustness(traj: Trajectory, center: tuple[float, ...], radius: float) -> np.ndarray:
     """``r − ‖x_i − c‖`` at every sample, shape (T,) (positive inside the closed ball)."""
+    return _ball_rho(traj.x, center, radius)
+
+
+def _ball_rho(x: NDArray[np.float64], center: tuple[float, ...], radius: float) -> NDArray[np.float64]:
+    """``r − ‖x_i − c‖`` for every row of ``x`` (row by row: a row's value does not depend on the others)."""
     c = np.asarray(center, dtype=float)
-    x = traj.x
     if x.shape[1] == 2 and c.shape == (2,):
         # the planar case column by column: dx² + dy², the same floats as the row-wise einsum below
         # (two products and one sum; tested equal) without the (T, 2) temporary
@@ -121,25 +126,81 @@ def ball_robustness(traj: Trajectory, center: tuple[float, ...], radius: float) 
         dy *= dy
         dx += dy
         np.sqrt(dx, out=dx)
-        result: np.ndarray = np.subtract(radius, dx, out=dx)
+        result: NDArray[np.float64] = np.subtract(radius, dx, out=dx)
         return result
     d = x - c
-    rows: np.ndarray = radius - np.sqrt(np.einsum("ij,ij->i", d, d))
+    rows: NDArray[np.float64] = radius - np.sqrt(np.einsum("ij,ij->i", d, d))
     return rows
+
+
+_NO_SLOTS: NDArray[np.intp] = np.empty(0, dtype=np.intp)
+_NO_SLOTS.setflags(write=False)
 
 
 @dataclass(frozen=True, eq=False)
 class Refined:
     """A trajectory with the geometric events of its segments inserted (see :func:`refine`).
 
+    ``samples`` is the trajectory as sampled; ``slots`` and ``points`` say where the inserted points go
+    (``np.insert(samples.x, slots, points, axis=0)``) and ``times`` is the refined time grid. The refined
+    positions and labels are not stored: an atom's robustness on the refined trace is that of the samples
+    with the inserted points' values put in (:meth:`robustness`, row by row the same floats), and its
+    mode runs are those of the samples, shifted (:meth:`runs`); :attr:`traj` builds the whole refined
+    trajectory when it is asked for. Built with only the first four fields, ``samples`` is taken to be
+    refined already.
+
     ``crossings[k]`` are the inserted times at which the segment crosses ``balls[k]``'s sphere
     (``ρ = 0`` there exactly); ``inserted`` counts the points added.
     """
 
-    traj: Trajectory
+    samples: Trajectory
     balls: tuple[Ball, ...]
     crossings: tuple[NDArray[np.float64], ...]
     inserted: int
+    slots: NDArray[np.intp] = field(default_factory=lambda: _NO_SLOTS)
+    points: NDArray[np.float64] | None = None
+    times: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        if self.times is None:
+            object.__setattr__(self, "times", self.samples.t)
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """The refined time grid (the samples' times and the inserted ones)."""
+        assert self.times is not None
+        return self.times
+
+    @cached_property
+    def traj(self) -> Trajectory:
+        """The refined trajectory itself (an inserted point has the label of its segment's first sample)."""
+        src = self.samples
+        if self.points is None or not self.slots.size:
+            return src
+        x = np.insert(src.x, self.slots, self.points, axis=0)
+        if any(src.mode):
+            labels = np.asarray(src.mode, dtype=object)
+            modes: tuple[str, ...] = tuple(np.insert(labels, self.slots, labels[self.slots - 1]).tolist())
+        else:
+            modes = ("",) * x.shape[0]
+        return Trajectory(self.t, x, modes, src.events)
+
+    def robustness(self, ball: Ball) -> NDArray[np.float64]:
+        """``r − ‖x − c‖`` at every point of the refined trace (see :func:`ball_robustness`)."""
+        rho = _ball_rho(self.samples.x, ball.center, ball.radius)
+        if self.points is None or not self.slots.size:
+            return rho
+        return np.insert(rho, self.slots, _ball_rho(self.points, ball.center, ball.radius))
+
+    def runs(self) -> _Runs:
+        """The runs of equal labels of the refined trace: the samples' runs, each start moved past the
+        points inserted before it (they carry the label of the sample before them)."""
+        runs = _Runs(self.samples)
+        if self.slots.size:
+            starts = runs.starts + np.searchsorted(self.slots, runs.starts, side="right")
+            runs.starts = starts
+            runs.lengths = np.diff(np.append(starts, self.t.shape[0]))
+        return runs
 
 
 def _segment_events(
@@ -222,18 +283,12 @@ def refine(traj: Trajectory, balls: Sequence[Ball]) -> Refined:
     is_cross = np.concatenate(cross_of)[order]
     first = np.ones(tn.shape, bool)
     first[1:] = tn[1:] > tn[:-1]  # same segment and same float time: one point
-    xk = x0[k] + s[:, None] * d[k]
-    at = k[first] + 1
+    kf = k[first]
+    points = x0[kf] + s[first][:, None] * d[kf]
+    at = kf + 1
     t_new = np.insert(t, at, tn[first])
-    x_new = np.insert(x, at, xk[first], axis=0)
-    if any(traj.mode):
-        labels = np.asarray(traj.mode, dtype=object)
-        modes: tuple[str, ...] = tuple(np.insert(labels, at, labels[k[first]]).tolist())
-    else:
-        modes = ("",) * t_new.shape[0]
     crossings = tuple(tn[is_cross & (own == j)] for j in range(len(balls)))
-    refined = Trajectory(t_new, x_new, modes, traj.events)
-    return Refined(refined, tuple(balls), crossings, int(first.sum()))
+    return Refined(traj, tuple(balls), crossings, int(first.sum()), at, points, t_new)
 
 
 def coarse_sampling(
@@ -289,9 +344,8 @@ class _Runs:
         self.parsed = [parse_mode_label(m) if m else None for m in labels[self.starts].tolist()]
 
 
-def _task_active(traj: Trajectory, region: str, runs: _Runs | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _task_active(region: str, runs: _Runs) -> tuple[np.ndarray, np.ndarray]:
     """Activity of ``task:region`` at the samples (closed runs) and on the open segments between them."""
-    runs = _Runs(traj) if runs is None else runs
     flags = [lab is not None and lab.kind == "task" and lab.region == region for lab in runs.parsed]
     is_task = np.repeat(np.array(flags, dtype=bool), runs.lengths)
     seg = is_task[:-1]
@@ -362,17 +416,18 @@ def atom_signals_of(
     if traj.dimension != world.dimension:
         raise TrajectoryError(f"the trajectory has dimension {traj.dimension}, the world {world.dimension}")
     balls = atom_balls(formulas, world)
-    zeros: dict[Ball, NDArray[np.float64]] = {}
     if interpolation == "geometric":
         if refined is None:
             distinct = list(dict.fromkeys(balls.values())) if refine_with is None else list(refine_with)
             refined = refine(traj, distinct)
         ref = refined
-        traj = ref.traj
-        zeros = {b: c for b, c in zip(ref.balls, ref.crossings, strict=True) if c.size}
-    elif interpolation != "robustness":
+    elif interpolation == "robustness":
+        ref = Refined(traj, (), (), 0)
+    else:
         raise ValueError(f"unknown interpolation {interpolation!r}")
-    labelled = any(traj.mode) if labelled is None else labelled
+    zeros = {b: c for b, c in zip(ref.balls, ref.crossings, strict=True) if c.size}
+    t = ref.t
+    labelled = any(ref.samples.mode) if labelled is None else labelled
     runs: _Runs | None = None
     out: dict[str, Signal] = {}
     plain: dict[Ball, Signal] = {}  # a region and its task atom share the ball's signal
@@ -380,27 +435,24 @@ def atom_signals_of(
         base = base_name(name)
         if ball in plain:
             sig = plain[ball]
-            if name.endswith(TASK_SUFFIX) and labelled:
-                sig = _task_signal(sig, traj, base, runs := _Runs(traj) if runs is None else runs)
-            out[name] = sig
-            continue
-        rho = ball_robustness(traj, ball.center, ball.radius)
-        if ball in zeros:  # the inserted crossings are on the sphere: ρ = 0 there, not a rounding of it
-            z = zeros[ball]
-            idx = np.minimum(np.searchsorted(traj.t, z), traj.t.shape[0] - 1)
-            rho[idx[traj.t[idx] == z]] = 0.0
-        sig = from_samples(traj.t, rho, own=True)
-        plain[ball] = sig
+        else:
+            rho = ref.robustness(ball)
+            if ball in zeros:  # the inserted crossings are on the sphere: ρ = 0 there, not a rounding of it
+                z = zeros[ball]
+                idx = np.minimum(np.searchsorted(t, z), t.shape[0] - 1)
+                rho[idx[t[idx] == z]] = 0.0
+            sig = from_samples(t, rho, own=True)
+            plain[ball] = sig
         if name.endswith(TASK_SUFFIX) and labelled:
-            runs = _Runs(traj) if runs is None else runs
-            sig = _task_signal(sig, traj, base, runs)
+            runs = ref.runs() if runs is None else runs
+            sig = _task_signal(sig, base, runs)
         out[name] = sig
     return out
 
 
-def _task_signal(sig: Signal, traj: Trajectory, region: str, runs: _Runs) -> Signal:
+def _task_signal(sig: Signal, region: str, runs: _Runs) -> Signal:
     """The region's signal where its task's mode is active, ``-inf`` elsewhere (Def. 6)."""
-    pts, seg = _task_active(traj, region, runs)
+    pts, seg = _task_active(region, runs)
     ninf = -np.inf
     return Signal(
         sig.t, np.where(pts, sig.v, ninf), np.where(seg, sig.a, ninf), np.where(seg, sig.b, ninf), None

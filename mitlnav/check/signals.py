@@ -270,12 +270,38 @@ def constant(t0: float, end: float, value: float, tail: float | None = None) -> 
     return Signal(np.array([t0]), np.array([value]), np.empty(0), np.empty(0), tail)
 
 
+def _limits_are_views(s: Signal) -> bool:
+    """Whether ``s.a`` and ``s.b`` are the views ``s.v[:-1]`` and ``s.v[1:]`` (a continuous signal made by
+    :func:`from_samples`)."""
+    v, a, b = s.v, s.a, s.b
+    if v.shape[0] < 2 or a.base is None or b.base is None or a.base is not b.base:
+        return False
+    step = v.strides[0]
+    start = v.__array_interface__["data"][0]
+    return (
+        a.strides[0] == step
+        and b.strides[0] == step
+        and a.__array_interface__["data"][0] == start
+        and b.__array_interface__["data"][0] == start + step
+        and (v.base is a.base or v is a.base)
+    )
+
+
 def negate(s: Signal) -> Signal:
-    """``ρ(¬φ) = −ρ(φ)`` (Fainekos–Pappas)."""
-    return Signal(s.t, -s.v, -s.a, -s.b, None if s.tail is None else -s.tail)
+    """``ρ(¬φ) = −ρ(φ)`` (Fainekos–Pappas). A continuous signal whose limits are views of its values
+    (:func:`from_samples`) keeps that form: one negated array instead of three, the same floats."""
+    tail = None if s.tail is None else -s.tail
+    if _limits_are_views(s):
+        v = np.negative(s.v)
+        return Signal(s.t, v, v[:-1], v[1:], tail)
+    return Signal(s.t, -s.v, -s.a, -s.b, tail)
 
 
 # ------------------------------------------------------------------------------------------------ resampling
+
+
+#: Grid points per block of the elementwise resampling loops: their temporaries stay a few MB.
+_BLOCK = 1 << 16
 
 
 def _resample(
@@ -284,6 +310,8 @@ def _resample(
     """Point values and segment limits of ``s`` on a finer grid ``u`` (``u`` ⊇ ``s.t``, same ends).
 
     ``k`` / ``on``: ``searchsorted(s.t, u, "right") - 1`` and ``s.t[k] == u`` when the caller has them.
+    Computed block by block into the three results (every value depends on its own grid point and the
+    next one only): the same floats as on the whole grid at once, without its temporaries.
     """
     if u.shape == s.t.shape and bool(np.array_equal(u, s.t)):
         return s.v, s.a, s.b
@@ -291,16 +319,25 @@ def _resample(
         k = np.searchsorted(s.t, u, side="right") - 1
         on = s.t[k] == u
     m = len(s)
-    ks = np.minimum(k, m - 2)
-    t_lo = s.t[ks]
-    h = s.t[ks + 1] - t_lo
-    frac = (u - t_lo) / h
-    sa, sb = s.a[ks], s.b[ks]
-    v = _lin(sa, sb, frac)
-    # sub-segment j = (u[j], u[j+1]) lies inside segment k[j] of s: its start is the point value's line
-    a = v[:-1].copy()
-    b = _lin(sa[:-1], sb[:-1], (u[1:] - t_lo[:-1]) / h[:-1])
-    np.copyto(v, s.v[k], where=on)
+    n = u.shape[0]
+    v = np.empty(n)
+    a = np.empty(n - 1)
+    b = np.empty(n - 1)
+    for lo in range(0, n, _BLOCK):
+        hi = min(n, lo + _BLOCK)
+        kb = k[lo:hi]
+        ks = np.minimum(kb, m - 2)
+        t_lo = s.t[ks]
+        h = s.t[ks + 1] - t_lo
+        frac = (u[lo:hi] - t_lo) / h
+        sa, sb = s.a[ks], s.b[ks]
+        line = _lin(sa, sb, frac)
+        # sub-segment j = (u[j], u[j+1]) lies inside segment k[j] of s: its start is the point value's line
+        e = min(hi, n - 1) - lo  # the segments that start in this block
+        a[lo : lo + e] = line[:e]
+        b[lo : lo + e] = _lin(sa[:e], sb[:e], (u[lo + 1 : lo + 1 + e] - t_lo[:e]) / h[:e])
+        np.copyto(line, s.v[kb], where=on[lo:hi])
+        v[lo:hi] = line
     return v, a, b
 
 
@@ -323,7 +360,15 @@ class _Pair:
 
 def _cross(u: Array, fv: Array, fa: Array, fb: Array, gv: Array, ga: Array, gb: Array) -> _Pair:
     """Insert the crossing point of ``f`` and ``g`` on every segment where they cross (DFM 2013, §3)."""
+    return _cross_owned([u, fv, fa, fb, gv, ga, gb])
+
+
+def _cross_owned(cols: list[Array]) -> _Pair:
+    """:func:`_cross` of ``cols = [u, fv, fa, fb, gv, ga, gb]``; each array is replaced in the list by its
+    copy with the crossings as soon as that copy is made, so when the list holds the only reference to
+    an input it is freed then (one extra array in memory at a time, not seven)."""
     none = np.empty(0, dtype=np.intp)
+    u, fv, fa, fb, gv, ga, gb = cols
     if u.shape[0] < 2:
         return _Pair(u, fv, fa, fb, gv, ga, gb, none)
     with np.errstate(invalid="ignore", over="ignore"):
@@ -333,15 +378,20 @@ def _cross(u: Array, fv: Array, fa: Array, fb: Array, gv: Array, ga: Array, gb: 
     if not bool(cross.any()):
         return _Pair(u, fv, fa, fb, gv, ga, gb, none)
     j = np.flatnonzero(cross)
+    del cross
     # a crossing needs two finite linear pieces: an infinite piece is constant and cannot cross inside
     j = j[np.isfinite(da[j]) & np.isfinite(db[j])]
     lam = da[j] / (da[j] - db[j])
+    del da, db
     c = u[j] + (u[j + 1] - u[j]) * lam
     ok = (c > u[j]) & (c < u[j + 1])
     j, lam, c = j[ok], lam[ok], c[ok]
     fc = _lin(fa[j], fb[j], lam)
     gc = _lin(ga[j], gb[j], lam)
+    del u, fv, fa, fb, gv, ga, gb
+    vals = [c, fc, fc, fc, gc, gc, gc]
     # np.insert(·, j + 1, ·) on the points and segment starts, np.insert(·, j, ·) on the segment ends
+    ends = (False, False, False, True, False, False, True)
     if j.shape[0] <= 64:
         # a few crossings: copy the runs between them (memcpy speed)
         cuts_pt = (j + 1).tolist()
@@ -357,24 +407,18 @@ def _cross(u: Array, fv: Array, fa: Array, fb: Array, gv: Array, ga: Array, gb: 
             parts.append(old[prev:])
             return np.concatenate(parts)
 
-        return _Pair(
-            put(u, c, cuts_pt),
-            put(fv, fc, cuts_pt),
-            put(fa, fc, cuts_pt),
-            put(fb, fc, cuts_end),
-            put(gv, gc, cuts_pt),
-            put(ga, gc, cuts_pt),
-            put(gb, gc, cuts_end),
-            j,
-        )
+        for i in range(7):
+            cols[i] = put(cols[i], vals[i], cuts_end if ends[i] else cuts_pt)
+        return _Pair(cols[0], cols[1], cols[2], cols[3], cols[4], cols[5], cols[6], j)
     # many: the target slots found once; the r-th crossing lands at j[r] + 1 + r (points), j[r] + r (ends)
     r = np.arange(j.shape[0])
-    m = u.shape[0]
+    m = cols[0].shape[0]
     new_pt = np.zeros(m + j.shape[0], dtype=bool)
     new_pt[j + 1 + r] = True
     new_end = np.zeros(m - 1 + j.shape[0], dtype=bool)
     new_end[j + r] = True
     new_start = new_pt[:-1]  # segment k starts at point k: the same slots
+    del r
 
     def put_mask(old: Array, val: Array, slot: NDArray[np.bool_]) -> Array:
         out = np.empty(slot.shape[0], dtype=np.result_type(old, val))
@@ -382,16 +426,10 @@ def _cross(u: Array, fv: Array, fa: Array, fb: Array, gv: Array, ga: Array, gb: 
         out[~slot] = old
         return out
 
-    return _Pair(
-        put_mask(u, c, new_pt),
-        put_mask(fv, fc, new_pt),
-        put_mask(fa, fc, new_start),
-        put_mask(fb, fc, new_end),
-        put_mask(gv, gc, new_pt),
-        put_mask(ga, gc, new_start),
-        put_mask(gb, gc, new_end),
-        j,
-    )
+    for i in range(7):
+        slot = new_end if ends[i] else (new_pt if i in (0, 1, 4) else new_start)
+        cols[i] = put_mask(cols[i], vals[i], slot)
+    return _Pair(cols[0], cols[1], cols[2], cols[3], cols[4], cols[5], cols[6], j)
 
 
 def _pair(f: Signal, g: Signal) -> _Pair:
@@ -403,9 +441,11 @@ def _pair(f: Signal, g: Signal) -> _Pair:
         raise ValueError(f"signals on different domains [{f.start}, {f.end}] and [{g.start}, {g.end}]")
     # the union grid and both signals' positions on it from one binary search (= _grid + searches)
     u, kf, on_f, kg, on_g = _window_grid(f.t, g.t)
-    fv, fa, fb = _resample(f, u, kf, on_f)
-    gv, ga, gb = _resample(g, u, kg, on_g)
-    return _cross(u, fv, fa, fb, gv, ga, gb)
+    cols = [u, *_resample(f, u, kf, on_f)]
+    del kf, on_f
+    cols += _resample(g, u, kg, on_g)
+    del u, kg, on_g
+    return _cross_owned(cols)  # the only references to the resampled arrays: freed as they are copied
 
 
 def _tail2(f: Signal, g: Signal, op: Callable[[float, float], float]) -> float | None:
@@ -607,6 +647,42 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool, thin:
     q = _cross(p.t, v1, a1, b1, pts, seg, seg)
     phantom = 0 if grid_total is None else grid_total - n
     return _make(q.t, np.maximum(q.fv, q.gv), np.maximum(q.fa, q.ga), np.maximum(q.fb, q.gb), s.tail, phantom)
+
+
+def _sup_window_start(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> float:
+    """``_sup_window(s, lo_closed, width, hi_closed).v[0]`` for a finite ``width``, the same float, without
+    the window signal: the lower end's value at ``t0``, the upper end's at ``t0 + width`` (found on the
+    shifted breakpoints ``t - width`` as the event grid finds it) and the sliding maximum of the peaks
+    strictly inside, one query of :func:`range_max` (the same blocks on a slice of the peaks)."""
+    m = len(s)
+    if m < 3 or math.isinf(width):
+        return float(_sup_window(s, lo_closed, width, hi_closed).v[0])
+    fill = -_INF if s.tail is None else s.tail
+    t0 = s.t[:1]
+    sk = s.t - width
+    k = int(np.searchsorted(sk, s.t[0], side="right")) - 1  # the last shifted breakpoint <= t0
+    on = bool(sk[k] == s.t[0])
+    # e_lo at t0: y(t0) (closed: max with y(t0+)), y(t0+)
+    lo_v = np.maximum(s.v[:1], s.a[:1]) if lo_closed else s.a[:1]
+    # e_hi at t0: the value at q = t0 + width as _on_grid gives it on the grid point t0 of the shifted signal
+    if on:
+        left_k = np.array([-_INF]) if k == 0 else s.b[k - 1 : k]
+        hi_v = np.maximum(s.v[k : k + 1], left_k) if hi_closed else left_k
+    elif k <= m - 2:
+        t_lo = sk[k : k + 1]
+        h = sk[k + 1 : k + 2] - t_lo
+        hi_v = _lin(s.a[k : k + 1], s.b[k : k + 1], np.clip((t0 - t_lo) / h, 0.0, 1.0))
+    else:
+        hi_v = np.array([fill])
+    # the peaks of the breakpoints 1 .. hi-1, strictly inside (t0, t0 + width)
+    hi = k + 1 - int(on)
+    if hi > 1:
+        right = s.a[1:hi] if hi <= m - 1 else np.append(s.a[1:], fill)
+        peaks = np.maximum(np.maximum(s.b[: hi - 1], right), s.v[1:hi])
+        in_v = range_max(peaks, np.zeros(1, dtype=np.intp), np.array([hi - 1], dtype=np.intp))
+    else:
+        in_v = np.array([-_INF])
+    return float(np.maximum(np.maximum(lo_v, hi_v), in_v)[0])
 
 
 def _window_grid(
@@ -935,8 +1011,8 @@ def until_start_value(
     z0 = _until_untimed(phi, psi, strict=not lo_closed, start_only=True)
     if math.isinf(hi):
         return z0
-    w = _sup_window(psi, lo_closed, hi, hi_closed)
-    return float(np.minimum(w.v[:1], np.array([z0]))[0])
+    w0 = _sup_window_start(psi, lo_closed, hi, hi_closed)
+    return float(np.minimum(np.array([w0]), np.array([z0]))[0])
 
 
 # ------------------------------------------------------------------------------------------------ intervals

@@ -331,7 +331,13 @@ def conjunct_verdict(
     original, tagged, origin = part
     atoms = atom_signals_of([tagged], traj, world, interpolation, balls, labelled, refined)
     ctx = _Ctx(atoms, (float(traj.t[0]), float(traj.t[-1])), traj, world, {})
-    return _conjunct(original, tagged, origin, ctx)
+    try:
+        return _conjunct(original, tagged, origin, ctx)
+    finally:
+        # the monitor's recursive closures are reference cycles that hold the atom mapping until the
+        # garbage collector runs: emptied here, the signals are freed now, before the next conjunct's
+        atoms.clear()
+        ctx.memo.clear()
 
 
 def _check(phi: Formula, traj: Trajectory, world: World, interpolation: Interpolation) -> Verdict:
