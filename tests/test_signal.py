@@ -491,3 +491,29 @@ def test_negating_a_sampled_signal_keeps_its_limits_views() -> None:
     jump = sg.Signal(s.t, s.v, s.a.copy(), s.b.copy(), None)
     assert not np.shares_memory(sg.negate(jump).a, sg.negate(jump).v)
     np.testing.assert_array_equal(sg.negate(sg.negate(s)).v, s.v)
+
+
+@given(
+    data=st.data(),
+    n=st.integers(2, 14),
+    width=st.sampled_from([0.25, 1.0, 1.3, 2.5, INF]),
+    lc=st.booleans(),
+    hc=st.booleans(),
+    block=st.integers(1, 4),
+)
+def test_windows_in_blocks_change_no_bit(
+    data: st.DataObject, n: int, width: float, lc: bool, hc: bool, block: int
+) -> None:
+    """The window signal computed with tiny blocks (grid values, sliding maxima) is the one of one pass."""
+    s = data.draw(jittered_jump_signals(n))
+    old = sg._BLOCK
+    try:
+        sg._BLOCK = 1 << 30
+        want = sg._sup_window(s, lc, width, hc)
+        sg._BLOCK = block
+        got = sg._sup_window(s, lc, width, hc)
+    finally:
+        sg._BLOCK = old
+    for x, y in zip((got.t, got.v, got.a, got.b), (want.t, want.v, want.a, want.b), strict=True):
+        np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(np.signbit(x), np.signbit(y))

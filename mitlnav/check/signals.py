@@ -518,39 +518,46 @@ def range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Arra
     sliding maxima as Lemire's wedge (tested equal to it in ``tests/test_signal.py``), without a Python
     loop per sample.
     """
+    return _range_max_multi(values, [np.asarray(lo, dtype=np.intp)], [np.asarray(hi, dtype=np.intp)])[0]
+
+
+def _range_max_multi(
+    values: Array, los: Sequence[NDArray[np.intp]], his: Sequence[NDArray[np.intp]]
+) -> list[Array]:
+    """:func:`range_max` of several query sets on one table (built once). A query of length ``L`` is
+    answered on level ``floor(log2 L)`` as the table is built; the levels are kept as one byte per query
+    and the answers gathered block by block, so the memory beside the results is a few blocks."""
     values = np.asarray(values, dtype=float)
-    lo = np.asarray(lo, dtype=np.intp)
-    hi = np.asarray(hi, dtype=np.intp)
-    length = hi - lo
-    out = np.full(lo.shape, -_INF)
-    if lo.size == 0 or int(length.max()) <= 0:
-        return out
-    top = int(length.max()).bit_length() - 1
-    # the queries on the top level (usually nearly all of them) are answered without sorting; the rest,
-    # sorted by level, on the way up. Every query uses the same table and blocks as a full level sort.
-    big = length >= (1 << top)
-    if bool(big.all()):
-        q_big = None
-        rest = np.empty(0, dtype=np.intp)
-    else:
-        q_big = np.flatnonzero(big)
-        rest = np.flatnonzero(~big & (length > 0))
-    # floor(log2 L) exactly: frexp gives L = m 2^e with m in [0.5, 1)
-    level = (np.frexp(length[rest].astype(float))[1] - 1).astype(np.int16)
-    order = rest[np.argsort(level, kind="stable")]  # radix sort on int16: linear
-    cuts = np.concatenate(([0], np.cumsum(np.bincount(level, minlength=top + 1))))
+    outs: list[Array] = []
+    levels: list[NDArray[np.int8]] = []
+    top = -1
+    for lo, hi in zip(los, his, strict=True):
+        outs.append(np.full(lo.shape, -_INF))
+        level = np.empty(lo.shape, dtype=np.int8)
+        for start in range(0, lo.shape[0], _BLOCK):
+            sl = slice(start, start + _BLOCK)
+            length = hi[sl] - lo[sl]
+            # floor(log2 L) exactly: frexp gives L = m 2^e with m in [0.5, 1); -1 for an empty window
+            lv = np.frexp(length.astype(float))[1] - 1
+            lv[length <= 0] = -1
+            level[sl] = lv
+        levels.append(level)
+        if level.size:
+            top = max(top, int(level.max()))
     table = values
     for j in range(top + 1):
         if j:
             w = 1 << (j - 1)
             table = np.maximum(table[:-w], table[w:])
-        q = order[cuts[j] : cuts[j + 1]]
-        if q.size:
-            out[q] = np.maximum(table[lo[q]], table[hi[q] - (1 << j)])
-    if q_big is None:
-        return np.maximum(table[lo], table[hi - (1 << top)])
-    out[q_big] = np.maximum(table[lo[q_big]], table[hi[q_big] - (1 << top)])
-    return out
+        span = 1 << j
+        for lo, hi, out, level in zip(los, his, outs, levels, strict=True):
+            for start in range(0, lo.shape[0], _BLOCK):
+                sl = slice(start, start + _BLOCK)
+                pick = level[sl] == j
+                if pick.any():
+                    view = out[sl]
+                    view[pick] = np.maximum(table[lo[sl][pick]], table[hi[sl][pick] - span])
+    return outs
 
 
 def _limits(s: Signal, fill: float) -> tuple[Array, Array]:
@@ -627,26 +634,45 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool, thin:
     # t_k - width (enter it); it holds the breakpoints of e_lo (t) and of e_hi (t - width) as well
     sk = s.t - width
     g, kt, on_t, ks, on_s = _window_grid(s.t, sk)
-    # e_lo(g) = value at the lower end: y(g) (closed: max with y(g+)), y(g+) (open)
-    lo_pts = np.maximum(s.v, right) if lo_closed else right
-    lo_v, lo_a, lo_b = _on_grid(s.t, lo_pts, s.a, s.b, g, kt, on_t, fill)
-    # e_hi(g) = value at the upper end q = g + width: y(q) (closed: max with y(q-)), y(q-) (open)
-    hi_pts = np.maximum(s.v, left) if hi_closed else left
-    hi_v, hi_a, hi_b = _on_grid(sk, hi_pts, s.a, s.b, g, ks, on_s, fill)
+    n = g.shape[0]
     # breakpoints strictly inside (g, g + width): a sliding maximum over monotone index windows
     lo_pt = kt + 1
     hi_pt = ks + 1 - on_s
-    n = g.shape[0]
-    vals = range_max(peaks, np.concatenate((lo_pt, lo_pt[:-1])), np.concatenate((hi_pt, ks[:-1] + 1)))
-    in_v, in_s = vals[:n], vals[n:]
-    p = _cross(g, lo_v, lo_a, lo_b, hi_v, hi_a, hi_b)
+    in_v, in_s = _range_max_multi(peaks, (lo_pt, lo_pt[:-1]), (hi_pt, ks[:-1] + 1))
+    del lo_pt, hi_pt, peaks
+    # e_lo(g) = value at the lower end: y(g) (closed: max with y(g+)), y(g+) (open)
+    lo_pts = np.maximum(s.v, right) if lo_closed else right
+    lo = _on_grid(s.t, lo_pts, s.a, s.b, g, kt, on_t, fill)
+    del lo_pts, kt, on_t, right
+    # e_hi(g) = value at the upper end q = g + width: y(q) (closed: max with y(q-)), y(q-) (open)
+    hi_pts = np.maximum(s.v, left) if hi_closed else left
+    hi = _on_grid(sk, hi_pts, s.a, s.b, g, ks, on_s, fill)
+    del hi_pts, ks, on_s, left, sk
+    # the arrays are handed over (each freed once its copy with the crossings exists)
+    cols = [g, *lo, *hi]
+    del g, lo, hi
+    p = _cross_owned(cols)
+    del cols
+    t, cut = p.t, p.cut
     v1, a1, b1 = np.maximum(p.fv, p.gv), np.maximum(p.fa, p.ga), np.maximum(p.fb, p.gb)
+    del p
     # the inner maximum is constant on every open segment of g, also at the crossings inserted there
-    seg = np.repeat(in_s, 1 + np.bincount(p.cut, minlength=n - 1)) if p.cut.size else in_s
-    pts = np.insert(in_v, p.cut + 1, in_s[p.cut]) if p.cut.size else in_v
-    q = _cross(p.t, v1, a1, b1, pts, seg, seg)
+    seg = np.repeat(in_s, 1 + np.bincount(cut, minlength=n - 1)) if cut.size else in_s
+    pts = np.insert(in_v, cut + 1, in_s[cut]) if cut.size else in_v
+    cols = [t, v1, a1, b1, pts, seg, seg]
+    del t, v1, a1, b1, pts, seg, in_v, in_s
+    q = _cross_owned(cols)
+    del cols
+    t, fv, fa, fb, gv, ga, gb = q.t, q.fv, q.fa, q.fb, q.gv, q.ga, q.gb
+    del q
+    v = np.maximum(fv, gv)
+    del fv, gv
+    a = np.maximum(fa, ga)
+    del fa, ga
+    b = np.maximum(fb, gb)
+    del fb, gb
     phantom = 0 if grid_total is None else grid_total - n
-    return _make(q.t, np.maximum(q.fv, q.gv), np.maximum(q.fa, q.ga), np.maximum(q.fb, q.gb), s.tail, phantom)
+    return _make(t, v, a, b, s.tail, phantom)
 
 
 def _sup_window_start(s: Signal, lo_closed: bool, width: float, hi_closed: bool) -> float:
@@ -752,20 +778,31 @@ def _on_grid(
     lies in ``[g[0], g[-1]]`` must be in ``g``.
     """
     m = tk.shape[0]
-    inside = k <= m - 2
-    ki = np.minimum(k, m - 2)
-    t_lo = tk[ki]
-    h = tk[ki + 1] - t_lo
-    frac = np.clip((g - t_lo) / h, 0.0, 1.0)
-    ak, bk = a[ki], b[ki]
-    v = _lin(ak, bk, frac)
-    outside = ~inside[:-1]
-    sa = v[:-1].copy()
-    np.copyto(sa, fill, where=outside)
-    sb = _lin(ak[:-1], bk[:-1], np.clip((g[1:] - t_lo[:-1]) / h[:-1], 0.0, 1.0))
-    np.copyto(sb, fill, where=outside)
-    np.copyto(v, fill, where=~inside)
-    np.copyto(v, pts[k], where=on)
+    n = g.shape[0]
+    v = np.empty(n)
+    sa = np.empty(n - 1)
+    sb = np.empty(n - 1)
+    for lo in range(0, n, _BLOCK):  # block by block: every value depends on its grid point and the next
+        hi = min(n, lo + _BLOCK)
+        e = min(hi, n - 1) - lo  # the segments that start in this block
+        kb = k[lo:hi]
+        inside = kb <= m - 2
+        ki = np.minimum(kb, m - 2)
+        t_lo = tk[ki]
+        h = tk[ki + 1] - t_lo
+        frac = np.clip((g[lo:hi] - t_lo) / h, 0.0, 1.0)
+        ak, bk = a[ki], b[ki]
+        line = _lin(ak, bk, frac)
+        outside = ~inside[:e]
+        sa_b = line[:e].copy()
+        np.copyto(sa_b, fill, where=outside)
+        sb_b = _lin(ak[:e], bk[:e], np.clip((g[lo + 1 : lo + 1 + e] - t_lo[:e]) / h[:e], 0.0, 1.0))
+        np.copyto(sb_b, fill, where=outside)
+        np.copyto(line, fill, where=~inside)
+        np.copyto(line, pts[kb], where=on[lo:hi])
+        v[lo:hi] = line
+        sa[lo : lo + e] = sa_b
+        sb[lo : lo + e] = sb_b
     return v, sa, sb
 
 

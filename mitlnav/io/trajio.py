@@ -190,7 +190,7 @@ def _times(stamps: NDArray[Any], scale: float) -> NDArray[np.float64]:
             np.float64(s0 * scale) + rel * scale if scale != 1.0 else np.float64(s0) + rel
         )
         return out
-    t = stamps.astype(np.float64)
+    t = stamps.astype(np.float64, copy=False)  # float stamps as they are: no copy
     return t * scale if scale != 1.0 else t
 
 
@@ -383,13 +383,20 @@ def _arrow_csv(body: memoryview | bytes, lay: _Layout, integer_time: bool) -> pa
     raise _Rejected
 
 
-def _fast_csv(data: bytes, cols: Columns, world: World | None, where: str, start: int = 0) -> Trajectory:
-    line0, head_bytes, body = _header_split(data, start)
+def _fast_csv(
+    held: list[bytes], cols: Columns, world: World | None, where: str, start: int = 0
+) -> Trajectory:
+    """The C-parser path of :func:`read_csv`. ``held`` holds the file's bytes (and nothing else does):
+    they are let go once Arrow has parsed them, before the columns become arrays; a file rejected after
+    that point is read again by the caller."""
+    line0, head_bytes, body = _header_split(held[0], start)
     if not head_bytes or b'"' in head_bytes:
         raise _Rejected  # empty, or a quoted header: the careful reader decides
     head = [c.strip() for c in head_bytes.decode("utf-8").rstrip("\r\n").split(",")]
     lay = _resolve(head, cols, world, where, line0)
     table = _arrow_csv(body, lay, cols.time_scale != 1.0)
+    body.release()
+    held.clear()
     return _from_table(table, lay, _arrow_names(lay), cols, world, where, None)
 
 
@@ -432,10 +439,13 @@ def _table_samples(
         c = table.column(names[i])
         if c.null_count:
             raise fail(f"column {lay.names[i]}: an empty cell", _first_null(c))
-        v = c.to_numpy()
-        if v.dtype.kind not in "iuf":
-            raise fail(f"column {lay.names[i]} is not numeric", None)
-        x[:, j] = v
+        row = 0
+        for chunk in c.chunks:  # straight into the column of x, no whole-column copy in between
+            v = chunk.to_numpy(zero_copy_only=False)
+            if v.dtype.kind not in "iuf":
+                raise fail(f"column {lay.names[i]} is not numeric", None)
+            x[row : row + v.shape[0], j] = v
+            row += v.shape[0]
     bad = ~np.isfinite(x).all(axis=1)
     if bool(bad.any()):
         k = int(np.argmax(bad))
@@ -449,7 +459,7 @@ def _table_samples(
         modes = ("",) * n
     else:
         regions = set(world.regions) if world is not None else None
-        parts: list[NDArray[np.object_]] = []
+        labelled = np.empty(n, dtype=object)
         offset = 0
         for chunk in table.column(names[lay.mode]).chunks:
             if not pa.types.is_dictionary(chunk.type):
@@ -469,9 +479,10 @@ def _table_samples(
                         hit = np.flatnonzero(codes == u)
                         if hit.size:
                             raise fail(e.reason, offset + int(hit[0])) from None
-            parts.append(labels[codes])
+            labelled[offset : offset + len(chunk)] = labels[codes]
             offset += len(chunk)
-        modes = tuple(np.concatenate(parts).tolist()) if parts else ()
+        modes = tuple(labelled[:offset].tolist())
+        del labelled
     return st, x, modes
 
 
@@ -556,16 +567,14 @@ def read_csv(path: str | Path, world: World | None = None, columns: Columns | No
     """
     where = str(path)
     cols = columns or Columns()
-    try:  # capped, so /dev/zero or a runaway log fails at once
-        data = read_bytes(path, TRAJECTORY_LIMIT, what="trajectory file")
-    except FileError as e:
-        raise TrajectoryError(e.reason, path=where) from None
-    bom = 3 if data.startswith(b"\xef\xbb\xbf") else 0  # a spreadsheet's byte-order mark
+    held = [_log_bytes(path, where)]
+    bom = 3 if held[0].startswith(b"\xef\xbb\xbf") else 0  # a spreadsheet's byte-order mark
     try:
-        return _fast_csv(data, cols, world, where, bom)
+        return _fast_csv(held, cols, world, where, bom)
     except (_Rejected, UnicodeDecodeError):
         pass
-    data = data[bom:]
+    data = (held[0] if held else _log_bytes(path, where))[bom:]
+    held.clear()
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -574,6 +583,13 @@ def read_csv(path: str | Path, world: World | None = None, columns: Columns | No
             f"not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded", path=where, line=line
         ) from None
     return _read_csv_lines(text, cols, world, where)
+
+
+def _log_bytes(path: str | Path, where: str) -> bytes:
+    try:  # capped, so /dev/zero or a runaway log fails at once
+        return read_bytes(path, TRAJECTORY_LIMIT, what="trajectory file")
+    except FileError as e:
+        raise TrajectoryError(e.reason, path=where) from None
 
 
 # ------------------------------------------------------------------------------------------ streams
