@@ -22,7 +22,6 @@ from __future__ import annotations
 import os
 import re
 import stat
-import tempfile
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -258,6 +257,8 @@ class Staging:
         """A fresh temporary file in ``target``'s folder, renamed to ``target`` on success."""
         target = Path(target)
         folder = target.parent
+        import tempfile  # only when an output is written
+
         try:
             fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=folder)
         except OSError as e:
