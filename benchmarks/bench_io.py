@@ -7,7 +7,10 @@ Prints four markdown tables, every time the median of ``--repeat`` runs side by 
    line-by-line reader mitlnav had before (kept here, :func:`baseline_read_csv`, as the baseline).
 2. **Whole commands**, each a fresh process (so start-up counts): ``mitlnav compile specs/paper.mitl``,
    ``mitlnav check specs/paper.yaml LOG`` on CSV and Parquet logs of each size, with the peak resident
-   memory of the process (``ru_maxrss``), and the same check with the baseline reader.
+   memory of the process (GNU time's ``%M``), and the same check with the baseline reader. The package
+   is run from two fresh copies of ``mitlnav/``: one with its bytecode compiled (``compileall``, as
+   after ``pip install``) and one without (``PYTHONDONTWRITEBYTECODE=1``, as in a source checkout that
+   never wrote ``__pycache__``); the third-party libraries are as installed.
 3. **Online monitor** in-process: samples per second of :class:`mitlnav.check.online.OnlineMonitor`
    fed in blocks, against rtamt's discrete-time online monitor (``update`` per sample, the formula
    pastified) on the same atom signals, and ``mitlnav monitor`` as a process reading the CSV on stdin.
@@ -22,6 +25,7 @@ import csv
 import io
 import math
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -86,9 +90,23 @@ def median_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     return statistics.median(times), out
 
 
-def run_process(args: list[str], stdin: Path | None = None) -> tuple[float, float, float, int]:
+def package_copy(folder: Path, compiled: bool) -> Path:
+    """A fresh copy of the package (and its grammar) in ``folder``, its bytecode compiled or not; a
+    process run with ``cwd`` there imports this copy (the current directory comes first on the path)."""
+    shutil.copytree(ROOT / "mitlnav", folder / "mitlnav", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(ROOT / "grammar", folder / "grammar")
+    if compiled:
+        subprocess.check_call([sys.executable, "-m", "compileall", "-q", str(folder / "mitlnav")])
+    return folder
+
+
+def run_process(
+    args: list[str], stdin: Path | None = None, cwd: Path = ROOT
+) -> tuple[float, float, float, int]:
     """Wall time (s), CPU time (user + system, s), peak resident memory (MB, GNU time's %M) and exit code
-    of one process (the CPU time does not count the waits of a loaded machine; the wall time does)."""
+    of one process (the CPU time does not count the waits of a loaded machine; the wall time does).
+    Bytecode is never written (``PYTHONDONTWRITEBYTECODE=1``), so a run leaves its copy as it found it."""
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
     with tempfile.NamedTemporaryFile("r", suffix=".time") as rec:
         fin = open(stdin, "rb") if stdin is not None else subprocess.DEVNULL  # noqa: SIM115
         t0 = time.perf_counter()
@@ -97,7 +115,8 @@ def run_process(args: list[str], stdin: Path | None = None) -> tuple[float, floa
             stdin=fin,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
-            cwd=ROOT,
+            cwd=cwd,
+            env=env,
         )
         wall = time.perf_counter() - t0
         if stdin is not None:
@@ -107,10 +126,10 @@ def run_process(args: list[str], stdin: Path | None = None) -> tuple[float, floa
 
 
 def median_process(
-    args: list[str], repeat: int, stdin: Path | None = None
+    args: list[str], repeat: int, stdin: Path | None = None, cwd: Path = ROOT
 ) -> tuple[float, float, float, int]:
     """Median wall and CPU times, the largest peak memory, and the last exit code of ``repeat`` runs."""
-    runs = [run_process(args, stdin) for _ in range(repeat)]
+    runs = [run_process(args, stdin, cwd) for _ in range(repeat)]
     return (
         statistics.median(r[0] for r in runs),
         statistics.median(r[1] for r in runs),
@@ -120,8 +139,8 @@ def median_process(
 
 
 BASELINE_CHECK = (
-    "import sys; sys.path.insert(0, 'benchmarks'); from bench_io import baseline_read_csv; "
-    "from pathlib import Path; from mitlnav import api; w = api.load_world('specs/paper.yaml'); "
+    "import sys; from mitlnav import api; sys.path.insert(1, sys.argv[3]); from bench_io import baseline_read_csv; "
+    "from pathlib import Path; w = api.load_world(sys.argv[2]); "
     "v = api.check(api.spec_of_world(w), baseline_read_csv(Path(sys.argv[1])), w); sys.exit(0 if v.satisfied else 1)"
 )
 
@@ -192,25 +211,31 @@ def main() -> None:
                 f"| {n:,} | {p.stat().st_size / 1e6:.1f} | {t_new:.3f} | {t_old:.3f} | {t_old / t_new:.1f}× |"
             )
 
+        cached = package_copy(Path(tmp) / "cached", compiled=True)
+        uncached = package_copy(Path(tmp) / "uncached", compiled=False)
+        mitl, yaml = str(ROOT / "specs" / "paper.mitl"), str(ROOT / "specs" / "paper.yaml")
         print("\n### Whole commands (fresh processes: wall time, CPU time and peak memory)\n")
-        print("| command | samples | wall (s) | CPU user+sys (s) | peak RSS (MB) | exit |")
-        print("| --- | ---: | ---: | ---: | ---: | ---: |")
-        w, u, m, c = median_process([*MITLNAV, "compile", "specs/paper.mitl"], rep)
-        print(f"| `mitlnav compile specs/paper.mitl` | — | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
-        w, u, m, c = median_process([sys.executable, "-c", "pass"], rep)
-        print(f"| `python -c pass` (the floor) | — | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
+        print("| command | samples | bytecode | wall (s) | CPU user+sys (s) | peak RSS (MB) | exit |")
+        print("| --- | ---: | --- | ---: | ---: | ---: | ---: |")
+
+        def row(what: str, n: str, code: str, args: list[str], r: int, stdin: Path | None = None) -> None:
+            w, u, m, c = median_process(args, r, stdin, cached if code == "cached" else uncached)
+            rate = f" ({int(n.replace(',', '')) / w:,.0f} samples/s)" if stdin is not None else ""
+            print(f"| {what} | {n} | {code} | {w:.3f}{rate} | {u:.3f} | {m:.0f} | {c} |")
+
+        for code in ("cached", "uncached"):
+            row("`mitlnav compile specs/paper.mitl`", "—", code, [*MITLNAV, "compile", mitl], rep)
+        row("`python -c pass` (the floor)", "—", "—", [sys.executable, "-c", "pass"], rep)
         for n, (p, q, _) in logs.items():
             r = rep if n < 1_000_000 else max(3, rep // 2)
-            w, u, m, c = median_process([*MITLNAV, "check", "specs/paper.yaml", str(p)], r)
-            print(f"| `mitlnav check` CSV | {n:,} | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
-            w, u, m, c = median_process([*MITLNAV, "check", "specs/paper.yaml", str(q)], r)
-            print(f"| `mitlnav check` Parquet | {n:,} | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
-            w, u, m, c = median_process([sys.executable, "-c", BASELINE_CHECK, str(p)], max(1, r // 2))
-            print(f"| check with the baseline reader | {n:,} | {w:.3f} | {u:.3f} | {m:.0f} | {c} |")
-            w, u, m, c = median_process([*MITLNAV, "monitor", "specs/paper.yaml"], max(1, r // 2), stdin=p)
-            print(
-                f"| `mitlnav monitor < CSV` | {n:,} | {w:.3f} ({n / w:,.0f} samples/s) | {u:.3f} | {m:.0f} | {c} |"
-            )
+            codes = ("cached", "uncached") if n < 1_000_000 else ("cached",)
+            for code in codes:
+                row("`mitlnav check` CSV", f"{n:,}", code, [*MITLNAV, "check", yaml, str(p)], r)
+            row("`mitlnav check` Parquet", f"{n:,}", "cached", [*MITLNAV, "check", yaml, str(q)], r)
+            base = [sys.executable, "-c", BASELINE_CHECK, str(p), yaml, str(ROOT / "benchmarks")]
+            row("check with the baseline reader", f"{n:,}", "cached", base, max(1, r // 2))
+            mon = [*MITLNAV, "monitor", yaml]
+            row("`mitlnav monitor < CSV`", f"{n:,}", "cached", mon, max(1, r // 2), stdin=p)
 
         print("\n### Online monitoring of (37) (in-process, samples per second)\n")
         print("| samples | mitlnav OnlineMonitor | rtamt discrete-time online | ratio |")
