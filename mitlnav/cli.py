@@ -411,10 +411,7 @@ def sweep_cmd(
         from mitlnav.io.plot import figure_format
 
         fmt = figure_format(plot_out)
-    spec = api.spec_of_world(w)
-    p = api.plan(spec, w)
-    if not as_json:
-        _warn(p.warnings)
+    # the starts (and their options) are checked before the plan is built and its warnings printed
     if n_starts is not None:
         starts, how = sw.uniform_starts(w, n_starts, seed), f"uniform in free space, seed {seed}"
     elif grid is not None:
@@ -423,6 +420,10 @@ def sweep_cmd(
         assert starts_file is not None
         starts, how = sw.read_starts(starts_file, w), str(starts_file)
     sw.check_repeats(repeats, w, len(starts))
+    spec = api.spec_of_world(w)
+    p = api.plan(spec, w)
+    if not as_json:
+        _warn(p.warnings)
     k = workers if workers is not None else sw.default_workers()
     client: Any = None
     where = "in this process"

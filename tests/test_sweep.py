@@ -223,6 +223,13 @@ def test_cli_sweep_bad_options_exit_2(args, message, tmp_path):
     assert res.exit_code == 2 and message in res.output and "Traceback" not in res.output
 
 
+@pytest.mark.parametrize("args", [["--starts", "-3"], ["--grid", "-1"], ["--starts", "4", "--seed", "-1"]])
+def test_cli_sweep_refuses_bad_starts_before_planning(args):
+    # the paper world's plan has preflight warnings: a bad option must be refused before they print
+    res = CliRunner().invoke(main, ["sweep", str(SPECS / "paper.yaml"), *args])
+    assert res.exit_code == 2 and res.output.startswith("error: ") and "warning" not in res.output
+
+
 @pytest.mark.parametrize(
     "text, message",
     [
