@@ -513,7 +513,7 @@ def run_chunk(
     assess = Assessor(plan.spec.formula, world)
     rows = []
     for j, r in enumerate(runs):
-        a = assess(r.trajectory)
+        a = assess(r.trajectory, r.obstacle_minima)
         if a.satisfied is True:
             cause = ""
         elif r.cause:
@@ -546,11 +546,17 @@ def run_chunk(
     return rows
 
 
+#: The most starts of one chunk: a chunk's samples (about 50 kB a run on the paper world) are in memory
+#: together until its trajectories are assembled.
+MAX_CHUNK = 2500
+
+
 def _chunks(n: int, workers: int, size: int | None = None) -> list[tuple[int, int]]:
-    """Split n starts into chunks: a few per worker (for balance and progress), a few hundred at least
-    (the lockstep engine's per-step overhead is paid per chunk). Results do not depend on it."""
+    """Split n starts into chunks: two per worker (some balance, some progress), as large as memory allows
+    (the lockstep engine pays a fixed cost per step of a chunk, as many steps as its longest run takes:
+    on the paper world 2 500 starts a chunk cost 13 % less per run than 1 250). Results do not depend on it."""
     if size is None:
-        size = max(128, min(4000, math.ceil(n / max(1, 4 * workers))))
+        size = max(128, min(MAX_CHUNK, math.ceil(n / max(1, 2 * workers))))
     return [(a, min(n, a + size)) for a in range(0, n, size)]
 
 

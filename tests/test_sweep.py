@@ -57,6 +57,9 @@ def test_the_fast_verdict_equals_the_monitor():
     assess = Assessor(p.spec.formula, w)
     for r in runs:
         a, v = assess(r.trajectory), api.check(p.spec, r.trajectory, w)
+        # the engine's per-obstacle minima give the same verdict, bit for bit, as the samples
+        assert assess(r.trajectory, r.obstacle_minima) == a
+        assert min(r.obstacle_minima.values()) - w.robot.radius == r.min_clearance
         assert a.satisfied == v.satisfied
         assert a.robustness == pytest.approx(v.robustness, abs=1e-12) or a.robustness == v.robustness
         worst = min(v.conjuncts, key=lambda c: c.robustness)

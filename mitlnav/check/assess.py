@@ -13,6 +13,7 @@ that minimum is positive (the ball is closed). Every other conjunct goes to the 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,32 +52,41 @@ class Assessor:
             for o in world.obstacles
             if o not in named
         ]
-        balls: list[tuple[str, tuple[float, ...], float]] = []
+        balls: list[tuple[str, str, tuple[float, ...], float]] = []
         rest: list[tuple[Formula, str]] = []
         for c, text in parts:
             match c:
                 case Always(itv, Not(Prop(name))) if itv == UNBOUNDED and name in world.names:
                     b = world.ball(name)
-                    balls.append((text, b.center, b.radius))
+                    balls.append((name, text, b.center, b.radius))
                 case _:
                     rest.append((tag_task_atoms(c, world), text))
         self.world = world
-        self._ball_text = [b[0] for b in balls]
-        self._centres = np.array([b[1] for b in balls], dtype=float).reshape(len(balls), world.dimension)
-        self._radii = np.array([b[2] for b in balls], dtype=float)
+        self._ball_name = [b[0] for b in balls]
+        self._ball_text = [b[1] for b in balls]
+        self._centres = np.array([b[2] for b in balls], dtype=float).reshape(len(balls), world.dimension)
+        self._radii = np.array([b[3] for b in balls], dtype=float)
         self._rest = rest
         self._rest_horizon = [horizon(c, unbounded_safety=True) for c, _ in rest]
 
-    def __call__(self, traj: Trajectory) -> Assessment:
-        """The verdict of ``traj`` at its first sample."""
+    def __call__(self, traj: Trajectory, minima: Mapping[str, float] | None = None) -> Assessment:
+        """The verdict of ``traj`` at its first sample.
+
+        ``minima``: the least ‖x − c‖ − r over the samples of ``traj`` for some balls, by name, when the
+        caller has them (the batch engine's ``obstacle_minima``); the others are computed here.
+        """
         results: list[tuple[bool | None, float, str]] = []
         t0, end = float(traj.t[0]), float(traj.t[-1])
         if self._radii.size:
-            x = traj.x[:, : self._centres.shape[1]]
-            q = x[:, None, :] - self._centres
-            cl = np.min(np.sqrt(np.sum(q * q, axis=-1)) - self._radii, axis=0)
-            for text, c in zip(self._ball_text, cl.tolist(), strict=True):
-                results.append((c > 0.0, c, text))
+            known = minima or {}
+            if all(name in known for name in self._ball_name):
+                cl = [known[name] for name in self._ball_name]
+            else:
+                x = traj.x[:, : self._centres.shape[1]]
+                q = x[:, None, :] - self._centres
+                cl = np.min(np.sqrt(np.sum(q * q, axis=-1)) - self._radii, axis=0).tolist()
+            for text, least in zip(self._ball_text, cl, strict=True):
+                results.append((least > 0.0, least, text))
         if self._rest:
             tagged = [c for c, _ in self._rest]
             atoms = atom_signals_of(tagged, traj, self.world)

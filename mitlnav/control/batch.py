@@ -25,8 +25,8 @@ field, its terminal events and where each event leads.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -101,7 +101,10 @@ class BatchRun:
     """One start's run, as the reference's ``Run`` reports it (without wall time).
 
     ``cause`` is a short key for grouping failures: ``""`` (done), ``"deadline"``, ``"collision"``,
-    ``"workspace"``, ``"funnel"``, ``"stalled"``, ``"budget"`` or ``"integrator"``.
+    ``"workspace"``, ``"funnel"``, ``"stalled"``, ``"budget"`` or ``"integrator"``. ``obstacle_minima``
+    maps every obstacle O to the least ‖x − c_O‖ − r_O over the samples (the minimum of the atom
+    ¬O's robustness at the samples, for :class:`mitlnav.check.assess.Assessor`); ``min_clearance`` is
+    the least of them minus the body radius.
     """
 
     start: tuple[float, ...]
@@ -116,6 +119,7 @@ class BatchRun:
     peak_speed: float
     rhs_evaluations: int
     steps: int
+    obstacle_minima: Mapping[str, float] = field(default_factory=dict)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -1162,56 +1166,102 @@ class _Engine:
 
     # -- results ----------------------------------------------------------------------------------------
     def results(self) -> list[BatchRun]:
+        """Every start's trajectory and statistics, assembled from the flat samples of the whole batch.
+
+        The per-sample work (the clearance to every obstacle, the speeds) is done over all the starts'
+        samples at once and reduced per start; a row's floats are the same as for the start alone.
+        """
         idx = np.concatenate(self.s_idx)
         order = np.argsort(idx, kind="stable")
         idx = idx[order]
         t = np.concatenate(self.s_t)[order]
         x = np.concatenate(self.s_x)[order]
         lab = np.concatenate(self.s_lab)[order]
+        # within a run of equal times the last sample wins (the next mode's first sample)
+        keep = np.ones(t.size, dtype=bool)
+        keep[:-1] = (t[1:] > t[:-1]) | (idx[1:] != idx[:-1])
+        if self.cut:  # a stall's replayed samples are dropped (see _end_stalls)
+            at = np.searchsorted(idx, np.arange(self.N + 1))
+            for i, (lo, hi) in self.cut.items():
+                ti = t[at[i] : at[i + 1]]
+                keep[at[i] : at[i + 1]] &= ~((ti > lo) & (ti < hi))
+        idx, t, states, lab = idx[keep], t[keep], x[keep], lab[keep]
+        # the body centre (and the heading of a unicycle), as the reference's
+        x, heading = self.centre(states), self.robot.heading(states)
         bounds = np.searchsorted(idx, np.arange(self.N + 1))
+        first, count = bounds[:-1], np.diff(bounds)
+        minima, min_cl, nearest = self._clearances(x, first, count)
+        peak = self._peak_speeds(idx, t, x, first, count)
+        labels = np.array(self.names, dtype=object)[lab].tolist()
+        ev_items = list(self.ev_times.items())
         obstacles = tuple(self.world.obstacles)
-        oc = np.array([self.world.ball(o).center for o in obstacles], dtype=float).reshape(-1, self.dim)
-        orad = np.array([self.world.ball(o).radius for o in obstacles], dtype=float)
-        names = np.array(self.names, dtype=object)
         out: list[BatchRun] = []
         for i in range(self.N):
-            a, b = bounds[i], bounds[i + 1]
-            ti, xi, li = t[a:b], x[a:b], lab[a:b]
-            # within a run of equal times the last sample wins (the next mode's first sample)
-            keep = np.append(np.diff(ti) > 0, True)
-            if i in self.cut:
-                lo, hi = self.cut[i]
-                keep &= ~((ti > lo) & (ti < hi))
-            ti, si, li = ti[keep], xi[keep], li[keep]
-            xi = self.centre(si)  # the body centre (and the heading of a unicycle), as the reference's
-            events = {e: float(v[i]) for e, v in self.ev_times.items() if not math.isnan(v[i])}
-            traj = Trajectory(ti, xi, tuple(names[li].tolist()), events, self.robot.heading(si))
-            if orad.size:
-                q = xi[:, None, :] - oc
-                cl = np.sqrt(_dot(q, q)) - orad - self.world.robot.radius  # the body surface
-                j = int(np.argmin(cl))
-                min_cl, nearest = float(cl.flat[j]), obstacles[j % orad.size]
-            else:
-                min_cl, nearest = math.inf, None
-            dti = np.diff(ti)
-            speed = np.linalg.norm(np.diff(xi, axis=0), axis=1) / np.where(dti > 0, dti, np.inf)
+            a, b = int(bounds[i]), int(bounds[i + 1])
+            ti, xi = t[a:b], x[a:b]
+            events = {e: float(v[i]) for e, v in ev_items if not math.isnan(v[i])}
             out.append(
                 BatchRun(
-                    tuple(float(v) for v in xi[0]) if len(xi) else (),
-                    traj,
+                    tuple(float(v) for v in xi[0]) if b > a else (),
+                    Trajectory(ti, xi, tuple(labels[a:b]), events, None if heading is None else heading[a:b]),
                     tuple(self.timeline[i]),
                     events,
                     self.outcome[i],
                     self.reason[i],
                     self.cause[i],
-                    min_cl,
-                    nearest,
-                    float(np.max(speed)) if len(speed) else 0.0,
+                    min_cl[i],
+                    nearest[i],
+                    peak[i],
                     int(self.evals[i]),
                     int(self.steps[i]),
+                    dict(zip(obstacles, minima[i], strict=True)),
                 )
             )
         return out
+
+    def _clearances(
+        self, x: Array, first: IntArray, count: IntArray
+    ) -> tuple[list[list[float]], list[float], list[str | None]]:
+        """Per start: the least ‖x − c‖ − r over its samples for every obstacle, the minimum clearance of
+        the body's surface (the least of them minus the body radius) and the obstacle where it is attained
+        (the first sample, then the first obstacle, on a tie: the reference's argmin)."""
+        obstacles = tuple(self.world.obstacles)
+        if not obstacles:
+            return [[] for _ in range(self.N)], [math.inf] * self.N, [None] * self.N
+        rr = self.world.robot.radius
+        per = np.empty((self.N, len(obstacles)))
+        for j, o in enumerate(obstacles):
+            ball = self.world.ball(o)
+            q = x - np.asarray(ball.center, dtype=float)
+            d = np.sqrt(_dot(q, q)) - ball.radius
+            per[:, j] = np.minimum.reduceat(d, first)  # every start has a sample (its start)
+        # subtracting rr is monotone in floating point: min(d) − rr is the least of the d − rr
+        cl = per - rr
+        best = np.min(cl, axis=1)
+        j_best = np.argmin(cl, axis=1)
+        ties = np.flatnonzero(np.sum(cl == best[:, None], axis=1) > 1)
+        if ties.size:  # rare: resolved as one argmin over (sample, obstacle), sample-major
+            centres = np.array([self.world.ball(o).center for o in obstacles], dtype=float)
+            radii = np.array([self.world.ball(o).radius for o in obstacles], dtype=float)
+            for i in ties.tolist():
+                q = x[int(first[i]) : int(first[i] + count[i]), None, :] - centres
+                j_best[i] = int(np.argmin(np.sqrt(_dot(q, q)) - radii - rr)) % len(obstacles)
+        return per.tolist(), best.tolist(), [obstacles[j] for j in j_best.tolist()]
+
+    def _peak_speeds(
+        self, idx: IntArray, t: Array, x: Array, first: IntArray, count: IntArray
+    ) -> list[float]:
+        """Per start: the largest speed between consecutive samples (0 for a single sample)."""
+        peak = np.zeros(self.N)
+        own = count > 1
+        if own.any():
+            dt = np.diff(t)
+            speed = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.where(dt > 0, dt, np.inf)
+            speed[idx[1:] != idx[:-1]] = -np.inf  # the pair from one start's last sample to the next's first
+            # a start's pairs are first … first + count − 2; its reduceat segment runs on to the next such
+            # start's first pair over masked pairs only
+            peak[own] = np.maximum.reduceat(speed, first[own])
+        return peak.tolist()
 
 
 def _dense(t_old: Array, h: Array, y_old: Array, Q: Array, t: Array) -> Array:
