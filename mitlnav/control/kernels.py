@@ -224,9 +224,18 @@ def _field_row(
 
 
 def _jit(fn: Any, inline: bool = False) -> Any:
+    """Compile ``fn`` once (cached on disk) without numba's reference counting (``_nrt=False``).
+
+    With it, every array handed to a function costs an atomic increment and decrement of its
+    reference count per call: the field takes some twenty table arrays and is called six times per
+    step and row, which made three quarters of an evaluation (about 300 of 400 ns on the paper world).
+    No kernel allocates (the scratch arrays come from the Python wrappers below), so none needs it.
+    """
     if not _HAVE_NUMBA:
         return fn
-    return njit(cache=True, nogil=True, inline="always" if inline else "never")(fn)
+    options: dict[str, Any] = {"cache": True, "nogil": True, "inline": "always" if inline else "never"}
+    options["_nrt"] = False  # a numba option its type stubs do not list
+    return njit(**options)(fn)
 
 
 _field_row_c = _jit(_field_row, inline=True)
@@ -270,13 +279,18 @@ def _field_tb(i: int, qi: int, t: float, x: Any, out: Any, sc: Any, tb: Any) -> 
 _field_tb_c = _jit(_field_tb, inline=True)
 
 
-def _field_rows(idx: Any, qs: Any, t: Any, x: Any, out: Any, tb: Any) -> None:
-    sc = np.empty((5, x.shape[1]))
+def _field_rows(idx: Any, qs: Any, t: Any, x: Any, out: Any, tb: Any, sc: Any) -> None:
     for r in range(x.shape[0]):
         _field_tb_c(idx[r], qs[r], t[r], x[r], out[r], sc, tb)
 
 
-field_rows = _jit(_field_rows)
+_field_rows_c = _jit(_field_rows)
+
+
+def field_rows(idx: Any, qs: Any, t: Any, x: Any, out: Any, tb: Any) -> None:
+    """u at the states ``x`` (rows, n) of the starts ``idx`` in the modes ``qs`` at times ``t``, into ``out``."""
+    _field_rows_c(idx, qs, t, x, out, tb, np.empty((5, x.shape[1])))
+
 
 # Dormand–Prince 5(4), as scipy's RK45 (the engine's module holds the same tables for numpy)
 _C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
@@ -335,17 +349,17 @@ def _step_rows(
     f_new: Any,
     K: Any,
     bad_x: Any,
+    scratch: Any,
 ) -> None:
     """One accepted RK45 step per row (retrying rejected attempts), as scipy's ``RK45._step_impl``.
 
     ``code[r]``: 0 accepted (t_new, y_new, f_new, the stages K (rows, 7, n), the next h_abs), 1 the
     watchdog saw no progress, 2 the evaluation budget ran out (``bad_x`` is the state of that
     evaluation), 3 the step fell below the spacing of floats, 4 a non-finite field value.
+    ``scratch`` (7, n): work arrays (the stage state, the field value and the field's own five).
     """
     rows, n = y.shape
-    ys = np.empty(n)
-    out = np.empty(n)
-    sc = np.empty((5, n))
+    ys, out, sc = scratch[0], scratch[1], scratch[2:]
     for r in range(rows):
         i = idx[r]
         qi = qs[r]
@@ -451,4 +465,9 @@ def _step_rows(
         h_abs[r] = ha
 
 
-step_rows = _jit(_step_rows)
+_step_rows_c = _jit(_step_rows)
+
+
+def step_rows(*args: Any) -> None:
+    """:func:`_step_rows` (its arguments but the last), with its scratch arrays (7, n)."""
+    _step_rows_c(*args, np.empty((7, args[3].shape[1])))
