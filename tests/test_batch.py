@@ -295,3 +295,31 @@ def test_robot_laws_in_rows_are_the_closed_loops(states, fields, max_speed, turn
         for j in range(len(ss)):
             rhs = robot.closed_loop(lambda t, p, j=j: u[j], None)
             np.testing.assert_allclose(got[j], rhs(0.0, ss[j]), rtol=1e-13, atol=1e-13)
+
+
+def test_random_paper_starts_agree_with_the_reference():
+    """The fast subset of benchmarks/bench_agreement.py: 16 random starts of the paper world (seed 7),
+    all in one batch, each against its own solve_ivp run (the reference's wall-clock safety net out of
+    the way, so only work ends a run): the outcome, events, clearance, nearest obstacle and mode
+    timeline. Deep in a δ-shell u_β is stiff and the kernel's floats (the same formulas, another order of
+    operations) can make RK45 reject a different step: the evaluation counts then differ by a few steps
+    (start 17 of this draw's first 30, 0.004 m from O8: 4334 against 4358) while τ agrees to 1e-7 s."""
+    import dataclasses
+
+    from mitlnav import sweep as sw
+
+    w, p, T = _plan(SPECS / "paper.yaml")
+    ref_world = dataclasses.replace(w, simulation=dataclasses.replace(w.simulation, max_wall_time=600.0))
+    starts = sw.uniform_starts(w, 16, 7)
+    runs = simulate_batch(p.automaton, w, starts, t_final=T)
+    for s, b in zip(starts, runs, strict=True):
+        ref = simulate(p.automaton, ref_world, x0=s, t_final=T)
+        assert b.outcome == ref.outcome, (s, b.reason, ref.reason)
+        assert b.events.keys() == ref.events.keys()
+        for k, v in ref.events.items():
+            assert abs(b.events[k] - v) < 1e-6
+        assert b.min_clearance == pytest.approx(ref.min_clearance, abs=1e-6)
+        assert b.nearest_obstacle == ref.nearest_obstacle
+        assert [m.name for m in b.modes] == [m.name for m in ref.modes]
+        assert abs(b.rhs_evaluations - ref.rhs_evaluations) <= 0.01 * ref.rhs_evaluations
+    assert {b.outcome for b in runs} == {"done", "stalled"}  # both kinds of run are compared
