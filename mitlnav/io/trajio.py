@@ -181,17 +181,27 @@ def _check_mode(mode: str, regions: set[str] | None, where: str, line: int | Non
         )
 
 
-def _times(stamps: NDArray[Any], scale: float) -> NDArray[np.float64]:
+def _times(stamps: NDArray[Any], scale: float, where: str | None = None) -> NDArray[np.float64]:
     """Seconds from stamps: integers are differenced exactly before scaling (so 1.7e18 ns keeps its ns)."""
-    if stamps.dtype.kind in "iu" and stamps.shape[0]:
-        s0 = int(stamps[0])
-        rel = (stamps - stamps[0]).astype(np.float64)
-        out: NDArray[np.float64] = (
-            np.float64(s0 * scale) + rel * scale if scale != 1.0 else np.float64(s0) + rel
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below, not warned
+        if stamps.dtype.kind in "iu" and stamps.shape[0]:
+            s0 = int(stamps[0])
+            rel = (stamps - stamps[0]).astype(np.float64)
+            out: NDArray[np.float64] = (
+                np.float64(s0 * scale) + rel * scale if scale != 1.0 else np.float64(s0) + rel
+            )
+        else:
+            t = stamps.astype(np.float64, copy=False)  # float stamps as they are: no copy
+            out = t * scale if scale != 1.0 else t
+    return _finite_seconds(out, scale, where)
+
+
+def _finite_seconds(t: NDArray[np.float64], scale: float, where: str | None) -> NDArray[np.float64]:
+    if scale != 1.0 and not bool(np.isfinite(t).all()):
+        raise TrajectoryError(
+            f"a time stamp × the time scale {scale:g} is not a finite number of seconds", path=where
         )
-        return out
-    t = stamps.astype(np.float64, copy=False)  # float stamps as they are: no copy
-    return t * scale if scale != 1.0 else t
+    return t
 
 
 def _too_few(n: int, where: str, line: int | None) -> TrajectoryError:
@@ -318,7 +328,9 @@ def _read_csv_lines(text: str, cols: Columns, world: World | None, where: str) -
     n = len(rows.stamps)
     if n < 2:
         raise _too_few(n, where, line0)
-    t = _times(np.asarray(rows.stamps, dtype=np.int64 if rows.integer else np.float64), cols.time_scale)
+    t = _times(
+        np.asarray(rows.stamps, dtype=np.int64 if rows.integer else np.float64), cols.time_scale, where
+    )
     _strictly_increasing(t, rows.lines, cols.time_scale, where)
     theta = np.asarray(rows.thetas, dtype=float) if lay.theta is not None else None
     return Trajectory(
@@ -529,7 +541,7 @@ def _from_table(
         raise _too_few(n, where, None)
     st, x, modes = _table_samples(table, lay, names, world, where, row_numbers)
     theta = _table_theta(table, lay, names, where, row_numbers)
-    t = _times(st, cols.time_scale)
+    t = _times(st, cols.time_scale, where)
     inc = t[1:] > t[:-1]
     if not bool(inc.all()):
         if not row_numbers:
@@ -676,15 +688,18 @@ class LogStream:
     def times(self, stamps: NDArray[Any]) -> NDArray[np.float64]:
         """Seconds, as :func:`read_csv` computes them (integer stamps differenced from the first one)."""
         scale = self.cols.time_scale
-        if stamps.dtype.kind in "iu" and isinstance(self.origin, int):
-            rel = (stamps - self.origin).astype(np.float64)
-            return (
-                np.float64(self.origin * scale) + rel * scale
-                if scale != 1.0
-                else np.float64(self.origin) + rel
-            )
-        t = stamps.astype(np.float64)
-        return t * scale if scale != 1.0 else t
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is an error, not a warning
+            if stamps.dtype.kind in "iu" and isinstance(self.origin, int):
+                rel = (stamps - self.origin).astype(np.float64)
+                t: NDArray[np.float64] = (
+                    np.float64(self.origin * scale) + rel * scale
+                    if scale != 1.0
+                    else np.float64(self.origin) + rel
+                )
+            else:
+                t = stamps.astype(np.float64)
+                t = t * scale if scale != 1.0 else t
+        return _finite_seconds(t, scale, self.where)
 
 
 # ------------------------------------------------------------------------------------------ Parquet
