@@ -399,6 +399,11 @@ def sweep_cmd(
         )
     if workers is not None and workers < 1:
         raise MitlError(f"--workers {workers}: at least one worker is needed")
+    if workers is not None and workers > sw.max_workers():
+        raise MitlError(
+            f"--workers {workers}: more than {sw.max_workers()} worker processes (4 per core this process "
+            "may use) would only compete for the cores and their memory"
+        )
     sw.check_seed(seed)
     if out is not None:
         sw.check_table_path(out)
@@ -532,6 +537,10 @@ def monitor_cmd(
     from mitlnav.check.online import OnlineMonitor
     from mitlnav.io.follow import follow_lines
 
+    if idle is not None and not (idle >= 0 and idle < float("inf")):  # NaN fails both comparisons
+        raise MitlError(
+            f"--idle {idle:g}: expected a finite number of seconds ≥ 0 (omit --idle to follow until interrupted)"
+        )
     w = api.load_world(world)
     spec = api.spec_of_world(w)
     cols = _columns(time_col, position_cols, mode_col, time_scale)

@@ -343,6 +343,10 @@ def grid_starts(world: World, step: float) -> Array:
     if not (math.isfinite(step) and step > 0):
         raise StartsError(f"--grid {step:g}: the grid step must be a positive number")
     r, dim = world.workspace_radius, world.dimension
+    if not r / step < MAX_STARTS:  # also a ratio that overflows to inf (a subnormal step)
+        raise StartsError(
+            f"--grid {step:g}: more than {MAX_STARTS} lattice points are too many; use a larger step"
+        )
     k = int(math.floor(r / step))
     if (2 * k + 1) ** dim > MAX_STARTS:
         raise StartsError(
@@ -364,7 +368,11 @@ def read_starts(path: Path, world: World) -> Array:
     """Starts from a CSV file: a header with ``x1 … xn`` (other columns are ignored, so a sweep's own
     table or retry file can be read back), one start per row, finite and in free space."""
     text = read_text(path, STARTS_LIMIT, what="starts file")
-    rows = list(csv.reader(io.StringIO(text)))
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        rows = list(reader)
+    except csv.Error as e:  # a field over csv's size limit, a NUL byte, a stray quote
+        raise StartsError(f"{path}:{reader.line_num}: not a CSV row ({e})") from None
     if not rows or not any(c.strip() for c in rows[0]):
         raise StartsError(f"{path}: empty starts file; expected a header x1,…,x{world.dimension}")
     header = [c.strip() for c in rows[0]]
@@ -644,8 +652,13 @@ def remote_client(address: str) -> Any:
 
     try:
         return Client(address, timeout=10)
-    except (OSError, TimeoutError) as e:
+    except (OSError, TimeoutError, ValueError) as e:  # ValueError: not an address (no port, bad scheme)
         raise MitlError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({e})") from None
+
+
+def max_workers() -> int:
+    """The most local worker processes a sweep may start: four per core this process may use."""
+    return 4 * default_workers()
 
 
 def default_workers() -> int:
