@@ -1102,6 +1102,159 @@ def _special_input_cases() -> list[Case]:
     return cs
 
 
+def _option_cases() -> list[Case]:
+    """Hostile options of the newer commands (check/monitor columns and scales, monitor --idle and --block,
+    sweep's scheduler, workers and grid), starts files and Parquet logs that are not what they claim,
+    and sweep outputs that collide with inputs or with each other."""
+    w, csv = world_text(), GOOD_CSV
+    floats = b"t,x1,x2,mode\n0.0,-3,0,reach:A\n1.5,0,0,reach:A\n2.5,3,0,done\n"
+    cs: list[Case] = []
+    log_opts: dict[str, tuple[tuple[str, ...], int | None]] = {
+        "scale_zero": (("--time-scale", "0"), 2),
+        "scale_nan": (("--time-scale", "nan"), 2),
+        "scale_inf": (("--time-scale", "inf"), 2),
+        "scale_negative": (("--time-scale", "-1"), 2),
+        "scale_1e308": (("--time-scale", "1e308"), 2),
+        "scale_subnormal": (("--time-scale", "5e-324"), None),
+        "time_empty": (("--time", ""), None),  # the default column
+        "time_is_position": (("--time", "x1"), 2),
+        "time_missing": (("--time", "nope"), 2),
+        "time_is_mode": (("--time", "mode"), 2),
+        "position_empty": (("--position", ""), 2),
+        "position_one": (("--position", "x1"), 2),
+        "position_twice": (("--position", "x1,x1"), 2),
+        "position_is_time": (("--position", "t,x1"), 2),
+        "position_is_mode": (("--position", "x1,mode"), 2),
+        "position_10000": (("--position", ",".join(["x1"] * 10000)), 2),
+        "position_swapped": (("--position", "x2,x1"), None),
+        "mode_is_time": (("--mode", "t"), 2),
+        "mode_missing": (("--mode", "nope"), 2),
+        "mode_none": (("--mode", ""), None),
+    }
+    for k, (opt, code) in log_opts.items():
+        cs.append(
+            Case(f"opt_check_{k}", ("check", "w.yaml", "t.csv", *opt), {"w.yaml": w, "t.csv": csv}, code)
+        )
+        cs.append(
+            Case(
+                f"opt_monitor_{k}",
+                ("monitor", "w.yaml", *opt),
+                {"w.yaml": w, "t.csv": csv},
+                code,
+                stdin="t.csv",
+            )
+        )
+    cs.append(
+        Case(
+            "opt_check_scale_1e308_floats",
+            ("check", "w.yaml", "t.csv", "--time-scale", "1e308"),
+            {"w.yaml": w, "t.csv": floats},
+            2,
+        )
+    )
+    follow = ("monitor", "w.yaml", "--follow", "t.csv")
+    for k, opt, code in (
+        ("idle_nan", ("--idle", "nan"), 2),
+        ("idle_inf", ("--idle", "inf"), 2),
+        ("idle_negative", ("--idle", "-1"), 2),
+        ("block_zero", ("--block", "0", "--idle", "1"), 2),
+        ("block_one", ("--block", "1", "--idle", "1"), 0),
+        ("block_huge", ("--block", "1000000000000", "--idle", "1"), None),
+        ("block_overflow", ("--block", "99999999999999999999999", "--idle", "1"), None),
+    ):
+        cs.append(Case(f"opt_monitor_{k}", (*follow, *opt), {"w.yaml": w, "t.csv": csv}, code))
+    sweep = ("sweep", "w.yaml")
+    one = ("--workers", "1")
+    for k, opt, code in (
+        ("scheduler_garbage", ("--scheduler", "garbage", "--starts", "2"), 2),
+        ("scheduler_scheme", ("--scheduler", "xyz://host:1", "--starts", "2"), 2),
+        ("workers_huge", ("--workers", "100000", "--starts", "300"), 2),
+        ("grid_subnormal", (*one, "--grid", "5e-324"), 2),
+        ("grid_inf", (*one, "--grid", "inf"), 2),
+        ("grid_1e308", (*one, "--grid", "1e308"), None),  # one lattice point: the centre
+        ("seed_huge", (*one, "--starts", "2", "--seed", "9" * 30), None),
+    ):
+        cs.append(Case(f"opt_sweep_{k}", (*sweep, *opt), {"w.yaml": w}, code))
+    starts: dict[str, bytes] = {
+        "nan": b"x1,x2\nnan,0\n",
+        "inf": b"x1,x2\ninf,0\n",
+        "1e309": b"x1,x2\n1e309,0\n",
+        "empty": b"",
+        "header_only": b"x1,x2\n",
+        "huge_line": b"x1,x2\n" + b"1" * 2_000_000 + b",0\n",
+        "cr_only": b"x1,x2\r-3,0\r",
+        "nul": b"x1,x2\n-3,\x000\n",
+        "tab": b"x1\tx2\n-3\t0\n",
+        "underscore": b"x1,x2\n-3_0,0\n",
+        "binary": bytes(range(256)) * 10,
+        "invalid_utf8": b"x1,x2\n-3\xff,0\n",
+        "utf16": "x1,x2\n-3,0\n".encode("utf-16"),
+        "unclosed_quote": b'x1,x2\n"-3,0\n',
+        "in_obstacle": b"x1,x2\n0,1.5\n",
+        "outside": b"x1,x2\n100,0\n",
+        "dimension_1": b"x1\n-3\n",
+    }
+    for k, body in starts.items():
+        code = 0 if k == "cr_only" else 2
+        cs.append(
+            Case(
+                f"opt_starts_{k}",
+                (*sweep, *one, "--starts-file", "s.csv"),
+                {"w.yaml": w, "s.csv": body},
+                code,
+            )
+        )
+    parquet: dict[str, bytes] = {
+        "garbage": b"PAR1garbagePAR1",
+        "empty": b"",
+        "truncated": b"PAR1" + bytes(1000),
+        "csv_inside": GOOD_CSV,
+    }
+    for k, body in parquet.items():
+        cs.append(
+            Case(f"parquet_check_{k}", ("check", "w.yaml", "t.parquet"), {"w.yaml": w, "t.parquet": body}, 2)
+        )
+    cs.append(
+        Case(
+            "parquet_starts_garbage",
+            (*sweep, *one, "--starts-file", "s.parquet"),
+            {"w.yaml": w, "s.parquet": b"PAR1xxPAR1"},
+            2,
+        )
+    )
+    cs.append(
+        Case(
+            "parquet_follow_garbage",
+            ("monitor", "w.yaml", "--follow", "t.parquet", "--idle", "1"),
+            {"w.yaml": w, "t.parquet": b"PAR1xxPAR1"},
+            2,
+        )
+    )
+    two = (*sweep, *one, "--starts", "2")
+    files: dict[str, bytes | Writer] = {"w.yaml": w, "f": b"a file"}
+    for k, opt, absent in (
+        ("plot_onto_world", ("--plot", "w.yaml", "--force"), ()),
+        ("retry_onto_world", ("--retry", "w.yaml", "--force"), ()),
+        ("out_is_plot", ("--out", "a.csv", "--plot", "a.csv", "--force"), ("a.csv",)),
+        ("plot_is_retry", ("--plot", "p.png", "--retry", "p.png", "--force"), ("p.png",)),
+        ("out_full_disk", ("--out", "/dev/full", "--force"), ()),
+        ("out_parent_is_file", ("--out", "f/x.csv"), ()),
+        ("plot_unwritable", ("--plot", "/proc/x.png"), ()),
+        ("out_is_folder", ("--out", ".", "--force"), ()),
+        ("out_unknown_format", ("--out", "o.txt"), ("o.txt",)),
+    ):
+        cs.append(Case(f"out_sweep_{k}", (*two, *opt), dict(files), 2, absent=absent))
+    cs.append(
+        Case(
+            "out_sweep_retry_onto_starts_file",
+            (*sweep, *one, "--starts-file", "s.csv", "--retry", "s.csv", "--force"),
+            {"w.yaml": w, "s.csv": b"x1,x2\n-3,0\n"},
+            2,
+        )
+    )
+    return cs
+
+
 CASES: list[Case] = [
     *_issue_cases(),
     *_spec_cases(),
@@ -1110,6 +1263,7 @@ CASES: list[Case] = [
     *_output_cases(),
     *_stream_cases(),
     *_special_input_cases(),
+    *_option_cases(),
 ]
 
 
