@@ -7,9 +7,11 @@ Reports medians, each beside a baseline measured in the same process:
 * Prop. 5's separation r̄ over the 10⁴ obstacles (sort and sweep), against the pairwise definition
   on 10³ of them (the quadratic loop it replaces; × 100 for 10⁴);
 * compiling a 50 000-conjunct spec (parse, normalise, decompose, schedule, build, text), against
-  lark's parse of the same text alone.
+  lark's parse of the same text into a parse tree alone (what the parser did before it built the AST
+  during the parse; it now does so only to word an error).
 
-Goals: < 2 s, < 0.5 s, < 5 s.
+Goals: < 2 s, < 0.5 s, < 5 s. Each row gives the median CPU time and, in parentheses, the median wall
+time (on a shared machine the wall time stretches with the load; the CPU time much less).
 """
 
 from __future__ import annotations
@@ -28,13 +30,15 @@ from mitlnav.spec.parser import _lark
 from mitlnav.world.geometry import separation
 
 
-def median_time(fn, repeat: int) -> float:
-    times = []
+def median_time(fn, repeat: int) -> tuple[float, float]:
+    """Median CPU and wall seconds of ``repeat`` calls."""
+    cpu, wall = [], []
     for _ in range(repeat):
-        t = time.perf_counter()
+        c, t = time.process_time(), time.perf_counter()
         fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+        cpu.append(time.process_time() - c)
+        wall.append(time.perf_counter() - t)
+    return statistics.median(cpu), statistics.median(wall)
 
 
 def obstacle_world(n: int) -> str:
@@ -85,12 +89,15 @@ def main() -> None:
     _lark()
     t_compile = median_time(compile_text, 3)
     t_parse = median_time(lambda: _lark().parse(spec), 3)
-    rows.append(("compile 50 000 conjuncts", t_compile, "lark parse only", t_parse, 5.0))
-    print("| measurement | median | baseline | median | ratio | goal | met |")
+    rows.append(("compile 50 000 conjuncts", t_compile, "lark parse tree only", t_parse, 5.0))
+    print(
+        "| measurement | median CPU (wall) | baseline | median CPU (wall) | ratio (CPU) | goal | met (CPU) |"
+    )
     print("| --- | ---: | --- | ---: | ---: | ---: | :-: |")
-    for what, t, base, tb, goal in rows:
+    for what, (t, tw), base, (tb, tbw), goal in rows:
         print(
-            f"| {what} | {t:.2f} s | {base} | {tb:.2f} s | {t / tb:.1f}× | < {goal:g} s | {'yes' if t < goal else 'NO'} |"
+            f"| {what} | {t:.2f} s ({tw:.2f} s) | {base} | {tb:.2f} s ({tbw:.2f} s) | {t / tb:.2f}× | < {goal:g} s "
+            f"| {'yes' if t < goal else 'NO'} |"
         )
 
 
