@@ -32,7 +32,8 @@ class Case:
     byte for byte); ``absent`` files that must not exist afterwards; ``env`` extra environment;
     ``fsize`` a file-size limit in bytes (``RLIMIT_FSIZE``); ``setup`` runs after the files are written
     (links, permissions); ``cpu`` the bound on CPU seconds (the 20 s of the contract; CPU time, so that a
-    busy machine does not fail the case) and ``timeout`` the wall-clock bound that catches a hang.
+    busy machine does not fail the case) and ``timeout`` the wall-clock bound that catches a hang (generous:
+    a run that computes is bounded by its CPU time; a loaded machine stretched 12 s of CPU to 90 s of wall).
     ``heavy`` cases (big generated inputs beyond the numbered reports) run only in the full corpus.
     ``stdin`` names the file read as standard input (relative to the case's folder), else /dev/null.
     """
@@ -48,7 +49,7 @@ class Case:
     fsize: int | None = None
     setup: Writer | None = None
     cpu: float = 20.0
-    timeout: float = 90.0
+    timeout: float = 240.0
     heavy: bool = False
     stdin: str | None = None
 
@@ -1096,9 +1097,7 @@ def _special_input_cases() -> list[Case]:
     cs: list[Case] = []
     for use, argv, files, name in uses:
         for kind in ("fifo", "loop", "folder", "dangling"):
-            cs.append(
-                Case(f"special_{use}_{kind}", argv, dict(files), 2, setup=_special(kind, name), timeout=60)
-            )
+            cs.append(Case(f"special_{use}_{kind}", argv, dict(files), 2, setup=_special(kind, name)))
     return cs
 
 
