@@ -325,8 +325,8 @@ def trajectory_of(t: ArrayLike, x: ArrayLike, mode: Sequence[str] | None = None)
     """A :class:`~mitlnav.trajectory.Trajectory` from arrays, with the checks a log file gets."""
     import numpy as np
 
+    from mitlnav.trajectory import LABEL_FORMS, parse_mode_label
     from mitlnav.trajectory import Trajectory as _Trajectory
-    from mitlnav.trajectory import parse_mode_label
 
     try:
         ta = np.asarray(t, dtype=float)
@@ -347,7 +347,7 @@ def trajectory_of(t: ArrayLike, x: ArrayLike, mode: Sequence[str] | None = None)
         raise MitlError(f"{len(labels)} mode labels for {ta.shape[0]} samples")
     for m in set(labels):
         if m and parse_mode_label(m) is None:
-            raise MitlError(f"mode {m!r} is not a mode name (reach:R, task:R, done, violated, or empty)")
+            raise MitlError(f"mode {m!r} is not a mode name (expected {LABEL_FORMS}, or empty)")
     return _Trajectory(ta, xa, labels)
 
 

@@ -2,8 +2,8 @@
 
 Responsibility: the one immutable value that flows from the simulator (or a robot's log) to the
 monitor. Mode labels follow one convention, shared by the simulator, the CSV format and the
-monitor's task (Q) atoms: ``"reach:A"``, ``"task:A"``, ``"done"``, ``"violated"``, optionally with a
-``#k`` suffix (``"reach:A#2"``) when a region is visited more than once, and an ``@k`` suffix for
+monitor's task (Q) atoms: ``"reach:A"``, ``"task:A"``, ``"wait:A"``, ``"leave:A"``, ``"done"``,
+``"violated"``, optionally with a ``#k`` suffix (``"reach:A#2"``) when a region is visited more than once, and an ``@k`` suffix for
 the k-th leg of a guided reach (``"reach:A@1"``, docs/guidance.md); ``""`` means unknown.
 A label at sample i holds on ``[t_i, t_{i+1})``; a mode that starts at ``t_s`` and is followed by
 another at ``t_e`` is *active* on the closed interval ``[t_s, t_e]`` (docs/semantics.md §2).
@@ -20,12 +20,18 @@ from numpy.typing import NDArray
 
 from mitlnav.frozen import FrozenDict
 
-__all__ = ["Trajectory", "LabelKind", "ModeLabel", "parse_mode_label"]
+__all__ = ["Trajectory", "LabelKind", "LABEL_FORMS", "ModeLabel", "parse_mode_label"]
 
-LabelKind = Literal["reach", "task", "done", "violated"]
+LabelKind = Literal["reach", "task", "wait", "leave", "done", "violated"]
 """The kind of a mode label: the part before ``:`` (or the whole label of a terminal mode)."""
 
-_REGION_KINDS: tuple[LabelKind, ...] = ("reach", "task")
+#: The label convention in words, for error messages.
+LABEL_FORMS = (
+    "reach:R, task:R, wait:R, leave:R, done or violated, optionally with #k for the k-th visit "
+    "(reach:R@k for the k-th leg of a guided reach)"
+)
+
+_REGION_KINDS: tuple[LabelKind, ...] = ("reach", "task", "wait", "leave")
 _TERMINAL_KINDS: tuple[LabelKind, ...] = ("done", "violated")
 
 
@@ -49,6 +55,8 @@ def parse_mode_label(name: str) -> ModeLabel | None:
     ModeLabel(kind='done', region=None, visit=1, leg=0)
     >>> parse_mode_label("reach:B@2")
     ModeLabel(kind='reach', region='B', visit=1, leg=2)
+    >>> parse_mode_label("wait:A")
+    ModeLabel(kind='wait', region='A', visit=1, leg=0)
     """
     for terminal in _TERMINAL_KINDS:
         if name == terminal:

@@ -168,6 +168,16 @@ def test_check_agrees_with_simulate_on_the_written_csv(paper_cli_run):
     assert b["robustness"] == pytest.approx(a["robustness"], abs=1e-9)
 
 
+def test_check_reads_the_wait_and_leave_labels_simulate_writes(tmp_path):
+    traj = tmp_path / "wl.csv"
+    run = CliRunner().invoke(main, ["simulate", "specs/wait_leave.yaml", "-t", str(traj), "--json"])
+    assert run.exit_code == 0, run.output
+    assert "wait:A" in traj.read_text() and "leave:A" in traj.read_text()
+    checked = CliRunner().invoke(main, ["check", "specs/wait_leave.yaml", str(traj), "--json"])
+    assert checked.exit_code == 0, checked.output
+    assert json.loads(checked.stdout)["satisfied"] is True
+
+
 def test_check_without_mode_labels_reduces_task_atoms_to_regions(paper_cli_run, tmp_path):
     _, traj = paper_cli_run
     lines = traj.read_text().splitlines()

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from mitlnav.trajectory import Trajectory
+from mitlnav import api
+from mitlnav.trajectory import ModeLabel, Trajectory, parse_mode_label
+
+SPECS = Path(__file__).resolve().parents[1] / "specs"
 
 
 def _traj(labels: tuple[str, ...]) -> Trajectory:
@@ -29,3 +34,33 @@ def test_shapes_are_checked() -> None:
         Trajectory(np.arange(3.0), np.zeros((2, 2)), ("",) * 3)
     with pytest.raises(ValueError, match="mode labels"):
         Trajectory(np.arange(2.0), np.zeros((2, 2)), ("",))
+
+
+@pytest.mark.parametrize("world", ["wait_leave", "paper", "stay"])
+def test_every_mode_name_the_planner_builds_is_a_label_of_its_kind(world: str) -> None:
+    """The simulator writes mode names into trajectories; the label convention must read every one back
+    (a wait or leave mode's label was once rejected by ``check``)."""
+    w = api.load_world(SPECS / f"{world}.yaml")
+    for m in api.plan(api.spec_of_world(w), w).automaton.modes():
+        label = parse_mode_label(m.name)
+        assert label is not None, m.name
+        assert label.kind == ("reach" if m.kind == "leg" else m.kind)
+        assert label.region == m.region
+
+
+@pytest.mark.parametrize(
+    ("name", "label"),
+    [
+        ("leave:A#2", ModeLabel("leave", "A", 2)),
+        ("wait:B", ModeLabel("wait", "B")),
+        ("reach:A#2@3", ModeLabel("reach", "A", 2, 3)),
+        ("violated", ModeLabel("violated")),
+    ],
+)
+def test_labels_parse(name: str, label: ModeLabel) -> None:
+    assert parse_mode_label(name) == label
+
+
+@pytest.mark.parametrize("name", ["wait", "wait:", "task:A@1", "leave:A#1", "leg:A", "done:A", "reach:1A"])
+def test_non_labels_are_rejected(name: str) -> None:
+    assert parse_mode_label(name) is None

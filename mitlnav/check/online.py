@@ -76,7 +76,7 @@ from mitlnav.spec.passes import atoms as atom_names
 from mitlnav.spec.passes import horizon
 from mitlnav.spec.printer import to_text
 from mitlnav.spec.syntax import Always, Eventually, Formula, Interval, Not, Prop
-from mitlnav.trajectory import Trajectory, parse_mode_label
+from mitlnav.trajectory import LABEL_FORMS, Trajectory, parse_mode_label
 from mitlnav.world.model import MAX_LENGTH, Ball, World
 
 __all__ = ["Decision", "OnlineMonitor"]
@@ -300,7 +300,7 @@ class OnlineMonitor:
             raise MitlError(f"time does not increase: t = {both[k + 1]!r} after t = {both[k]!r}")
         for m in set(labels):
             if m and parse_mode_label(m) is None:
-                raise MitlError(f"mode {m!r} is not a mode name (reach:R, task:R, done, violated, or empty)")
+                raise MitlError(f"mode {m!r} is not a mode name (expected {LABEL_FORMS}, or empty)")
         if any(labels):
             if self.labelled is False:
                 raise MitlError("mode labels given to a monitor of a log without labels")

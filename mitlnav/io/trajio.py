@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from mitlnav.errors import FileError, TrajectoryError, listing
 from mitlnav.files import TRAJECTORY_LIMIT, read_bytes, strict_float
-from mitlnav.trajectory import Trajectory, parse_mode_label
+from mitlnav.trajectory import LABEL_FORMS, Trajectory, parse_mode_label
 from mitlnav.world.model import MAX_LENGTH, World
 
 if TYPE_CHECKING:
@@ -167,8 +167,7 @@ def _check_mode(mode: str, regions: set[str] | None, where: str, line: int | Non
     label = parse_mode_label(mode)
     if label is None:
         raise TrajectoryError(
-            f"mode {mode!r} is not a mode name (expected reach:R, task:R, done or violated, "
-            "optionally with #k for the k-th visit, or empty)",
+            f"mode {mode!r} is not a mode name (expected {LABEL_FORMS}, or empty)",
             path=where,
             line=line,
         )

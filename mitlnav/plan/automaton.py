@@ -29,6 +29,7 @@ from mitlnav.plan.bounds import At, tau_text
 from mitlnav.plan.decompose import Visit
 from mitlnav.plan.schedule import Schedule
 from mitlnav.plan.travel import leave_time, standoff
+from mitlnav.trajectory import LabelKind
 from mitlnav.world.model import Ball, World
 
 if TYPE_CHECKING:  # networkx loads only when ``.graph`` is asked for
@@ -56,8 +57,8 @@ class AutomatonError(MitlError):
     """An automaton that breaks the graph schema (raised by ``validate``)."""
 
 
-ModeKind = Literal["reach", "leg", "task", "wait", "leave", "done", "violated"]
-"""reach: u_γ to a region; leg: u_γ to a via-point of a guided reach; task: the region's u_ψ; wait:
+ModeKind = Literal[LabelKind, "leg"]
+"""The kinds of a mode: its label's (:data:`~mitlnav.trajectory.LabelKind`) and ``leg``. reach: u_γ to a region; leg: u_γ to a via-point of a guided reach; task: the region's u_ψ; wait:
 hold still outside every set avoided until a window closes; leave: u_γ to a standoff point out of a
 region that is avoided next; done/violated."""
 
