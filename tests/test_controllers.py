@@ -567,6 +567,51 @@ def test_single_state_fast_path_equals_the_vectorised_field(n):
         np.testing.assert_allclose(a(2.5, x), a(2.5, x[None, :])[0], rtol=1e-13, atol=1e-13)
 
 
+def _near_surfaces(rng: np.random.Generator, balls: list[Ball], size: int) -> np.ndarray:
+    """Random 2-D points in the δ-shells of ``balls`` (up to 0.5 off their surfaces), where u_β acts."""
+    pick = rng.integers(len(balls), size=size)
+    c = np.array([balls[j].center for j in pick])
+    r = np.array([balls[j].radius for j in pick])
+    ang = rng.uniform(0.0, 2.0 * np.pi, size)
+    return c + (r + rng.uniform(0.0, 0.5, size))[:, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+
+
+def test_the_fast_paths_equal_the_reference_to_1e_12():
+    """One numpy arithmetic per controller is the reference (:func:`repel_pairs`, :class:`Attract` on a
+    batch of states); each fast path — the reference engine's plain-float one-state path and the batch
+    engine's compiled kernel — computes the same field to 1e-12 (relative) on random points."""
+    from mitlnav import api
+    from mitlnav.control.batch import _Engine
+
+    rng = np.random.default_rng(12)
+    goal = np.array(PAPER.ball("A").center)
+    balls = [PAPER.ball(o) for o in PAPER.obstacles]
+    rep = Repel.around(goal, balls, 0.4)
+    xs = _near_surfaces(rng, balls, 400)
+    reference = np.sum(rep.per_obstacle(xs), axis=-2)
+    fast = np.array([rep(0.0, x) for x in xs])
+    scale = np.maximum(1.0, np.abs(reference))
+    assert np.max(np.abs(fast - reference) / scale) < 1e-12
+    att = Attract(
+        goal, phase_parameters(np.array([-4.0, 11.0]), PAPER.ball("A"), 3.9, k=1.0, margin=0.01), 0.5
+    )
+    ref_att = att(2.0, xs)
+    assert (
+        np.max(np.abs(np.array([att(2.0, x) for x in xs]) - ref_att) / np.maximum(1.0, np.abs(ref_att)))
+        < 1e-12
+    )
+
+    p = api.plan(api.spec_of_world(PAPER), PAPER)
+    starts = rng.uniform(-10.0, 10.0, (60, 2))
+    eng = _Engine(p.automaton, PAPER, starts, 28.0, True)
+    eng.enter_all()  # every start in reach:A with its own phase
+    idx = np.arange(starts.shape[0])
+    for x in (_near_surfaces(rng, balls, 60), rng.uniform(-12.0, 12.0, (60, 2))):
+        t = rng.uniform(0.0, 3.0, 60)
+        compiled, numpy_ = eng.field(idx, t, x), eng.field_numpy(idx, t, x)
+        assert np.max(np.abs(compiled - numpy_) / np.maximum(1.0, np.abs(numpy_))) < 1e-12
+
+
 def test_task_laws_single_state_paths_equal_the_batch_code():
     from mitlnav.control.fields import CircleTask, ConvergeTask
 

@@ -449,6 +449,91 @@ def _bump(s: Array) -> Array:
     return np.where(np.abs(s) < 1.0, (1.0 - s * s) ** 2, 0.0)
 
 
+def _segment(x: Array, goal: Array, centre: Array) -> tuple[Array, Array, Array, Array, Array, Array]:
+    """e = x − x_d, q = x − pᵢ, ê, ‖e‖, λ (eq. 28) and ∇βᵢ (eq. 30) for broadcastable (..., n) arrays;
+    λ, ‖e‖ of shape (...,)."""
+    e = x - goal
+    q = x - centre
+    ee = np.sum(e * e, axis=-1)
+    at_goal = ee == 0.0
+    qe = np.sum(q * e, axis=-1)
+    lam = np.clip(np.where(at_goal, 1.0, qe / np.where(at_goal, 1.0, ee)), 0.0, 1.0)  # λ = 1 at x = x_d
+    lam_ = lam[..., None]
+    grad = 2.0 * (1.0 - lam_) * (q - lam_ * e)  # eq. (30), all three cases
+    # In the interior case ∇β ⊥ e analytically; remove the rounding residue along e so that
+    # u_β·e ≤ 0 holds to rounding even where σ/d is huge.
+    e_norm = np.sqrt(ee)
+    e_hat = e / np.where(at_goal, 1.0, e_norm)[..., None]
+    interior = (lam > 0.0) & (lam < 1.0)
+    grad = grad - np.where(interior[..., None], np.sum(grad * e_hat, axis=-1)[..., None] * e_hat, 0.0)
+    return e, q, e_hat, e_norm, lam, grad
+
+
+def repel_pairs(
+    x: Array,
+    goal: Array,
+    centre: Array,
+    radius: Array,
+    shell: Array,
+    normal: Array,
+    *,
+    band: bool = True,
+    band_angle: float = 0.2,
+    ray_tol: float = 1e-9,
+) -> Array:
+    """The terms u_βᵢ of eq. (29) (see :class:`Repel`) for pairs (state, avoided ball): the reference.
+
+    ``x``, the goal x_d, the centre pᵢ and the fixed normal nᵢ (:func:`fixed_normal`) are arrays of
+    shape (..., n), ``radius`` rᵢ and ``shell`` δᵢ = δ(δ + 2rᵢ) of shape (...,), all broadcast against
+    each other: one row per pair for the batch engine (starts in different modes have different
+    goals and δ), or the states against the avoided sets for :meth:`Repel.per_obstacle`.
+    """
+    n = x.shape[-1]
+    e, q, e_hat, e_norm, lam, grad = _segment(x, goal, centre)
+    r2 = radius**2
+    d = np.sum(q * q, axis=-1) - r2
+    s = np.clip(d / shell, 0.0, 1.0)
+    sigma = 2.0 * s**3 - 3.0 * s**2 + 1.0  # C¹ switch; 1 for d ≤ 0, 0 for d ≥ δᵢ
+    gain = sigma / np.maximum(d, _D_FLOOR * r2)  # finite inside obstacles
+    # ⊥ term on Mᵢ (angular tolerance) and, optionally, the widened band around it.
+    w = centre - goal  # pᵢ − x_d
+    w_norm = np.sqrt(np.sum(w * w, axis=-1))
+    q_norm = np.sqrt(np.sum(q * q, axis=-1))
+    denom = q_norm * w_norm
+    cos = np.where(denom > 0.0, np.sum(q * w, axis=-1) / np.where(denom > 0.0, denom, 1.0), -1.0)
+    on_ray = cos > 1.0 - ray_tol
+    # The unit direction of (x − x_d)^⊥: exactly on Mᵢ (v = (I − êêᵀ)(x − pᵢ) at rounding level)
+    # the fixed one — +90° rotation in 2-D, the projected nᵢ in n > 2 — and off it the side of
+    # the ray that x is on, v̂. Choosing the side matters: inside the angular tolerance a fixed
+    # sign pushes half of the cone back across the ray, and there it cancels the band exactly
+    # (a start on M₃ of Table I then collided with O3).
+    if n == 2:
+        fixed = _rot90(e_hat)
+    else:
+        nrm = normal - np.sum(normal * e_hat, axis=-1)[..., None] * e_hat
+        nrm_len = np.sqrt(np.sum(nrm * nrm, axis=-1))[..., None]
+        fixed = np.where(nrm_len > 0.0, nrm / np.where(nrm_len > 0.0, nrm_len, 1.0), 0.0)
+    v = q - np.sum(q * e_hat, axis=-1)[..., None] * e_hat
+    v_len = np.sqrt(np.sum(v * v, axis=-1))
+    # Below 1e-9·‖x − pᵢ‖, v is mostly cancellation error and its direction is meaningless.
+    tiny = v_len <= 1e-9 * q_norm
+    side = np.where(tiny[..., None], fixed, v / np.where(tiny, 1.0, v_len)[..., None])
+    side = side - np.sum(side * e_hat, axis=-1)[..., None] * e_hat  # re-orthogonalise to ê
+    side_len = np.sqrt(np.sum(side * side, axis=-1))[..., None]
+    side = np.where(side_len > 0.0, side / np.where(side_len > 0.0, side_len, 1.0), 0.0)
+    weight = np.where(on_ray, 1.0, 0.0)
+    if band:
+        angle = np.arccos(np.clip(cos, -1.0, 1.0))
+        weight = weight + _bump(angle / band_angle)
+    total = grad + (weight * e_norm)[..., None] * side
+    # Every term satisfies u_βᵢ·(x − x_d) ≤ 0 exactly (property 2); drop a positive rounding
+    # residue along ê, which the 1/dᵢ gain would otherwise amplify near the surfaces.
+    along = np.sum(total * e_hat, axis=-1)
+    total = total - np.maximum(along, 0.0)[..., None] * e_hat
+    result: Array = gain[..., None] * total
+    return result
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class Repel:
     """Obstacle field u_β = Σᵢ u_βᵢ over the avoided balls, all with one goal x_d (eqs. 29–32).
@@ -468,16 +553,20 @@ class Repel:
     * ``band`` (default **on**) adds the widened band of docs/numerics.md §5: inside the cone of
       half-angle θ = ``band_angle`` (0.2 rad) around Mᵢ, bump(angle/θ)·σᵢ/dᵢ·‖x − x_d‖·ŝᵢ. It is
       orthogonal to x − x_d (γ is untouched, so Prop. 2's funnel is kept) and (x − pᵢ)·v̂ ≥ 0 (dᵢ
-      is not decreased). Measured on Table I with goal A (k = 1, RK45, rtol 1e-8, δ auto): from
-      [0, −12] (on M_O4) the closest approach is 2e-10 without the band and 1.5e-3 with θ = 0.2
-      (1.5e-4 with θ = 0.05), with 7694 against 2546 right-hand-side calls; from [−12, 6]
-      (on M_O3) 1e-9 against 3.2e-3 (3332 against 1454 calls). Starts more than θ off every ray
-      are unaffected (the paper's start [−4, 11] is 33° off). Without it, βᵢ → 0 near the
-      ray and only the measure-zero ⊥ term repels, so the robot is pushed in until dᵢ ~ βᵢ.
+      is not decreased). Without it, βᵢ → 0 near the ray and only the measure-zero ⊥ term repels,
+      so the robot is pushed in until dᵢ ~ βᵢ; starts more than θ off every ray are unaffected (the
+      paper's start [−4, 11] is 33° off). docs/numerics.md §5 gives the closest approaches
+      measured with and without it.
     * Inside an obstacle (dᵢ ≤ 0) and at the surface the field stays finite: dᵢ is floored at
       1e-12·rᵢ², so the push is the paper's direction ((x − pᵢ)·∇βᵢ = 2(1 − λ)βᵢ ≥ 0) with a large
       finite magnitude. :meth:`clearance` lets the simulator stop on collision.
     * At x = x_d the field is 0 (the λ = 1 branch; βᵢ is undefined there, eq. 26).
+
+    One arithmetic, :func:`repel_pairs` (numpy, broadcasting), is the reference; a single 2-D state,
+    the integrator's usual call, takes a plain-float transcription of it (``_point2``, the one fast
+    path of the reference engine; ``benchmarks/bench_simulate.py`` measures the gain and
+    ``tests/test_controllers.py`` checks the two agree). The batch engine's compiled kernel
+    (:mod:`mitlnav.control.kernels`) is the other transcription.
 
     Parameters
     ----------
@@ -502,7 +591,6 @@ class Repel:
     _radii_list: list[float] = field(init=False, repr=False)
     _shell_list: list[float] = field(init=False, repr=False)
     _reach2_list: list[float] = field(init=False, repr=False)
-    _normals_list: list[list[float]] = field(init=False, repr=False)
     _w_list: list[list[float]] = field(init=False, repr=False)
     _w_norm_list: list[float] = field(init=False, repr=False)
 
@@ -521,14 +609,13 @@ class Repel:
         object.__setattr__(self, "normals", normals)
         shell = self.delta * (self.delta + 2.0 * radii)  # δᵢ of eq. (29)
         object.__setattr__(self, "_shell", shell)
-        # plain-float copies for the single-state path (:meth:`_point`)
+        # plain-float copies for the single 2-D state path (:meth:`_point2`)
         w = centres - goal
         object.__setattr__(self, "_goal_list", goal.tolist())
         object.__setattr__(self, "_centres_list", centres.tolist())
         object.__setattr__(self, "_radii_list", radii.tolist())
         object.__setattr__(self, "_shell_list", shell.tolist())
         object.__setattr__(self, "_reach2_list", (radii**2 + shell).tolist())  # ‖x − pᵢ‖² < rᵢ² + δᵢ
-        object.__setattr__(self, "_normals_list", normals.tolist())
         object.__setattr__(self, "_w_list", w.tolist())
         object.__setattr__(self, "_w_norm_list", np.linalg.norm(w, axis=-1).tolist())
 
@@ -560,38 +647,27 @@ class Repel:
         result: Array = np.min(dist - self.radii, axis=-1)
         return result
 
-    def _segment(
-        self, x: Array, centres: Array | None = None
+    def _rows(
+        self, x: Array, near: NDArray[np.intp] | None = None
     ) -> tuple[Array, Array, Array, Array, Array, Array]:
-        """e (..., 1, n), q = x − pᵢ (..., m, n), ê, ‖e‖ (..., 1), λ (..., m), ∇βᵢ (..., m, n)."""
-        e = (x - self.goal)[..., None, :]
-        q = x[..., None, :] - (self.centres if centres is None else centres)
-        ee = np.sum(e * e, axis=-1)
-        at_goal = ee == 0.0
-        qe = np.sum(q * e, axis=-1)
-        lam_t = np.where(at_goal, 1.0, qe / np.where(at_goal, 1.0, ee))  # eq. (28); λ = 1 at x = x_d
-        lam = np.clip(lam_t, 0.0, 1.0)
-        lam_ = lam[..., None]
-        grad = 2.0 * (1.0 - lam_) * (q - lam_ * e)  # eq. (30), all three cases
-        # In the interior case ∇β ⊥ e analytically; remove the rounding residue along e so that
-        # u_β·e ≤ 0 holds to rounding even where σ/d is huge.
-        e_norm = np.sqrt(ee)
-        e_hat = e / np.where(at_goal, 1.0, e_norm)[..., None]
-        interior = (lam > 0.0) & (lam < 1.0)
-        grad = grad - np.where(interior[..., None], np.sum(grad * e_hat, axis=-1)[..., None] * e_hat, 0.0)
-        return e, q, e_hat, e_norm, lam, grad
+        """x, x_d, pᵢ, rᵢ, δᵢ, nᵢ broadcast against each other: (..., m, n) and (..., m) (all sets, or
+        the sets ``near`` for one state)."""
+        if near is None:
+            return x[..., None, :], self.goal, self.centres, self.radii, self._shell, self.normals
+        return x, self.goal, self.centres[near], self.radii[near], self._shell[near], self.normals[near]
 
     def beta(self, x: ArrayLike) -> Array:
         """βᵢ(x) = ‖yᵢ − pᵢ‖², yᵢ = x − λᵢ(x − x_d) the closest point of [x, x_d] (eqs. 26–28); (..., m)."""
-        x = _as_points(x)
-        e, q, *_, lam, _ = self._segment(x)
+        xs, goal, centres, *_ = self._rows(_as_points(x))
+        e, q, _, _, lam, _ = _segment(xs, goal, centres)
         y_minus_p = q - lam[..., None] * e
         result: Array = np.sum(y_minus_p * y_minus_p, axis=-1)
         return result
 
     def grad_beta(self, x: ArrayLike) -> Array:
         """∇βᵢ(x) of eq. (30), shape (..., m, n)."""
-        return self._segment(_as_points(x))[-1]
+        xs, goal, centres, *_ = self._rows(_as_points(x))
+        return _segment(xs, goal, centres)[-1]
 
     def per_obstacle(self, x: ArrayLike) -> Array:
         """The terms u_βᵢ, shape (..., m, n) (eq. 29)."""
@@ -599,89 +675,34 @@ class Repel:
         m, n = self.centres.shape
         if m == 0:
             return np.zeros((*x.shape[:-1], 0, n))
-        return self._terms(x, self.centres, self.radii, self.normals)
-
-    def _terms(self, x: Array, centres: Array, radii: Array, normals: Array) -> Array:
-        """u_βᵢ for the given subset of the avoided balls (all of them in :meth:`per_obstacle`)."""
-        n = centres.shape[-1]
-        e, q, e_hat, e_norm, lam, grad = self._segment(x, centres)
-
-        r2 = radii**2
-        d = np.sum(q * q, axis=-1) - r2  # (..., m)
-        delta_i = self.delta * (self.delta + 2.0 * radii)
-        s = np.clip(d / delta_i, 0.0, 1.0)
-        sigma = 2.0 * s**3 - 3.0 * s**2 + 1.0  # C¹ switch; 1 for d ≤ 0, 0 for d ≥ δᵢ
-        gain = sigma / np.maximum(d, _D_FLOOR * r2)  # finite inside obstacles
-
-        # ⊥ term on Mᵢ (angular tolerance) and, optionally, the widened band around it.
-        w = centres - self.goal  # pᵢ − x_d, (m, n)
-        w_norm = np.linalg.norm(w, axis=-1)
-        q_norm = np.sqrt(np.sum(q * q, axis=-1))
-        denom = q_norm * w_norm
-        cos = np.where(denom > 0.0, np.sum(q * w, axis=-1) / np.where(denom > 0.0, denom, 1.0), -1.0)
-        on_ray = cos > 1.0 - self.ray_tol
-        # The unit direction of (x − x_d)^⊥: exactly on Mᵢ (v = (I − êêᵀ)(x − pᵢ) at rounding level)
-        # the fixed one — +90° rotation in 2-D, the projected nᵢ in n > 2 — and off it the side of
-        # the ray that x is on, v̂. Choosing the side matters: inside the angular tolerance a fixed
-        # sign pushes half of the cone back across the ray, and there it cancels the band exactly
-        # (a start on M₃ of Table I then collided with O3).
-        if n == 2:
-            fixed = _rot90(e_hat) * np.ones_like(q)
-        else:
-            nrm = normals - np.sum(normals * e_hat, axis=-1)[..., None] * e_hat
-            nrm_len = np.linalg.norm(nrm, axis=-1)[..., None]
-            fixed = np.where(nrm_len > 0.0, nrm / np.where(nrm_len > 0.0, nrm_len, 1.0), 0.0)
-        v = q - np.sum(q * e_hat, axis=-1)[..., None] * e_hat
-        v_len = np.linalg.norm(v, axis=-1)
-        # Below 1e-9·‖x − pᵢ‖, v is mostly cancellation error and its direction is meaningless.
-        tiny = v_len <= 1e-9 * q_norm
-        side = np.where(tiny[..., None], fixed, v / np.where(tiny, 1.0, v_len)[..., None])
-        side = side - np.sum(side * e_hat, axis=-1)[..., None] * e_hat  # re-orthogonalise to ê
-        side_len = np.linalg.norm(side, axis=-1)[..., None]
-        side = np.where(side_len > 0.0, side / np.where(side_len > 0.0, side_len, 1.0), 0.0)
-        weight = np.where(on_ray, 1.0, 0.0)
-        if self.band:
-            angle = np.arccos(np.clip(cos, -1.0, 1.0))
-            weight = weight + _bump(angle / self.band_angle)
-        total = grad + (weight * e_norm)[..., None] * side
-        # Every term satisfies u_βᵢ·(x − x_d) ≤ 0 exactly (property 2); drop a positive rounding
-        # residue along ê, which the 1/dᵢ gain would otherwise amplify near the surfaces.
-        along = np.sum(total * e_hat, axis=-1)
-        total = total - np.maximum(along, 0.0)[..., None] * e_hat
-        result: Array = gain[..., None] * total
-        return result
+        return repel_pairs(*self._rows(x), band=self.band, band_angle=self.band_angle, ray_tol=self.ray_tol)
 
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """u_β at state(s) ``x`` of shape (..., n); returns the same shape (eq. 32)."""
         x = _as_points(x)
-        if x.ndim == 1 and x.shape[0] == 2 and self.radii.size:
-            # One 2-D state (the integrator's usual case): find the sets whose δ-shell holds x
-            # (σᵢ = 0 outside it) in plain floats, then evaluate only their terms. Same value.
-            x0, x1 = float(x[0]), float(x[1])
-            near = [
-                i
-                for i, ((p0, p1), r2s) in enumerate(zip(self._centres_list, self._reach2_list, strict=True))
-                if (x0 - p0) ** 2 + (x1 - p1) ** 2 < r2s
-            ]
-            if not near:
-                return np.zeros(2)
-            return np.array(self._point2(x0, x1, near))
         if x.ndim == 1 and self.radii.size:
-            # One state: only the sets whose δ-shell contains x contribute (σᵢ = 0 outside it),
-            # so evaluate the full terms for those alone. Same value, ~10× cheaper.
+            # One state: only the sets whose δ-shell holds x contribute (σᵢ = 0 outside it).
             q = x - self.centres
             d = np.einsum("ij,ij->i", q, q) - self.radii**2
-            near_idx = np.flatnonzero(d < self._shell)
-            if near_idx.size == 0:
+            near = np.flatnonzero(d < self._shell)
+            if near.size == 0:
                 return np.zeros_like(x)
             if x.shape[0] == 2:
-                return np.array(self._point2(float(x[0]), float(x[1]), near_idx.tolist()))
-            return np.array(self._point(x.tolist(), near_idx.tolist()))
+                return np.array(self._point2(float(x[0]), float(x[1]), near.tolist()))
+            terms = repel_pairs(
+                *self._rows(x, near), band=self.band, band_angle=self.band_angle, ray_tol=self.ray_tol
+            )
+            single: Array = np.sum(terms, axis=0)
+            return single
         result: Array = np.sum(self.per_obstacle(x), axis=-2)
         return result
 
     def _point2(self, x0: float, x1: float, near: list[int]) -> tuple[float, float]:
-        """:meth:`_point` for n = 2 with scalar arithmetic (the common case, about 3× faster)."""
+        """:func:`repel_pairs` summed over the sets ``near`` for one 2-D state, in plain floats, term by term.
+
+        The integrator's hot path: numpy's per-call overhead on arrays of two numbers is most of the
+        cost of a right-hand side, so the same arithmetic is written out without it.
+        """
         g0, g1 = self._goal_list
         e0, e1 = x0 - g0, x1 - g1
         ee = e0 * e0 + e1 * e1
@@ -729,69 +750,6 @@ class Repel:
             out0 += gain * t0
             out1 += gain * t1
         return out0, out1
-
-    def _point(self, x: list[float], near: list[int]) -> list[float]:
-        """:meth:`_terms` summed over ``near``, for one state, in plain floats (the integrator's hot path).
-
-        The same arithmetic as the vectorised :meth:`_terms`, term by term (tests check they agree),
-        without numpy's per-call overhead on arrays of two or three numbers.
-        """
-        n = len(x)
-        goal = self._goal_list
-        e = [x[k] - goal[k] for k in range(n)]
-        ee = sum(c * c for c in e)
-        at_goal = ee == 0.0
-        e_norm = math.sqrt(ee)
-        inv = 1.0 if at_goal else 1.0 / e_norm
-        e_hat = [c * inv for c in e] if not at_goal else e
-        out = [0.0] * n
-        for i in near:
-            p = self._centres_list[i]
-            r = self._radii_list[i]
-            q = [x[k] - p[k] for k in range(n)]
-            qe = sum(q[k] * e[k] for k in range(n))
-            lam = 1.0 if at_goal else min(max(qe / ee, 0.0), 1.0)  # eq. (28)
-            grad = [2.0 * (1.0 - lam) * (q[k] - lam * e[k]) for k in range(n)]  # eq. (30)
-            if 0.0 < lam < 1.0:
-                g_e = sum(grad[k] * e_hat[k] for k in range(n))
-                grad = [grad[k] - g_e * e_hat[k] for k in range(n)]
-            r2 = r * r
-            qq = sum(c * c for c in q)
-            d = qq - r2
-            sv = min(max(d / self._shell_list[i], 0.0), 1.0)
-            gain = (2.0 * sv**3 - 3.0 * sv**2 + 1.0) / max(d, _D_FLOOR * r2)
-            w = self._w_list[i]
-            q_norm = math.sqrt(qq)
-            denom = q_norm * self._w_norm_list[i]
-            cos = sum(q[k] * w[k] for k in range(n)) / denom if denom > 0.0 else -1.0
-            if n == 2:
-                fixed = [-e_hat[1], e_hat[0]]
-            else:
-                nv = self._normals_list[i]
-                n_e = sum(nv[k] * e_hat[k] for k in range(n))
-                nrm = [nv[k] - n_e * e_hat[k] for k in range(n)]
-                nrm_len = math.sqrt(sum(c * c for c in nrm))
-                fixed = [c / nrm_len for c in nrm] if nrm_len > 0.0 else [0.0] * n
-            q_e = sum(q[k] * e_hat[k] for k in range(n))
-            v = [q[k] - q_e * e_hat[k] for k in range(n)]
-            v_len = math.sqrt(sum(c * c for c in v))
-            side = fixed if v_len <= 1e-9 * q_norm else [c / v_len for c in v]
-            s_e = sum(side[k] * e_hat[k] for k in range(n))
-            side = [side[k] - s_e * e_hat[k] for k in range(n)]
-            side_len = math.sqrt(sum(c * c for c in side))
-            side = [c / side_len for c in side] if side_len > 0.0 else [0.0] * n
-            weight = 1.0 if cos > 1.0 - self.ray_tol else 0.0
-            if self.band:
-                a = math.acos(min(max(cos, -1.0), 1.0)) / self.band_angle
-                if abs(a) < 1.0:
-                    weight += (1.0 - a * a) ** 2
-            total = [grad[k] + weight * e_norm * side[k] for k in range(n)]
-            along = sum(total[k] * e_hat[k] for k in range(n))
-            if along > 0.0:
-                total = [total[k] - along * e_hat[k] for k in range(n)]
-            for k in range(n):
-                out[k] += gain * total[k]
-        return out
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -1118,70 +1076,4 @@ def converge_batch(centre: Array, gain: Array, x: Array, core: float = 1e-4) -> 
     e = x - centre
     norm = np.sqrt(np.sum(e * e, axis=-1))
     result: Array = -(gain / np.sqrt(np.maximum(norm, core)))[:, None] * e
-    return result
-
-
-def repel_pairs(
-    x: Array,
-    goal: Array,
-    centre: Array,
-    radius: Array,
-    shell: Array,
-    normal: Array,
-    *,
-    band: bool = True,
-    band_angle: float = 0.2,
-    ray_tol: float = 1e-9,
-) -> Array:
-    """The terms u_βᵢ of eq. (29) for pairs (state, avoided ball), one per row: x, goal x_d, centre pᵢ,
-    normal nᵢ of shape (P, n), radius rᵢ and shell δᵢ = δ(δ + 2rᵢ) of shape (P,).
-
-    The arithmetic of :meth:`Repel.per_obstacle` term by term (tests check they agree), for the
-    batch engine, whose starts in different modes have different goals and δ.
-    """
-    n = x.shape[-1]
-    e = x - goal
-    q = x - centre
-    ee = np.sum(e * e, axis=-1)
-    at_goal = ee == 0.0
-    qe = np.sum(q * e, axis=-1)
-    lam = np.clip(np.where(at_goal, 1.0, qe / np.where(at_goal, 1.0, ee)), 0.0, 1.0)  # eq. (28)
-    lam_ = lam[:, None]
-    grad = 2.0 * (1.0 - lam_) * (q - lam_ * e)  # eq. (30)
-    e_norm = np.sqrt(ee)
-    e_hat = e / np.where(at_goal, 1.0, e_norm)[:, None]
-    interior = (lam > 0.0) & (lam < 1.0)
-    grad = grad - np.where(interior[:, None], np.sum(grad * e_hat, axis=-1)[:, None] * e_hat, 0.0)
-    r2 = radius**2
-    d = np.sum(q * q, axis=-1) - r2
-    s = np.clip(d / shell, 0.0, 1.0)
-    sigma = 2.0 * s**3 - 3.0 * s**2 + 1.0
-    gain = sigma / np.maximum(d, _D_FLOOR * r2)
-    w = centre - goal
-    w_norm = np.sqrt(np.sum(w * w, axis=-1))
-    q_norm = np.sqrt(np.sum(q * q, axis=-1))
-    denom = q_norm * w_norm
-    cos = np.where(denom > 0.0, np.sum(q * w, axis=-1) / np.where(denom > 0.0, denom, 1.0), -1.0)
-    on_ray = cos > 1.0 - ray_tol
-    if n == 2:
-        fixed = _rot90(e_hat)
-    else:
-        nrm = normal - np.sum(normal * e_hat, axis=-1)[:, None] * e_hat
-        nrm_len = np.sqrt(np.sum(nrm * nrm, axis=-1))[:, None]
-        fixed = np.where(nrm_len > 0.0, nrm / np.where(nrm_len > 0.0, nrm_len, 1.0), 0.0)
-    v = q - np.sum(q * e_hat, axis=-1)[:, None] * e_hat
-    v_len = np.sqrt(np.sum(v * v, axis=-1))
-    tiny = v_len <= 1e-9 * q_norm
-    side = np.where(tiny[:, None], fixed, v / np.where(tiny, 1.0, v_len)[:, None])
-    side = side - np.sum(side * e_hat, axis=-1)[:, None] * e_hat
-    side_len = np.sqrt(np.sum(side * side, axis=-1))[:, None]
-    side = np.where(side_len > 0.0, side / np.where(side_len > 0.0, side_len, 1.0), 0.0)
-    weight = np.where(on_ray, 1.0, 0.0)
-    if band:
-        angle = np.arccos(np.clip(cos, -1.0, 1.0))
-        weight = weight + _bump(angle / band_angle)
-    total = grad + (weight * e_norm)[:, None] * side
-    along = np.sum(total * e_hat, axis=-1)
-    total = total - np.maximum(along, 0.0)[:, None] * e_hat
-    result: Array = gain[:, None] * total
     return result
