@@ -109,7 +109,7 @@ def main() -> None:
 )
 @click.option(
     "--format", "fmt", type=click.Choice(["text", "json", "dot"]), default="text", show_default=True
-)
+)  # the names of mitlnav.io.export.FORMATS (listed here so that --help does not import the exporter)
 @click.option(
     "-o", "--output", type=click.Path(path_type=Path, dir_okay=False), help="Write here instead of stdout."
 )
@@ -136,13 +136,8 @@ def compile_cmd(
     _warn(p.warnings)
     _guided(p.guidance_notes)
     choice = _branch_lines(p.branches)
-    if fmt == "text":
-        title = f"{spec}: {len(p.schedule.visits)} visit(s), {len(p.automaton.Q)} modes"
-        text = export.to_text(p.automaton, title="\n".join([title, *choice]))
-    elif fmt == "json":
-        text = export.to_json(p.automaton) + "\n"
-    else:
-        text = export.to_dot(p.automaton, name=spec.stem)
+    title = f"{spec}: {len(p.schedule.visits)} visit(s), {len(p.automaton.Q)} modes"
+    text = export.render(fmt, p.automaton, title="\n".join([title, *choice]), name=spec.stem)
     if fmt != "text":
         for line in choice:
             click.echo(f"note: {line.strip()}", err=True)

@@ -6,6 +6,7 @@ import networkx as nx
 import pytest
 
 from mitlnav import api
+from mitlnav.io.export import flow_text
 from mitlnav.plan.automaton import AutomatonError, HybridAutomaton
 
 
@@ -86,7 +87,7 @@ def test_validate_rejects_a_broken_graph(paper):
 
 
 def test_compact_names_keep_every_set():
-    from mitlnav.plan.automaton import _compact
+    from mitlnav.plan.automaton import compact_names as _compact
 
     assert _compact(("O1", "O2")) == "O1, O2"
     assert _compact(("B", "O1", "O2", "O3", "X")) == "B, O1..O3, X"
@@ -102,7 +103,7 @@ def test_wait_and_leave_modes_have_the_shape_validate_asks_for():
     h = api.plan(api.parse_spec("G[0,5] !A & F[6,12] A & G[14,20] !A"), _fig2()).automaton
     assert [m.kind for m in h.modes()] == ["wait", "reach", "leave", "done", "violated"]
     wait, leave = h.mode("wait:A"), h.mode("leave:A")
-    assert h.guard("wait:A", "reach:A").kind == "elapsed" and wait.flow.describe() == "0"
+    assert h.guard("wait:A", "reach:A").kind == "elapsed" and flow_text(wait.flow) == "0"
     g = h.guard("leave:A", "done")
     assert g.kind == "enter" and g.goal == leave.flow.point and leave.flow.point.center is not None
     assert leave.invariant.until.offset <= 14.0

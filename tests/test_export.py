@@ -81,3 +81,29 @@ def test_json_round_trip_keeps_wait_and_leave_modes_and_point_goals():
     assert back.guard("leave:A", "done").goal == h.guard("leave:A", "done").goal
     dot = export.to_dot(h)
     assert '"wait:A"' in dot and '"leave:A"' in dot and "standoff(A)" in dot
+
+
+def test_the_format_registry_is_what_compile_offers(paper):
+    from mitlnav.cli import compile_cmd
+
+    choice = next(p for p in compile_cmd.params if p.name == "fmt")
+    assert list(choice.type.choices) == list(export.FORMATS)
+    assert export.render("text", paper) == export.to_text(paper)
+    assert export.render("json", paper) == export.to_json(paper) + "\n"
+    assert export.render("dot", paper, name="x") == export.to_dot(paper, name="x")
+    with pytest.raises(MitlError, match="unknown automaton format 'svg'"):
+        export.render("svg", paper)
+
+
+def test_loading_and_rendering_an_automaton_does_not_import_networkx(paper, tmp_path):
+    import sys
+
+    path = tmp_path / "h.json"
+    path.write_text(export.to_json(paper), encoding="utf-8")
+    code = (
+        "import sys; from mitlnav.io import export; "
+        f"h = export.from_json(open({str(path)!r}, encoding='utf-8').read()); "
+        "[export.render(f, h) for f in export.FORMATS]; print('networkx' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

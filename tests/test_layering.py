@@ -39,7 +39,7 @@ OWNERS = {
     "distributed": {"sweep"},
     "tqdm": {"cli"},
     "numba": {"control.kernels"},
-    "networkx": {"plan.schedule", "plan.automaton", "io.export"},
+    "networkx": {"plan.schedule", "plan.automaton"},
     "pyarrow": {"io.trajio", "sweep"},
 }
 
@@ -74,6 +74,16 @@ def test_third_party_imports_stay_in_their_module(path):
     for lib, owners in OWNERS.items():
         if lib in roots:
             assert _dotted(path) in owners, f"{_dotted(path)} imports {lib}"
+
+
+def test_every_owner_imports_its_library():
+    """No stale owner: a module listed for a library imports it (else the entry goes)."""
+    for lib, owners in OWNERS.items():
+        for owner in owners:
+            path = PKG.joinpath(*owner.split(".")).with_suffix(".py")
+            assert lib in {n.split(".")[0] for n in imported(path)}, (
+                f"{owner} is listed for {lib} but does not import it"
+            )
 
 
 def test_every_module_belongs_to_a_stage():

@@ -1,7 +1,9 @@
 """Exports of a hybrid automaton: text (the paper's τ notation and a mode table), JSON, DOT.
 
-Responsibility: ``HybridAutomaton → str`` in three formats, and ``dict → HybridAutomaton`` for
-the JSON schema, which is versioned (``"schema": "mitlnav.plan.automaton", "version": 2``) and
+Responsibility: ``HybridAutomaton → str`` in the formats of :data:`FORMATS` (keyed by name, as
+``mitlnav compile --format`` takes them), the text of a mode's flow, invariant, guards and resets
+that they share (:func:`flow_text`, …; the automaton itself holds data only), and
+``dict → HybridAutomaton`` for the JSON schema, which is versioned (``"schema": "mitlnav.plan.automaton", "version": 2``) and
 documented in :data:`JSON_SCHEMA_DOC`. The DOT output colours modes as the trajectory plots do
 (:mod:`mitlnav.io.palette`), following the paper's Figs. 4–6.
 """
@@ -10,7 +12,8 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from mitlnav.errors import MitlError
@@ -25,10 +28,28 @@ from mitlnav.plan.automaton import (
     ModeKind,
     PointGoal,
     Reset,
+    compact_names,
+    point_text,
 )
 from mitlnav.plan.bounds import At, tau_text
 
-__all__ = ["to_text", "to_json", "to_dict", "from_dict", "from_json", "to_dot", "JSON_SCHEMA", "JSON_VERSION"]
+__all__ = [
+    "FORMATS",
+    "Format",
+    "render",
+    "to_text",
+    "to_json",
+    "to_dict",
+    "from_dict",
+    "from_json",
+    "to_dot",
+    "flow_text",
+    "invariant_text",
+    "guard_text",
+    "reset_text",
+    "JSON_SCHEMA",
+    "JSON_VERSION",
+]
 
 JSON_SCHEMA = "mitlnav.plan.automaton"
 JSON_VERSION = 2
@@ -62,6 +83,66 @@ Point = {"label": str, "center": [float] | null, "radius": float}         # a go
 """
 
 
+# -- the parts: a mode's flow and invariant, a transition's guard and reset ---------------------
+def flow_text(f: Flow, numeric: bool = False) -> str:
+    """``u_γ(A, by τ1+3) + u_ψ(A) + u_β(B, O1..O4)`` (eqs. 15, 29–32, 34, 36); ``0`` when the mode holds still."""
+    terms = []
+    target = f.attract or (f.point.label if f.point is not None else None)
+    if f.via is not None:
+        terms.append(f"u_γ({point_text(f.via)}, by {f.by_text(numeric)})")
+    elif target:
+        by = f.deadline.numeric() if (numeric and f.deadline) else str(f.deadline)
+        terms.append(f"u_γ({target}, by {by})")
+    if f.task:
+        terms.append(f"u_ψ({f.task})")
+    if f.avoid:
+        terms.append(f"u_β({compact_names(f.avoid)})")
+    return " + ".join(terms) if terms else "0"
+
+
+def invariant_text(inv: Invariant, numeric: bool = False) -> str:
+    """``t ≤ 10, x ∉ B, O1..O4``; ``true`` when nothing is required."""
+    parts = []
+    if inv.until_text is not None:
+        parts.append(f"t ≤ {inv.until_text}")
+    elif inv.until is not None and not inv.until.is_infinite:
+        parts.append(f"t ≤ {inv.until.numeric() if numeric else inv.until}")
+    if inv.free_of:
+        parts.append(f"x ∉ {compact_names(inv.free_of)}")
+    return ", ".join(parts) if parts else "true"
+
+
+def guard_text(g: Guard, numeric: bool = False) -> str:
+    """The guard's condition: ``x ∈ A, t ≥ 5``, ``t ≥ τ1+3``, ``t > 10 or x ∈ B`` or ``‖x − (6.27, 5.18)‖ ≤ 0.5``."""
+
+    def b(x: At) -> str:
+        return x.numeric() if numeric else str(x)
+
+    if g.kind == "arrive":
+        assert g.point is not None
+        return f"‖x − {point_text(g.point)}‖ ≤ {g.radius:.3g}"
+    if g.kind == "enter":
+        rel = [x for x in g.not_before if x.offset > 0 or x.event]
+        where = g.region if g.region is not None else (g.goal.label if g.goal else "?")
+        return f"x ∈ {where}" + "".join(f", t ≥ {b(x)}" for x in rel)
+    if g.kind == "elapsed":
+        assert g.time is not None
+        return f"t ≥ {b(g.time)}"
+    parts = []
+    if g.time_text is not None:
+        parts.append(f"t > {g.time_text}")
+    elif g.time is not None:
+        parts.append(f"t > {b(g.time)}")
+    if g.sets:
+        parts.append(f"x ∈ {compact_names(g.sets)}")
+    return " or ".join(parts) if parts else "false"
+
+
+def reset_text(r: Reset) -> str:
+    """``τ1 := t``; empty when the transition sets no event clock."""
+    return f"{tau_text(r.event)} := t" if r.event else ""
+
+
 # -- text ------------------------------------------------------------------------------------
 def to_text(h: HybridAutomaton, *, title: str | None = None) -> str:
     """The decomposition in τ notation, the events, and a mode table (what ``mitlnav compile`` prints)."""
@@ -83,11 +164,16 @@ def to_text(h: HybridAutomaton, *, title: str | None = None) -> str:
     rows = [("mode", "flow ẋ =", "invariant", "transitions")]
     for m in h.modes():
         edges = [
-            f"{g.describe(numeric=True)} → {t}" + (f" [{r.describe()}]" if r.event else "")
+            f"{guard_text(g, numeric=True)} → {t}" + (f" [{reset_text(r)}]" if r.event else "")
             for t, g, r in h.successors(m.name)
         ]
         rows.append(
-            (m.name, m.flow.describe(numeric=True), m.invariant.describe(numeric=True), "; ".join(edges))
+            (
+                m.name,
+                flow_text(m.flow, numeric=True),
+                invariant_text(m.invariant, numeric=True),
+                "; ".join(edges),
+            )
         )
     widths = [max(len(r[i]) for r in rows) for i in range(3)]
     for i, r in enumerate(rows):
@@ -292,7 +378,9 @@ def to_dot(h: HybridAutomaton, *, name: str = "mitlnav") -> str:
         colour = mode_colour(m.name, order)
         if m.kind in REGION_KINDS:
             order += 1
-        label = f"{m.name}\\nẋ = {_dot_escape(m.flow.describe())}\\n{_dot_escape(m.invariant.describe())}"
+        label = (
+            f"{m.name}\\nẋ = {_dot_escape(flow_text(m.flow))}\\n{_dot_escape(invariant_text(m.invariant))}"
+        )
         font = "white" if m.kind in _DARK_KINDS else "black"
         lines.append(
             f'  "{_dot_escape(m.name)}" [label="{label}", fillcolor="{colour}", fontcolor="{font}"];'
@@ -300,8 +388,54 @@ def to_dot(h: HybridAutomaton, *, name: str = "mitlnav") -> str:
     x0 = f"x := {list(h.x0)}" if h.x0 else ""
     lines.append(f'  __start -> "{_dot_escape(h.initial)}" [label="{_dot_escape(x0)}"];')
     for u, v, g, r in h.transitions():
-        label = _dot_escape(g.describe()) + (f"\\n{_dot_escape(r.describe())}" if r.event else "")
+        label = _dot_escape(guard_text(g)) + (f"\\n{_dot_escape(reset_text(r))}" if r.event else "")
         style = ', style=dashed, color="#d62728"' if g.kind == "violation" else ""
         lines.append(f'  "{_dot_escape(u)}" -> "{_dot_escape(v)}" [label="{label}"{style}];')
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+# -- the registry ------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class Format:
+    """An output format of the automaton: its name, what it is, and ``render(h, title, name) → text``.
+
+    ``title`` heads the text format (the other formats leave it to the caller, on stderr); ``name``
+    names the DOT graph.
+    """
+
+    name: str
+    summary: str
+    render: Callable[[HybridAutomaton, str | None, str], str]
+
+
+def _text_format(h: HybridAutomaton, title: str | None, name: str) -> str:
+    return to_text(h, title=title)
+
+
+def _json_format(h: HybridAutomaton, title: str | None, name: str) -> str:
+    return to_json(h) + "\n"
+
+
+def _dot_format(h: HybridAutomaton, title: str | None, name: str) -> str:
+    return to_dot(h, name=name)
+
+
+#: The formats by name, in the order ``mitlnav compile --format`` lists them.
+FORMATS: Mapping[str, Format] = {
+    f.name: f
+    for f in (
+        Format("text", "the decomposition in τ notation, the events and the mode table", _text_format),
+        Format("json", f"the automaton as JSON (schema {JSON_SCHEMA}, version {JSON_VERSION})", _json_format),
+        Format("dot", "Graphviz DOT, modes coloured as the trajectory plots", _dot_format),
+    )
+}
+
+
+def render(fmt: str, h: HybridAutomaton, *, title: str | None = None, name: str = "mitlnav") -> str:
+    """The automaton in format ``fmt`` (a key of :data:`FORMATS`)."""
+    try:
+        f = FORMATS[fmt]
+    except KeyError:
+        raise MitlError(f"unknown automaton format {fmt!r} (known: {', '.join(FORMATS)})") from None
+    return f.render(h, title, name)

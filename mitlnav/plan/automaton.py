@@ -6,7 +6,9 @@ visible as properties. The ``networkx.DiGraph`` view (``.graph``) is built on fi
 that compiling a spec does not pay networkx's import. Modes carry *data*
 describing their controller terms (u_γ goal and deadline, u_β sets avoided, task), not callables:
 the controllers' parameters (eqs. 7–9) are computed by the simulator at each switch, from the
-time left, as the paper's values arise (docs/paper.md §5, docs/numerics.md §4).
+time left, as the paper's values arise (docs/paper.md §5, docs/numerics.md §4). How a mode, a
+guard or a reset reads as text is :mod:`mitlnav.io.export`'s business (its format registry); this
+module keeps only the decomposition's τ-notation strings, which the automaton's JSON schema carries.
 
 Graph schema of ``.graph`` (the structure is checked by :meth:`HybridAutomaton.validate`):
 
@@ -49,6 +51,9 @@ __all__ = [
     "Transition",
     "HybridAutomaton",
     "build",
+    "with_legs",
+    "point_text",
+    "compact_names",
     "AutomatonError",
 ]
 
@@ -142,20 +147,6 @@ class Flow:
         ot, dt = (o.numeric(), d.numeric()) if numeric else (str(o), str(d))
         return f"{ot} + {self.share:.3g}·({dt} − {ot})"
 
-    def describe(self, numeric: bool = False) -> str:
-        terms = []
-        target = self.attract or (self.point.label if self.point is not None else None)
-        if self.via is not None:
-            terms.append(f"u_γ({point_text(self.via)}, by {self.by_text(numeric)})")
-        elif target:
-            by = self.deadline.numeric() if (numeric and self.deadline) else str(self.deadline)
-            terms.append(f"u_γ({target}, by {by})")
-        if self.task:
-            terms.append(f"u_ψ({self.task})")
-        if self.avoid:
-            terms.append(f"u_β({_compact(self.avoid)})")
-        return " + ".join(terms) if terms else "0"
-
 
 @dataclass(frozen=True, slots=True)
 class Invariant:
@@ -166,16 +157,6 @@ class Invariant:
     until: At | None = None
     free_of: tuple[str, ...] = ()
     until_text: str | None = None
-
-    def describe(self, numeric: bool = False) -> str:
-        parts = []
-        if self.until_text is not None:
-            parts.append(f"t ≤ {self.until_text}")
-        elif self.until is not None and not self.until.is_infinite:
-            parts.append(f"t ≤ {self.until.numeric() if numeric else self.until}")
-        if self.free_of:
-            parts.append(f"x ∉ {_compact(self.free_of)}")
-        return ", ".join(parts) if parts else "true"
 
 
 @dataclass(frozen=True, slots=True)
@@ -199,39 +180,12 @@ class Guard:
     time_text: str | None = None
     goal: PointGoal | None = None
 
-    def describe(self, numeric: bool = False) -> str:
-        def b(x: At) -> str:
-            return x.numeric() if numeric else str(x)
-
-        if self.kind == "arrive":
-            assert self.point is not None
-            return f"‖x − {point_text(self.point)}‖ ≤ {self.radius:.3g}"
-
-        if self.kind == "enter":
-            rel = [x for x in self.not_before if x.offset > 0 or x.event]
-            where = self.region if self.region is not None else (self.goal.label if self.goal else "?")
-            return f"x ∈ {where}" + "".join(f", t ≥ {b(x)}" for x in rel)
-        if self.kind == "elapsed":
-            assert self.time is not None
-            return f"t ≥ {b(self.time)}"
-        parts = []
-        if self.time_text is not None:
-            parts.append(f"t > {self.time_text}")
-        elif self.time is not None:
-            parts.append(f"t > {b(self.time)}")
-        if self.sets:
-            parts.append(f"x ∈ {_compact(self.sets)}")
-        return " or ".join(parts) if parts else "false"
-
 
 @dataclass(frozen=True, slots=True)
 class Reset:
     """ρ(q, q′, x, e): the continuous state is kept (x′ = x); the event clock ``τ_event := t`` is set."""
 
     event: str | None = None
-
-    def describe(self) -> str:
-        return f"{tau_text(self.event)} := t" if self.event else ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -554,7 +508,7 @@ def with_legs(
 
 
 @lru_cache(maxsize=256)
-def _compact(names: tuple[str, ...]) -> str:
+def compact_names(names: tuple[str, ...]) -> str:
     """``('B', 'O1', 'O2', 'O3')`` → ``'B, O1..O3'`` (runs of numbered names folded)."""
     out: list[str] = []
     i = 0
@@ -859,7 +813,7 @@ def _decomposition_text(s: Schedule, obstacles: tuple[str, ...]) -> tuple[str, s
         forever += [o for o in obstacles if o not in forever]
         forever.sort(key=_natural)
         if forever and all(re.fullmatch(r"O\d+", o) for o in forever) and len(forever) > 2:
-            terms.append(f"⋀ □¬Oᵢ ({_compact(tuple(forever))})")
+            terms.append(f"⋀ □¬Oᵢ ({compact_names(tuple(forever))})")
         else:
             terms.extend(f"□¬{o}" for o in forever)
         out.append(" ∧ ".join(terms) if terms else "⊤")
