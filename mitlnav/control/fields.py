@@ -380,6 +380,12 @@ class Attract:
     closed loop never reaches, Prop. 2) ξ is clipped to :data:`XI_MAX`: a finite field that keeps
     pointing at x_d. The simulator watches :meth:`xi` for the terminal "funnel left" event.
 
+    One arithmetic, :func:`_u_gamma` (numpy, broadcasting), is the reference, shared with the batch
+    engine's :func:`attract_batch`; one 2-D state at one time, the integrator's usual call, takes the
+    same formula in plain floats (the one fast path of the reference engine, as :class:`Repel`'s; the
+    batch engine's compiled kernel is the other transcription, :mod:`mitlnav.control.kernels`;
+    ``tests/test_controllers.py`` holds both to the reference).
+
     Parameters
     ----------
     centre : ndarray, shape (n,)
@@ -410,8 +416,8 @@ class Attract:
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
         s = t - self.t0
+        p = self.params
         if isinstance(x, np.ndarray) and x.shape == (2,) and isinstance(s, float):  # one 2-D state
-            p = self.params
             e0, e1 = float(x[0]) - self._c0, float(x[1]) - self._c1
             if p.t1 > 0.0:
                 rho, half_alpha = p.gain_terms(s)
@@ -422,22 +428,16 @@ class Attract:
             xi1 = min((e0 * e0 + e1 * e1) / rho, XI_MAX)
             g = -(p.k * -math.log1p(-xi1) + half_alpha)
             return np.array((g * e0, g * e1))
-        e = _as_points(x) - self.centre
-        if e.ndim == 1 and np.ndim(s) == 0:  # one state: the same formula in floats (hot path)
-            p = self.params
-            if p.t1 > 0.0:
-                rho, half_alpha = p.gain_terms(float(s))
-            else:
-                decay = (p.rho0 - p.rho_inf) * math.exp(-p.l * s)
-                rho = decay + p.rho_inf
-                half_alpha = 0.5 * p.l * decay / rho
-            xi1 = min(float(e @ e) / rho, XI_MAX)
-            return -(p.k * -math.log1p(-xi1) + half_alpha) * e
-        xi = np.minimum(np.sum(e * e, axis=-1) / self.params.rho(s), XI_MAX)
-        eps = -np.log1p(-xi)
-        gain = self.params.k * eps + 0.5 * self.params.alpha(s)
-        result: Array = -gain[..., None] * e
-        return result
+        return _u_gamma(_as_points(x) - self.centre, p.k, p.rho(s), 0.5 * p.alpha(s))
+
+
+def _u_gamma(e: Array, k: float | Array, rho: ArrayLike, half_alpha: ArrayLike) -> Array:
+    """u_γ = −(k·ε(ξ) + α/2)·e of eq. (15) with ξ = ‖e‖²/ρ clipped to :data:`XI_MAX`, ε = −log1p(−ξ);
+    ``e = x − x_d`` of shape (..., n), ``k``, ``rho`` and ``half_alpha`` = α/2 broadcasting with (...)."""
+    xi = np.minimum(np.sum(e * e, axis=-1) / rho, XI_MAX)
+    gain = k * -np.log1p(-xi) + half_alpha
+    result: Array = -gain[..., None] * e
+    return result
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -1026,13 +1026,9 @@ def attract_xi_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Arra
 
 
 def attract_batch(centre: Array, p: PhaseArrays, t0: Array, t: Array, x: Array) -> Array:
-    """u_γ of eq. (15) per start, each with its own phase (ρ0, ρ∞, l, t0): the formula of :class:`Attract`."""
-    e = x - centre
+    """u_γ of eq. (15) per start, each with its own phase (ρ0, ρ∞, l, t0): :class:`Attract`'s arithmetic."""
     rho, half_alpha = p.rho_half_alpha(t - t0)
-    xi = np.minimum(np.sum(e * e, axis=-1) / rho, XI_MAX)
-    gain = p.k * -np.log1p(-xi) + half_alpha
-    result: Array = -gain[:, None] * e
-    return result
+    return _u_gamma(x - centre, p.k, rho, half_alpha)
 
 
 def circle_plane_batch(centre: Array, x_activation: Array) -> tuple[Array, Array, Array]:
