@@ -37,6 +37,7 @@ from mitlnav.world.model import Disturbance, World
 
 if TYPE_CHECKING:
     from mitlnav.api import Plan
+    from mitlnav.control.flows import Outcome
 
 __all__ = [
     "COLUMNS",
@@ -99,7 +100,7 @@ class SweepRow:
 
     run: int
     start: tuple[float, ...]
-    outcome: str
+    outcome: Outcome
     cause: str
     satisfied: bool | None
     robustness: float

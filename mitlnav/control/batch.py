@@ -46,7 +46,7 @@ from mitlnav.control.fields import (
     phase_parameters_batch,
     repel_pairs,
 )
-from mitlnav.control.flows import _VIA_DEPTH, ModeRun, guard_radius, initial_heading
+from mitlnav.control.flows import _VIA_DEPTH, ModeRun, Outcome, guard_radius, initial_heading
 from mitlnav.control.kernels import field_rows, step_rows
 from mitlnav.control.robots import SPEED_HEADROOM, Unicycle, kinematics
 from mitlnav.errors import SimulationError
@@ -111,7 +111,7 @@ class BatchRun:
     trajectory: Trajectory
     modes: tuple[ModeRun, ...]
     events: dict[str, float]
-    outcome: str
+    outcome: Outcome
     reason: str
     cause: str
     min_clearance: float
@@ -620,7 +620,7 @@ class _Engine:
         self.steps = np.zeros(N, dtype=np.int64)
         self.cut: dict[int, tuple[float, float]] = {}
         # results
-        self.outcome = ["done"] * N
+        self.outcome: list[Outcome] = ["done"] * N
         self.reason = ["every task completed"] * N
         self.cause = [""] * N
         self.timeline: list[list[ModeRun]] = [[] for _ in range(N)]
@@ -692,7 +692,7 @@ class _Engine:
         t = float(self.t[i])
         self.timeline[i].append(ModeRun(name, t if zero else float(self.mode_t0[i]), t, event, exit_))
 
-    def fail(self, i: int, outcome: str, reason: str, cause: str) -> None:
+    def fail(self, i: int, outcome: Outcome, reason: str, cause: str) -> None:
         self.outcome[i], self.reason[i], self.cause[i] = outcome, reason, cause
 
     def goto(self, idx: IntArray, target: str) -> None:

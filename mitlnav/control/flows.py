@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,6 +30,7 @@ from mitlnav.world.model import Ball, World
 _VIA_DEPTH = 1e-3
 
 __all__ = [
+    "Outcome",
     "ModeRun",
     "guard_radius",
     "ModeField",
@@ -41,6 +42,12 @@ __all__ = [
     "LeaveFunnel",
     "initial_heading",
 ]
+
+
+Outcome = Literal["done", "violated", "stalled", "failed"]
+"""How a run ended: ``done`` (the plan completed), ``violated`` (a deadline expired, a collision, the
+workspace or the funnel was left), ``stalled`` (a watchdog fired) or ``failed`` (the batch engine's
+integrator or evaluation budget gave out); both engines report it."""
 
 
 @dataclass(frozen=True, slots=True)

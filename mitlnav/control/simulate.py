@@ -36,13 +36,14 @@ from mitlnav.control.flows import (
     ModeEvent,
     ModeField,
     ModeRun,
+    Outcome,
     guard_radius,
     initial_heading,
     mode_field,
 )
 from mitlnav.control.robots import SPEED_HEADROOM, Kinematics, SingleIntegrator, kinematics
 from mitlnav.errors import SimulationError
-from mitlnav.plan.automaton import HybridAutomaton, Mode
+from mitlnav.plan.automaton import TERMINAL_KINDS, HybridAutomaton, Mode, ModeKind
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.model import World
@@ -66,7 +67,7 @@ class Run:
     trajectory: Trajectory
     modes: tuple[ModeRun, ...]
     events: dict[str, float]
-    outcome: str
+    outcome: Outcome
     reason: str
     min_clearance: float
     nearest_obstacle: str | None
@@ -183,7 +184,7 @@ class _Step:
     t: Array | None = None
     x: Array | None = None
     event: tuple[str, float] | None = None
-    outcome: tuple[str, str] | None = None
+    outcome: tuple[Outcome, str] | None = None
     notes: tuple[str, ...] = ()
 
 
@@ -520,14 +521,13 @@ def _wait_step(ctx: _Context, mode: Mode, t: float, x: Array) -> _Step:
 
 
 #: The step of each mode kind that moves (or waits); ``done`` and ``violated`` hold position to the end.
-_STEPS = {
+_STEPS: dict[ModeKind, Callable[[_Context, Mode, float, Array], _Step]] = {
     "reach": _reach_step,
     "leg": _leg_step,
     "leave": _reach_step,
     "task": _task_step,
     "wait": _wait_step,
 }
-_IDLE = ("done", "violated")
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -636,8 +636,9 @@ def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t
     notes: list[str] = []
     t = 0.0
     q = h.initial
-    outcome, reason = "done", "every task completed"
-    while (mode := h.mode(q)).kind not in _IDLE:
+    outcome: Outcome = "done"
+    reason = "every task completed"
+    while (mode := h.mode(q)).kind not in TERMINAL_KINDS:
         step = _STEPS[mode.kind](ctx, mode, t, x)
         if step.t is not None and step.x is not None:
             stitch.add(q, step.t, step.x)
