@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mitlnav.plan.travel import FUNNEL_SPEED_SHARE, FUNNEL_XI_STARTS, funnel_speed
-from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, Hold, Phase, Task
+from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, Direction, Hold, Phase, Task
 
 __all__ = [
     "Field",
@@ -788,7 +788,7 @@ class CircleTask:
         centre: ArrayLike,
         x_activation: ArrayLike,
         speed: float,
-        direction: str = "clockwise",
+        direction: Direction = "clockwise",
         max_radius: float | None = None,
     ) -> CircleTask:
         """The circle task activated at ``x_activation`` (d_a is the distance then).

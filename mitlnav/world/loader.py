@@ -15,7 +15,7 @@ import reprlib
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 import yaml
 
@@ -32,6 +32,7 @@ from mitlnav.world.model import (
     Circle,
     ControllerOptions,
     Converge,
+    Direction,
     Disturbance,
     Hold,
     Obstacle,
@@ -41,6 +42,7 @@ from mitlnav.world.model import (
     Robot,
     SimulationOptions,
     Task,
+    TaskKind,
     World,
 )
 
@@ -231,7 +233,8 @@ _ROBOT_KEYS = ("radius", "max_speed", "model", "lookahead", "max_turn_rate")
 _ROBOT_MODELS = ("single_integrator", "unicycle")
 _DISTURBANCE_KEYS = ("bound", "kind", "seed", "direction")
 _DISTURBANCE_KINDS = ("random", "constant")
-_TASK_KINDS = ("circle", "converge", "hold")
+_TASK_KINDS: tuple[TaskKind, ...] = get_args(TaskKind)
+_DIRECTIONS: tuple[Direction, ...] = get_args(Direction)
 
 
 class _Builder:
@@ -425,7 +428,7 @@ class _Builder:
             body = self.mapping(params, pkey, ("speed", "direction"))
             speed = self.number(body.get("speed", Circle().speed), f"{pkey}.speed", positive=True)
             direction = body.get("direction", Circle().direction)
-            if direction not in ("clockwise", "counterclockwise"):
+            if direction not in _DIRECTIONS:
                 raise self.fail(
                     f"{pkey}.direction", f"expected clockwise or counterclockwise, got {_show(direction)}"
                 )

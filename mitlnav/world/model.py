@@ -46,6 +46,10 @@ DEFAULT_LOOKAHEAD = 0.1
 
 RobotModel = Literal["single_integrator", "unicycle"]
 DisturbanceKind = Literal["random", "constant"]
+#: The task laws of Section V, as a region's ``task:`` names them.
+TaskKind = Literal["circle", "converge", "hold"]
+#: The circle task's sense of rotation.
+Direction = Literal["clockwise", "counterclockwise"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,7 +65,7 @@ class Circle:
     """Task: circle the centre at the activation distance (Section V, task A)."""
 
     speed: float = 2.0
-    direction: str = "clockwise"  # or "counterclockwise"
+    direction: Direction = "clockwise"
 
 
 @dataclass(frozen=True, slots=True)
