@@ -4,9 +4,10 @@ Run: python benchmarks/bench_simulate.py
 
 Reports medians over repeated in-process runs of ``api.run`` on specs/paper.yaml (and the CDC
 variant), the number of right-hand-side evaluations, and the cost per evaluation of the closed-loop
-field (u_γ + Σu_β at one state), beside a baseline measured in the same process: the same RK45
-integration (same tolerances, same number of steps) of a constant field, which is
-scipy's own per-evaluation overhead. Goal: ≤ 0.1 s for the paper world.
+field (u_γ + Σu_β at one state) through the one-state fast paths and through the numpy reference
+they transcribe (the ratio is what justifies keeping them), beside a baseline measured in the same
+process: the same RK45 integration (same tolerances, same number of steps) of a constant field,
+which is scipy's own per-evaluation overhead. Goal: ≤ 0.1 s for the paper world.
 """
 
 from __future__ import annotations
@@ -85,13 +86,23 @@ def main() -> None:
         for _t, x in zip(ts, xs, strict=True):
             -x  # noqa: B018 - the cost of ẋ = −x at the same states
 
+    def reference() -> None:
+        for t, x in zip(ts, xs, strict=True):
+            field(float(t), x[None, :])  # a one-row batch: every term's numpy reference arithmetic
+
     per = median(evaluate, 9) / n
     per_base = median(trivial, 9) / n
+    per_ref = median(reference, 5) / n
     print()
     print("| field | cost per evaluation | baseline ẋ = −x | ratio |")
     print("| --- | ---: | ---: | ---: |")
     print(
         f"| u_γ + Σu_β, reach:A, {n} states of the run | {per * 1e6:.1f} µs | {per_base * 1e6:.2f} µs | {per / per_base:.0f}× |"
+    )
+    # what the one-state fast paths (Attract's floats, Repel's 2-D floats) save over the reference
+    print(
+        f"| the same through the numpy reference (one-row batches) | {per_ref * 1e6:.1f} µs "
+        f"| the fast paths: {per * 1e6:.1f} µs | {per_ref / per:.1f}× |"
     )
 
 
