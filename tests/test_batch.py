@@ -219,8 +219,8 @@ def test_speed_limited_unicycle_and_disturbed_worlds_agree_with_the_reference(na
         # the reference flies the unicycle slowly (a Python right-hand side): three starts
         del starts[2]
     else:
-        # the B/O2 trap: a stall, at the same instant. (The unicycle's stall there is a chattering of
-        # ~1e-7 s steps where the last ulp decides when the watchdog fires: the README's figures.)
+        # the B/O2 trap: a stall, at the same instant (the unicycle there: see the README, whose figures
+        # were once a chattering of ~1e-7 s steps, the stall instant decided by the last ulp)
         starts.append((12.0, 8.0))
     seeds = [11 + 7 * i for i in range(len(starts))]
     runs = simulate_batch(p.automaton, w, np.array(starts), t_final=T, disturbance_seeds=seeds)
