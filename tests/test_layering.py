@@ -18,6 +18,7 @@ RANK = {
     "files": 0,
     "frozen": 0,
     "trajectory": 0,
+    "labels": 0,
     "spec": 1,
     "world": 2,
     "plan": 3,
@@ -124,3 +125,23 @@ def test_cli_start_up_does_not_import_the_heavy_libraries():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout.strip()
     assert out == ""
+
+
+def test_compile_runs_without_numpy(tmp_path: Path):
+    """``mitlnav compile`` parses, plans and prints without numpy (its start-up is the command's cost)."""
+    import subprocess
+    import sys
+
+    spec = Path(__file__).resolve().parent.parent / "specs" / "paper.mitl"
+    code = (
+        "import sys\n"
+        "from mitlnav.cli import main\n"
+        f"sys.argv = ['mitlnav', 'compile', {str(spec)!r}]\n"
+        "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+        "heavy = [m for m in ('numpy', 'scipy', 'matplotlib', 'networkx') if m in sys.modules]\n"
+        "print(','.join(heavy), file=sys.stderr)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert "modes" in run.stdout, run.stdout[:200]
+    assert run.stderr.strip() == ""

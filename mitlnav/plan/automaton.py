@@ -27,11 +27,11 @@ from typing import TYPE_CHECKING, Any, Literal, get_args
 
 from mitlnav.errors import MitlError, ScheduleError
 from mitlnav.frozen import FrozenDict
+from mitlnav.labels import LabelKind
 from mitlnav.plan.bounds import At, tau_text
 from mitlnav.plan.decompose import Visit
 from mitlnav.plan.schedule import Schedule
 from mitlnav.plan.travel import leave_time, standoff
-from mitlnav.trajectory import LabelKind
 from mitlnav.world.model import Ball, World
 
 if TYPE_CHECKING:  # networkx loads only when ``.graph`` is asked for
@@ -63,7 +63,7 @@ class AutomatonError(MitlError):
 
 
 ModeKind = Literal[LabelKind, "leg"]
-"""The kinds of a mode: its label's (:data:`~mitlnav.trajectory.LabelKind`) and ``leg``. reach: u_γ to a region; leg: u_γ to a via-point of a guided reach; task: the region's u_ψ; wait:
+"""The kinds of a mode: its label's (:data:`~mitlnav.labels.LabelKind`) and ``leg``. reach: u_γ to a region; leg: u_γ to a via-point of a guided reach; task: the region's u_ψ; wait:
 hold still outside every set avoided until a window closes; leave: u_γ to a standoff point out of a
 region that is avoided next; done/violated."""
 
