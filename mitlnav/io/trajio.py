@@ -26,7 +26,7 @@ import csv
 import io
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -428,17 +428,8 @@ def _table_samples(
 
     n = table.num_rows
 
-    def fail(reason: str, row: int | None) -> TrajectoryError:
-        if not row_numbers:
-            raise _Rejected
-        return TrajectoryError(reason + (f" (row {row + 1})" if row is not None else ""), path=where)
-
-    stamps = table.column(names[lay.time])
-    if stamps.null_count:
-        raise fail(f"column {lay.names[lay.time]}: an empty cell", _first_null(stamps))
-    st = stamps.to_numpy()
-    if st.dtype.kind not in "iuf":
-        raise fail(f"column {lay.names[lay.time]} is not numeric", None)
+    fail = _failer(where, row_numbers)
+    st = _numeric_column(table, names[lay.time], lay.names[lay.time], fail)
     if st.dtype.kind == "f" and not bool(np.all(np.isfinite(st))):
         raise fail(f"column {lay.names[lay.time]}: a value is not finite", int(np.argmin(np.isfinite(st))))
     inc = st[1:] > st[:-1]
@@ -497,6 +488,31 @@ def _table_samples(
     return st, x, modes
 
 
+def _failer(where: str, row_numbers: bool) -> Callable[[str, int | None], TrajectoryError]:
+    """The error for a bad cell of a table read from ``where``: with its row when ``row_numbers``
+    (Parquet), else :class:`_Rejected` so that the CSV reader words it with the file's line."""
+
+    def fail(reason: str, row: int | None) -> TrajectoryError:
+        if not row_numbers:
+            raise _Rejected
+        return TrajectoryError(reason + (f" (row {row + 1})" if row is not None else ""), path=where)
+
+    return fail
+
+
+def _numeric_column(
+    table: pa.Table, column: str, name: str, fail: Callable[[str, int | None], TrajectoryError]
+) -> NDArray[Any]:
+    """Column ``column`` (shown as ``name``) as a numpy array: no empty cell, a numeric type."""
+    c = table.column(column)
+    if c.null_count:
+        raise fail(f"column {name}: an empty cell", _first_null(c))
+    v: NDArray[Any] = c.to_numpy()
+    if v.dtype.kind not in "iuf":
+        raise fail(f"column {name} is not numeric", None)
+    return v
+
+
 def _table_theta(
     table: pa.Table, lay: _Layout, names: Sequence[str], where: str, row_numbers: bool
 ) -> NDArray[np.float64] | None:
@@ -505,18 +521,8 @@ def _table_theta(
         return None
     name = lay.names[lay.theta]
 
-    def fail(reason: str, row: int | None) -> TrajectoryError:
-        if not row_numbers:
-            raise _Rejected
-        return TrajectoryError(reason + (f" (row {row + 1})" if row is not None else ""), path=where)
-
-    c = table.column(names[lay.theta])
-    if c.null_count:
-        raise fail(f"column {name}: an empty cell", _first_null(c))
-    v = c.to_numpy()
-    if v.dtype.kind not in "iuf":
-        raise fail(f"column {name} is not numeric", None)
-    v = v.astype(np.float64)
+    fail = _failer(where, row_numbers)
+    v = _numeric_column(table, names[lay.theta], name, fail).astype(np.float64)
     if not bool(np.all(np.isfinite(v))):
         raise fail(f"column {name}: a value is not finite", int(np.argmin(np.isfinite(v))))
     return np.asarray(v, dtype=np.float64)

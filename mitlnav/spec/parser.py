@@ -675,23 +675,21 @@ class _Reducer:
         span = _from(ba, bb)
         return Implies(a, b, span=span), 1 + max(ha, hb), span
 
-    def or_(self, c: list[Any]) -> _Formula3:
+    @staticmethod
+    def _nary(node: type[Or] | type[And], c: list[Any]) -> _Formula3:
         first, rest = c
         span = _from(first[2], rest[-1][2])
         return (
-            Or((first[0], *(r[0] for r in rest)), span=span),
+            node((first[0], *(r[0] for r in rest)), span=span),
             1 + max(first[1], *(r[1] for r in rest)),
             span,
         )
 
+    def or_(self, c: list[Any]) -> _Formula3:
+        return self._nary(Or, c)
+
     def and_(self, c: list[Any]) -> _Formula3:
-        first, rest = c
-        span = _from(first[2], rest[-1][2])
-        return (
-            And((first[0], *(r[0] for r in rest)), span=span),
-            1 + max(first[1], *(r[1] for r in rest)),
-            span,
-        )
+        return self._nary(And, c)
 
     def until(self, c: list[Any]) -> _Formula3:
         (a, ha, ba), _, (b, hb, bb) = c
