@@ -117,6 +117,33 @@ def test_trap_where_b_meets_o2_ends_within_seconds_with_a_clear_outcome():
     assert p.guidance and r.outcome == "done" and v.satisfied
 
 
+def test_a_stall_within_the_first_progress_window_is_not_replayed_for_ever(paper_world, paper_plan, monkeypatch):
+    """A start inside B (an avoided set of the first mode) collapses the step size at once, so the
+    progress checkpoint already sits in the collapse; the replay of the path into the stall is
+    bounded (docs/numerics.md §3). It used to crawl for 10⁷ evaluations (256 s)."""
+    import mitlnav.control.simulate as sim
+
+    calls = 0
+    real = sim.solve_ivp
+
+    def counting(fun, *args, **kwargs):
+        def counted(t, x):
+            nonlocal calls
+            calls += 1
+            return fun(t, x)
+
+        return real(counted, *args, **kwargs)
+
+    monkeypatch.setattr(sim, "solve_ivp", counting)
+    p = paper_plan
+    start = np.array([3.15168761, 4.13989742])  # 0.2 from B's centre: inside B
+    r = sim.simulate(p.automaton, paper_world, x0=start, t_final=api.simulation_horizon(p))
+    assert r.outcome == "stalled" and "simulated time stopped advancing" in r.reason
+    assert calls <= 3 * 8_000 + 4_000  # the watched pass, then a replay of at most 2·4000 + 4000
+    assert r.trajectory.t[0] == 0.0 and np.all(np.diff(r.trajectory.t) > 0)
+    assert np.all(np.isfinite(r.trajectory.x))
+
+
 def test_three_dimensional_world_is_satisfied():
     _, r, v = run_world(api.load_world(SPECS / "space.yaml"))
     assert r.trajectory.dimension == 3

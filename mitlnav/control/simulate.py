@@ -253,6 +253,36 @@ def _events_of(
     return [_OnState(e, ctx.robot) for e in out]
 
 
+class _ReplayOverrun(Exception):
+    """The replay of a stalled segment needed more work than the first pass did to get there."""
+
+
+def _replay(solve: Any, f: Any, t: float, t_ok: float, evals_to_ok: int) -> Any:
+    """Re-integrate a stalled segment from ``t`` to ``t_ok``, the last time progress was normal.
+
+    The first pass reached ``t_ok`` in ``evals_to_ok`` right-hand-side evaluations; the replay
+    ends at ``t_ok`` instead of running on, so it needs about as many. It gets twice that plus
+    one stall window (docs/numerics.md §3): when the checkpoint itself sits in the region where
+    the step size collapsed (a stall that starts within its first 4 000 evaluations), an
+    unbounded replay would crawl there for millions of evaluations. Past the bound the path into
+    the stall is dropped (``None``) and the segment keeps only its two ends.
+    """
+    limit = 2 * max(evals_to_ok, 0) + 4_000
+    count = 0
+
+    def counted(tt: float, xx: Array) -> Array:
+        nonlocal count
+        count += 1
+        if count > limit:
+            raise _ReplayOverrun
+        return f(tt, xx)  # type: ignore[no-any-return]
+
+    try:
+        return solve(t_ok, counted)
+    except _ReplayOverrun:
+        return None
+
+
 def _integrate(
     ctx: _Context,
     mode: Mode,
@@ -287,14 +317,15 @@ def _integrate(
 
     if not t_limit > t:
         return _Segment(np.array([t]), x[None, :])
+    evals_before = watch.evals
     try:
         sol = solve(t_limit, rhs)
     except _Stall as stalled:
         # Replay, without the watchdog, up to the last time progress was normal, so that the
         # trace keeps the path that led into the stall; then end at the stall point.
         t_ok = min(stalled.t_ok, stalled.t)
-        if t_ok > t:
-            replay = solve(t_ok, f)
+        replay = _replay(solve, f, t, t_ok, watch.checkpoint_evals - evals_before) if t_ok > t else None
+        if replay is not None:
             tt, xx = _resample(replay, replay.t, ctx.ds, ctx.dt_max)
         else:
             tt, xx = np.array([t]), x[None, :]
