@@ -117,7 +117,9 @@ def test_trap_where_b_meets_o2_ends_within_seconds_with_a_clear_outcome():
     assert p.guidance and r.outcome == "done" and v.satisfied
 
 
-def test_a_stall_within_the_first_progress_window_is_not_replayed_for_ever(paper_world, paper_plan, monkeypatch):
+def test_a_stall_within_the_first_progress_window_is_not_replayed_for_ever(
+    paper_world, paper_plan, monkeypatch
+):
     """A start inside B (an avoided set of the first mode) collapses the step size at once, so the
     progress checkpoint already sits in the collapse; the replay of the path into the stall is
     bounded (docs/numerics.md §3). It used to crawl for 10⁷ evaluations (256 s)."""
