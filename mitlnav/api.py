@@ -224,6 +224,12 @@ def _plan_branch(
         warnings += preflight(h, world)
         if guide:
             h, guided = refine(h, world)
+            if guided:
+                from mitlnav.plan.feasibility import refuse_funnel_speed
+
+                # the legs flown are the guided ones: their funnels into small via-point balls end
+                # later than the direct reach the preflight walked
+                refuse_funnel_speed(h, world)
     return d, s, h, warnings, guided
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from pathlib import Path
 
@@ -396,6 +397,79 @@ def test_a_leg_the_saturated_funnel_cannot_fly_is_refused_with_the_numbers() -> 
         api.plan(api.spec_of_world(w), w)
     assert info.value.key == "robot.max_speed"
     assert "start → A" in info.value.reason and "needs speed 1.6" in info.value.reason
+
+
+@given(
+    e0=st.floats(2.0, 30.0),
+    r=st.floats(0.02, 2.0),
+    limit=st.floats(0.5, 8.0),
+    spare=st.floats(0.01, 3.0),
+)
+@settings(max_examples=30, deadline=None)
+def test_the_funnel_model_predicts_when_the_saturated_robot_enters(e0, r, limit, spare) -> None:
+    # approach_time, the preflight's radial model of u_γ under ‖u‖ ≤ ū, against the field itself
+    # integrated finely (RK4 at τ/4000, saturated): the same entry time to 1 % of the window
+    from mitlnav.control.fields import Attract
+    from mitlnav.control.robots import saturate
+    from mitlnav.plan.funnel import approach_time, phase_parameters
+    from mitlnav.world.model import Ball
+
+    ball = Ball((0.0, 0.0), r)
+    tau = 1.01 * (e0 - r) / limit * (1.0 + spare) + 1e-6
+    p = phase_parameters((e0, 0.0), ball, tau, k=1.0, margin=0.0, max_speed=limit)
+    predicted = approach_time(p, e0, r, limit, tau)
+    a = Attract(np.zeros(2), p, 0.0)
+    x, t, dt = np.array([e0, 0.0]), 0.0, tau / 4000
+    while t < tau and float(np.hypot(*x)) > r:
+        k1 = saturate(a(t, x), limit)
+        k2 = saturate(a(t + dt / 2, x + dt / 2 * k1), limit)
+        k3 = saturate(a(t + dt / 2, x + dt / 2 * k2), limit)
+        k4 = saturate(a(t + dt, x + dt * k3), limit)
+        x, t = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + dt
+    assert float(np.hypot(*x)) <= r  # entered by τ, and the model says so
+    assert predicted == pytest.approx(t, abs=0.01 * tau)
+    assert predicted >= (e0 - r) / limit * (1.0 - 1e-9)  # never faster than the limit
+
+
+def test_the_preflight_walk_predicts_each_legs_arrival_from_its_funnel() -> None:
+    # a guided leg into a small via-point ball ends 2–5 % later than its length at ū: the walk
+    # predicts the run's switch times (they start from the ball's far side, so never earlier)
+    import sys
+
+    from mitlnav.plan.feasibility import leg_speeds
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from bench_robot import robot_world
+
+    w = robot_world(48, "uni")
+    w = dataclasses.replace(w, robot=dataclasses.replace(w.robot, max_speed=1.05 * w.robot.max_speed))
+    p = api.plan(api.spec_of_world(w), w)  # 5 % faster than the refused world below: it flies
+    legs = leg_speeds(p.automaton, w)
+    r = api.run(p, w)
+    assert api.accepted(r, api.check(p.spec, r.trajectory, w))
+    ends = {m.name: m.end for m in r.modes}
+    ahead = 0
+    for leg in legs[:3]:  # the three legs to A: two via-points, then A
+        at_limit = leg.start + (leg.distance + leg.detour) / (0.99 * w.robot.max_speed)
+        assert leg.arrival >= ends[leg.mode] - 2e-3, (leg.mode, leg.arrival, ends[leg.mode])
+        assert leg.arrival == pytest.approx(ends[leg.mode], abs=0.02)
+        ahead += ends[leg.mode] > at_limit + 0.02
+    assert ahead >= 2  # the legs do end later than "as early as the limit allows"
+
+
+def test_a_late_chain_of_guided_legs_is_refused_up_front() -> None:
+    # the world of the study's one failure after a clean preflight (2-D unicycle, seed 48): the
+    # three legs to A end at 8.68, not 8.45, and B's leg then needs 7.04 s of its 6.99
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from bench_robot import robot_world
+
+    w = robot_world(48, "uni")
+    with pytest.raises(WorldError) as info:
+        api.plan(api.spec_of_world(w), w)
+    assert info.value.key == "robot.max_speed"
+    assert "A → B" in info.value.reason and "t = 10.68" in info.value.reason
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])

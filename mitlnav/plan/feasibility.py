@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 from mitlnav.errors import WorldError
 from mitlnav.plan.automaton import REGION_KINDS, HybridAutomaton
+from mitlnav.plan.funnel import approach_time, phase_parameters
 from mitlnav.plan.travel import FUNNEL_SLACK, SPEED_HEADROOM, leg_distance
 from mitlnav.world.geometry import overlapping_pairs
 from mitlnav.world.inflate import aim_radius, inflated, inflation
@@ -127,7 +128,9 @@ class LegSpeed:
     radius of the ball the leg starts from (it may start anywhere in it: a hold task stays where it
     entered, a circle task ends on its circle), ``detour`` how much longer than the straight gap
     the shortest way around the sets avoided is (2-D, :func:`~mitlnav.plan.travel.leg_distance`),
-    ``aim`` the aim radius, ``start`` and ``deadline`` the leg's window.
+    ``aim`` the aim radius, ``start`` and ``deadline`` the leg's window, ``arrival`` when the walk
+    predicts the aim ball entered (:func:`~mitlnav.plan.funnel.approach_time`; ``math.inf`` when
+    the funnel model misses the deadline).
     """
 
     mode: str
@@ -140,6 +143,7 @@ class LegSpeed:
     aim: float
     start: float
     deadline: float
+    arrival: float = math.nan
 
     @property
     def window(self) -> float:
@@ -152,12 +156,42 @@ class LegSpeed:
         return max(self.reach + self.spread - self.aim, 0.0) + self.detour
 
 
+def _arrival(
+    world: World, aim: Ball, distance: float, detour: float, window: float, speed: float, label: str
+) -> float:
+    """Seconds from a leg's switch until the funnel model enters ``aim`` (its deadline ``window``
+    away; an unbounded window gets the time the leg takes at ``speed`` four times over, a bound
+    the funnel of eq. 9 never needs)."""
+    if not distance > aim.radius:
+        return 0.0
+    if not math.isfinite(window):
+        window = 4.0 * (distance + detour) / speed + 1.0
+    if not window > 0.0:
+        return math.inf
+    override = world.controller.phases.get(label) if label in world.regions else None
+    start = (aim.center[0] + distance, *aim.center[1:])
+    try:
+        params = phase_parameters(
+            start, aim, window, k=world.controller.k, margin=0.0, override=override, max_speed=speed
+        )
+    except ValueError:
+        return math.inf
+    return approach_time(params, distance + detour, aim.radius, speed, window)
+
+
 def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
     """The plan's legs (reach modes, leave modes to their standoff, legs of a guided reach to their
-    via-points), walked from q0 with every τ at its earliest: each leg travels its distance at the
-    saturated speed ``SPEED_HEADROOM``·``max_speed`` and starts where the previous goal's aim ball
-    is (or at the start). Empty without a speed limit. The walk stops at a branch it cannot
-    resolve (a bound on an event of another branch).
+    via-points), walked from q0 as the robot will fly them: each leg starts from the far side of
+    the ball the previous one entered (or at the start), gets the funnel the simulator computes
+    at that switch (:func:`~mitlnav.plan.funnel.phase_parameters`, eqs. 7–9 under the saturated
+    speed ū = ``SPEED_HEADROOM``·``max_speed``), and ends when that funnel's radial model
+    (:func:`~mitlnav.plan.funnel.approach_time`) enters the aim ball, its way around the sets
+    avoided counted as extra distance; a leg released later (a guard's ``not_before``) waits.
+    Ending each leg at its length over ū instead — as early as the limit allows — is too
+    optimistic: u_γ slows as it closes on its ball (ξ falls like 1/t, Prop. 2), a via-point leg
+    ends 2–5 % late, and over a chain of legs that is the margin of a tight deadline. Empty
+    without a speed limit. The walk stops at a branch it cannot resolve (a bound on an event of
+    another branch) and at a leg the model does not get through by its deadline.
     """
     limit = world.robot.max_speed
     if limit is None:
@@ -193,11 +227,16 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
                 dist = max(0.0, math.dist(where.center, aim.center) - where.radius - aim.radius)
                 reach = math.dist(where.center, aim.center)
                 detour = max(0.0, leg_distance(world, where, aim, mode.flow.avoid) - dist)
+                arrival = t + _arrival(world, aim, reach + where.radius, detour, deadline - t, speed, label)
                 out.append(
-                    LegSpeed(q, origin, label, dist, reach, where.radius, detour, aim.radius, t, deadline)
+                    LegSpeed(
+                        q, origin, label, dist, reach, where.radius, detour, aim.radius, t, deadline, arrival
+                    )
                 )
+                if not math.isfinite(arrival):
+                    break
                 release = max([b.resolve(events) for b in guard.not_before] + [-math.inf])
-                t = max(t + (dist + detour) / speed, release)
+                t = max(arrival, release)
                 if reset.event:
                     events[reset.event] = t
                 where, origin = aim, label
@@ -224,9 +263,9 @@ def refuse_funnel_speed(h: HybridAutomaton, world: World) -> None:
     ‖x₀ − x_d‖ − ū·t < √ρ0 − v·t holds at t = 0 (eq. 7) and, both sides linear in t, up to the entry
     as long as the entry comes first. A leg is refused when its longest path (:attr:`LegSpeed.path`:
     from the far side of the ball it starts from, around the sets avoided) takes longer than t1 at
-    ū, with its window from the earliest walk of :func:`leg_speeds` — so a leg refused here is one
-    that no robot flown at ū can be sure to fly, even when every earlier leg ends as early as the
-    limit allows.
+    ū, with its window from the walk of :func:`leg_speeds` — each earlier leg ending when its own
+    funnel brings the robot in, not as early as the limit would allow — or when that walk's
+    funnel model enters the aim ball only after the deadline.
     """
     limit = world.robot.max_speed
     if limit is None:
@@ -243,9 +282,18 @@ def refuse_funnel_speed(h: HybridAutomaton, world: World) -> None:
                 world,
                 "robot.max_speed",
                 f"mode {leg.mode}: the leg {leg.origin} → {leg.goal} is {leg.distance:.3g} away, up to "
-                f"{leg.path:.3g} to fly into its aim ball, {available} (from t = {leg.start:.4g} at the "
-                f"earliest to t = {leg.deadline:.4g}): u_γ's funnel (eq. 15) needs speed {need:.3g}, above "
+                f"{leg.path:.3g} to fly into its aim ball, {available} (from t = {leg.start:.4g}, when the "
+                f"walk has the earlier legs done, to t = {leg.deadline:.4g}): u_γ's funnel (eq. 15) needs speed {need:.3g}, above "
                 f"the {SPEED_HEADROOM:g}·max_speed = {speed:.4g} the robot is flown at",
+            )
+        if not leg.arrival <= leg.deadline:
+            when = f"t = {leg.arrival:.4g}" if math.isfinite(leg.arrival) else "no time before it"
+            raise _fail(
+                world,
+                "robot.max_speed",
+                f"mode {leg.mode}: the leg {leg.origin} → {leg.goal} ({leg.path:.3g} to fly, from t = "
+                f"{leg.start:.4g}) is due by t = {leg.deadline:.4g}, and u_γ's funnel (eq. 15) flown at "
+                f"the {SPEED_HEADROOM:g}·max_speed = {speed:.4g} enters it at {when}",
             )
 
 
