@@ -141,7 +141,7 @@ def test_a_stall_within_the_first_progress_window_is_not_replayed_for_ever(
     start = np.array([3.15168761, 4.13989742])  # 0.2 from B's centre: inside B
     r = sim.simulate(p.automaton, paper_world, x0=start, t_final=api.simulation_horizon(p))
     assert r.outcome == "stalled" and "simulated time stopped advancing" in r.reason
-    assert calls <= 3 * 8_000 + 4_000  # the watched pass, then a replay of at most 2·4000 + 4000
+    assert calls <= 2 * 8_000 + 4_000  # the watched pass, then a replay of at most 8 000 + 4 000
     assert r.trajectory.t[0] == 0.0 and np.all(np.diff(r.trajectory.t) > 0)
     assert np.all(np.isfinite(r.trajectory.x))
 

@@ -257,17 +257,17 @@ class _ReplayOverrun(Exception):
     """The replay of a stalled segment needed more work than the first pass did to get there."""
 
 
-def _replay(solve: Any, f: Any, t: float, t_ok: float, evals_to_ok: int) -> Any:
+def _replay(solve: Any, f: Any, t: float, t_ok: float, evals_first: int) -> Any:
     """Re-integrate a stalled segment from ``t`` to ``t_ok``, the last time progress was normal.
 
-    The first pass reached ``t_ok`` in ``evals_to_ok`` right-hand-side evaluations; the replay
-    ends at ``t_ok`` instead of running on, so it needs about as many. It gets twice that plus
-    one stall window (docs/numerics.md §3): when the checkpoint itself sits in the region where
-    the step size collapsed (a stall that starts within its first 4 000 evaluations), an
-    unbounded replay would crawl there for millions of evaluations. Past the bound the path into
-    the stall is dropped (``None``) and the segment keeps only its two ends.
+    RK45 is deterministic, so the replay takes the first pass's steps, and ``t_ok`` — one
+    ``max_step`` before the checkpoint — is a time an accepted step of that pass reached: it gets
+    there with at most the ``evals_first`` evaluations the pass made in this segment. Should it
+    not (docs/numerics.md §3: a crawl into the region where the step size collapsed would take
+    millions of evaluations), past ``evals_first`` plus one progress window the path into the
+    stall is dropped (``None``) and the segment keeps only its two ends.
     """
-    limit = 2 * max(evals_to_ok, 0) + 4_000
+    limit = max(evals_first, 0) + 4_000
     count = 0
 
     def counted(tt: float, xx: Array) -> Array:
@@ -323,8 +323,10 @@ def _integrate(
     except _Stall as stalled:
         # Replay, without the watchdog, up to the last time progress was normal, so that the
         # trace keeps the path that led into the stall; then end at the stall point.
-        t_ok = min(stalled.t_ok, stalled.t)
-        replay = _replay(solve, f, t, t_ok, watch.checkpoint_evals - evals_before) if t_ok > t else None
+        # the checkpoint is the latest time the right-hand side was evaluated, perhaps a trial
+        # point of a step later rejected; an accepted step got within one step (≤ max_step) of it
+        t_ok = min(stalled.t_ok, stalled.t) - opts.max_step
+        replay = _replay(solve, f, t, t_ok, watch.evals - evals_before) if t_ok > t else None
         if replay is not None:
             tt, xx = _resample(replay, replay.t, ctx.ds, ctx.dt_max)
         else:
