@@ -8,8 +8,8 @@ Run: python benchmarks/bench_robot.py [--worlds N] [--quick]
    and a turn-rate limit (10–30 rad/s). Every world is either refused before the run (the reason is
    counted) or run and checked: accepted means done, satisfied, robustness ≥ margin and the
    trajectory's finite-difference speed ≤ max_speed. A failure after a preflight *without*
-   warnings is the figure to drive to 0; failures after a preflight warning about max_speed are
-   counted apart (both are failures). The preflight refuses legs that u_γ's speed-limited funnel
+   warnings is the figure to drive to 0; failures after a preflight warning about max_speed or
+   about thin δ-shells (docs/numerics.md §5) are counted apart (both are failures). The preflight refuses legs that u_γ's speed-limited funnel
    cannot fly (docs/design.md §4).
 2. Disturbance tolerance. For each example world, the largest bound d of a seeded smooth random
    disturbance (and of a constant drift) with which the run is still accepted, by bisection on
@@ -70,7 +70,7 @@ def classify(w: World) -> tuple[str, str]:
     speed_ok = limit is None or bool(np.all(fd <= limit))
     if api.accepted(r, v) and speed_ok:
         return "accepted", ""
-    warned = any("max_speed" in x for x in p.warnings)
+    warned = any("max_speed" in x or "thin δ-shells" in x for x in p.warnings)
     why = r.reason if r.outcome != "done" else f"robustness {v.robustness:.3g} < margin {w.margin:.3g}"
     if not speed_ok:
         why = f"speed {float(fd.max()):.4g} > {limit:g}"

@@ -472,6 +472,25 @@ def test_a_late_chain_of_guided_legs_is_refused_up_front() -> None:
     assert "A → B" in info.value.reason and "t = 10.68" in info.value.reason
 
 
+def test_thin_delta_shells_are_warned_about_with_the_binding_pair(paper_plan) -> None:
+    # a random world of the study (unicycle, seed 211) whose grown O5 comes within 1.3e-4 of the
+    # shrunk workspace: δ of eq. (29) is one per mode, below r̄, so every shell is 1.2e-4 thin and
+    # the run stalls at O2's surface, far from O5 (docs/numerics.md §5); the paper world's are not
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from bench_robot import robot_world
+
+    w = robot_world(211, "uni")
+    p = api.plan(api.spec_of_world(w), w)
+    thin = [x for x in p.warnings if "thin δ-shells" in x]
+    assert thin and "O5 against the workspace boundary" in thin[0] and "reach:B" in thin[0]
+    assert not any("thin δ-shells" in x for x in paper_plan.warnings)
+    # a point robot of the same world has no such pair: no warning
+    bare = dataclasses.replace(w, robot=dataclasses.replace(w.robot, radius=0.0, model="single_integrator"))
+    assert not any("thin δ-shells" in x for x in api.plan(api.spec_of_world(bare), bare).warnings)
+
+
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])
 def test_a_unicycle_log_keeps_its_heading_through_a_write_and_a_read(
     paper_unicycle, tmp_path, suffix

@@ -243,6 +243,12 @@ def mode_delta(world: World, avoided: Sequence[str], goal: str | Ball | None = N
 
 _MAX_LISTED = 10  # overlapping pairs named one by one in the warnings
 
+#: δ below this fraction of the smallest avoided radius is warned about: the δ-shell of eq. (29)
+#: is then so thin that a robot coming at a set head-on is turned within a sliver where u_β is
+#: stiff enough to collapse RK45's step size (a random world with two grown obstacles 3.4e-4
+#: apart, δ = 1.5e-4, stalled at the surface of a third).
+THIN_SHELL = 1e-3
+
 
 def check_mode_sets(world: World, avoided: Sequence[str], goal: str | None = None) -> list[str]:
     """Preflight warnings for one mode that avoids ``avoided`` at once while heading for ``goal``.
@@ -280,6 +286,15 @@ def check_mode_sets(world: World, avoided: Sequence[str], goal: str | None = Non
                 f"δ = {delta:.4g} ≥ r̄ = {rest.r_bar:.4f} ({rest.describe()}, not counting the "
                 "overlapping sets): Prop. 5 needs 0 < δ < r̄"
             )
+    smallest = min((b.radius for _, b in items), default=math.inf)
+    if items and 0.0 < delta < THIN_SHELL * smallest:
+        why = _positive_separation(balls, world.workspace_radius)
+        warnings.append(
+            f"thin δ-shells: δ = {delta:.3g} is under {THIN_SHELL:g} of the smallest avoided radius "
+            f"{smallest:.3g} (r̄ = {why.r_bar:.3g}, {why.describe()}): u_β acts only that close to "
+            "each surface, where it is stiff, and a run that comes at a set head-on can stall "
+            "(docs/numerics.md §5)"
+        )
     if goal is not None:
         g = world.ball(goal)
         inside: list[str] = []
