@@ -9,7 +9,10 @@ right-hand sides for the integrator.
 * :class:`Unicycle` — a differential-drive robot, s = (x, y, θ), ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω.
   The point p = (x, y) + ℓ(cos θ, sin θ) ahead of the axle follows the field through the
   near-identity diffeomorphism: ṗ = R(θ)·diag(1, ℓ)·(v, ω), so (v, ω) = (u·h, u·h⊥/ℓ) with h the
-  heading, gives ṗ = u exactly while the limits are not active. |v| ≤ max_speed, |ω| ≤ max_turn_rate.
+  heading, gives ṗ = u exactly while the limits are not active. |v| ≤ max_speed, |ω| ≤ max_turn_rate:
+  where ω would exceed the turn-rate limit, v and ω are scaled down together (the robot slows to
+  turn), so ṗ = κ·u, 0 < κ < 1, keeps the field's direction. Clipping ω alone let a fast robot
+  run straight on while the field turned, and its point entered grown obstacles.
 
 sat is the radial saturation u·min(1, ū/‖u‖): it keeps the field's direction (so u_β still pushes
 away from the sets, and u_γ still points into the funnel), but the funnel's rate (and so the deadline)
@@ -134,8 +137,9 @@ class Unicycle:
             u = saturate(f(t, p), v_max)
             v = float(u[0]) * c + float(u[1]) * st
             om = (-float(u[0]) * st + float(u[1]) * c) / ell
-            if om_max is not None:
-                om = min(max(om, -om_max), om_max)
+            if om_max is not None and abs(om) > om_max:
+                scale = om_max / abs(om)  # slow down to turn: ṗ = scale·u keeps the field's direction
+                v, om = v * scale, om * scale
             out = np.array((v * c, v * st, om))
             if w is not None:
                 out[:2] += w(t)
@@ -150,13 +154,15 @@ class Unicycle:
     def drive_rows(self, s: Array, u: Array) -> Array:
         """ṡ = (v cos θ, v sin θ, ω) for many states at once: rows ``s`` (k, 3) with the field ``u``
         (k, 2) at their points ℓ ahead, without the disturbance — the law of :meth:`closed_loop`, row by
-        row (the batch engine's): u saturated, v = u·h, ω = u·h⊥/ℓ clipped to ±max_turn_rate."""
+        row (the batch engine's): u saturated, v = u·h, ω = u·h⊥/ℓ, both scaled down together where |ω| would
+        exceed max_turn_rate."""
         c, st = np.cos(s[:, 2]), np.sin(s[:, 2])
         u = saturate(u, None if self.max_speed is None else SPEED_HEADROOM * self.max_speed)
         v = u[:, 0] * c + u[:, 1] * st
         om = (-u[:, 0] * st + u[:, 1] * c) / self.lookahead
         if self.max_turn_rate is not None:
-            om = np.minimum(np.maximum(om, -self.max_turn_rate), self.max_turn_rate)
+            scale = np.minimum(1.0, self.max_turn_rate / np.maximum(np.abs(om), 1e-300))
+            v, om = v * scale, om * scale
         return np.stack([v * c, v * st, om], axis=1)
 
 
