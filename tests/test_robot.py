@@ -459,7 +459,7 @@ def test_the_preflight_walk_predicts_each_legs_arrival_from_its_funnel() -> None
 
 def test_a_late_chain_of_guided_legs_is_refused_up_front() -> None:
     # the world of the study's one failure after a clean preflight (2-D unicycle, seed 48): the
-    # three legs to A end at 8.68, not 8.45, and B's leg then needs 7.04 s of its 6.99
+    # three legs to A end at 8.73, not 8.45, and B's leg then needs 7.04 s of its 6.93
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
@@ -469,7 +469,7 @@ def test_a_late_chain_of_guided_legs_is_refused_up_front() -> None:
     with pytest.raises(WorldError) as info:
         api.plan(api.spec_of_world(w), w)
     assert info.value.key == "robot.max_speed"
-    assert "A → B" in info.value.reason and "t = 10.68" in info.value.reason
+    assert "A → B" in info.value.reason and "t = 10.73" in info.value.reason
 
 
 def test_thin_delta_shells_are_warned_about_with_the_binding_pair(paper_plan) -> None:
@@ -489,6 +489,60 @@ def test_thin_delta_shells_are_warned_about_with_the_binding_pair(paper_plan) ->
     # a point robot of the same world has no such pair: no warning
     bare = dataclasses.replace(w, robot=dataclasses.replace(w.robot, radius=0.0, model="single_integrator"))
     assert not any("thin δ-shells" in x for x in api.plan(api.spec_of_world(bare), bare).warnings)
+
+
+def test_a_unicycle_slows_to_turn_so_its_point_keeps_the_fields_direction() -> None:
+    # where ω = u·h⊥/ℓ would pass max_turn_rate, v and ω are scaled down together: ṗ = κ·u
+    from mitlnav.control.robots import Unicycle
+
+    uni = Unicycle(0.1, max_speed=5.0, max_turn_rate=2.0)
+    u = np.array([0.3, 1.2])  # mostly sideways to the heading θ = 0: ω would be 12 rad/s
+    rhs = uni.closed_loop(lambda t, p: u, None)
+    s = np.array([1.0, 2.0, 0.0])
+    ds = rhs(0.0, s)
+    assert abs(ds[2]) == pytest.approx(2.0)
+    p_dot = ds[:2] + 0.1 * ds[2] * np.array([-math.sin(s[2]), math.cos(s[2])])
+    assert p_dot[0] * u[1] - p_dot[1] * u[0] == pytest.approx(0.0, abs=1e-12)  # parallel to u
+    assert p_dot @ u > 0 and np.linalg.norm(p_dot) == pytest.approx(np.linalg.norm(u) * 2.0 / 12.0)
+    rows = uni.drive_rows(s[None, :], u[None, :])[0]
+    assert np.allclose(rows, ds, rtol=0, atol=1e-15)  # the batch engine's law is the same
+    # within the limit nothing changes: ṗ = u exactly
+    slow = Unicycle(0.1, max_speed=5.0, max_turn_rate=20.0).closed_loop(lambda t, p: u, None)(0.0, s)
+    assert np.allclose(slow[:2] + 0.1 * slow[2] * np.array([0.0, 1.0]), u)
+
+
+def _fast_unicycle_world(i: int):
+    # worlds of a stress study beyond the README's ranges (max_speed 3–12, turn rate 5–30, ℓ to 0.2)
+    from worlds import random_sphere_world
+
+    from mitlnav.world.model import Robot
+
+    w = random_sphere_world(1000 + i // 3, 2)
+    rng = np.random.default_rng(77_000 + i)
+    radius, speed, margin = rng.uniform(0, 0.4), rng.uniform(3.0, 12.0), rng.uniform(0.005, 0.15)
+    robot = Robot(
+        float(radius), float(speed), "unicycle", float(rng.uniform(0.05, 0.2)), float(rng.uniform(5, 30))
+    )
+    return dataclasses.replace(w, robot=robot, margin=float(margin))
+
+
+@pytest.mark.parametrize(
+    "i, why",
+    [
+        (377, "turn rate 6.7 rad/s at 8.8 m/s: clipping ω alone ran the point into grown O3"),
+        (593, "ℓ = 0.18: a route grown without ℓ went for the gap between grown O4 and O5"),
+    ],
+)
+def test_fast_unicycles_with_slow_turns_are_accepted(i: int, why: str) -> None:
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    w = _fast_unicycle_world(i)
+    p = api.plan(api.spec_of_world(w), w)
+    r = api.run(p, w)
+    v = api.check(p.spec, r.trajectory, w)
+    assert api.accepted(r, v), (why, r.reason, v.robustness)
+    assert v.robustness >= w.margin
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])

@@ -11,7 +11,7 @@ hit ball, in the plane of x, the ball's centre and x_d, until x_d is in sight �
 nominal entry (the start, or the previous region's centre) with every avoided set inflated by the
 mode's δ. When the slide runs into another inflated set, the mode is *guided*: a route
 (:func:`mitlnav.plan.route.route`) with the sets inflated by ``s = min(δ, 0.9·r̄)`` (plus the body
-radius and the margin) gives the via-points; each leg is a u_γ funnel (eq. 15) to the next via-point
+radius, the margin and a unicycle's ℓ) gives the via-points; each leg is a u_γ funnel (eq. 15) to the next via-point
 with a share of the mode's time budget in proportion to its length, and the region's own reach mode
 becomes the last leg. On a guided approach u_β keeps the shell width ``δ_leg = 0.9·(s/2 − ε)``
 (ε = s/8, the via-point's arrival radius), less than the route's clearance s/2 less ε, so no shell
@@ -41,7 +41,7 @@ from mitlnav.plan.automaton import (
 )
 from mitlnav.plan.route import Route, RouteError, route
 from mitlnav.world.geometry import mode_delta, positive_separation
-from mitlnav.world.inflate import aim_radius
+from mitlnav.world.inflate import aim_radius, inflation
 from mitlnav.world.model import Ball, World
 
 __all__ = ["Approach", "GuidanceError", "trap", "refine", "describe_route", "travel_distance"]
@@ -213,7 +213,7 @@ def _guide(world: World, m: Mode, entry: tuple[float, ...]) -> Approach | None:
         return None
     balls = [world.ball(n) for n in avoided]
     goal = world.ball(goal_name)
-    body = world.robot.radius + world.margin
+    body = inflation(world)  # radius + margin (+ ℓ): the growth the controllers see
     guard_radius = aim_radius(world, goal_name)
     delta = mode_delta(world, avoided, goal_name)
     why = trap(entry, goal.center, guard_radius, balls, avoided, delta + body)
