@@ -1,6 +1,6 @@
 """Benchmark: real robots — a seeded study of random worlds, and the disturbance each example world tolerates.
 
-Run: python benchmarks/bench_robot.py [--worlds N] [--quick]
+Run: python benchmarks/bench_robot.py [--worlds N] [--quick] [--stress slow|fast]
 
 1. Study. ``N`` (default 240) random sphere worlds shaped like Section V (``tests/worlds.py``), a
    third each 2-D single integrator, 3-D single integrator and 2-D unicycle, with a random body
@@ -11,6 +11,8 @@ Run: python benchmarks/bench_robot.py [--worlds N] [--quick]
    warnings is the figure to drive to 0; failures after a preflight warning about max_speed or
    about thin δ-shells (docs/numerics.md §5) are counted apart (both are failures). The preflight refuses legs that u_γ's speed-limited funnel
    cannot fly (docs/design.md §4).
+   ``--stress``: worlds beyond those ranges instead (:func:`stress_world`): ``slow`` robots
+   (max_speed 1.2–3, tight deadlines) or ``fast`` ones (3–12, turn rates from 5 rad/s, ℓ to 0.2).
 2. Disturbance tolerance. For each example world, the largest bound d of a seeded smooth random
    disturbance (and of a constant drift) with which the run is still accepted, by bisection on
    [0, 4] (8 steps; the table gives the bracket's lower end rounded down to 3 decimals, the bound
@@ -55,6 +57,24 @@ def robot_world(seed: int, kind: str) -> World:
     return dataclasses.replace(w, robot=robot, margin=margin)
 
 
+def stress_world(i: int, slow: bool) -> World:
+    """World ``i`` of the stress study: seeds from 1000, body radius 0–0.4, margin 0.005–0.15, the
+    unicycle's ℓ 0.05–0.2 and turn rate 5–30 rad/s, and ``max_speed`` 1.2–3 (``slow``: deadlines
+    tight for the robot) or 3–12 (fast robots with slow turns)."""
+    kind = ("si2", "si3", "uni")[i % 3]
+    w = random_sphere_world(1000 + i // 3, 3 if kind == "si3" else 2)
+    rng = np.random.default_rng(77_000 + i)
+    lo, hi = (1.2, 3.0) if slow else (3.0, 12.0)
+    radius, speed, margin = rng.uniform(0.0, 0.4), rng.uniform(lo, hi), rng.uniform(0.005, 0.15)
+    if kind == "uni":
+        robot = Robot(
+            float(radius), float(speed), "unicycle", float(rng.uniform(0.05, 0.2)), float(rng.uniform(5, 30))
+        )
+    else:
+        robot = Robot(float(radius), float(speed))
+    return dataclasses.replace(w, robot=robot, margin=float(margin))
+
+
 def classify(w: World) -> tuple[str, str]:
     """(outcome, detail): refused / accepted / failed-clean / failed-warned."""
     spec = api.spec_of_world(w)
@@ -77,7 +97,7 @@ def classify(w: World) -> tuple[str, str]:
     return ("failed-warned" if warned else "failed-clean"), why[:100]
 
 
-def study(n_worlds: int) -> None:
+def study(n_worlds: int, stress: str | None = None) -> None:
     rows: dict[str, Counter[str]] = {}
     failures: list[tuple[str, int, str, str]] = []
     reasons: Counter[str] = Counter()
@@ -86,7 +106,7 @@ def study(n_worlds: int) -> None:
         kind = kinds[i % 3]
         seed = i // 3
         try:
-            w = robot_world(seed, kind)
+            w = robot_world(seed, kind) if stress is None else stress_world(i, stress == "slow")
         except RuntimeError:
             continue
         outcome, detail = classify(w)
@@ -94,7 +114,7 @@ def study(n_worlds: int) -> None:
         if outcome == "refused":
             reasons[detail] += 1
         elif outcome.startswith("failed"):
-            failures.append((kind, seed, outcome, detail))
+            failures.append((kind, seed if stress is None else i, outcome, detail))
     names = {"si2": "2-D single integrator", "si3": "3-D single integrator", "uni": "2-D unicycle"}
     cols = ("accepted", "refused", "failed-warned", "failed-clean")
     print("| robot | worlds | " + " | ".join(cols) + " |")
@@ -106,7 +126,8 @@ def study(n_worlds: int) -> None:
     for reason, count in reasons.most_common(6):
         print(f"refused {count}×: {reason}")
     for kind, seed, outcome, detail in failures:
-        print(f"{outcome}: {names[kind]} seed {seed}: {detail}")
+        label = "seed" if stress is None else "stress world"
+        print(f"{outcome}: {names[kind]} {label} {seed}: {detail}")
 
 
 def tolerance(path: Path, kind: str) -> float:
@@ -149,8 +170,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--worlds", type=int, default=240)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--stress", choices=("slow", "fast"), help="the stress study's worlds instead")
     args = ap.parse_args()
-    study(args.worlds)
+    study(args.worlds, args.stress)
     print()
     disturbances(args.quick)
 

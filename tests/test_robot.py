@@ -511,21 +511,6 @@ def test_a_unicycle_slows_to_turn_so_its_point_keeps_the_fields_direction() -> N
     assert np.allclose(slow[:2] + 0.1 * slow[2] * np.array([0.0, 1.0]), u)
 
 
-def _fast_unicycle_world(i: int):
-    # worlds of a stress study beyond the README's ranges (max_speed 3–12, turn rate 5–30, ℓ to 0.2)
-    from worlds import random_sphere_world
-
-    from mitlnav.world.model import Robot
-
-    w = random_sphere_world(1000 + i // 3, 2)
-    rng = np.random.default_rng(77_000 + i)
-    radius, speed, margin = rng.uniform(0, 0.4), rng.uniform(3.0, 12.0), rng.uniform(0.005, 0.15)
-    robot = Robot(
-        float(radius), float(speed), "unicycle", float(rng.uniform(0.05, 0.2)), float(rng.uniform(5, 30))
-    )
-    return dataclasses.replace(w, robot=robot, margin=float(margin))
-
-
 @pytest.mark.parametrize(
     "i, why",
     [
@@ -534,10 +519,14 @@ def _fast_unicycle_world(i: int):
     ],
 )
 def test_fast_unicycles_with_slow_turns_are_accepted(i: int, why: str) -> None:
+    # worlds of benchmarks/bench_robot.py --stress fast, beyond the study's ranges (max_speed 3–12,
+    # turn rate from 5 rad/s, ℓ to 0.2)
     import sys
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    w = _fast_unicycle_world(i)
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from bench_robot import stress_world
+
+    w = stress_world(i, slow=False)
     p = api.plan(api.spec_of_world(w), w)
     r = api.run(p, w)
     v = api.check(p.spec, r.trajectory, w)
