@@ -459,7 +459,7 @@ def test_the_preflight_walk_predicts_each_legs_arrival_from_its_funnel() -> None
 
 def test_a_late_chain_of_guided_legs_is_refused_up_front() -> None:
     # the world of the study's one failure after a clean preflight (2-D unicycle, seed 48): the
-    # three legs to A end at 8.73, not 8.45, and B's leg then needs 7.04 s of its 6.93
+    # three legs to A end at 8.73, not 8.45, and after its turn B's leg needs 7.04 s of its 6.77
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
@@ -469,7 +469,7 @@ def test_a_late_chain_of_guided_legs_is_refused_up_front() -> None:
     with pytest.raises(WorldError) as info:
         api.plan(api.spec_of_world(w), w)
     assert info.value.key == "robot.max_speed"
-    assert "A → B" in info.value.reason and "t = 10.73" in info.value.reason
+    assert "A → B" in info.value.reason and "from t = 10.9," in info.value.reason
 
 
 def test_thin_delta_shells_are_warned_about_with_the_binding_pair(paper_plan) -> None:

@@ -201,6 +201,8 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
     where, origin = Ball(_start_point(h, world), 0.0), "start"
     t = 0.0
     q = h.initial
+    turn_rate = world.robot.max_turn_rate if world.robot.is_unicycle else None
+    heading: tuple[float, ...] | None = (1.0, 0.0)  # a unicycle starts facing its first goal
     seen: set[str] = set()
     out: list[LegSpeed] = []
     while q not in seen:
@@ -227,6 +229,21 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
                 dist = max(0.0, math.dist(where.center, aim.center) - where.radius - aim.radius)
                 reach = math.dist(where.center, aim.center)
                 detour = max(0.0, leg_distance(world, where, aim, mode.flow.avoid) - dist)
+                toward = (
+                    tuple((a - b) / reach for a, b in zip(aim.center, where.center, strict=True))
+                    if reach > 0
+                    else None
+                )
+                if turn_rate is not None and origin != "start":
+                    # a unicycle turns toward the new leg first, slowing to do so (robots.Unicycle):
+                    # by the angle between the legs, or up to π after a task (its heading unknown)
+                    cos = (
+                        sum(a * b for a, b in zip(heading, toward, strict=True))
+                        if heading and toward
+                        else -1.0
+                    )
+                    t += math.acos(max(-1.0, min(1.0, cos))) / turn_rate
+                heading = toward
                 arrival = t + _arrival(world, aim, reach + where.radius, detour, deadline - t, speed, label)
                 out.append(
                     LegSpeed(
@@ -246,6 +263,7 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
                 if guard.time is None or guard.time.is_infinite:
                     break
                 t = max(t, guard.time.resolve(events))
+                heading = None  # a task ends facing any way
                 q = tgt
             else:
                 break
