@@ -138,12 +138,31 @@ class _Ev:
     on: str = "centre"
 
 
+def _distinct(a: NDArray[np.int64]) -> list[int]:
+    """The distinct values of ``a`` in increasing order (``np.unique``), without its sort when they are
+    all one value — a single start, or a chunk in lockstep in one mode, every step."""
+    if a.size == 0:
+        return []
+    first = a.flat[0]
+    if a.size == 1 or bool((a == first).all()):
+        return [int(first)]
+    return [int(v) for v in np.unique(a)]
+
+
 class _Kind:
     """A mode kind of the batch engine: what happens on entry, its terminal events and where they lead.
 
     The field of a mode is a sum of the paper's terms, registered in the engine's tables by the kind:
     u_γ to a centre (eq. 15), a task law (Section V) and u_β over the avoided sets (eqs. 29–32).
     """
+
+    def directions(self) -> Array:
+        """The events' crossing directions, as an array (kept once the events are known)."""
+        cached: Array | None = getattr(self, "_directions", None)
+        if cached is None or cached.size != len(self.events):
+            cached = np.array([e.direction for e in self.events], dtype=float)
+            self._directions = cached
+        return cached
 
     def __init__(self, eng: _Engine, mode: Mode) -> None:
         self.eng = eng
@@ -854,7 +873,7 @@ class _Engine:
             if idx.size == 0:
                 return
             qs = self.q[idx]
-            for qi in np.unique(qs).tolist():
+            for qi in _distinct(qs):
                 sel = idx[qs == qi]
                 self.mode_t0[sel] = self.t[sel]
                 kind = self.kinds.get(qi)
@@ -1092,14 +1111,14 @@ class _Engine:
         t_end = t1.copy()
         what = np.full(a_idx.size, -2)  # -2: continue, -1: time limit, ≥ 0: event
         qs = self.q[a_idx]
-        for qi in np.unique(qs).tolist():
+        for qi in _distinct(qs):
             sel = np.flatnonzero(qs == qi)
             kind = self.kinds[qi]
             ii = a_idx[sel]
             g_old = self.g[ii, : len(kind.events)]
             g_new = self.events_at(kind, ii, t1[sel], y1[sel])
             self.g[ii, : len(kind.events)] = g_new
-            dirs = np.array([e.direction for e in kind.events])
+            dirs = kind.directions()
             up = (g_old <= 0) & (g_new >= 0)
             down = (g_old >= 0) & (g_new <= 0)
             active = (up & (dirs > 0)) | (down & (dirs < 0))
@@ -1149,9 +1168,9 @@ class _Engine:
         # exits
         self.t[a_idx[ev_rows]] = t_end[ev_rows]
         self.y[a_idx[ev_rows]] = y_end[ev_rows]
-        for qi in np.unique(qs).tolist():
+        for qi in _distinct(qs):
             kind = self.kinds[qi]
-            for w in np.unique(what[(qs == qi) & (what > -2)]).tolist():
+            for w in _distinct(what[(qs == qi) & (what > -2)]):
                 kind.leave(a_idx[(qs == qi) & (what == w)], int(w))
 
     def run(self) -> list[BatchRun]:
