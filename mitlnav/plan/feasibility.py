@@ -130,7 +130,8 @@ class LegSpeed:
     the shortest way around the sets avoided is (2-D, :func:`~mitlnav.plan.travel.leg_distance`),
     ``aim`` the aim radius, ``start`` and ``deadline`` the leg's window, ``arrival`` when the walk
     predicts the aim ball entered (:func:`~mitlnav.plan.funnel.approach_time`; ``math.inf`` when
-    the funnel model misses the deadline).
+    the funnel model misses the deadline), ``turn`` the time a unicycle spends turning toward the
+    leg before it (included in ``start``).
     """
 
     mode: str
@@ -144,6 +145,7 @@ class LegSpeed:
     start: float
     deadline: float
     arrival: float = math.nan
+    turn: float = 0.0
 
     @property
     def window(self) -> float:
@@ -242,12 +244,26 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
                         if heading and toward
                         else -1.0
                     )
-                    t += math.acos(max(-1.0, min(1.0, cos))) / turn_rate
+                    turn = math.acos(max(-1.0, min(1.0, cos))) / turn_rate
+                    t += turn
+                else:
+                    turn = 0.0
                 heading = toward
                 arrival = t + _arrival(world, aim, reach + where.radius, detour, deadline - t, speed, label)
                 out.append(
                     LegSpeed(
-                        q, origin, label, dist, reach, where.radius, detour, aim.radius, t, deadline, arrival
+                        q,
+                        origin,
+                        label,
+                        dist,
+                        reach,
+                        where.radius,
+                        detour,
+                        aim.radius,
+                        t,
+                        deadline,
+                        arrival,
+                        turn,
                     )
                 )
                 if not math.isfinite(arrival):
@@ -270,6 +286,14 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
         except KeyError:  # a bound on an event this walk has not met (another branch): stop here
             break
     return out
+
+
+def _turned(leg: LegSpeed) -> str:
+    return (
+        f" and the unicycle has turned toward this one ({leg.turn:.3g} s at max_turn_rate)"
+        if leg.turn > 0
+        else ""
+    )
 
 
 def refuse_funnel_speed(h: HybridAutomaton, world: World) -> None:
@@ -301,7 +325,7 @@ def refuse_funnel_speed(h: HybridAutomaton, world: World) -> None:
                 "robot.max_speed",
                 f"mode {leg.mode}: the leg {leg.origin} → {leg.goal} is {leg.distance:.3g} away, up to "
                 f"{leg.path:.3g} to fly into its aim ball, {available} (from t = {leg.start:.4g}, when the "
-                f"walk has the earlier legs done, to t = {leg.deadline:.4g}): u_γ's funnel (eq. 15) needs speed {need:.3g}, above "
+                f"walk has the earlier legs done{_turned(leg)}, to t = {leg.deadline:.4g}): u_γ's funnel (eq. 15) needs speed {need:.3g}, above "
                 f"the {SPEED_HEADROOM:g}·max_speed = {speed:.4g} the robot is flown at",
             )
         if not leg.arrival <= leg.deadline:
