@@ -355,6 +355,17 @@ def test_a_fast_leg_gets_a_linearly_shrinking_funnel_with_continuous_rho_and_alp
         assert np.allclose(a(t, x), a(t, x[None, :])[0])
 
 
+def _saturated_rk4_step(a, t: float, x: np.ndarray, dt: float, limit: float) -> np.ndarray:
+    """One classical RK4 step of ẋ = sat(u_γ(t, x)) (the robot flown at most at ``limit``)."""
+    from mitlnav.control.robots import saturate
+
+    k1 = saturate(a(t, x), limit)
+    k2 = saturate(a(t + dt / 2, x + dt / 2 * k1), limit)
+    k3 = saturate(a(t + dt / 2, x + dt / 2 * k2), limit)
+    k4 = saturate(a(t + dt, x + dt * k3), limit)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 @given(
     e0=st.floats(2.0, 30.0),
     r=st.floats(0.2, 2.0),
@@ -366,7 +377,6 @@ def test_the_saturated_robot_stays_in_the_speed_limited_funnel_and_enters_by_t1(
     # any leg the robot can fly straight at the saturated speed within t1 = τ/(1 + s): it stays
     # inside the funnel (ξ < 1) and enters the aim ball by t1 (the preflight's criterion)
     from mitlnav.control.fields import Attract, phase_parameters
-    from mitlnav.control.robots import saturate
     from mitlnav.world.model import Ball
 
     ball = Ball((0.0, 0.0), r / 0.99)
@@ -377,11 +387,7 @@ def test_the_saturated_robot_stays_in_the_speed_limited_funnel_and_enters_by_t1(
     x, t, dt = np.array([e0, 0.0]), 0.0, tau / 1500
     t_end = p.t1 if p.v > 0 else tau
     while t < t_end and float(np.hypot(*x)) > r:
-        k1 = saturate(a(t, x), limit)
-        k2 = saturate(a(t + dt / 2, x + dt / 2 * k1), limit)
-        k3 = saturate(a(t + dt / 2, x + dt / 2 * k2), limit)
-        k4 = saturate(a(t + dt, x + dt * k3), limit)
-        x, t = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + dt
+        x, t = _saturated_rk4_step(a, t, x, dt, limit), t + dt
         assert float(a.xi(t, x)) < 1.0, (t, x)
     assert float(np.hypot(*x)) <= r, (t, t_end, x)  # entered by t1
 
@@ -410,7 +416,6 @@ def test_the_funnel_model_predicts_when_the_saturated_robot_enters(e0, r, limit,
     # approach_time, the preflight's radial model of u_γ under ‖u‖ ≤ ū, against the field itself
     # integrated finely (RK4 at τ/4000, saturated): the same entry time to 1 % of the window
     from mitlnav.control.fields import Attract
-    from mitlnav.control.robots import saturate
     from mitlnav.plan.funnel import approach_time, phase_parameters
     from mitlnav.world.model import Ball
 
@@ -421,11 +426,7 @@ def test_the_funnel_model_predicts_when_the_saturated_robot_enters(e0, r, limit,
     a = Attract(np.zeros(2), p, 0.0)
     x, t, dt = np.array([e0, 0.0]), 0.0, tau / 4000
     while t < tau and float(np.hypot(*x)) > r:
-        k1 = saturate(a(t, x), limit)
-        k2 = saturate(a(t + dt / 2, x + dt / 2 * k1), limit)
-        k3 = saturate(a(t + dt / 2, x + dt / 2 * k2), limit)
-        k4 = saturate(a(t + dt, x + dt * k3), limit)
-        x, t = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + dt
+        x, t = _saturated_rk4_step(a, t, x, dt, limit), t + dt
     assert float(np.hypot(*x)) <= r  # entered by τ, and the model says so
     assert predicted == pytest.approx(t, abs=0.01 * tau)
     assert predicted >= (e0 - r) / limit * (1.0 - 1e-9)  # never faster than the limit

@@ -24,6 +24,7 @@ field, its terminal events and where each event leads.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -156,13 +157,10 @@ class _Kind:
     u_γ to a centre (eq. 15), a task law (Section V) and u_β over the avoided sets (eqs. 29–32).
     """
 
+    @functools.cached_property
     def directions(self) -> Array:
-        """The events' crossing directions, as an array (kept once the events are known)."""
-        cached: Array | None = getattr(self, "_directions", None)
-        if cached is None or cached.size != len(self.events):
-            cached = np.array([e.direction for e in self.events], dtype=float)
-            self._directions = cached
-        return cached
+        """The events' crossing directions, as an array (the events are fixed once the kind is built)."""
+        return np.array([e.direction for e in self.events], dtype=float)
 
     def __init__(self, eng: _Engine, mode: Mode) -> None:
         self.eng = eng
@@ -1118,7 +1116,7 @@ class _Engine:
             g_old = self.g[ii, : len(kind.events)]
             g_new = self.events_at(kind, ii, t1[sel], y1[sel])
             self.g[ii, : len(kind.events)] = g_new
-            dirs = kind.directions()
+            dirs = kind.directions
             up = (g_old <= 0) & (g_new >= 0)
             down = (g_old >= 0) & (g_new <= 0)
             active = (up & (dirs > 0)) | (down & (dirs < 0))

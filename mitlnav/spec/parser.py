@@ -706,25 +706,25 @@ class _Reducer:
         span = _from_tok(tok, box)
         return Not(a, span=span), 1 + h, span
 
-    def eventually(self, c: list[Any]) -> _Formula3:
-        tok, (a, h, box) = c
+    @staticmethod
+    def _temporal(op: type[Eventually] | type[Always], c: list[Any]) -> _Formula3:
+        """``F φ`` / ``G φ`` (children: the keyword, [an interval,] the operand)."""
+        if len(c) == 2:
+            (tok, (a, h, box)), itv, hi = c, _UNBOUNDED, 0
+        else:
+            tok, (itv, hi), (a, h, box) = c
         span = _from_tok(tok, box)
-        return Eventually(_UNBOUNDED, a, span=span), 1 + h, span
+        return op(itv, a, span=span), 1 + max(hi, h), span
 
-    def eventually_itv(self, c: list[Any]) -> _Formula3:
-        tok, (itv, hi), (a, h, box) = c
-        span = _from_tok(tok, box)
-        return Eventually(itv, a, span=span), 1 + max(hi, h), span
+    def eventually(self, c: list[Any]) -> _Formula3:
+        return self._temporal(Eventually, c)
+
+    eventually_itv = eventually
 
     def always(self, c: list[Any]) -> _Formula3:
-        tok, (a, h, box) = c
-        span = _from_tok(tok, box)
-        return Always(_UNBOUNDED, a, span=span), 1 + h, span
+        return self._temporal(Always, c)
 
-    def always_itv(self, c: list[Any]) -> _Formula3:
-        tok, (itv, hi), (a, h, box) = c
-        span = _from_tok(tok, box)
-        return Always(itv, a, span=span), 1 + max(hi, h), span
+    always_itv = always
 
     # ---- intervals
 
