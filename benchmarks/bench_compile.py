@@ -23,9 +23,9 @@ from pathlib import Path
 
 from mitlnav import api
 from mitlnav.io import export
-from mitlnav.spec.parser import parse
-from mitlnav.spec.passes import horizon, normalize
-from mitlnav.spec.syntax import Always, And, Const, Eventually, Implies, Interval, Not, Or, Prop
+from mitlnav.mitl.parser import parse
+from mitlnav.mitl.passes import horizon, normalize
+from mitlnav.mitl.syntax import Always, And, Const, Eventually, Implies, Interval, Not, Or, Prop
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -26,7 +26,7 @@ import yaml
 
 from mitlnav import api
 from mitlnav.io import export
-from mitlnav.spec.parser import _lark
+from mitlnav.mitl.parser import _lark
 from mitlnav.world.geometry import separation
 
 

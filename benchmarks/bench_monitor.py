@@ -30,7 +30,7 @@ from mitlnav.check.atoms import ball_robustness  # noqa: E402
 from mitlnav.check.monitor import robustness  # noqa: E402
 from mitlnav.check.signals import from_samples  # noqa: E402
 from mitlnav.check.verdict import check  # noqa: E402
-from mitlnav.spec.syntax import UNBOUNDED, Always, And, Eventually, Interval, Not, Prop, Until  # noqa: E402
+from mitlnav.mitl.syntax import UNBOUNDED, Always, And, Eventually, Interval, Not, Prop, Until  # noqa: E402
 from mitlnav.trajectory import Trajectory  # noqa: E402
 from mitlnav.world.model import Ball, Circle, Converge, Obstacle, Region, World  # noqa: E402
 

@@ -17,15 +17,15 @@ from typing import TYPE_CHECKING, Any
 
 from mitlnav.errors import MitlError, SimulationError, Source, SpecError, TrajectoryError
 from mitlnav.files import SPEC_LIMIT, read_text
+from mitlnav.mitl.parser import parse
+from mitlnav.mitl.passes import conjuncts, horizon, normalize
+from mitlnav.mitl.printer import to_text
+from mitlnav.mitl.syntax import Formula
 from mitlnav.plan.automaton import HybridAutomaton, build
 from mitlnav.plan.decompose import Decomposition, decompose
 from mitlnav.plan.disjunction import branches, estimated_cost
 from mitlnav.plan.order import OrderSearch, branch_and_bound
 from mitlnav.plan.schedule import Schedule, schedule
-from mitlnav.spec.parser import parse
-from mitlnav.spec.passes import conjuncts, horizon, normalize
-from mitlnav.spec.printer import to_text
-from mitlnav.spec.syntax import Formula
 from mitlnav.world.model import MAX_LENGTH, World
 
 if TYPE_CHECKING:  # numpy, scipy (simulate) and the monitor load only when a run or a check is asked for

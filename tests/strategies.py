@@ -1,6 +1,6 @@
 """Hypothesis strategies for MITL formulas and intervals, shared by the test modules.
 
-Every value drawn respects the AST invariants of :mod:`mitlnav.spec.syntax`: intervals are
+Every value drawn respects the AST invariants of :mod:`mitlnav.mitl.syntax`: intervals are
 ``hi = lo + k`` with ``k >= min_width`` (never punctual), ``hi`` may be ``inf`` (then its end is
 open), both ends may be open or closed; ``And``/``Or`` have at least two operands; names are valid
 identifiers and never keywords. Spans are left at ``NO_SPAN`` (they take no part in equality).
@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 from hypothesis import strategies as st
 
-from mitlnav.spec.syntax import (
+from mitlnav.mitl.syntax import (
     Always,
     And,
     Const,

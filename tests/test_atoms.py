@@ -12,10 +12,10 @@ from strategies import formulas
 from mitlnav.check.atoms import TASK_SUFFIX, atom_signals, tag_task_atoms, task_occurrences
 from mitlnav.check.monitor import satisfaction
 from mitlnav.errors import SpecError, TrajectoryError
-from mitlnav.spec.parser import parse
-from mitlnav.spec.passes import normalize, subformulas
-from mitlnav.spec.printer import to_text
-from mitlnav.spec.syntax import Formula, Prop
+from mitlnav.mitl.parser import parse
+from mitlnav.mitl.passes import normalize, subformulas
+from mitlnav.mitl.printer import to_text
+from mitlnav.mitl.syntax import Formula, Prop
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.model import Ball, Circle, Converge, Obstacle, Region, World
 

@@ -8,8 +8,8 @@ import pytest
 
 from mitlnav.api import parse_spec, plan
 from mitlnav.errors import ScheduleError, UnsupportedFormula
+from mitlnav.mitl.passes import normalize
 from mitlnav.plan.decompose import decompose
-from mitlnav.spec.passes import normalize
 
 PAPER = (
     "let ta = 3\nlet tb = 3\nlet tu = 10\nlet te = 22\n"

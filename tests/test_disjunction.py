@@ -7,9 +7,9 @@ from test_missions import fly, world
 
 from mitlnav import api
 from mitlnav.errors import UnsupportedFormula
+from mitlnav.mitl.passes import normalize
+from mitlnav.mitl.printer import to_text
 from mitlnav.plan.disjunction import MAX_BRANCHES, branches
-from mitlnav.spec.passes import normalize
-from mitlnav.spec.printer import to_text
 
 
 def texts(spec: str) -> list[str]:

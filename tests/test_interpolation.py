@@ -18,7 +18,7 @@ from mitlnav import api
 from mitlnav.check.atoms import atom_signals, refine
 from mitlnav.check.monitor import satisfaction
 from mitlnav.cli import main
-from mitlnav.spec.parser import parse
+from mitlnav.mitl.parser import parse
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.model import Ball, Obstacle, Region, World
 

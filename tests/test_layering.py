@@ -19,7 +19,7 @@ RANK = {
     "frozen": 0,
     "trajectory": 0,
     "labels": 0,
-    "spec": 1,
+    "mitl": 1,
     "world": 2,
     "plan": 3,
     "control": 4,
@@ -32,7 +32,7 @@ RANK = {
 
 #: Third-party libraries and the modules (dotted, under mitlnav) allowed to import them.
 OWNERS = {
-    "lark": {"spec.parser"},
+    "lark": {"mitl.parser"},
     "click": {"cli"},
     "scipy": {"control.simulate"},
     "yaml": {"world.loader"},

@@ -27,8 +27,8 @@ from strategies import formulas
 from mitlnav.check import signals as sg
 from mitlnav.check.monitor import evaluate, robustness, robustness_at, satisfaction, satisfied_at
 from mitlnav.errors import SpecError
-from mitlnav.spec.passes import normalize
-from mitlnav.spec.syntax import (
+from mitlnav.mitl.passes import normalize
+from mitlnav.mitl.syntax import (
     Always,
     And,
     Const,
@@ -447,7 +447,7 @@ def test_three_valued_evaluation_never_holds_the_last_value() -> None:
 
 
 def test_unknown_atom_names_the_atom_and_its_span() -> None:
-    from mitlnav.spec.syntax import Span
+    from mitlnav.mitl.syntax import Span
 
     phi = Eventually(Interval(0, 1), Prop("Z", span=Span(7, 8, 1, 8)))
     with pytest.raises(SpecError) as e:

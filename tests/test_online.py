@@ -20,8 +20,8 @@ from mitlnav import api
 from mitlnav.check.online import OnlineMonitor
 from mitlnav.check.verdict import check
 from mitlnav.cli import main
-from mitlnav.spec.parser import parse
-from mitlnav.spec.syntax import And, Formula
+from mitlnav.mitl.parser import parse
+from mitlnav.mitl.syntax import And, Formula
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.model import Ball, Circle, Converge, Obstacle, Region, World
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mitlnav.spec.parser import grammar_text
+from mitlnav.mitl.parser import grammar_text
 
 ROOT = Path(__file__).resolve().parent.parent
 

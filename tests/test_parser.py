@@ -1,4 +1,4 @@
-"""Tests of mitlnav.spec.parser: spellings, precedence, intervals, constants, spans and diagnostics."""
+"""Tests of mitlnav.mitl.parser: spellings, precedence, intervals, constants, spans and diagnostics."""
 
 from __future__ import annotations
 
@@ -11,10 +11,10 @@ from lark import Lark
 from strategies import formulas
 
 from mitlnav.errors import SpecSyntaxError
-from mitlnav.spec import parser as parser_module
-from mitlnav.spec.parser import KEYWORDS, parse
-from mitlnav.spec.printer import to_text
-from mitlnav.spec.syntax import (
+from mitlnav.mitl import parser as parser_module
+from mitlnav.mitl.parser import KEYWORDS, parse
+from mitlnav.mitl.printer import to_text
+from mitlnav.mitl.syntax import (
     UNBOUNDED,
     Always,
     And,
@@ -66,11 +66,11 @@ def test_runtime_parser_is_not_strict():
 def test_prebuilt_tables_are_fresh():
     """parser_tables.py was generated from this grammar by this lark (else it is silently bypassed).
 
-    Regenerate with ``python -m mitlnav.spec.parser > mitlnav/spec/parser_tables.py``.
+    Regenerate with ``python -m mitlnav.mitl.parser > mitlnav/mitl/parser_tables.py``.
     """
     from lark import __version__ as lark_version
 
-    from mitlnav.spec import parser_tables
+    from mitlnav.mitl import parser_tables
 
     assert parser_tables.GRAMMAR_SHA256 == parser_module.grammar_digest(), "grammar changed: regenerate"
     assert parser_tables.LARK_VERSION == lark_version, "lark changed: regenerate parser_tables.py"
@@ -344,8 +344,8 @@ def test_span_of_a_node_on_line_3():
 
 
 def test_every_node_has_a_span():
-    from mitlnav.spec.passes import subformulas
-    from mitlnav.spec.syntax import NO_SPAN
+    from mitlnav.mitl.passes import subformulas
+    from mitlnav.mitl.syntax import NO_SPAN
 
     phi = parse(PAPER)
     for sub in subformulas(phi):
@@ -483,7 +483,7 @@ def test_deeply_nested_parentheses_are_an_error_not_a_crash():
 
 
 def test_a_thousand_conjuncts_parse_and_normalize():
-    from mitlnav.spec.passes import conjuncts, normalize
+    from mitlnav.mitl.passes import conjuncts, normalize
 
     lines = [f"let t{i} = {i}" for i in range(1, 1001)]
     lines += [

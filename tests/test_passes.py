@@ -1,4 +1,4 @@
-"""Tests of mitlnav.spec.passes: the rewrite laws, meaning preserved, spans kept, horizon and queries."""
+"""Tests of mitlnav.mitl.passes: the rewrite laws, meaning preserved, spans kept, horizon and queries."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from strategies import formulas, intervals
 
-from mitlnav.spec.parser import parse
-from mitlnav.spec.passes import (
+from mitlnav.mitl.parser import parse
+from mitlnav.mitl.passes import (
     PIPELINE,
     atoms,
     children,
@@ -23,8 +23,8 @@ from mitlnav.spec.passes import (
     push_negations,
     subformulas,
 )
-from mitlnav.spec.printer import to_text
-from mitlnav.spec.syntax import (
+from mitlnav.mitl.printer import to_text
+from mitlnav.mitl.syntax import (
     UNBOUNDED,
     Always,
     And,
@@ -282,7 +282,7 @@ def test_rewrites_keep_spans():
 
 
 def test_every_node_keeps_a_span_through_normalize():
-    from mitlnav.spec.syntax import NO_SPAN
+    from mitlnav.mitl.syntax import NO_SPAN
 
     for s in subformulas(normalize(parse("!(a -> F (b & !c)) | !G !(d U e)"))):
         assert s.span != NO_SPAN

@@ -1,4 +1,4 @@
-"""Tests of mitlnav.spec.printer: canonical text, minimal parentheses, exact numbers, and the round trip."""
+"""Tests of mitlnav.mitl.printer: canonical text, minimal parentheses, exact numbers, and the round trip."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 from strategies import formulas, intervals, names
 
-from mitlnav.spec.parser import parse
-from mitlnav.spec.printer import interval_text, number_text, to_text
-from mitlnav.spec.syntax import (
+from mitlnav.mitl.parser import parse
+from mitlnav.mitl.printer import interval_text, number_text, to_text
+from mitlnav.mitl.syntax import (
     UNBOUNDED,
     Always,
     And,

@@ -32,7 +32,7 @@ from test_monitor import Oracle
 
 from mitlnav.check import signals as sg
 from mitlnav.check.monitor import evaluate, robustness
-from mitlnav.spec.syntax import Always, And, Eventually, Formula, Implies, Interval, Not, Or, Prop, Until
+from mitlnav.mitl.syntax import Always, And, Eventually, Formula, Implies, Interval, Not, Or, Prop, Until
 
 rtamt = pytest.importorskip("rtamt")
 

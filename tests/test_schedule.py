@@ -6,9 +6,9 @@ import pytest
 
 from mitlnav.api import parse_spec
 from mitlnav.errors import ScheduleError
+from mitlnav.mitl.passes import normalize
 from mitlnav.plan.decompose import decompose
 from mitlnav.plan.schedule import schedule
-from mitlnav.spec.passes import normalize
 
 
 def sched(text: str, hold_window: str = "exact"):

@@ -10,7 +10,7 @@ import pytest
 
 from mitlnav.check.verdict import check
 from mitlnav.errors import SpecError
-from mitlnav.spec.parser import parse
+from mitlnav.mitl.parser import parse
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.model import Ball, Circle, Converge, Obstacle, Region, World
 

@@ -11,7 +11,7 @@ import yaml
 from worlds import RAY_CLEARANCE_DEG, random_sphere_world
 
 from mitlnav.errors import WorldError
-from mitlnav.spec.parser import KEYWORDS
+from mitlnav.mitl.parser import KEYWORDS
 from mitlnav.world.geometry import check_mode_sets, mode_delta, separation
 from mitlnav.world.loader import MITL_KEYWORDS, load_world, world_from_mapping
 from mitlnav.world.model import Ball, Circle, Converge, Hold, Phase

@@ -20,10 +20,10 @@ import numpy as np
 
 from mitlnav.check.atoms import atom_signals_of, tag_task_atoms
 from mitlnav.check.monitor import evaluate
-from mitlnav.spec.passes import atoms as atom_names
-from mitlnav.spec.passes import conjuncts, horizon
-from mitlnav.spec.printer import to_text
-from mitlnav.spec.syntax import UNBOUNDED, Always, Formula, Not, Prop
+from mitlnav.mitl.passes import atoms as atom_names
+from mitlnav.mitl.passes import conjuncts, horizon
+from mitlnav.mitl.printer import to_text
+from mitlnav.mitl.syntax import UNBOUNDED, Always, Formula, Not, Prop
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.model import World
 

@@ -34,8 +34,8 @@ from numpy.typing import NDArray
 
 from mitlnav.check.signals import Signal, from_samples
 from mitlnav.errors import SpecError, TrajectoryError, listing
-from mitlnav.spec.passes import atoms as atom_names
-from mitlnav.spec.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
+from mitlnav.mitl.passes import atoms as atom_names
+from mitlnav.mitl.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
 from mitlnav.trajectory import Trajectory, parse_mode_label
 from mitlnav.world.model import Ball, World
 

@@ -1,6 +1,6 @@
 """Dense-time semantics of MITL formulas: Boolean satisfaction sets and robustness signals.
 
-Responsibility: map a :class:`~mitlnav.spec.syntax.Formula` (the whole grammar, any nesting, every interval
+Responsibility: map a :class:`~mitlnav.mitl.syntax.Formula` (the whole grammar, any nesting, every interval
 form) onto the exact operations of :mod:`mitlnav.check.signals`, given one robustness :class:`Signal` per atom
 name. Input: formula, atom signals, the domain; output: an :class:`IntervalSet` (Maler–Nickovic 2004)
 and a robustness :class:`Signal` (Donzé–Ferrère–Maler 2013), or the three-valued :class:`Evaluation`
@@ -30,8 +30,8 @@ from typing import Literal, assert_never
 from mitlnav.check import signals as sg
 from mitlnav.check.signals import IntervalSet, Signal
 from mitlnav.errors import SpecError
-from mitlnav.spec.passes import horizon
-from mitlnav.spec.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
+from mitlnav.mitl.passes import horizon
+from mitlnav.mitl.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Until
 
 __all__ = [
     "Completion",

@@ -72,10 +72,10 @@ from mitlnav.check.verdict import (
     trace_notes,
 )
 from mitlnav.errors import MitlError
-from mitlnav.spec.passes import atoms as atom_names
-from mitlnav.spec.passes import horizon
-from mitlnav.spec.printer import to_text
-from mitlnav.spec.syntax import Always, Eventually, Formula, Interval, Not, Prop
+from mitlnav.mitl.passes import atoms as atom_names
+from mitlnav.mitl.passes import horizon
+from mitlnav.mitl.printer import to_text
+from mitlnav.mitl.syntax import Always, Eventually, Formula, Interval, Not, Prop
 from mitlnav.trajectory import LABEL_FORMS, Trajectory, parse_mode_label
 from mitlnav.world.model import MAX_LENGTH, Ball, World
 

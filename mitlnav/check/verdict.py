@@ -36,10 +36,10 @@ from mitlnav.check.monitor import Completion, Evaluation, evaluate, satisfaction
 from mitlnav.check.signals import IntervalSet, Signal
 from mitlnav.errors import Source as _Source
 from mitlnav.errors import SpecError, TrajectoryError
-from mitlnav.spec.passes import atoms as atom_names
-from mitlnav.spec.passes import conjuncts, horizon
-from mitlnav.spec.printer import interval_text, number_text, to_text
-from mitlnav.spec.syntax import (
+from mitlnav.mitl.passes import atoms as atom_names
+from mitlnav.mitl.passes import conjuncts, horizon
+from mitlnav.mitl.printer import interval_text, number_text, to_text
+from mitlnav.mitl.syntax import (
     UNBOUNDED,
     Always,
     And,
@@ -69,7 +69,7 @@ class ConjunctVerdict:
     Attributes
     ----------
     text : str
-        The conjunct as printed by :func:`mitlnav.spec.printer.to_text` (plus ``(world obstacle)``).
+        The conjunct as printed by :func:`mitlnav.mitl.printer.to_text` (plus ``(world obstacle)``).
     span : Span
         Where it is in the spec (``NO_SPAN`` for a world obstacle).
     status : str

@@ -12,7 +12,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from mitlnav.spec.printer import number_text as printer_number_text
+from mitlnav.mitl.printer import number_text as printer_number_text
 
 __all__ = ["At", "ZERO", "number_text", "tau_text"]
 

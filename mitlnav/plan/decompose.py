@@ -19,8 +19,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from mitlnav.errors import ScheduleError, UnsupportedFormula, listing
-from mitlnav.plan.bounds import ZERO, At, number_text
-from mitlnav.spec.syntax import (
+from mitlnav.mitl.syntax import (
     NO_SPAN,
     Always,
     And,
@@ -35,6 +34,7 @@ from mitlnav.spec.syntax import (
     Span,
     Until,
 )
+from mitlnav.plan.bounds import ZERO, At, number_text
 
 __all__ = ["Visit", "Avoid", "Decomposition", "decompose", "SetKind"]
 
@@ -490,7 +490,7 @@ def decompose(
     Parameters
     ----------
     phi : Formula
-        The output of :func:`mitlnav.spec.passes.normalize`.
+        The output of :func:`mitlnav.mitl.passes.normalize`.
     kinds : mapping name -> "region" | "obstacle", optional
         The world's sets. Without it every name is taken to be a region (compile without a world).
     hold_window : "exact" or "paper"
@@ -509,7 +509,7 @@ def decompose(
 
     Examples
     --------
-    >>> from mitlnav.spec.syntax import Eventually, Interval, Prop
+    >>> from mitlnav.mitl.syntax import Eventually, Interval, Prop
     >>> d = decompose(Eventually(Interval(0, 5), Prop("A")))
     >>> d.visits[0].region, str(d.visits[0].deadline)
     ('A', '5')

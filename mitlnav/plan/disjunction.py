@@ -21,9 +21,9 @@ import itertools
 from dataclasses import replace
 
 from mitlnav.errors import UnsupportedFormula
+from mitlnav.mitl.syntax import Always, And, Eventually, Formula, Not, Or, Prop, Until
 from mitlnav.plan.schedule import Schedule
 from mitlnav.plan.travel import leg
-from mitlnav.spec.syntax import Always, And, Eventually, Formula, Not, Or, Prop, Until
 from mitlnav.world.model import World
 
 __all__ = ["MAX_BRANCHES", "branches", "estimated_cost"]
@@ -57,8 +57,8 @@ def branches(phi: Formula) -> tuple[Formula, ...]:
 
     Examples
     --------
-    >>> from mitlnav.spec.parser import parse
-    >>> from mitlnav.spec.printer import to_text
+    >>> from mitlnav.mitl.parser import parse
+    >>> from mitlnav.mitl.printer import to_text
     >>> [to_text(b) for b in branches(parse("F[0, 10] (A | B) & G !C"))]
     ['F[0, 10] A & G !C', 'F[0, 10] B & G !C']
     """

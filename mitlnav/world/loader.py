@@ -21,7 +21,7 @@ import yaml
 
 from mitlnav.errors import FileError, WorldError, caret
 from mitlnav.files import SPEC_LIMIT, WORLD_LIMIT, read_text
-from mitlnav.spec.syntax import KEYWORDS as MITL_KEYWORDS
+from mitlnav.mitl.syntax import KEYWORDS as MITL_KEYWORDS
 from mitlnav.world.geometry import _dist, _norm, overlapping_pairs
 from mitlnav.world.model import (
     DEFAULT_MARGIN,

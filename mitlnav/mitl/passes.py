@@ -1,4 +1,4 @@
-"""Pure rewrites and queries over :data:`~mitlnav.spec.syntax.Formula`.
+"""Pure rewrites and queries over :data:`~mitlnav.mitl.syntax.Formula`.
 
 Responsibility: the named passes between parsing and decomposition (docs/design.md §1,
 ``normalize``) and the small queries later stages need (``conjuncts``, ``horizon``, ``atoms``,
@@ -16,7 +16,7 @@ import operator
 from collections.abc import Callable, Iterator
 from typing import TypeVar, assert_never
 
-from mitlnav.spec.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Span, Until
+from mitlnav.mitl.syntax import Always, And, Const, Eventually, Formula, Implies, Not, Or, Prop, Span, Until
 
 __all__ = [
     "desugar",
@@ -67,7 +67,7 @@ def _walk(root: Formula, ctx: C, step: Callable[[Formula, C], _Step[C, R]]) -> R
 def children(phi: Formula) -> tuple[Formula, ...]:
     """The direct subformulas of ``phi``, left to right.
 
-    >>> from mitlnav.spec.parser import parse
+    >>> from mitlnav.mitl.parser import parse
     >>> [type(c).__name__ for c in children(parse("a U[0, 1] !b"))]
     ['Prop', 'Not']
     """
@@ -127,8 +127,8 @@ def _desugar_node(phi: Formula) -> Formula:
 def desugar(phi: Formula) -> Formula:
     """Remove ``->``: ``a -> b == !a | b``; nothing else changes (the result has no Implies).
 
-    >>> from mitlnav.spec.parser import parse
-    >>> from mitlnav.spec.printer import to_text
+    >>> from mitlnav.mitl.parser import parse
+    >>> from mitlnav.mitl.printer import to_text
     >>> to_text(desugar(parse("a -> b -> c")))
     '!a | (!b | c)'
     """
@@ -184,8 +184,8 @@ def push_negations(phi: Formula) -> Formula:
     ``!F_I a == G_I !a``, ``!G_I a == F_I !a``, ``!true == false``. Afterwards ``!`` stands only
     on propositions and on Until (``!(a U_I b)`` has no dual in the fragment).
 
-    >>> from mitlnav.spec.parser import parse
-    >>> from mitlnav.spec.printer import to_text
+    >>> from mitlnav.mitl.parser import parse
+    >>> from mitlnav.mitl.printer import to_text
     >>> to_text(push_negations(parse("!(F[0, 5] a & !G b | !(c U d))")))
     '(G[0, 5] !a | G b) & c U d'
     """
@@ -210,8 +210,8 @@ def flatten(phi: Formula) -> Formula:
 
     Afterwards no And has an And operand and no Or an Or operand.
 
-    >>> from mitlnav.spec.syntax import Prop
-    >>> from mitlnav.spec.printer import to_text
+    >>> from mitlnav.mitl.syntax import Prop
+    >>> from mitlnav.mitl.printer import to_text
     >>> a, b, c = Prop("a"), Prop("b"), Prop("c")
     >>> to_text(flatten(And((And((a, b)), Or((c,))))))
     'a & b & c'
@@ -249,8 +249,8 @@ def _normal_step(phi: Formula, neg: Span | None) -> _Step[Span | None, Formula]:
 def normalize(phi: Formula) -> Formula:
     """``flatten(push_negations(desugar(phi)))`` in one walk; idempotent: ``normalize(normalize(phi)) == normalize(phi)``.
 
-    >>> from mitlnav.spec.parser import parse
-    >>> from mitlnav.spec.printer import to_text
+    >>> from mitlnav.mitl.parser import parse
+    >>> from mitlnav.mitl.printer import to_text
     >>> to_text(normalize(parse("!(a -> G[0, 2] b) & (c & d)")))
     'a & F[0, 2] !b & c & d'
     """
@@ -263,7 +263,7 @@ def normalize(phi: Formula) -> Formula:
 def conjuncts(phi: Formula) -> tuple[Formula, ...]:
     """The top-level conjuncts, nested ``&`` spliced: ``And(conjuncts(phi))`` means ``phi``.
 
-    >>> from mitlnav.spec.parser import parse
+    >>> from mitlnav.mitl.parser import parse
     >>> [type(c).__name__ for c in conjuncts(parse("(a & b) & G c"))]
     ['Prop', 'Prop', 'Always']
     """
@@ -296,7 +296,7 @@ def horizon(phi: Formula, *, unbounded_safety: bool = False) -> float:
 
     Examples
     --------
-    >>> from mitlnav.spec.parser import parse
+    >>> from mitlnav.mitl.parser import parse
     >>> horizon(parse("F[0, 25] G[0, 3] B & (!B U[0, 10] G[0, 3] A)"))
     28.0
     >>> horizon(parse("F[0, 25] B & G !O1")), horizon(parse("F[0, 25] B & G !O1"), unbounded_safety=True)
@@ -328,8 +328,8 @@ def horizon(phi: Formula, *, unbounded_safety: bool = False) -> float:
 def subformulas(phi: Formula) -> Iterator[Formula]:
     """Every subformula of ``phi``, ``phi`` first, in pre-order (left to right), repeats included.
 
-    >>> from mitlnav.spec.parser import parse
-    >>> from mitlnav.spec.printer import to_text
+    >>> from mitlnav.mitl.parser import parse
+    >>> from mitlnav.mitl.printer import to_text
     >>> [to_text(s) for s in subformulas(parse("a & F b"))]
     ['a & F b', 'a', 'F b', 'b']
     """
@@ -343,7 +343,7 @@ def subformulas(phi: Formula) -> Iterator[Formula]:
 def atoms(phi: Formula) -> frozenset[str]:
     """The names of the propositions in ``phi``.
 
-    >>> from mitlnav.spec.parser import parse
+    >>> from mitlnav.mitl.parser import parse
     >>> sorted(atoms(parse("F[0, 5] A & (B U !A) & true")))
     ['A', 'B']
     """

@@ -2,8 +2,8 @@
 
 Responsibility: the *shape* of a formula (paper Definition 2, extended with the derived
 operators of docs/design.md §3) and the invariants of its intervals (Remark 3). No behaviour beyond
-those invariants lives here: parsing is in :mod:`mitlnav.spec.parser`, printing in
-:mod:`mitlnav.spec.printer`, rewrites in :mod:`mitlnav.spec.passes`, meaning in :mod:`mitlnav.check.monitor`.
+those invariants lives here: parsing is in :mod:`mitlnav.mitl.parser`, printing in
+:mod:`mitlnav.mitl.printer`, rewrites in :mod:`mitlnav.mitl.passes`, meaning in :mod:`mitlnav.check.monitor`.
 
 Spans are kept out of equality and hashing, so two parses of the same formula with different
 spacing compare equal and ``parse(to_text(phi)) == phi`` is a usable law.

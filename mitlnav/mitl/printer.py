@@ -1,6 +1,6 @@
-"""Formula -> canonical spec text: the inverse of :func:`mitlnav.spec.parser.parse`.
+"""Formula -> canonical spec text: the inverse of :func:`mitlnav.mitl.parser.parse`.
 
-Responsibility: print a :data:`~mitlnav.spec.syntax.Formula` in one canonical form, with the fewest
+Responsibility: print a :data:`~mitlnav.mitl.syntax.Formula` in one canonical form, with the fewest
 parentheses the grammar's precedence allows (``->`` loosest and right-associative, then ``|``,
 ``&``, the non-associative ``U``, and the unary ``! F G``). Numbers are printed so that they read
 back exactly (``repr``, with ``3.0`` shown as ``3``) and the interval ``[0, inf)`` is left out, as
@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from typing import assert_never
 
-from mitlnav.spec.syntax import (
+from mitlnav.mitl.syntax import (
     UNBOUNDED,
     Always,
     And,
@@ -93,7 +93,7 @@ def to_text(phi: Formula, *, unicode: bool = False) -> str:
 
     Examples
     --------
-    >>> from mitlnav.spec.parser import parse
+    >>> from mitlnav.mitl.parser import parse
     >>> to_text(parse("G[0,5] !collide"))
     'G[0, 5] !collide'
     >>> to_text(parse("(a & b) & c -> (d -> e) -> f"))
