@@ -20,7 +20,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from mitlnav import api
-from mitlnav.control.flows import mode_field
+from mitlnav.control.fleet import Fleet
+from mitlnav.control.modes import enter_all, rules
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -71,8 +72,9 @@ def main() -> None:
     w = api.load_world(ROOT / "specs" / "paper.yaml")
     p = api.plan(api.spec_of_world(w), w)
     r = api.run(p, w)
-    mode = p.automaton.mode("reach:A")
-    field = mode_field(mode, w, 0.0, np.asarray(w.start, dtype=float), {}).field
+    fleet = Fleet(p.automaton, w, np.asarray([w.start], dtype=float), 28.0)
+    enter_all(fleet, rules(fleet))  # the start enters reach:A with its phase (eqs. 7–9)
+    field = fleet.field_of(0)
     mask = np.array([m == "reach:A" for m in r.trajectory.mode])
     xs = r.trajectory.x[mask]
     ts = r.trajectory.t[mask]

@@ -16,11 +16,14 @@ falls back to the numpy path otherwise.
 from __future__ import annotations
 
 import math
-from typing import Any
+from enum import IntEnum
+from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["available", "field_rows"]
+from mitlnav.control import rk45
+
+__all__ = ["available", "field_rows", "step_rows", "StepCode", "Watch"]
 
 try:  # pragma: no branch - numba is a dependency; the fallback keeps the engine usable without it
     from numba import njit
@@ -38,189 +41,183 @@ def available() -> bool:
     return _HAVE_NUMBA
 
 
-def _field_row(
-    i: int,
-    qi: int,
-    t: float,
-    x: Any,
-    out: Any,
-    sc: Any,
-    has_att: Any,
-    att_c: Any,
-    rho0: Any,
-    rho_inf: Any,
-    lam: Any,
-    t0: Any,
-    k_v_t1: Any,
-    task_code: Any,
-    task_c: Any,
-    speed: Any,
-    sign: Any,
-    conv_gain: Any,
-    circ_r: Any,
-    u1: Any,
-    u2: Any,
-    avoid: Any,
-    shell: Any,
-    normal: Any,
-    goal: Any,
-    all_c: Any,
-    all_r: Any,
-    band: bool,
-    band_angle: float,
-    ray_tol: float,
-) -> None:
-    """u at one state ``x`` (n,) of start ``i`` in mode ``qi``, written into ``out`` (n,)."""
+def _attract_row(i: int, t: float, x: Any, out: Any, e: Any, tb: Any) -> None:
+    """Adds u_γ (eq. 15) of start i, with its phase (ρ0, ρ∞, l, the gain k and, under max_speed, the
+    speed-limited funnel's v and t1: ``k_v_t1[i] = (k, v, t1)``), to ``out``."""
     n = x.shape[0]
-    m = all_r.shape[0]
-    e, e_hat, q, grad, side = sc[0], sc[1], sc[2], sc[3], sc[4]
-    if True:
+    ee = 0.0
+    for c in range(n):
+        e[c] = x[c] - tb.att_c[i, c]
+        ee += e[c] * e[c]
+    s = t - tb.t0[i]
+    rho0, rho_inf, lam = tb.rho0[i], tb.rho_inf[i], tb.lam[i]
+    lin_v, lin_t1 = tb.k_v_t1[i, 1], tb.k_v_t1[i, 2]
+    if lin_t1 > 0.0:  # the speed-limited funnel (PhaseParameters.gain_terms)
+        if s < lin_t1:
+            root = math.sqrt(rho0) - lin_v * s
+            rho = root * root
+            half_alpha = lin_v / root
+        else:
+            root = math.sqrt(rho0) - lin_v * lin_t1
+            decay = (root * root - rho_inf) * math.exp(-lam * (s - lin_t1))
+            rho = decay + rho_inf
+            half_alpha = 0.5 * lam * decay / rho
+    else:
+        decay = (rho0 - rho_inf) * math.exp(-lam * s)
+        rho = decay + rho_inf
+        half_alpha = 0.5 * lam * decay / rho
+    xi = min(ee / rho, _XI_MAX)
+    g = tb.k_v_t1[i, 0] * -math.log1p(-xi) + half_alpha
+    for c in range(n):
+        out[c] -= g * e[c]
+
+
+def _task_row(i: int, qi: int, x: Any, out: Any, e: Any, tb: Any) -> None:
+    """Adds the Section V task law of mode qi (circle, task A; finite-time convergence, task B) to ``out``."""
+    n = x.shape[0]
+    code = tb.task_code[qi]
+    if code == 1:  # circle
+        a = 0.0
+        b = 0.0
         for c in range(n):
-            out[c] = 0.0
-        # u_γ (eq. 15) with this start's phase (ρ0, ρ∞, l, the gain k and, under max_speed, the
-        # speed-limited funnel's v and t1: k_v_t1[i] = (k, v, t1))
-        if has_att[qi]:
-            ee = 0.0
-            for c in range(n):
-                e[c] = x[c] - att_c[qi, c]
-                ee += e[c] * e[c]
-            s = t - t0[i]
-            lin_v, lin_t1 = k_v_t1[i, 1], k_v_t1[i, 2]
-            if lin_t1 > 0.0:  # the speed-limited funnel (PhaseParameters.gain_terms)
-                if s < lin_t1:
-                    root = math.sqrt(rho0[i]) - lin_v * s
-                    rho = root * root
-                    half_alpha = lin_v / root
-                else:
-                    root = math.sqrt(rho0[i]) - lin_v * lin_t1
-                    decay = (root * root - rho_inf[i]) * math.exp(-lam[i] * (s - lin_t1))
-                    rho = decay + rho_inf[i]
-                    half_alpha = 0.5 * lam[i] * decay / rho
+            e[c] = x[c] - tb.task_c[qi, c]
+            a += e[c] * tb.u1[i, c]
+            b += e[c] * tb.u2[i, c]
+        rho_c = math.hypot(a, b)
+        for c in range(n):
+            in_plane = a * tb.u1[i, c] + b * tb.u2[i, c]
+            oop = -1.0 * (e[c] - in_plane)
+            if rho_c > 0.0:
+                tangent = tb.sign[qi] * (b * tb.u1[i, c] - a * tb.u2[i, c]) / rho_c
+                radial = -1.0 * ((rho_c - tb.circ_r[i]) / rho_c) * in_plane
+                out[c] += tb.speed[qi] * tangent + radial + oop
             else:
-                decay = (rho0[i] - rho_inf[i]) * math.exp(-lam[i] * s)
-                rho = decay + rho_inf[i]
-                half_alpha = 0.5 * lam[i] * decay / rho
-            xi = min(ee / rho, _XI_MAX)
-            g = k_v_t1[i, 0] * -math.log1p(-xi) + half_alpha
+                out[c] += oop
+    elif code == 2:  # finite-time convergence
+        ee = 0.0
+        for c in range(n):
+            e[c] = x[c] - tb.task_c[qi, c]
+            ee += e[c] * e[c]
+        s = tb.conv_gain[qi] / math.sqrt(max(math.sqrt(ee), 1e-4))
+        for c in range(n):
+            out[c] -= s * e[c]
+
+
+def _side_row(i: int, j: int, n: int, q_norm: float, e_hat: Any, side: Any, tb: Any) -> None:
+    """The unit direction of (x − x_d)^⊥ for set j (eq. 29, :func:`~mitlnav.control.fields.repel_pairs`):
+    ``side`` holds v = (I − êêᵀ)(x − pᵢ) on entry; on the ray Mᵢ (v at rounding level) the fixed one
+    (+90° in 2-D, the projected nᵢ in n > 2), else v̂; re-orthogonalised to ê."""
+    v_len2 = 0.0
+    for c in range(n):
+        v_len2 += side[c] * side[c]
+    v_len = math.sqrt(v_len2)
+    if v_len <= 1e-9 * q_norm:
+        if n == 2:
+            side[0] = -e_hat[1]
+            side[1] = e_hat[0]
+        else:
+            ne = 0.0
             for c in range(n):
-                out[c] -= g * e[c]
-        code = task_code[qi]
-        if code == 1:  # circle (Section V, task A)
-            a = 0.0
-            b = 0.0
+                ne += tb.normal[i, j, c] * e_hat[c]
+            nl2 = 0.0
             for c in range(n):
-                e[c] = x[c] - task_c[qi, c]
-                a += e[c] * u1[i, c]
-                b += e[c] * u2[i, c]
-            rho_c = math.hypot(a, b)
+                side[c] = tb.normal[i, j, c] - ne * e_hat[c]
+                nl2 += side[c] * side[c]
+            nl = math.sqrt(nl2)
             for c in range(n):
-                in_plane = a * u1[i, c] + b * u2[i, c]
-                oop = -1.0 * (e[c] - in_plane)
-                if rho_c > 0.0:
-                    tangent = sign[qi] * (b * u1[i, c] - a * u2[i, c]) / rho_c
-                    radial = -1.0 * ((rho_c - circ_r[i]) / rho_c) * in_plane
-                    out[c] += speed[qi] * tangent + radial + oop
-                else:
-                    out[c] += oop
-        elif code == 2:  # finite-time convergence (Section V, task B)
-            ee = 0.0
+                side[c] = side[c] / nl if nl > 0.0 else 0.0
+    else:
+        for c in range(n):
+            side[c] /= v_len
+    se = 0.0
+    for c in range(n):
+        se += side[c] * e_hat[c]
+    sl2 = 0.0
+    for c in range(n):
+        side[c] -= se * e_hat[c]
+        sl2 += side[c] * side[c]
+    sl = math.sqrt(sl2)
+    for c in range(n):
+        side[c] = side[c] / sl if sl > 0.0 else 0.0
+
+
+def _repel_row(i: int, qi: int, x: Any, out: Any, sc: Any, tb: Any) -> None:
+    """Adds u_β (eqs. 28–32) of start i over the sets mode qi avoids whose δ-shell holds x, to ``out``."""
+    n = x.shape[0]
+    m = tb.field_r.shape[0]
+    e, e_hat, q, grad, side = sc[0], sc[1], sc[2], sc[3], sc[4]
+    for j in range(m):
+        if not tb.avoid[qi, j]:
+            continue
+        qq = 0.0
+        for c in range(n):
+            q[c] = x[c] - tb.all_c[j, c]
+            qq += q[c] * q[c]
+        r2 = tb.field_r[j] * tb.field_r[j]
+        d = qq - r2
+        shell = tb.shell[i, j]
+        if not d < shell:
+            continue
+        ee = 0.0
+        qe = 0.0
+        for c in range(n):
+            e[c] = x[c] - tb.goal[i, c]
+            ee += e[c] * e[c]
+            qe += q[c] * e[c]
+        at_goal = ee == 0.0
+        lam_ = 1.0 if at_goal else min(max(qe / ee, 0.0), 1.0)
+        e_norm = math.sqrt(ee)
+        for c in range(n):
+            e_hat[c] = e[c] if at_goal else e[c] / e_norm
+            grad[c] = 2.0 * (1.0 - lam_) * (q[c] - lam_ * e[c])
+        if 0.0 < lam_ < 1.0:
+            ge = 0.0
             for c in range(n):
-                e[c] = x[c] - task_c[qi, c]
-                ee += e[c] * e[c]
-            s = conv_gain[qi] / math.sqrt(max(math.sqrt(ee), 1e-4))
+                ge += grad[c] * e_hat[c]
             for c in range(n):
-                out[c] -= s * e[c]
-        # u_β (eqs. 28–32) over the avoided sets whose δ-shell holds x
-        for j in range(m):
-            if not avoid[qi, j]:
-                continue
-            qq = 0.0
+                grad[c] -= ge * e_hat[c]
+        sv = min(max(d / shell, 0.0), 1.0)
+        gain = (2.0 * sv**3 - 3.0 * sv**2 + 1.0) / max(d, _D_FLOOR * r2)
+        ww = 0.0
+        qw = 0.0
+        for c in range(n):
+            w = tb.all_c[j, c] - tb.goal[i, c]
+            ww += w * w
+            qw += q[c] * w
+        q_norm = math.sqrt(qq)
+        denom = q_norm * math.sqrt(ww)
+        cos = qw / denom if denom > 0.0 else -1.0
+        q_e = 0.0
+        for c in range(n):
+            q_e += q[c] * e_hat[c]
+        for c in range(n):
+            side[c] = q[c] - q_e * e_hat[c]
+        _side_row_c(i, j, n, q_norm, e_hat, side, tb)
+        weight = 1.0 if cos > 1.0 - tb.ray_tol else 0.0
+        if tb.band:
+            ang = math.acos(min(max(cos, -1.0), 1.0)) / tb.band_angle
+            if abs(ang) < 1.0:
+                weight += (1.0 - ang * ang) ** 2
+        along = 0.0
+        for c in range(n):
+            grad[c] += weight * e_norm * side[c]
+            along += grad[c] * e_hat[c]
+        if along > 0.0:
             for c in range(n):
-                q[c] = x[c] - all_c[j, c]
-                qq += q[c] * q[c]
-            r2 = all_r[j] * all_r[j]
-            d = qq - r2
-            if not d < shell[qi, j]:
-                continue
-            ee = 0.0
-            qe = 0.0
-            for c in range(n):
-                e[c] = x[c] - goal[qi, c]
-                ee += e[c] * e[c]
-                qe += q[c] * e[c]
-            at_goal = ee == 0.0
-            lam_ = 1.0 if at_goal else min(max(qe / ee, 0.0), 1.0)
-            e_norm = math.sqrt(ee)
-            for c in range(n):
-                e_hat[c] = e[c] if at_goal else e[c] / e_norm
-                grad[c] = 2.0 * (1.0 - lam_) * (q[c] - lam_ * e[c])
-            if 0.0 < lam_ < 1.0:
-                ge = 0.0
-                for c in range(n):
-                    ge += grad[c] * e_hat[c]
-                for c in range(n):
-                    grad[c] -= ge * e_hat[c]
-            sv = min(max(d / shell[qi, j], 0.0), 1.0)
-            gain = (2.0 * sv**3 - 3.0 * sv**2 + 1.0) / max(d, _D_FLOOR * r2)
-            ww = 0.0
-            qw = 0.0
-            for c in range(n):
-                w = all_c[j, c] - goal[qi, c]
-                ww += w * w
-                qw += q[c] * w
-            q_norm = math.sqrt(qq)
-            denom = q_norm * math.sqrt(ww)
-            cos = qw / denom if denom > 0.0 else -1.0
-            q_e = 0.0
-            for c in range(n):
-                q_e += q[c] * e_hat[c]
-            v_len2 = 0.0
-            for c in range(n):
-                side[c] = q[c] - q_e * e_hat[c]
-                v_len2 += side[c] * side[c]
-            v_len = math.sqrt(v_len2)
-            if v_len <= 1e-9 * q_norm:
-                if n == 2:
-                    side[0] = -e_hat[1]
-                    side[1] = e_hat[0]
-                else:
-                    ne = 0.0
-                    for c in range(n):
-                        ne += normal[qi, j, c] * e_hat[c]
-                    nl2 = 0.0
-                    for c in range(n):
-                        side[c] = normal[qi, j, c] - ne * e_hat[c]
-                        nl2 += side[c] * side[c]
-                    nl = math.sqrt(nl2)
-                    for c in range(n):
-                        side[c] = side[c] / nl if nl > 0.0 else 0.0
-            else:
-                for c in range(n):
-                    side[c] /= v_len
-            se = 0.0
-            for c in range(n):
-                se += side[c] * e_hat[c]
-            sl2 = 0.0
-            for c in range(n):
-                side[c] -= se * e_hat[c]
-                sl2 += side[c] * side[c]
-            sl = math.sqrt(sl2)
-            for c in range(n):
-                side[c] = side[c] / sl if sl > 0.0 else 0.0
-            weight = 1.0 if cos > 1.0 - ray_tol else 0.0
-            if band:
-                ang = math.acos(min(max(cos, -1.0), 1.0)) / band_angle
-                if abs(ang) < 1.0:
-                    weight += (1.0 - ang * ang) ** 2
-            along = 0.0
-            for c in range(n):
-                grad[c] += weight * e_norm * side[c]
-                along += grad[c] * e_hat[c]
-            if along > 0.0:
-                for c in range(n):
-                    grad[c] -= along * e_hat[c]
-            for c in range(n):
-                out[c] += gain * grad[c]
+                grad[c] -= along * e_hat[c]
+        for c in range(n):
+            out[c] += gain * grad[c]
+
+
+def _field_row(i: int, qi: int, t: float, x: Any, out: Any, sc: Any, tb: Any) -> None:
+    """u at one state ``x`` (n,) of start ``i`` in mode ``qi``, written into ``out`` (n,): u_γ (eq. 15) +
+    the task law (Section V) + Σu_β (eqs. 29–32), the terms the mode has (``tb``: :class:`FieldTables`)."""
+    for c in range(x.shape[0]):
+        out[c] = 0.0
+    if tb.has_att[qi]:
+        _attract_row_c(i, t, x, out, sc[0], tb)
+    _task_row_c(i, qi, x, out, sc[0], tb)
+    _repel_row_c(i, qi, x, out, sc, tb)
 
 
 def _jit(fn: Any, inline: bool = False) -> Any:
@@ -238,50 +235,16 @@ def _jit(fn: Any, inline: bool = False) -> Any:
     return njit(**options)(fn)
 
 
+_attract_row_c = _jit(_attract_row, inline=True)
+_task_row_c = _jit(_task_row, inline=True)
+_side_row_c = _jit(_side_row, inline=True)
+_repel_row_c = _jit(_repel_row, inline=True)
 _field_row_c = _jit(_field_row, inline=True)
-
-
-def _field_tb(i: int, qi: int, t: float, x: Any, out: Any, sc: Any, tb: Any) -> None:
-    _field_row_c(
-        i,
-        qi,
-        t,
-        x,
-        out,
-        sc,
-        tb[0],
-        tb[1],
-        tb[2],
-        tb[3],
-        tb[4],
-        tb[5],
-        tb[6],
-        tb[7],
-        tb[8],
-        tb[9],
-        tb[10],
-        tb[11],
-        tb[12],
-        tb[13],
-        tb[14],
-        tb[15],
-        tb[16],
-        tb[17],
-        tb[18],
-        tb[19],
-        tb[20],
-        tb[21],
-        tb[22],
-        tb[23],
-    )
-
-
-_field_tb_c = _jit(_field_tb, inline=True)
 
 
 def _field_rows(idx: Any, qs: Any, t: Any, x: Any, out: Any, tb: Any, sc: Any) -> None:
     for r in range(x.shape[0]):
-        _field_tb_c(idx[r], qs[r], t[r], x[r], out[r], sc, tb)
+        _field_row_c(idx[r], qs[r], t[r], x[r], out[r], sc, tb)
 
 
 _field_rows_c = _jit(_field_rows)
@@ -292,38 +255,139 @@ def field_rows(idx: Any, qs: Any, t: Any, x: Any, out: Any, tb: Any) -> None:
     _field_rows_c(idx, qs, t, x, out, tb, np.empty((5, x.shape[1])))
 
 
-# Dormand–Prince 5(4), as scipy's RK45 (the engine's module holds the same tables for numpy)
-_C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
-_A = np.array(
-    [
-        [0, 0, 0, 0, 0],
-        [1 / 5, 0, 0, 0, 0],
-        [3 / 40, 9 / 40, 0, 0, 0],
-        [44 / 45, -56 / 15, 32 / 9, 0, 0],
-        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
-        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
-    ]
-)
-_B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
-_E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+# Dormand–Prince 5(4): the tables of :mod:`mitlnav.control.rk45` (the stage matrix padded square)
+_C = rk45.C
+_A = np.array([np.pad(row, (0, 5 - row.size)) for row in rk45.A])
+_B = rk45.B
+_E = rk45.E
 
 
-def _tick(i: int, ts: float, evals: Any, t_max: Any, ck_t: Any, ck_evals: Any, max_evals: int) -> int:
-    """The stall watchdog of one evaluation: 0 fine, 1 stalled (no progress), 2 budget exhausted."""
-    evals[i] += 1
-    if ts > t_max[i]:
-        t_max[i] = ts
-    if evals[i] - ck_evals[i] >= 4000:
-        if t_max[i] - ck_t[i] < 1e-3:
+class StepCode(IntEnum):
+    """How :func:`step_rows` ended a row: ``ACCEPTED`` (t_new, y_new, f_new, the stages K and the next
+    h_abs are set), ``STALLED`` (the watchdog saw no progress), ``BUDGET`` (the evaluation budget ran
+    out; ``bad_x`` is the state of that evaluation), ``TOO_SMALL`` (the step fell below the spacing of
+    floats), ``NONFINITE`` (a non-finite field value)."""
+
+    ACCEPTED = 0
+    STALLED = 1
+    BUDGET = 2
+    TOO_SMALL = 3
+    NONFINITE = 4
+
+
+class Watch(NamedTuple):
+    """The per-start stall watchdog of the batch engine: evaluations, the latest time evaluated, the
+    last checkpoint (time, evaluations) and the budget."""
+
+    evals: Any
+    t_max: Any
+    ck_t: Any
+    ck_evals: Any
+    max_evals: int
+
+
+def _tick(i: int, ts: float, w: Any) -> int:
+    """The stall watchdog of one evaluation: 0 fine, ``STALLED`` (no progress: 4 000 evaluations that
+    advanced time by less than 1 ms) or ``BUDGET`` (the evaluation budget exhausted)."""
+    w.evals[i] += 1
+    if ts > w.t_max[i]:
+        w.t_max[i] = ts
+    if w.evals[i] - w.ck_evals[i] >= 4000:
+        if w.t_max[i] - w.ck_t[i] < 1e-3:
             return 1
-        ck_t[i] = t_max[i]
-        ck_evals[i] = evals[i]
-    if evals[i] > max_evals:
+        w.ck_t[i] = w.t_max[i]
+        w.ck_evals[i] = w.evals[i]
+    if w.evals[i] > w.max_evals:
         return 2
     return 0
 
 
 _tick_c = _jit(_tick, inline=True)
+
+
+def _stage_state(r: int, s_: int, h: float, y: Any, K: Any, ys: Any) -> None:
+    """The state of stage s_ (1 … 5) of row r, or with s_ = 6 the new state (the 5th-order weights b)."""
+    n = ys.shape[0]
+    for c in range(n):
+        acc = 0.0
+        first = True
+        for j in range(s_):
+            a = _A[s_, j] if s_ < 6 else _B[j]
+            if a != 0.0:
+                if first:
+                    acc = a * K[r, j, c]
+                    first = False
+                else:
+                    acc = acc + a * K[r, j, c]
+        ys[c] = y[r, c] + acc * h if s_ < 6 else y[r, c] + h * acc
+
+
+_stage_state_c = _jit(_stage_state, inline=True)
+
+
+def _stages(
+    r: int,
+    i: int,
+    qi: int,
+    tr: float,
+    h: float,
+    y: Any,
+    K: Any,
+    y_new: Any,
+    bad_x: Any,
+    w: Any,
+    tb: Any,
+    scratch: Any,
+) -> int:
+    """The six new stages of one attempt of row r (K[r, 1…6]; y_new[r] the candidate state); 0, or the
+    :class:`StepCode` that stopped it (``bad_x[r]`` is then the state evaluated)."""
+    n = y.shape[1]
+    ys, out, sc = scratch[0], scratch[1], scratch[2:]
+    for s_ in range(1, 7):
+        ts = tr + _C[s_] * h if s_ < 6 else tr + h
+        _stage_state_c(r, s_, h, y, K, ys)
+        if s_ == 6:
+            for c in range(n):
+                y_new[r, c] = ys[c]
+        stop: int = _tick_c(i, ts, w)
+        if stop == 0:
+            _field_row_c(i, qi, ts, ys, out, sc, tb)
+            for c in range(n):
+                if not np.isfinite(out[c]):
+                    stop = 4
+                K[r, s_, c] = out[c]
+        if stop:
+            for c in range(n):
+                bad_x[r, c] = ys[c]
+            return stop
+    return 0
+
+
+_stages_c = _jit(_stages, inline=True)
+
+
+def _error_norm(r: int, h: float, y: Any, y_new: Any, K: Any, rtol: float, atol: float) -> float:
+    """scipy's RMS norm of the embedded error estimate h·Σ eⱼKⱼ, scaled by atol + rtol·max(|y|, |y_new|)."""
+    n = y.shape[1]
+    err2 = 0.0
+    for c in range(n):
+        acc = 0.0
+        first = True
+        for j in range(7):
+            ej = _E[j]
+            if ej != 0.0:
+                if first:
+                    acc = ej * K[r, j, c]
+                    first = False
+                else:
+                    acc = acc + ej * K[r, j, c]
+        scale = atol + max(abs(y[r, c]), abs(y_new[r, c])) * rtol
+        v = acc * h / scale
+        err2 += v * v
+    return math.sqrt(err2 / n)
+
+
+_error_norm_c = _jit(_error_norm, inline=True)
 
 
 def _step_rows(
@@ -337,11 +401,7 @@ def _step_rows(
     max_step: float,
     rtol: float,
     atol: float,
-    evals: Any,
-    t_max: Any,
-    ck_t: Any,
-    ck_evals: Any,
-    max_evals: int,
+    w: Any,
     tb: Any,
     code: Any,
     t_new: Any,
@@ -351,107 +411,35 @@ def _step_rows(
     bad_x: Any,
     scratch: Any,
 ) -> None:
-    """One accepted RK45 step per row (retrying rejected attempts), as scipy's ``RK45._step_impl``.
-
-    ``code[r]``: 0 accepted (t_new, y_new, f_new, the stages K (rows, 7, n), the next h_abs), 1 the
-    watchdog saw no progress, 2 the evaluation budget ran out (``bad_x`` is the state of that
-    evaluation), 3 the step fell below the spacing of floats, 4 a non-finite field value.
-    ``scratch`` (7, n): work arrays (the stage state, the field value and the field's own five).
-    """
+    """One accepted RK45 step per row (retrying rejected attempts), as scipy's ``RK45._step_impl``:
+    the step clipped to [10 ulp, max_step] and to the row's time bound, accepted when the error norm
+    is below 1, the next step grown or shrunk by 0.9·err^(−1/5) within 0.2…10 (no growth right after
+    a rejection). ``code[r]`` is the row's :class:`StepCode`; ``w`` the :class:`Watch`, ``tb`` the
+    field's tables; ``scratch`` (7, n): work arrays (the stage state, the field value and its five)."""
     rows, n = y.shape
-    ys, out, sc = scratch[0], scratch[1], scratch[2:]
     for r in range(rows):
         i = idx[r]
-        qi = qs[r]
         tr = t[r]
         min_step = 10.0 * abs(np.nextafter(tr, np.inf) - tr)
-        ha = h_abs[r]
-        if ha > max_step:
-            ha = max_step
-        elif ha < min_step:
-            ha = min_step
+        ha = min(max(h_abs[r], min_step), max_step)
         rejected = False
         code[r] = -1
         while code[r] < 0:
             if ha < min_step:
                 code[r] = 3
                 break
-            tn = tr + ha
-            if tn > t_bound[r]:
-                tn = t_bound[r]
+            tn = min(tr + ha, t_bound[r])
             h = tn - tr
             ha = abs(h)
             for c in range(n):
                 K[r, 0, c] = f[r, c]
-            stop = 0
-            for s_ in range(1, 7):
-                if s_ < 6:
-                    ts = tr + _C[s_] * h
-                    for c in range(n):
-                        acc = 0.0
-                        first = True
-                        for j in range(s_):
-                            a = _A[s_, j]
-                            if a != 0.0:
-                                if first:
-                                    acc = a * K[r, j, c]
-                                    first = False
-                                else:
-                                    acc = acc + a * K[r, j, c]
-                        ys[c] = y[r, c] + acc * h
-                else:
-                    ts = tr + h
-                    for c in range(n):
-                        acc = 0.0
-                        first = True
-                        for j in range(6):
-                            b = _B[j]
-                            if b != 0.0:
-                                if first:
-                                    acc = b * K[r, j, c]
-                                    first = False
-                                else:
-                                    acc = acc + b * K[r, j, c]
-                        ys[c] = y[r, c] + h * acc
-                        y_new[r, c] = ys[c]
-                stop = _tick_c(i, ts, evals, t_max, ck_t, ck_evals, max_evals)
-                if stop:
-                    for c in range(n):
-                        bad_x[r, c] = ys[c]
-                    break
-                _field_tb_c(i, qi, ts, ys, out, sc, tb)
-                for c in range(n):
-                    if not np.isfinite(out[c]):
-                        stop = 4
-                    K[r, s_, c] = out[c]
-                if stop:
-                    for c in range(n):
-                        bad_x[r, c] = ys[c]
-                    break
+            stop = _stages_c(r, i, qs[r], tr, h, y, K, y_new, bad_x, w, tb, scratch)
             if stop:
                 code[r] = stop
                 break
-            err2 = 0.0
-            for c in range(n):
-                acc = 0.0
-                first = True
-                for j in range(7):
-                    ej = _E[j]
-                    if ej != 0.0:
-                        if first:
-                            acc = ej * K[r, j, c]
-                            first = False
-                        else:
-                            acc = acc + ej * K[r, j, c]
-                scale = atol + max(abs(y[r, c]), abs(y_new[r, c])) * rtol
-                v = acc * h / scale
-                err2 += v * v
-            err_norm = math.sqrt(err2 / n)
+            err_norm = _error_norm_c(r, h, y, y_new, K, rtol, atol)
             if err_norm < 1.0:
-                if err_norm == 0.0:
-                    factor = 10.0
-                else:
-                    factor = min(10.0, 0.9 * err_norm**-0.2)
+                factor = 10.0 if err_norm == 0.0 else min(10.0, 0.9 * err_norm**-0.2)
                 if rejected:
                     factor = min(1.0, factor)
                 ha *= factor
@@ -468,6 +456,45 @@ def _step_rows(
 _step_rows_c = _jit(_step_rows)
 
 
-def step_rows(*args: Any) -> None:
-    """:func:`_step_rows` (its arguments but the last), with its scratch arrays (7, n)."""
-    _step_rows_c(*args, np.empty((7, args[3].shape[1])))
+def step_rows(
+    idx: Any,
+    qs: Any,
+    t: Any,
+    y: Any,
+    f: Any,
+    h_abs: Any,
+    t_bound: Any,
+    max_step: float,
+    rtol: float,
+    atol: float,
+    watch: Watch,
+    tb: Any,
+    code: Any,
+    t_new: Any,
+    y_new: Any,
+    f_new: Any,
+    K: Any,
+    bad_x: Any,
+) -> None:
+    """:func:`_step_rows` with its scratch arrays (7, n)."""
+    _step_rows_c(
+        idx,
+        qs,
+        t,
+        y,
+        f,
+        h_abs,
+        t_bound,
+        max_step,
+        rtol,
+        atol,
+        watch,
+        tb,
+        code,
+        t_new,
+        y_new,
+        f_new,
+        K,
+        bad_x,
+        np.empty((7, y.shape[1])),
+    )
