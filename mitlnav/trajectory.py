@@ -39,6 +39,9 @@ class Trajectory:
         Realised event times, e.g. ``{"tau1": 4.07, "tau2": 9.8}`` (paper Remark 4).
     theta : ndarray, shape (T,), or None
         The heading of a unicycle (radians), ``None`` for a point-mass robot; ``x`` is the body centre.
+    origin : float
+        The log's clock at ``t = 0``, in seconds: a log read from a file has its times relative to its
+        first stamp, and that stamp here (reports show both, docs/logs.md); 0 for a simulated run.
     """
 
     t: NDArray[np.float64]
@@ -46,6 +49,7 @@ class Trajectory:
     mode: tuple[str, ...]
     events: Mapping[str, float] = field(default_factory=dict)
     theta: NDArray[np.float64] | None = None
+    origin: float = 0.0
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float)

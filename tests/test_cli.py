@@ -210,7 +210,7 @@ def test_check_a_violating_log_exits_1(paper_cli_run, tmp_path):
         ("t,x1,x2,mode\n0,-4,11,\n0,-4,11,\n", "does not increase"),
         ("t,x1,x2,mode\n0,-4,11,\n1,nan,11,\n", "NaN"),
         ("t,x1,x2,mode\n0,-4,11,flying:A\n1,-4,11,\n", "mode"),
-        ("time,x1,x2\n0,-4,11\n1,-4,11\n", "--time COL"),
+        ("stamp,x1,x2\n0,-4,11\n1,-4,11\n", "--time COL"),
         ("t,x1,x2,mode\n0,-4,11,\n1,-4,abc,\n", "number"),
         ("", "empty"),
     ],

@@ -38,7 +38,7 @@ def test_three_dimensions_blank_lines_bom_and_crlf(tmp_path: Path) -> None:
 BAD = [
     ("", "empty file", None),
     ("\n\n", "empty file", None),
-    ("time,x,y,mode\n0,0,0,\n1,0,0,\n", "bad header", 1),
+    ("time_s,x,y,mode\n0,0,0,\n1,0,0,\n", "bad header", 1),
     ("t,y1,y2\n0,0,0\n1,0,0\n", "no position columns x1..xn", 1),
     ("t,x1,x2,mode\n0,5_0,0,\n1,0,0,\n", "column x1: '5_0' is not a number", 2),
     ("t,x1,x2,mode\n0,0x10,0,\n1,0,0,\n", "column x1: '0x10' is not a number", 2),
@@ -106,14 +106,11 @@ def test_a_ros_log_with_foreign_headers_and_nanosecond_stamps(tmp_path: Path) ->
     traj = read_csv(p, WORLD, ROS)
     assert traj.mode == ("", "", "")  # no mode column: unknown modes
     assert traj.x.tolist() == [[0.5, 0.25], [0.75, 0.5], [1.0, 0.5]]
-    # 1 ms and 1 s after the first stamp: differenced as integers, then scaled
-    assert traj.t[1] - traj.t[0] == pytest.approx(1e-3, abs=1e-6)
-    assert traj.t[2] - traj.t[0] == pytest.approx(1.0, abs=1e-6)
-    assert traj.t[0] == pytest.approx(1734567890.123456789)
+    # 1 ms and 1 s after the first stamp: differenced as integers, then scaled; the first stamp is the origin
+    assert traj.t.tolist() == [0.0, 1e-3, 1.0]
+    assert traj.origin == pytest.approx(1734567890.123456789)
     p.write_text(ROS_HEAD + "1734567890123456789,1,map,0,0,0,1\n1734567890123456790,2,map,0,0,0,1\n")
-    with pytest.raises(TrajectoryError, match="stamps are too close for their size") as e:
-        read_csv(p, WORLD, ROS)  # 1 ns apart at 1.7e9 s: one float
-    assert e.value.line == 3
+    assert read_csv(p, WORLD, ROS).t.tolist() == [0.0, 1e-9]  # 1 ns apart at 1.7e9 s: still 1 ns
 
 
 def test_unmapped_foreign_header_says_how_to_map_it(tmp_path: Path) -> None:
@@ -122,8 +119,26 @@ def test_unmapped_foreign_header_says_how_to_map_it(tmp_path: Path) -> None:
     with pytest.raises(TrajectoryError, match=r"no time column 't'.*--time COL") as e:
         read_csv(p, WORLD)
     assert e.value.line == 1
-    with pytest.raises(TrajectoryError, match=r"no position column 'px'"):
+    with pytest.raises(TrajectoryError, match=r"no position columns 'px', 'py'"):
         read_csv(p, WORLD, Columns("%time", ("px", "py")))
+
+
+def test_time_x_y_works_and_every_missing_column_is_named_at_once(tmp_path: Path) -> None:
+    p = tmp_path / "a.csv"
+    p.write_text("time,x,y\n0,0,0\n1,1,0\n")
+    assert read_csv(p, WORLD).x.tolist() == [[0.0, 0.0], [1.0, 0.0]]
+    p.write_text("timestamp,x,y,z\n0,0,0,5\n1,1,0,5\n")
+    assert read_csv(p, WORLD).t.tolist() == [0.0, 1.0]  # a planar world takes x, y
+    p.write_text("stamp,px,py,phase\n0,0,0,a\n1,1,0,b\n")
+    with pytest.raises(TrajectoryError) as e:
+        read_csv(p, WORLD, Columns(mode="mode"))
+    msg = str(e.value)
+    assert (
+        "no time column 't'" in msg and "no position columns x1..xn" in msg and "no mode column 'mode'" in msg
+    )
+    with pytest.raises(TrajectoryError) as e:
+        read_csv(p, WORLD, Columns("time", ("x", "y")))
+    assert "no time column 'time'" in str(e.value) and "no position columns 'x', 'y'" in str(e.value)
 
 
 def test_extra_columns_are_ignored_and_the_mode_column_is_optional(tmp_path: Path) -> None:

@@ -56,6 +56,7 @@ from mitlnav.check.signals import IntervalSet
 from mitlnav.check.verdict import (
     SATISFIED,
     VIOLATED,
+    Clock,
     ConjunctVerdict,
     Explained,
     Part,
@@ -99,6 +100,7 @@ class Decision:
     when: float | None
     bounds: tuple[float, float]
     explanation: str
+    clock: Clock = Clock()
 
     def render(self) -> str:
         mark = "ok  " if self.satisfied else "FAIL"
@@ -111,8 +113,8 @@ class Decision:
             rob = f"robustness ≥ {_fmt(lo)}" if math.isinf(hi) else f"robustness in [{_fmt(lo)}, {_fmt(hi)}]"
         else:
             rob = f"robustness ≤ {_fmt(hi)}" if math.isinf(lo) else f"robustness in [{_fmt(lo)}, {_fmt(hi)}]"
-        when = f" at t = {self.when:.2f} s" if self.when is not None else ""
-        return f"t = {self.at:.2f} s  {mark} {where}{self.text}: {status}{when}, {rob}: {self.explanation}"
+        when = f" at t = {self.clock.at(self.when)}" if self.when is not None else ""
+        return f"t = {self.clock.rel(self.at)} s  {mark} {where}{self.text}: {status}{when}, {rob}: {self.explanation}"
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -204,6 +206,7 @@ class OnlineMonitor:
     interpolation: Interpolation = "geometric"
     block: int = 16384
     labelled: bool | None = None
+    origin: float = 0.0
     _parts: list[Part] = field(init=False)
     _balls: list[Ball] = field(init=False)
     _finite: list[_Finite] = field(init=False)
@@ -263,6 +266,11 @@ class OnlineMonitor:
         self._zeros = [np.empty(0) for _ in self._balls]
 
     # ------------------------------------------------------------------------------------------ input
+    @property
+    def clock(self) -> Clock:
+        """How times are shown: relative to the first sample, with the log's stamp beside them."""
+        return Clock(self._t0 if self._t0 is not None else 0.0, self.origin)
+
     @property
     def unbounded_memory(self) -> tuple[str, ...]:
         """The conjuncts whose check keeps every sample (no finite horizon, not ``G``/``F`` of a bounded ψ)."""
@@ -363,7 +371,8 @@ class OnlineMonitor:
             coarse = coarse_text(
                 st.count, st.longest, st.span[0], st.span[1], st.name, st.radius, self.interpolation
             )
-        return assemble(self.phi, results, t0, end, self.interpolation, trace_notes(t0, coarse))
+        notes = trace_notes(t0, coarse, self.origin, end, horizon(self.phi, unbounded_safety=True))
+        return assemble(self.phi, results, t0, end, self.interpolation, notes, self.origin)
 
     # ------------------------------------------------------------------------------------------ work
     def _slice(self, start: int, stop: int | None = None) -> tuple[Trajectory, Refined | None]:
@@ -381,7 +390,15 @@ class OnlineMonitor:
     def _decision(self, i: int, cv: ConjunctVerdict, at: float) -> Decision:
         when = cv.witness if cv.satisfied else cv.first_failure
         return Decision(
-            i, cv.text, cv.span.line, bool(cv.satisfied), at, when, cv.robustness_bounds, cv.explanation
+            i,
+            cv.text,
+            cv.span.line,
+            bool(cv.satisfied),
+            at,
+            when,
+            cv.robustness_bounds,
+            cv.explanation,
+            self.clock,
         )
 
     def _waits(self, index: int, final: bool) -> bool:
@@ -427,7 +444,7 @@ class OnlineMonitor:
 
     def _verdict(self, part: Part, traj: Trajectory, refined: Refined | None) -> ConjunctVerdict:
         return conjunct_verdict(
-            part, traj, self.world, self.interpolation, self._balls, self.labelled, refined
+            part, traj, self.world, self.interpolation, self._balls, self.labelled, refined, self.clock
         )
 
     def _trim(self, t0: float) -> None:
@@ -479,7 +496,9 @@ class OnlineMonitor:
             bounds = (-math.inf, s.acc) if s.always else (s.acc, math.inf)
             _, _, why = self._explained(s, t0, end, not s.always)
             text = to_text(s.part[0]) + (" (world obstacle)" if s.part[2] != "spec" else "")
-            return Decision(s.index, text, s.part[0].span.line, not s.always, end, s.first, bounds, why)
+            return Decision(
+                s.index, text, s.part[0].span.line, not s.always, end, s.first, bounds, why, self.clock
+            )
         return None
 
     def _accumulate(
@@ -542,7 +561,7 @@ class OnlineMonitor:
             comb(acc, vals["high"]),
             horizon(s.part[1]),
         )
-        satisfied, status = conjunct_status(s.part[1], ev, t0, end)
+        satisfied, status = conjunct_status(s.part[1], ev, t0, end, self.clock)
         return conjunct_result(
             s.part, ev, satisfied, status, t0, end, self._explained(s, t0, end, satisfied, ev.robustness)
         )
@@ -552,10 +571,10 @@ class OnlineMonitor:
     ) -> Explained:
         value = s.acc if rho is None else rho
         if s.obstacle is not None:
-            return obstacle_text(s.obstacle, s.itv, s.first, s.clearance, s.clearance_at)
+            return obstacle_text(s.obstacle, s.itv, s.first, s.clearance, s.clearance_at, self.clock)
         if s.always:
-            return always_text(s.arg, s.itv, t0, end, s.first, satisfied, value)
-        return eventually_text(s.arg, s.itv, t0, end, s.first, satisfied, value)
+            return always_text(s.arg, s.itv, t0, end, s.first, satisfied, value, self.clock)
+        return eventually_text(s.arg, s.itv, t0, end, s.first, satisfied, value, self.clock)
 
 
 def _window_sup(sig: sg.Signal, a: float, width: float, closed: bool) -> float:

@@ -57,9 +57,39 @@ from mitlnav.mitl.syntax import (
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.model import Ball, World
 
-__all__ = ["ConjunctVerdict", "Verdict", "check"]
+__all__ = ["Clock", "ConjunctVerdict", "Verdict", "check"]
 
 SATISFIED, VIOLATED, UNDECIDED = "satisfied", "violated", "undecided"
+
+
+@dataclass(frozen=True, slots=True)
+class Clock:
+    """How a report shows times: relative to the log's first sample ``t0``, and, when the log's clock is
+    not 0 there, with the absolute stamp beside them (docs/logs.md).
+
+    ``origin`` is the absolute time of the trajectory's ``t = 0`` (:attr:`Trajectory.origin`), so a time
+    ``t`` of the trajectory is ``t - t0`` seconds into the log and stamp ``origin + t``.
+    """
+
+    t0: float = 0.0
+    origin: float = 0.0
+
+    @property
+    def stamped(self) -> bool:
+        """Whether the log's first stamp is not 0 (absolute stamps are then shown beside the times)."""
+        return self.t0 + self.origin != 0.0
+
+    def rel(self, t: float) -> str:
+        """``t`` relative to the first sample, as the reports print it (two decimals)."""
+        return f"{t - self.t0:.2f}"
+
+    def stamp(self, t: float) -> str:
+        """The absolute stamp of ``t``."""
+        return f"{self.origin + t:.2f}"
+
+    def at(self, t: float) -> str:
+        """``3.98 s``, or ``3.98 s (stamp 1734567893.98 s)`` on a stamped log."""
+        return f"{self.rel(t)} s" + (f" (stamp {self.stamp(t)} s)" if self.stamped else "")
 
 
 @dataclass(frozen=True)
@@ -140,6 +170,7 @@ class Verdict:
     interpolation: str = "geometric"
     notes: tuple[str, ...] = ()
     robustness_bounds: tuple[float, float] = (math.nan, math.nan)
+    origin: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict: ``satisfied``, ``robustness`` (at t0), ``horizon``, ``decision_horizon``, ``conjuncts``.
@@ -155,6 +186,7 @@ class Verdict:
             "decision_horizon": _num(self.decision_horizon),
             "start": self.start,
             "duration": self.duration,
+            "first_stamp": self.origin + self.start,
             "interpolation": self.interpolation,
             "notes": list(self.notes),
             "conjuncts": [c.to_json() for c in self.conjuncts],
@@ -166,9 +198,12 @@ class Verdict:
         bounds = ""
         if self.satisfied is None and not (math.isnan(low) or math.isnan(high)):
             bounds = f" on the trace (any continuation: between {_fmt(low)} and {_fmt(high)})"
+        clock = Clock(self.start, self.origin)
+        stamp = f", from the first stamp {clock.stamp(self.start)} s" if clock.stamped else ""
         head = (
             f"verdict: {_overall(self.satisfied).upper()}  robustness {_fmt(self.robustness)}{bounds} at t = "
-            f"{_t(self.start)}  (horizon {_horizon_text(self)}, trace [{_t(self.start)}, {_t(self.duration)}] s)"
+            f"{clock.rel(self.start)}  (horizon {_horizon_text(self)}, trace [{clock.rel(self.start)}, "
+            f"{clock.rel(self.duration)}] s{stamp})"
         )
         lines = [head]
         mark = {True: "ok  ", False: "FAIL", None: "??  "}
@@ -202,13 +237,13 @@ def _t(v: float) -> str:
 
 
 def _short_of(t0: float, end: float, hrz: float) -> str:
-    """The trace ends at T, before the horizon: with as many digits as it takes to see the gap."""
-    reach = t0 + hrz
-    shown_end, shown_reach = _t(end), _fmt(reach)
-    if math.isfinite(reach) and float(shown_end) >= float(shown_reach):  # rounding hides the gap
-        shown_end, shown_reach = repr(end), repr(reach)
-    what = "the horizon" if t0 == 0.0 else f"t0 + the horizon {_fmt(hrz)} s ="
-    return f"the trace ends at T = {shown_end} s, before {what} {shown_reach} s"
+    """The trace ends at T, before the horizon: with as many digits as it takes to see the gap (times
+    relative to the first sample)."""
+    length = end - t0
+    shown_end, shown_reach = _t(length), _fmt(hrz)
+    if math.isfinite(hrz) and float(shown_end) >= float(shown_reach):  # rounding hides the gap
+        shown_end, shown_reach = repr(length), repr(hrz)
+    return f"the trace ends at T = {shown_end} s, before the horizon {shown_reach} s"
 
 
 def check(
@@ -271,17 +306,63 @@ def refinement_balls(parts: list[Part], world: World) -> list[Ball]:
     return list(dict.fromkeys(atom_balls([p[1] for p in parts], world).values()))
 
 
-def trace_notes(t0: float, coarse: str | None) -> tuple[str, ...]:
-    """The notes of a verdict: a trace that does not start at 0, a sampling too coarse for the geometry."""
+def trace_notes(
+    t0: float, coarse: str | None, origin: float = 0.0, end: float | None = None, hrz: float | None = None
+) -> tuple[str, ...]:
+    """The notes of a verdict: a log whose clock is not 0 at its first sample, a trace far longer than
+    the formula's horizon (stamps that are not seconds), a sampling too coarse for the geometry."""
     notes: list[str] = []
-    if t0 != 0.0:
+    first = origin + t0
+    if first != 0.0:
         notes.append(
-            f"the trace starts at t0 = {number_text(t0)} s, not 0: the formula is checked from its first "
-            "sample (every window is relative to t0)"
+            f"the trace starts at t0 = {number_text(first)} s, not 0: the formula is checked from its first "
+            "sample (every window is relative to t0), and times are shown relative to t0 with the stamp beside them"
         )
+    if end is not None and hrz is not None:
+        long = _long_trace(end - t0, hrz)
+        if long is not None:
+            notes.append(long)
+    unit = _epoch_unit(first)
+    if unit is not None:
+        notes.append(unit)
     if coarse is not None:
         notes.append(coarse)
     return tuple(notes)
+
+
+#: A trace this many times longer than the formula's (decision) horizon is suspicious: its stamps are
+#: likely not seconds.
+LONG_TRACE = 100.0
+
+
+def _long_trace(length: float, hrz: float) -> str | None:
+    """The warning for a trace far longer than the horizon (a log stamped in milliseconds read as seconds)."""
+    if not (math.isfinite(hrz) and hrz > 0.0 and length > LONG_TRACE * hrz):
+        return None
+    ratio = length / hrz
+    scale = next(
+        (
+            f"{s:g} ({what})"
+            for s, what in ((1e-3, "milliseconds"), (1e-6, "microseconds"), (1e-9, "nanoseconds"))
+            if length * s <= LONG_TRACE * hrz
+        ),
+        "1e-9 (nanoseconds)",
+    )
+    return (
+        f"the trace lasts {_fmt(length)} s, {ratio:.0f}× the formula's horizon of {_fmt(hrz)} s: if its stamps "
+        f"are not seconds, give their unit with --time-scale, e.g. --time-scale {scale}"
+    )
+
+
+def _epoch_unit(first: float) -> str | None:
+    """A first stamp that looks like milliseconds, microseconds or nanoseconds since 1970, read as seconds."""
+    for scale, what in ((1e-3, "milliseconds"), (1e-6, "microseconds"), (1e-9, "nanoseconds")):
+        if 9.4e8 <= first * scale <= 4.2e9:  # 2000 to 2100, in seconds since 1970
+            return (
+                f"the first stamp, {number_text(first)}, looks like {what} since 1970 read as seconds: "
+                f"give --time-scale {scale:g}"
+            )
+    return None
 
 
 def assemble(
@@ -291,6 +372,7 @@ def assemble(
     end: float,
     interpolation: str,
     notes: tuple[str, ...],
+    origin: float = 0.0,
 ) -> Verdict:
     """The overall verdict of the conjuncts' (see :class:`Verdict` for the robustness convention)."""
     sat: bool | None
@@ -314,6 +396,7 @@ def assemble(
         interpolation,
         notes,
         (low, high),
+        origin,
     )
 
 
@@ -325,12 +408,15 @@ def conjunct_verdict(
     balls: list[Ball] | None = None,
     labelled: bool | None = None,
     refined: Refined | None = None,
+    clock: Clock | None = None,
 ) -> ConjunctVerdict:
     """The verdict of one conjunct on ``traj`` (its atoms refined with ``balls``: all the formula's;
-    ``labelled``: whether the log ``traj`` is part of has mode labels, see ``atom_signals_of``)."""
+    ``labelled``: whether the log ``traj`` is part of has mode labels, see ``atom_signals_of``; ``clock``:
+    how times are shown, by default relative to ``traj``'s first sample)."""
     original, tagged, origin = part
     atoms = atom_signals_of([tagged], traj, world, interpolation, balls, labelled, refined)
-    ctx = _Ctx(atoms, (float(traj.t[0]), float(traj.t[-1])), traj, world, {})
+    shown = clock if clock is not None else Clock(float(traj.t[0]), traj.origin)
+    ctx = _Ctx(atoms, (float(traj.t[0]), float(traj.t[-1])), traj, world, {}, shown)
     try:
         return _conjunct(original, tagged, origin, ctx)
     finally:
@@ -358,7 +444,8 @@ def _check(phi: Formula, traj: Trajectory, world: World, interpolation: Interpol
         conjunct_verdict(part, traj, world, interpolation, labelled=labelled, refined=refined)
         for part in parts
     )
-    return assemble(phi, results, t0, end, interpolation, trace_notes(t0, coarse))
+    notes = trace_notes(t0, coarse, traj.origin, end, horizon(phi, unbounded_safety=True))
+    return assemble(phi, results, t0, end, interpolation, notes, traj.origin)
 
 
 @dataclass(frozen=True)
@@ -368,6 +455,7 @@ class _Ctx:
     traj: Trajectory
     world: World
     memo: dict[tuple[str, Completion], IntervalSet]
+    clock: Clock = Clock()
 
     def sat(self, f: Formula) -> IntervalSet:
         return satisfaction(f, self.atoms, "finite", self.domain, self.memo)
@@ -380,19 +468,22 @@ class _Ctx:
 def _conjunct(original: Formula, tagged: Formula, origin: str, ctx: _Ctx) -> ConjunctVerdict:
     ev = evaluate(tagged, ctx.atoms, ctx.domain, ctx.memo)
     t0, end = ctx.domain
-    satisfied, status = conjunct_status(tagged, ev, t0, end)
+    satisfied, status = conjunct_status(tagged, ev, t0, end, ctx.clock)
     return conjunct_result(
         (original, tagged, origin), ev, satisfied, status, t0, end, _explain(tagged, ev, satisfied, ctx)
     )
 
 
-def conjunct_status(tagged: Formula, ev: Evaluation, t0: float, end: float) -> tuple[bool | None, str]:
+def conjunct_status(
+    tagged: Formula, ev: Evaluation, t0: float, end: float, clock: Clock | None = None
+) -> tuple[bool | None, str]:
     """Satisfied / violated when both completions agree, ``holds on [t0, T]`` when only an unbounded
-    safety obligation is open, else undecided (module docstring)."""
+    safety obligation is open (times relative to the first sample), else undecided (module docstring)."""
     if ev.decided:
         return ev.pessimistic, SATISFIED if ev.pessimistic else VIOLATED
     if ev.finite and horizon(tagged, unbounded_safety=True) <= end - t0:
-        return True, f"holds on [{_t(t0)}, {_t(end)}]"
+        c = clock or Clock(t0)
+        return True, f"holds on [{c.rel(t0)}, {c.rel(end)}]"
     return None, UNDECIDED
 
 
@@ -462,8 +553,11 @@ def _is_task(f: Formula) -> str | None:
     return None
 
 
-def _deadline(itv: Interval, t0: float) -> str:
-    return "no deadline" if math.isinf(itv.hi) else f"deadline {number_text(t0 + itv.hi)} s"
+def _deadline(itv: Interval, t0: float, clock: Clock | None = None) -> str:
+    if math.isinf(itv.hi):
+        return "no deadline"
+    c = clock or Clock(t0)
+    return f"deadline {number_text(itv.hi)} s" + (f" (stamp {c.stamp(t0 + itv.hi)} s)" if c.stamped else "")
 
 
 def _explain(
@@ -476,15 +570,15 @@ def _explain(
             return _explain_obstacle(itv, name, satisfied, ctx)
         case Always(itv, arg):
             first = _first(ctx.window(itv).intersect(ctx.sat(arg).complement()))
-            return always_text(arg, itv, t0, end, first, satisfied, rho)
+            return always_text(arg, itv, t0, end, first, satisfied, rho, ctx.clock)
         case Eventually(itv, arg):
             w = _first(ctx.window(itv).intersect(ctx.sat(arg)))
-            return eventually_text(arg, itv, t0, end, w, satisfied, rho)
+            return eventually_text(arg, itv, t0, end, w, satisfied, rho, ctx.clock)
         case Until(lhs, itv, rhs):
             return _explain_until(lhs, itv, rhs, ev, satisfied, ctx)
         case _:
             verdict = {True: "holds", False: "fails", None: "is undecided"}[satisfied]
-            return None, None, f"{_name(f)} {verdict} at t = {_t(t0)} s, robustness {_fmt(rho)}"
+            return None, None, f"{_name(f)} {verdict} at t = {ctx.clock.at(t0)}, robustness {_fmt(rho)}"
 
 
 def always_text(
@@ -495,17 +589,19 @@ def always_text(
     first: float | None,
     satisfied: bool | None,
     rho: float,
+    clock: Clock | None = None,
 ) -> Explained:
     """(first failure, witness, explanation) of ``G_I arg`` from the first time ``arg`` fails in the window."""
-    span = f"[{_t(t0 + itv.lo)}, {_t(min(t0 + itv.hi, end))}]"
+    c = clock or Clock(t0)
+    span = f"[{c.rel(t0 + itv.lo)}, {c.rel(min(t0 + itv.hi, end))}]"
     if first is not None:
-        return first, None, f"{_name(arg)} fails at t = {_t(first)} s (window {interval_text(itv)})"
+        return first, None, f"{_name(arg)} fails at t = {c.at(first)} (window {interval_text(itv)})"
     if satisfied is None:
         return (
             None,
             None,
             (
-                f"{_name(arg)} holds on {span} s so far; the window runs to {_fmt(t0 + itv.hi)} s, after "
+                f"{_name(arg)} holds on {span} s so far; the window runs to {_fmt(itv.hi)} s, after "
                 f"the end of the trace"
             ),
         )
@@ -513,28 +609,36 @@ def always_text(
 
 
 def eventually_text(
-    arg: Formula, itv: Interval, t0: float, end: float, w: float | None, satisfied: bool | None, rho: float
+    arg: Formula,
+    itv: Interval,
+    t0: float,
+    end: float,
+    w: float | None,
+    satisfied: bool | None,
+    rho: float,
+    clock: Clock | None = None,
 ) -> Explained:
     """(first failure, witness, explanation) of ``F_I arg`` from the first time ``w`` it holds in the window."""
+    c = clock or Clock(t0)
     task = _is_task(arg)
     what = f"{task}'s task ({_name(arg)})" if task else _name(arg)
     verb = "first entered" if isinstance(arg, Prop) else "first holds"
     if w is not None:
-        return None, w, f"{what} {verb} at t = {_t(w)} s ({_deadline(itv, t0)}), margin {_fmt(rho)}"
+        return None, w, f"{what} {verb} at t = {c.at(w)} ({_deadline(itv, t0, c)}), margin {_fmt(rho)}"
     if satisfied is False:
         dl = t0 + itv.hi if math.isfinite(itv.hi) else end
         return (
             dl,
             None,
             (
-                f"{what} does not hold within {interval_text(itv)} s ({_deadline(itv, t0)} passed), "
+                f"{what} does not hold within {interval_text(itv)} s ({_deadline(itv, t0, c)} passed), "
                 f"robustness {_fmt(rho)}"
             ),
         )
     return (
         None,
         None,
-        (f"{what} has not held by the end of the trace (T = {_t(end)} s, {_deadline(itv, t0)})"),
+        (f"{what} has not held by the end of the trace (T = {c.at(end)}, {_deadline(itv, t0, c)})"),
     )
 
 
@@ -546,15 +650,20 @@ def _explain_obstacle(
     t = rho.t
     inside = (t >= t0 + itv.lo) & (t <= t0 + itv.hi)
     if not bool(inside.any()):
-        return obstacle_text(name, itv, None, None, None)
+        return obstacle_text(name, itv, None, None, None, ctx.clock)
     clearance = -rho.v
     k = int(np.flatnonzero(inside)[np.argmin(clearance[inside])])
     first = _first(ctx.window(itv).intersect(ctx.sat(Prop(name))))
-    return obstacle_text(name, itv, first, float(clearance[k]), float(t[k]))
+    return obstacle_text(name, itv, first, float(clearance[k]), float(t[k]), ctx.clock)
 
 
 def obstacle_text(
-    name: str, itv: Interval, first: float | None, clearance: float | None, at: float | None
+    name: str,
+    itv: Interval,
+    first: float | None,
+    clearance: float | None,
+    at: float | None,
+    clock: Clock | None = None,
 ) -> Explained:
     """(first failure, witness, explanation) of ``G_I ¬O``: the first entry, the minimum clearance and when.
 
@@ -562,14 +671,17 @@ def obstacle_text(
     """
     if clearance is None or at is None:
         return None, None, f"obstacle {name}: the window {interval_text(itv)} is after the end of the trace"
+    c = clock or Clock()
     if first is not None:
         return (
             first,
             None,
-            f"obstacle {name} entered at t = {_t(first)} s; deepest {_fmt(-clearance)} inside at t = {_t(at)} s",
+            f"obstacle {name} entered at t = {c.at(first)}; deepest {_fmt(-clearance)} inside at t = {c.at(at)}",
         )
-    when = f"{at:.3g}" if abs(at) < 1e3 else _t(at)
-    return None, None, f"obstacle {name}: minimum clearance {clearance:.3g} at t = {when} s"
+    rel = at - c.t0
+    when = f"{rel:.3g}" if abs(rel) < 1e3 else _t(rel)
+    stamp = f" (stamp {c.stamp(at)} s)" if c.stamped else ""
+    return None, None, f"obstacle {name}: minimum clearance {clearance:.3g} at t = {when} s{stamp}"
 
 
 def _explain_until(
@@ -606,17 +718,24 @@ def _explain_until(
         return (
             None,
             witness,
-            (f"{goal} at t = {_t(witness)} s ({_deadline(itv, t0)}), {kept}; margin {_fmt(ev.robustness)}"),
+            (
+                f"{goal} at t = {ctx.clock.at(witness)} ({_deadline(itv, t0, ctx.clock)}), {kept}; "
+                f"margin {_fmt(ev.robustness)}"
+            ),
         )
     deadline = t0 + itv.hi if math.isfinite(itv.hi) else math.inf
     if lhs_fails_at is not None and lhs_fails_at <= min(deadline, end):
         first_goal = _first(s_rhs.intersect(ctx.window(itv)))
-        later = f" (first at t = {_t(first_goal)} s)" if first_goal is not None else ""
-        return lhs_fails_at, None, f"{broke} at t = {_t(lhs_fails_at)} s, before {goal}{later}"
+        later = f" (first at t = {ctx.clock.at(first_goal)})" if first_goal is not None else ""
+        return lhs_fails_at, None, f"{broke} at t = {ctx.clock.at(lhs_fails_at)}, before {goal}{later}"
     if satisfied is False:
         return (
             (deadline if math.isfinite(deadline) else None),
             None,
-            (f"{goal_not} within {interval_text(itv)} s ({_deadline(itv, t0)} passed)"),
+            (f"{goal_not} within {interval_text(itv)} s ({_deadline(itv, t0, ctx.clock)} passed)"),
         )
-    return None, None, f"{goal_yet} by the end of the trace (T = {_t(end)} s, {_deadline(itv, t0)})"
+    return (
+        None,
+        None,
+        f"{goal_yet} by the end of the trace (T = {ctx.clock.at(end)}, {_deadline(itv, t0, ctx.clock)})",
+    )

@@ -80,7 +80,7 @@ class Columns:
         exactly (as integers) before scaling, so 19-digit nanosecond stamps lose nothing.
     """
 
-    time: str = "t"
+    time: str | None = None
     position: tuple[str, ...] | None = None
     mode: str | None = None
     time_scale: float = 1.0
@@ -103,39 +103,71 @@ class _Layout:
     theta: int | None = None  # a unicycle's heading (radians), read back when the header has it
 
 
+#: The time column when ``--time`` is not given: the first of these the header has.
+TIME_NAMES = ("t", "time", "timestamp")
+
+
 def _resolve(head: Sequence[str], cols: Columns, world: World | None, where: str, line: int) -> _Layout:
-    """Find the named columns in a header (or say which is missing, and how to name it)."""
+    """Find the named columns in a header (or say, at once, every one that is missing and how to name it).
+
+    Defaults: the time is ``t``, else ``time``, else ``timestamp``; the position ``x1…xn``, else ``x, y``
+    (and ``z`` in three dimensions); the mode ``mode`` when there is one.
+    """
     names = tuple(head)
     shown = ",".join(names)
     index: dict[str, int] = {}
     for i, name in enumerate(names):
         index.setdefault(name, i)
+    missing: list[str] = []
 
-    def find(name: str, what: str, option: str) -> int:
-        if name not in index:
-            raise TrajectoryError(
-                f"bad header {shown!r}: no {what} column {name!r} "
-                f"(expected 't,x1,...,xn[,mode]', or name the columns with {option})",
-                path=where,
-                line=line,
-            )
-        return index[name]
-
-    t = find(cols.time, "time", "--time COL")
+    if cols.time is not None:
+        t = index.get(cols.time, -1)
+        if t < 0:
+            missing.append(f"no time column {cols.time!r} (--time COL)")
+    else:
+        t = next((index[n] for n in TIME_NAMES if n in index), -1)
+        if t < 0:
+            missing.append("no time column 't' (nor time, timestamp; name it with --time COL)")
+    pos: tuple[int, ...] = ()
     if cols.position is not None:
-        pos = tuple(find(p, "position", "--position COL,COL[,COL]") for p in cols.position)
+        absent = [p for p in cols.position if p not in index]
+        if absent:
+            which = ", ".join(repr(p) for p in absent)
+            missing.append(
+                f"no position column{'s' if len(absent) > 1 else ''} {which} (--position COL,COL[,COL])"
+            )
+        else:
+            pos = tuple(index[p] for p in cols.position)
     else:
         n = 0
         while f"x{n + 1}" in index:
             n += 1
-        if n == 0:
-            raise TrajectoryError(
-                f"bad header {shown!r}: no position columns x1..xn "
-                "(expected 't,x1,...,xn[,mode]', or name them with --position COL,COL[,COL])",
-                path=where,
-                line=line,
+        dim = world.dimension if world is not None else None
+        if n:
+            pos = tuple(index[f"x{i}"] for i in range(1, n + 1))
+        elif "x" in index and "y" in index and (dim is None or dim <= 3):
+            xyz = ("x", "y", "z") if (dim == 3 or (dim is None and "z" in index)) else ("x", "y")
+            if all(c in index for c in xyz):
+                pos = tuple(index[c] for c in xyz)
+        if not pos:
+            missing.append(
+                "no position columns x1..xn (nor x,y[,z]; name them with --position COL,COL[,COL])"
             )
-        pos = tuple(index[f"x{i}"] for i in range(1, n + 1))
+    mode: int | None
+    if cols.mode == "":
+        mode = None
+    elif cols.mode is not None:
+        mode = index.get(cols.mode)
+        if mode is None:
+            missing.append(f"no mode column {cols.mode!r} (--mode COL, or --mode '' for none)")
+    else:
+        mode = index.get("mode")
+    if missing:
+        raise TrajectoryError(
+            f"bad header {shown!r}: {'; '.join(missing)} (expected 't,x1,...,xn[,mode]')",
+            path=where,
+            line=line,
+        )
     if world is not None and len(pos) != world.dimension:
         cols_text = ",".join(names[i] for i in pos)
         raise TrajectoryError(
@@ -143,12 +175,6 @@ def _resolve(head: Sequence[str], cols: Columns, world: World | None, where: str
             path=where,
             line=line,
         )
-    if cols.mode == "":
-        mode = None
-    elif cols.mode is not None:
-        mode = find(cols.mode, "mode", "--mode COL")
-    else:
-        mode = index.get("mode")
     used = [t, *pos, *(() if mode is None else (mode,))]
     if len(set(used)) != len(used):
         raise TrajectoryError(
@@ -180,19 +206,29 @@ def _check_mode(mode: str, regions: set[str] | None, where: str, line: int | Non
         )
 
 
-def _times(stamps: NDArray[Any], scale: float, where: str | None = None) -> NDArray[np.float64]:
-    """Seconds from stamps: integers are differenced exactly before scaling (so 1.7e18 ns keeps its ns)."""
+def _times(
+    stamps: NDArray[Any], scale: float, where: str | None = None, origin: int | float | None = None
+) -> tuple[NDArray[np.float64], float]:
+    """Seconds, and the stamp they count from (seconds): integer stamps are differenced exactly from the
+    first one (or ``origin``) before scaling, so 1.7e18 ns keep their nanoseconds (docs/logs.md);
+    decimal stamps are kept as they are (they count from 0)."""
+    if not stamps.shape[0]:
+        return np.empty(0), 0.0
+    first = stamps[0].item() if origin is None else origin
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below, not warned
-        if stamps.dtype.kind in "iu" and stamps.shape[0]:
-            s0 = int(stamps[0])
-            rel = (stamps - stamps[0]).astype(np.float64)
-            out: NDArray[np.float64] = (
-                np.float64(s0 * scale) + rel * scale if scale != 1.0 else np.float64(s0) + rel
-            )
-        else:
-            t = stamps.astype(np.float64, copy=False)  # float stamps as they are: no copy
+        if stamps.dtype.kind in "iu" and isinstance(first, int):
+            rel = (stamps - first).astype(np.float64)
+            out: NDArray[np.float64] = rel * scale if scale != 1.0 else rel
+            zero = float(first * scale) if scale != 1.0 else float(first)
+        else:  # decimal stamps as they are (read back exactly); reports show them relative to t0
+            t = stamps.astype(np.float64, copy=False)
             out = t * scale if scale != 1.0 else t
-    return _finite_seconds(out, scale, where)
+            zero = 0.0
+    if not math.isfinite(zero):
+        raise TrajectoryError(
+            f"a time stamp × the time scale {scale:g} is not a finite number of seconds", path=where
+        )
+    return _finite_seconds(out, scale, where), zero
 
 
 def _finite_seconds(t: NDArray[np.float64], scale: float, where: str | None) -> NDArray[np.float64]:
@@ -327,13 +363,17 @@ def _read_csv_lines(text: str, cols: Columns, world: World | None, where: str) -
     n = len(rows.stamps)
     if n < 2:
         raise _too_few(n, where, line0)
-    t = _times(
+    t, origin = _times(
         np.asarray(rows.stamps, dtype=np.int64 if rows.integer else np.float64), cols.time_scale, where
     )
     _strictly_increasing(t, rows.lines, cols.time_scale, where)
     theta = np.asarray(rows.thetas, dtype=float) if lay.theta is not None else None
     return Trajectory(
-        t, np.asarray(rows.xs, dtype=float).reshape(n, len(lay.position)), tuple(rows.modes), theta=theta
+        t,
+        np.asarray(rows.xs, dtype=float).reshape(n, len(lay.position)),
+        tuple(rows.modes),
+        theta=theta,
+        origin=origin,
     )
 
 
@@ -546,7 +586,7 @@ def _from_table(
         raise _too_few(n, where, None)
     st, x, modes = _table_samples(table, lay, names, world, where, row_numbers)
     theta = _table_theta(table, lay, names, where, row_numbers)
-    t = _times(st, cols.time_scale, where)
+    t, origin = _times(st, cols.time_scale, where)
     inc = t[1:] > t[:-1]
     if not bool(inc.all()):
         if not row_numbers:
@@ -557,7 +597,7 @@ def _from_table(
             f"t = {float(t[k])!r} (row {k + 1})",
             path=where,
         )
-    return Trajectory(t, x, modes, theta=theta)
+    return Trajectory(t, x, modes, theta=theta, origin=origin)
 
 
 def _first_null(c: Any) -> int:
@@ -640,6 +680,7 @@ class LogStream:
         self.line = line0 + 1  # the line number of the next block's first line
         self.integer = self.cols.time_scale != 1.0
         self.origin: int | float | None = None
+        self.first_stamp = 0.0  # the first stamp in seconds: times are relative to it
         self.last: tuple[int | float, str] | None = None
         self.count = 0
 
@@ -691,20 +732,15 @@ class LogStream:
         return t, x, modes
 
     def times(self, stamps: NDArray[Any]) -> NDArray[np.float64]:
-        """Seconds, as :func:`read_csv` computes them (integer stamps differenced from the first one)."""
-        scale = self.cols.time_scale
-        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is an error, not a warning
-            if stamps.dtype.kind in "iu" and isinstance(self.origin, int):
-                rel = (stamps - self.origin).astype(np.float64)
-                t: NDArray[np.float64] = (
-                    np.float64(self.origin * scale) + rel * scale
-                    if scale != 1.0
-                    else np.float64(self.origin) + rel
-                )
-            else:
-                t = stamps.astype(np.float64)
-                t = t * scale if scale != 1.0 else t
-        return _finite_seconds(t, scale, self.where)
+        """Seconds since the first stamp, as :func:`read_csv` computes them (integer stamps differenced
+        from the first one); :attr:`first_stamp` is that stamp in seconds."""
+        origin = (
+            self.origin
+            if not (stamps.dtype.kind == "f" and isinstance(self.origin, int))
+            else float(self.origin)
+        )
+        t, self.first_stamp = _times(stamps, self.cols.time_scale, self.where, origin)
+        return t
 
 
 # ------------------------------------------------------------------------------------------ Parquet
