@@ -1,7 +1,7 @@
 """Benchmark: reading and checking robot logs, start-up, and the online monitor.
 
 Run: ``python benchmarks/bench_io.py [--sizes 10000 100000 1000000] [--repeat 5] [--rtamt-max 5000]``.
-Prints four markdown tables, every time the median of ``--repeat`` runs side by side with its baseline:
+Prints five markdown tables, every time the median of ``--repeat`` runs side by side with its baseline:
 
 1. **CSV reading** in-process: :func:`mitlnav.io.trajio.read_csv` (Arrow's C parser) against the
    line-by-line reader mitlnav had before (kept here, :func:`baseline_read_csv`, as the baseline).
@@ -11,7 +11,12 @@ Prints four markdown tables, every time the median of ``--repeat`` runs side by 
    is run from two fresh copies of ``mitlnav/``: one with its bytecode compiled (``compileall``, as
    after ``pip install``) and one without (``PYTHONDONTWRITEBYTECODE=1``, as in a source checkout that
    never wrote ``__pycache__``); the third-party libraries are as installed.
-3. **Online monitor** in-process: samples per second of :class:`mitlnav.check.online.OnlineMonitor`
+3. **Bags**: ``mitlnav check`` of the same log as a ROS 2 bag of ``nav_msgs/Odometry`` (MCAP and
+   SQLite) and a ROS 1 bag, written with rosbags' writer (the messages' CDR built with numpy), side by
+   side with the same log as a CSV (``t,x1,x2``: the bag's stamps, relative, and its positions), each a
+   fresh process; the ratio is the bag's median CPU time over the CSV's. Skipped without the ``ros``
+   extra (``--bags 0`` skips it too).
+4. **Online monitor** in-process: samples per second of :class:`mitlnav.check.online.OnlineMonitor`
    fed in blocks, against rtamt's discrete-time online monitor (``update`` per sample, the formula
    pastified) on the same atom signals, and ``mitlnav monitor`` as a process reading the CSV on stdin.
 
@@ -145,6 +150,118 @@ BASELINE_CHECK = (
 )
 
 
+def odometry_cdr(t_ns: np.ndarray, x: np.ndarray, ros1: bool = False) -> list[bytes]:
+    """``nav_msgs/Odometry`` messages (frame ``map``, child ``base_link``, heading 0) at stamps ``t_ns`` and
+    positions ``x`` (n, 2), serialised as CDR (ROS 2) or ROS 1, built with numpy from one template
+    serialised by rosbags, with the stamp and position written at their offsets."""
+    import numpy as np
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    ty = store.types
+    head = (
+        ty["std_msgs/msg/Header"](0, ty["builtin_interfaces/msg/Time"](0, 0), "map")
+        if ros1
+        else ty["std_msgs/msg/Header"](ty["builtin_interfaces/msg/Time"](0, 0), "map")
+    )
+    zero3 = ty["geometry_msgs/msg/Vector3"](0.0, 0.0, 0.0)
+    msg = ty["nav_msgs/msg/Odometry"](
+        head,
+        "base_link",
+        ty["geometry_msgs/msg/PoseWithCovariance"](
+            ty["geometry_msgs/msg/Pose"](
+                ty["geometry_msgs/msg/Point"](0.0, 0.0, 0.0),
+                ty["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0),
+            ),
+            np.zeros(36),
+        ),
+        ty["geometry_msgs/msg/TwistWithCovariance"](
+            ty["geometry_msgs/msg/Twist"](zero3, zero3), np.zeros(36)
+        ),
+    )
+    name = "nav_msgs/msg/Odometry"
+    template = bytes(store.serialize_ros1(msg, name) if ros1 else store.serialize_cdr(msg, name))
+    # ROS 1: seq, secs, nsecs, "map", "base_link", then the pose; CDR: 4 bytes of encapsulation, sec,
+    # nanosec, "map\0" (padded to 4), "base_link\0" (padded to 8), then the pose
+    stamp_at, pose_at = (8 - 4, 4 + 8 + 4 + 3 + 4 + 9) if ros1 else (4, 4 + 8 + 4 + 4 + 4 + 10 + 2)
+    n = t_ns.shape[0]
+    rows = np.tile(np.frombuffer(template, dtype=np.uint8), (n, 1))
+    sec, nsec = np.divmod(t_ns, 1_000_000_000)
+    rows[:, stamp_at : stamp_at + 4] = sec.astype("<u4" if ros1 else "<i4").view(np.uint8).reshape(n, 4)
+    rows[:, stamp_at + 4 : stamp_at + 8] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
+    rows[:, pose_at : pose_at + 16] = (
+        np.ascontiguousarray(x[:, :2], dtype="<f8").view(np.uint8).reshape(n, 16)
+    )
+    return [r.tobytes() for r in rows]
+
+
+def write_odometry_bags(traj: Trajectory, folder: Path) -> dict[str, Path]:
+    """The log as bags of ``/odom`` (MCAP and SQLite ROS 2 bags, a ROS 1 bag) and as the CSV they equal."""
+    from rosbags.rosbag1 import Writer as Writer1
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    epoch = 1_734_567_890 * 1_000_000_000
+    t_ns = epoch + np.round(traj.t * 1e9).astype(np.int64)
+    out: dict[str, Path] = {}
+    csv_path = folder / "odom.csv"
+    rel = (t_ns - t_ns[0]) / 1e9
+    write_csv(Trajectory(rel, traj.x, ("",) * len(rel)), csv_path)
+    text = csv_path.read_text().replace(",mode\n", "\n").replace(",\n", "\n")  # t,x1,x2: no mode column
+    csv_path.write_text(text)
+    out["CSV"] = csv_path
+    ros2 = get_typestore(Stores.ROS2_HUMBLE)
+    cdr = odometry_cdr(t_ns, traj.x)
+    for storage, label in (
+        (StoragePlugin.MCAP, "ROS 2 bag, MCAP"),
+        (StoragePlugin.SQLITE3, "ROS 2 bag, SQLite"),
+    ):
+        path = folder / f"odom_{storage.name.lower()}"
+        with Writer(path, version=9, storage_plugin=storage) as w:
+            conn = w.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=ros2)
+            for stamp, data in zip(t_ns.tolist(), cdr, strict=True):
+                w.write(conn, stamp, data)
+        out[label] = path
+    del cdr
+    ros1 = get_typestore(Stores.ROS1_NOETIC)
+    path = folder / "odom.bag"
+    with Writer1(path) as w1:
+        conn1 = w1.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=ros1)
+        for stamp, data in zip(t_ns.tolist(), odometry_cdr(t_ns, traj.x, ros1=True), strict=True):
+            w1.write(conn1, stamp, data)
+    out["ROS 1 bag"] = path
+    return out
+
+
+def bag_table(sizes: list[int], repeat: int) -> None:
+    """``mitlnav check`` of bags against the same log as CSV, fresh processes, run in turn."""
+    try:
+        import rosbags  # noqa: F401
+    except ImportError:
+        print("\n(bags skipped: install the ros extra, pip install -e '.[ros]')")
+        return
+    yaml = str(ROOT / "specs" / "paper.yaml")
+    print("\n### Bags against CSV: `mitlnav check specs/paper.yaml LOG` (fresh processes)\n")
+    print("| messages | log | size (MB) | wall (s) | CPU user+sys (s) | peak RSS (MB) | CPU / CSV's | exit |")
+    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for n in sizes:
+        with tempfile.TemporaryDirectory() as tmp:
+            logs = write_odometry_bags(trajectory(n), Path(tmp))
+            runs: dict[str, list[tuple[float, float, float, int]]] = {k: [] for k in logs}
+            for _ in range(repeat):  # in turn, so that the load of the machine weighs on each alike
+                for label, path in logs.items():
+                    runs[label].append(run_process([*MITLNAV, "check", yaml, str(path)]))
+            base = statistics.median(r[1] for r in runs["CSV"])
+            for label, path in logs.items():
+                rs = runs[label]
+                size = sum(f.stat().st_size for f in ([path] if path.is_file() else path.iterdir()))
+                cpu = statistics.median(r[1] for r in rs)
+                print(
+                    f"| {n:,} | {label} | {size / 1e6:.0f} | {statistics.median(r[0] for r in rs):.2f} | "
+                    f"{cpu:.2f} | {max(r[2] for r in rs):.0f} | {cpu / base:.2f}× | {rs[-1][3]} |"
+                )
+
+
 def rtamt_online(traj: Trajectory, n_max: int) -> float | None:
     """rtamt's discrete-time online monitor of (37), pastified: samples per second (None without rtamt)."""
     try:
@@ -187,8 +304,20 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000, 1_000_000])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--rtamt-max", type=int, default=5000, help="samples fed to rtamt's online monitor")
+    ap.add_argument(
+        "--bags",
+        type=int,
+        nargs="*",
+        default=None,
+        help="bag sizes (default: the largest of --sizes; 0: none)",
+    )
+    ap.add_argument("--only-bags", action="store_true", help="print the bag table only")
     args = ap.parse_args()
     rep = args.repeat
+    bag_sizes = [max(args.sizes)] if args.bags is None else [b for b in args.bags if b > 0]
+    if args.only_bags:
+        bag_table(bag_sizes, rep)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         logs: dict[int, tuple[Path, Path, Trajectory]] = {}
         for n in args.sizes:
@@ -236,6 +365,8 @@ def main() -> None:
             row("check with the baseline reader", f"{n:,}", "cached", base, max(1, r // 2))
             mon = [*MITLNAV, "monitor", yaml]
             row("`mitlnav monitor < CSV`", f"{n:,}", "cached", mon, max(1, r // 2), stdin=p)
+
+        bag_table(bag_sizes, rep)
 
         print("\n### Online monitoring of (37) (in-process, samples per second)\n")
         print("| samples | mitlnav OnlineMonitor | rtamt discrete-time online | ratio |")

@@ -238,9 +238,25 @@ def _log_options(fn: F) -> F:
             click.option(
                 "--time-scale",
                 type=float,
-                default=1.0,
-                show_default=True,
-                help="Seconds per time unit, e.g. 1e-9 for nanosecond stamps.",
+                default=None,
+                help="Seconds per time unit, e.g. 1e-9 for nanosecond stamps (default 1).",
+            ),
+            click.option(
+                "--topic",
+                metavar="NAME",
+                help="Bags: the topic of the poses (default: the bag's only pose topic).",
+            ),
+            click.option(
+                "--tf",
+                "tf",
+                metavar="PARENT:CHILD",
+                help="Bags: the pose of frame CHILD in frame PARENT, from /tf and /tf_static.",
+            ),
+            click.option(
+                "--stamp",
+                type=click.Choice(["header", "receive"]),
+                default=None,
+                help="Bags: the messages' header.stamp (default) or the time the bag recorded them.",
             ),
             click.option(
                 "--interpolation",
@@ -255,7 +271,9 @@ def _log_options(fn: F) -> F:
     return fn
 
 
-def _columns(time_col: str | None, position_cols: str | None, mode_col: str | None, time_scale: float) -> Any:
+def _columns(
+    time_col: str | None, position_cols: str | None, mode_col: str | None, time_scale: float | None
+) -> Any:
     from mitlnav.io.trajio import Columns
 
     pos = None
@@ -263,12 +281,74 @@ def _columns(time_col: str | None, position_cols: str | None, mode_col: str | No
         pos = tuple(c.strip() for c in position_cols.split(","))
         if not all(pos):
             _fail(f"--position {position_cols!r}: name every column, separated by commas")
-    return Columns(time=time_col or "t", position=pos, mode=mode_col, time_scale=time_scale)
+    return Columns(
+        time=time_col, position=pos, mode=mode_col, time_scale=1.0 if time_scale is None else time_scale
+    )
+
+
+def _bag_options(
+    log: Path | None, topic: str | None, tf: str | None, stamp: str | None, table_options: dict[str, Any]
+) -> Any:
+    """The options of a bag (``--topic``, ``--tf``, ``--stamp``) when ``log`` is one, else None; the
+    options of the other kind of log are refused, so that none is silently ignored."""
+    from mitlnav.io.bags import BagOptions, is_bag
+
+    bag = log is not None and is_bag(log)
+    given = [o for o, v in (("--topic", topic), ("--tf", tf), ("--stamp", stamp)) if v is not None]
+    if not bag:
+        if given:
+            shown = str(log) if log is not None else "standard input"
+            raise MitlError(
+                f"{', '.join(given)}: for ROS bags and MCAP files (.bag, .db3, .mcap, a ROS 2 bag folder); "
+                f"{shown} is read as a CSV or Parquet log"
+            )
+        return None
+    table = [o for o, v in table_options.items() if v is not None]
+    if table:
+        raise MitlError(
+            f"{', '.join(table)}: for CSV and Parquet logs; {log} is a bag, whose poses are read from a "
+            "topic (--topic NAME, --tf PARENT:CHILD, --stamp header|receive)"
+        )
+    frames: tuple[str, str] | None = None
+    if tf is not None:
+        parts = tf.split(":")
+        if len(parts) != 2 or not all(p.strip() for p in parts):
+            raise MitlError(f"--tf {tf!r}: expected PARENT:CHILD, e.g. --tf map:base_link")
+        frames = (parts[0].strip(), parts[1].strip())
+    return BagOptions(topic=topic, tf=frames, stamp=stamp or "header")  # type: ignore[arg-type]
+
+
+def _table_options(
+    time_col: str | None, position_cols: str | None, mode_col: str | None, time_scale: float | None
+) -> dict[str, Any]:
+    return {"--time": time_col, "--position": position_cols, "--mode": mode_col, "--time-scale": time_scale}
+
+
+def _read_log(
+    log: Path,
+    w: Any,
+    time_col: str | None,
+    position_cols: str | None,
+    mode_col: str | None,
+    time_scale: float | None,
+    topic: str | None,
+    tf: str | None,
+    stamp: str | None,
+) -> Any:
+    """A log file as a trajectory: a bag through ``--topic`` / ``--tf`` / ``--stamp``, else a table."""
+    bag = _bag_options(log, topic, tf, stamp, _table_options(time_col, position_cols, mode_col, time_scale))
+    if bag is not None:
+        from mitlnav.io.bags import read_bag
+
+        return read_bag(log, w, bag)
+    from mitlnav.io.trajio import read_trajectory
+
+    return read_trajectory(log, w, _columns(time_col, position_cols, mode_col, time_scale))
 
 
 @main.command("check")
 @click.argument("world", type=click.Path(path_type=Path, dir_okay=False))
-@click.argument("trajectory", type=click.Path(path_type=Path, dir_okay=False))
+@click.argument("trajectory", type=click.Path(path_type=Path))
 @_log_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 def check_cmd(
@@ -277,25 +357,29 @@ def check_cmd(
     time_col: str | None,
     position_cols: str | None,
     mode_col: str | None,
-    time_scale: float,
+    time_scale: float | None,
+    topic: str | None,
+    tf: str | None,
+    stamp: str | None,
     interpolation: str,
     as_json: bool,
 ) -> None:
-    """Check TRAJECTORY (CSV or Parquet log) against WORLD's spec (exit 0 satisfied, 1 violated/undecided).
+    """Check TRAJECTORY (a CSV or Parquet log, a ROS bag or an MCAP file) against WORLD's spec
+    (exit 0 satisfied, 1 violated/undecided).
 
     \b
     The log's header is t,x1,...,xn[,mode] unless mapped, e.g. for a ROS topic dump:
       mitlnav check world.yaml pose.csv --time %time --time-scale 1e-9 \\
         --position field.pose.position.x,field.pose.position.y
-    Other columns are ignored. A log that starts at t0 != 0 is checked from t0.
+    A bag (.bag, .db3, .mcap, a ROS 2 bag folder) is read from its pose topic:
+      mitlnav check world.yaml run.mcap --topic /odom
+    Times are reported relative to the log's first stamp (the absolute stamp beside them).
     """
     from mitlnav import api
-    from mitlnav.io.trajio import read_trajectory
 
     w = api.load_world(world)
     spec = api.spec_of_world(w)
-    cols = _columns(time_col, position_cols, mode_col, time_scale)
-    traj = read_trajectory(trajectory, w, cols)
+    traj = _read_log(trajectory, w, time_col, position_cols, mode_col, time_scale, topic, tf, stamp)
     verdict = api.check(spec, traj, w, interpolation=interpolation, trajectory_name=str(trajectory))  # type: ignore[arg-type]
     if as_json:
         click.echo(json.dumps(verdict.to_json(), indent=2, ensure_ascii=False))
@@ -495,8 +579,8 @@ def sweep_cmd(
 @click.option(
     "--follow",
     "follow",
-    type=click.Path(path_type=Path, dir_okay=False),
-    help="Read FILE as it grows (as tail -f does) instead of standard input.",
+    type=click.Path(path_type=Path),
+    help="Read FILE as it grows (as tail -f does) instead of standard input; a bag (.bag, .db3, .mcap) is replayed.",
 )
 @click.option(
     "--idle",
@@ -518,7 +602,10 @@ def monitor_cmd(
     time_col: str | None,
     position_cols: str | None,
     mode_col: str | None,
-    time_scale: float,
+    time_scale: float | None,
+    topic: str | None,
+    tf: str | None,
+    stamp: str | None,
     interpolation: str,
     as_json: bool,
 ) -> None:
@@ -538,7 +625,9 @@ def monitor_cmd(
         )
     w = api.load_world(world)
     spec = api.spec_of_world(w)
-    cols = _columns(time_col, position_cols, mode_col, time_scale)
+    table = _table_options(time_col, position_cols, mode_col, time_scale)
+    bag = _bag_options(follow, topic, tf, stamp, table)
+    cols = _columns(time_col, position_cols, mode_col, time_scale) if bag is None else None
     monitor = OnlineMonitor(spec.formula, w, interpolation, block)  # type: ignore[arg-type]
     for text in monitor.unbounded_memory:
         _warn([f"{text}: no finite horizon to bound it, so the monitor keeps every sample for it"])
@@ -554,15 +643,30 @@ def monitor_cmd(
 
     where = str(follow) if follow is not None else "<stdin>"
 
+    streams: list[Any] = []
+
     def header(stream: Any) -> None:
+        streams.append(stream)
         if stream.lay.mode is None:  # no mode column: tasks cannot be observed (as check reads it)
             monitor.labelled = False
 
     try:
-        for t, x, modes, idle_now in follow_lines(follow, cols, w, where, idle, header):
-            show(monitor.feed(t, x, modes))
-            if idle_now:
-                show(monitor.flush())
+        if bag is not None:  # a recorded bag: its samples are replayed, block by block
+            from mitlnav.io.bags import read_bag
+
+            assert follow is not None
+            log = read_bag(follow, w, bag)
+            monitor.labelled = False
+            monitor.origin = log.origin
+            for i in range(0, log.t.shape[0], block):
+                show(monitor.feed(log.t[i : i + block], log.x[i : i + block]))
+        else:
+            assert cols is not None
+            for t, x, modes, idle_now in follow_lines(follow, cols, w, where, idle, header):
+                monitor.origin = streams[0].first_stamp  # times relative to the first stamp
+                show(monitor.feed(t, x, modes))
+                if idle_now:
+                    show(monitor.flush())
         show(monitor.flush())  # what the last samples decide, before the verdict of the whole log
     except KeyboardInterrupt:  # pragma: no cover - interactive
         click.echo("interrupted: the verdict of the samples so far", err=True)

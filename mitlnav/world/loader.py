@@ -216,6 +216,8 @@ def world_from_mapping(
     return _Builder(shown, Path(base_dir)).build(data, world_path)
 
 
+_FRAME = re.compile(r"/?[A-Za-z0-9_][A-Za-z0-9_/.\-]{0,255}\Z")
+
 _TOP_KEYS = (
     "spec",
     "formula",
@@ -228,6 +230,7 @@ _TOP_KEYS = (
     "controller",
     "simulation",
     "planner",
+    "frame",
 )
 _ROBOT_KEYS = ("radius", "max_speed", "model", "lookahead", "max_turn_rate")
 _ROBOT_MODELS = ("single_integrator", "unicycle")
@@ -346,6 +349,7 @@ class _Builder:
         if margin > MAX_LENGTH:
             raise self.fail("margin", _too_long(margin))
         planner = self.planner(top.get("planner"))
+        frame = self.frame(top.get("frame"))
         world = World(
             workspace_radius=r_w,
             start=start,
@@ -361,6 +365,7 @@ class _Builder:
             spec_name=spec_name,
             path=world_path,
             spec_path=spec_path,
+            frame=frame,
         )
         self.geometry(world)
         return world
@@ -597,6 +602,17 @@ class _Builder:
                 f"expected exact (entry by b) or paper (entry by b − h, eq. 33), got {_show(hold)}",
             )
         return PlannerOptions(hold_window=hold)
+
+    def frame(self, value: Any) -> str | None:
+        """``frame:``, the coordinate frame a robot's log must give its poses in (docs/logs.md)."""
+        if value is None:
+            return None
+        if not isinstance(value, str) or not _FRAME.match(value):
+            raise self.fail(
+                "frame",
+                f"expected the name of a coordinate frame (letters, digits, _ and /, e.g. map), got {_show(value)}",
+            )
+        return value.lstrip("/")
 
     # -- geometry ---------------------------------------------------------------------------------
 

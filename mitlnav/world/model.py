@@ -210,6 +210,8 @@ class World:
     file's path, or ``"<path>:formula"`` for an inline ``formula:``); ``path`` and ``spec_path`` are the
     files read (outputs must never replace them). ``robot`` is the body and its kinematics; ``margin``
     (metres, > 0) is the robustness every plan must guarantee; ``notes`` are the loader's deprecations.
+    ``frame`` is the coordinate frame of the world's positions (``frame: map``): a robot's log must
+    give its poses in it; None (the default) accepts any one frame (docs/logs.md).
     """
 
     workspace_radius: float
@@ -226,6 +228,7 @@ class World:
     spec_name: str = "<spec>"
     path: Path | None = None
     spec_path: Path | None = None
+    frame: str | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "regions", FrozenDict(self.regions))

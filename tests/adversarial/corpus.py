@@ -1254,6 +1254,284 @@ def _option_cases() -> list[Case]:
     return cs
 
 
+# -- bags (issue 20): each bad bag of the report, through check and monitor --------------------------
+
+_EPOCH = 1_734_567_890 * 1_000_000_000
+
+
+def _bag(
+    kind: str = "mcap",
+    stamps: tuple[int, ...] = tuple(i * 100_000_000 for i in range(40)),
+    frame: str = "map",
+    topics: tuple[tuple[str, str], ...] = (("/odom", "nav_msgs/msg/Odometry"),),
+    empty: tuple[str, ...] = (),
+    cut: float | None = None,
+    garble: bool = False,
+) -> Writer:
+    """A bag written by rosbags: ``topics`` (name, type) with a message at each of ``stamps`` (ns after
+    2024-12-19; a straight run from the start to A), none on the ``empty`` ones; ``kind`` mcap or db3
+    (the storage file of a ROS 2 bag, alone), bag (ROS 1), or dir (a ROS 2 bag folder); ``cut`` keeps
+    that fraction of the file's bytes; ``garble`` overwrites its middle fifth with 0xff bytes."""
+
+    def write(path: Path) -> None:
+        import shutil
+        import tempfile
+
+        import numpy as np
+        from rosbags.rosbag1 import Writer as Writer1
+        from rosbags.rosbag2 import StoragePlugin
+        from rosbags.rosbag2 import Writer as Writer2
+        from rosbags.typesys import Stores, get_typestore
+
+        ros1 = kind == "bag"
+        store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+        ty = store.types
+
+        def message(msgtype: str, ns: int, i: int) -> object:
+            sec, nsec = divmod(_EPOCH + ns, 1_000_000_000)
+            stamp = ty["builtin_interfaces/msg/Time"](sec, nsec)
+            head = (
+                ty["std_msgs/msg/Header"](0, stamp, frame)
+                if ros1
+                else ty["std_msgs/msg/Header"](stamp, frame)
+            )
+            x = -3.0 + 6.0 * i / max(1, len(stamps) - 1)
+            pose = ty["geometry_msgs/msg/Pose"](
+                ty["geometry_msgs/msg/Point"](x, 0.0, 0.0),
+                ty["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0),
+            )
+            if msgtype == "nav_msgs/msg/Odometry":
+                zero = ty["geometry_msgs/msg/Vector3"](0.0, 0.0, 0.0)
+                return ty[msgtype](
+                    head,
+                    "base_link",
+                    ty["geometry_msgs/msg/PoseWithCovariance"](pose, np.zeros(36)),
+                    ty["geometry_msgs/msg/TwistWithCovariance"](
+                        ty["geometry_msgs/msg/Twist"](zero, zero), np.zeros(36)
+                    ),
+                )
+            if msgtype == "geometry_msgs/msg/PoseStamped":
+                return ty[msgtype](head, pose)
+            return ty["std_msgs/msg/String"](f"sample {i}")
+
+        def serialise(m: object, msgtype: str) -> bytes:
+            return bytes(store.serialize_ros1(m, msgtype) if ros1 else store.serialize_cdr(m, msgtype))
+
+        with tempfile.TemporaryDirectory() as tmp:
+            if ros1:
+                made = Path(tmp) / "b.bag"
+                with Writer1(made) as w1:
+                    for name, msgtype in topics:
+                        c1 = w1.add_connection(name, msgtype, typestore=store)
+                        if name in empty:
+                            continue
+                        for i, ns in enumerate(stamps):
+                            w1.write(
+                                c1, _EPOCH + i * 100_000_000, serialise(message(msgtype, ns, i), msgtype)
+                            )
+            else:
+                made = Path(tmp) / "b"
+                plugin = StoragePlugin.SQLITE3 if kind == "db3" else StoragePlugin.MCAP
+                with Writer2(made, version=9, storage_plugin=plugin) as w2:
+                    conns = {n: w2.add_connection(n, t, typestore=store) for n, t in topics}
+                    for i, ns in enumerate(stamps):
+                        for name, msgtype in topics:
+                            if name not in empty:
+                                w2.write(
+                                    conns[name],
+                                    _EPOCH + i * 100_000_000,
+                                    serialise(message(msgtype, ns, i), msgtype),
+                                )
+                if kind != "dir":
+                    made = next(made.glob("*.db3" if kind == "db3" else "*.mcap"))
+            if made.is_dir():
+                shutil.copytree(made, path)
+                return
+            data = made.read_bytes()
+            if garble:
+                a, b = len(data) * 2 // 5, len(data) * 3 // 5
+                data = data[:a] + b"\xff" * (b - a) + data[b:]
+            path.write_bytes(data if cut is None else data[: int(len(data) * cut)])
+
+    return write
+
+
+def _bag_cases() -> list[Case]:
+    """The bad bags of issue 20's report, each through ``check`` and ``monitor --follow``, and a good one."""
+    w = world_text()
+    mapped = world_text(frame="map")
+    cs: list[Case] = []
+    bags: list[tuple[str, str, Writer | bytes, tuple[str, ...], bytes, str | None, dict[str, str]]] = [
+        # name, file, content, options, world, error text, environment
+        ("good_mcap", "t.mcap", _bag(), (), w, None, {}),
+        ("good_db3", "t.db3", _bag("db3"), (), w, None, {}),
+        ("good_ros1", "t.bag", _bag("bag"), (), w, None, {}),
+        ("good_folder", "t", _bag("dir"), (), w, None, {}),
+        ("truncated_mcap", "t.mcap", _bag(cut=0.5), (), w, "t.mcap", {}),
+        ("truncated_db3", "t.db3", _bag("db3", cut=0.5), (), w, "t.db3", {}),
+        ("truncated_ros1", "t.bag", _bag("bag", cut=0.5), (), w, "t.bag", {}),
+        ("truncated_header", "t.mcap", _bag(cut=0.001), (), w, "not a readable", {}),
+        (
+            "garbled_mcap",
+            "t.mcap",
+            _bag(stamps=tuple(i * 10_000_000 for i in range(4000)), garble=True),
+            (),
+            w,
+            "t.mcap",
+            {},
+        ),
+        (
+            "garbled_db3",
+            "t.db3",
+            _bag("db3", stamps=tuple(i * 10_000_000 for i in range(400)), garble=True),
+            (),
+            w,
+            "t.db3",
+            {},
+        ),
+        (
+            "garbled_ros1",
+            "t.bag",
+            _bag("bag", stamps=tuple(i * 10_000_000 for i in range(4000)), garble=True),
+            (),
+            w,
+            "t.bag",
+            {},
+        ),
+        ("not_a_bag_mcap", "t.mcap", GOOD_CSV, (), w, "not a readable ROS 2 bag or MCAP file", {}),
+        ("not_a_bag_db3", "t.db3", b"SQLite format 3\x00" + bytes(200), (), w, "not a readable", {}),
+        (
+            "not_a_bag_ros1",
+            "t.bag",
+            b"#ROSBAG V2.0\n" + bytes(range(256)) * 4,
+            (),
+            w,
+            "not a readable ROS 1 bag",
+            {},
+        ),
+        ("not_a_bag_empty", "t.mcap", b"", (), w, "not a readable", {}),
+        ("not_a_bag_binary", "t.bag", bytes(range(256)) * 40, (), w, "not a readable", {}),
+        (
+            "missing_topic",
+            "t.mcap",
+            _bag(),
+            ("--topic", "/nope"),
+            w,
+            "no topic '/nope' in the bag; topics: /odom",
+            {},
+        ),
+        (
+            "no_pose_type",
+            "t.mcap",
+            _bag(topics=(("/chatter", "std_msgs/msg/String"),)),
+            ("--topic", "/chatter"),
+            w,
+            "carries no pose",
+            {},
+        ),
+        (
+            "no_pose_topic",
+            "t.db3",
+            _bag("db3", topics=(("/chatter", "std_msgs/msg/String"),)),
+            (),
+            w,
+            "no pose topic",
+            {},
+        ),
+        (
+            "stamps_backwards",
+            "t.mcap",
+            _bag(stamps=(0, 200_000_000, 100_000_000, 300_000_000)),
+            (),
+            w,
+            "goes backwards",
+            {},
+        ),
+        (
+            "stamps_repeated",
+            "t.bag",
+            _bag("bag", stamps=(0, 100_000_000, 100_000_000, 300_000_000)),
+            (),
+            w,
+            "repeats",
+            {},
+        ),
+        (
+            "empty_topic",
+            "t.mcap",
+            _bag(
+                topics=(("/odom", "nav_msgs/msg/Odometry"), ("/pose", "geometry_msgs/msg/PoseStamped")),
+                empty=("/pose",),
+            ),
+            ("--topic", "/pose"),
+            w,
+            "has no messages",
+            {},
+        ),
+        ("one_message", "t.db3", _bag("db3", stamps=(0,)), (), w, "1 message", {}),
+        (
+            "frame_mismatch",
+            "t.mcap",
+            _bag(frame="odom"),
+            (),
+            mapped,
+            "in frame 'odom', the world's frame is 'map'",
+            {},
+        ),
+        (
+            "several_pose_topics",
+            "t.mcap",
+            _bag(topics=(("/odom", "nav_msgs/msg/Odometry"), ("/pose", "geometry_msgs/msg/PoseStamped"))),
+            (),
+            w,
+            "2 pose topics; choose one with --topic NAME",
+            {},
+        ),
+        (
+            "over_the_size_limit",
+            "t.mcap",
+            _bag(),
+            (),
+            w,
+            "MITLNAV_MAX_BAG_BYTES",
+            {"MITLNAV_MAX_BAG_BYTES": "1000"},
+        ),
+        ("tf_without_tf", "t.mcap", _bag(), ("--tf", "map:base_link"), w, "no /tf or /tf_static topic", {}),
+        ("tf_garbage", "t.mcap", _bag(), ("--tf", "map"), w, "expected PARENT:CHILD", {}),
+        ("stamp_garbage", "t.mcap", _bag(), ("--stamp", "wall"), w, None, {}),
+        ("folder_without_metadata", "t", b"", (), w, "not a ROS 2 bag", {}),
+    ]
+    for name, file, content, opts, world, err, env in bags:
+        files: dict[str, bytes | Writer] = {"w.yaml": world}
+        setup: Writer | None = None
+        if name == "folder_without_metadata":
+
+            def setup(d: Path) -> None:
+                (d / "t").mkdir()
+                (d / "t" / "x.db3").write_bytes(b"junk")
+
+        else:
+            files[file] = content
+        code = 0 if name.startswith("good_") else 2
+        for cmd, argv in (
+            ("check", ("check", "w.yaml", file, *opts)),
+            ("monitor", ("monitor", "w.yaml", "--follow", file, *opts)),
+        ):
+            cs.append(Case(f"issue20_{cmd}_{name}", argv, dict(files), code, err, env=env, setup=setup))
+    # a FIFO, a folder and a dangling link where a bag should be: refused at once
+    for kind in ("fifo", "dangling"):
+        cs.append(
+            Case(
+                f"issue20_check_{kind}_bag",
+                ("check", "w.yaml", "t.mcap"),
+                {"w.yaml": w},
+                2,
+                setup=_special(kind, "t.mcap"),
+            )
+        )
+    return cs
+
+
 CASES: list[Case] = [
     *_issue_cases(),
     *_spec_cases(),
@@ -1263,6 +1541,7 @@ CASES: list[Case] = [
     *_stream_cases(),
     *_special_input_cases(),
     *_option_cases(),
+    *_bag_cases(),
 ]
 
 
@@ -1271,8 +1550,9 @@ def selected(full: bool) -> list[Case]:
     light case (the default test run, kept to a few tens of seconds)."""
     if full:
         return list(CASES)
-    others = [c for c in CASES if not c.name.startswith("issue11_") and not c.heavy]
-    return [c for c in CASES if c.name.startswith("issue11_")] + others[::3]
+    reports = ("issue11_", "issue20_")
+    others = [c for c in CASES if not c.name.startswith(reports) and not c.heavy]
+    return [c for c in CASES if c.name.startswith(reports)] + others[::3]
 
 
 assert len({c.name for c in CASES}) == len(CASES), "case names must be unique"
