@@ -26,7 +26,7 @@ import yaml
 
 from mitlnav import api
 from mitlnav.io import export
-from mitlnav.mitl.parser import _lark
+from mitlnav.mitl.parser import _tree_parser
 from mitlnav.world.geometry import separation
 
 
@@ -86,9 +86,9 @@ def main() -> None:
     def compile_text() -> str:
         return export.to_text(api.plan(api.parse_spec(spec)).automaton)
 
-    _lark()
+    _tree_parser()
     t_compile = median_time(compile_text, 3)
-    t_parse = median_time(lambda: _lark().parse(spec), 3)
+    t_parse = median_time(lambda: _tree_parser().parse(spec), 3)
     rows.append(("compile 50 000 conjuncts", t_compile, "lark parse tree only", t_parse, 5.0))
     print(
         "| measurement | median CPU (wall) | baseline | median CPU (wall) | ratio (CPU) | goal | met (CPU) |"

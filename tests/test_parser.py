@@ -60,7 +60,8 @@ def test_grammar_is_unambiguous():
 
 def test_runtime_parser_is_not_strict():
     """The runtime parser must work without interegular (docs/design.md §2)."""
-    assert parser_module._lark().options.strict is False
+    assert parser_module._tree_parser().options.strict is False
+    assert parser_module._inline_parser().options.strict is False
 
 
 def test_prebuilt_tables_are_fresh():
@@ -72,7 +73,7 @@ def test_prebuilt_tables_are_fresh():
 
     from mitlnav.mitl import parser_tables
 
-    assert parser_tables.GRAMMAR_SHA256 == parser_module.grammar_digest(), "grammar changed: regenerate"
+    assert parser_tables.GRAMMAR == parser_module.grammar_text(), "grammar changed: regenerate"
     assert parser_tables.LARK_VERSION == lark_version, "lark changed: regenerate parser_tables.py"
 
 
@@ -80,7 +81,7 @@ def test_prebuilt_parser_equals_the_built_one():
     """The parser loaded from the tables gives the same trees and the same errors as the grammar's."""
     from lark.exceptions import UnexpectedInput
 
-    loaded, built = parser_module._lark(), parser_module._build()
+    loaded, built = parser_module._tree_parser(), parser_module._build()
     texts = [p.read_text(encoding="utf-8") for p in sorted(Path("specs").glob("*.mitl"))]
     texts += [
         "F[0, 5] a & (b U(1, 2] c)",
@@ -99,10 +100,33 @@ def test_prebuilt_parser_equals_the_built_one():
         assert outcomes[0] == outcomes[1], text
 
 
+def test_prebuilt_inline_parser_equals_the_built_one():
+    """The inline parser loaded from the tables builds the same ASTs as one built from the grammar."""
+    texts = [p.read_text(encoding="utf-8") for p in sorted(Path("specs").glob("*.mitl"))]
+    built = parser_module._build(inline=True)
+    for text in texts:
+        reducer = built.options.transformer
+        reducer.text, reducer.constants = text, {}
+        assert built.parse(text) == parser_module._parse_inline(text), text
+
+
+def test_the_parser_uses_only_lark_public_names():
+    """No private lark name (``_Parser``, ``_load_from_dict``, …): a lark release cannot break the parser."""
+    import ast
+
+    tree = ast.parse(Path(parser_module.__file__).read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "lark":
+            assert node.module in ("lark", "lark.exceptions"), node.module
+            assert all(not a.name.startswith("_") for a in node.names), [a.name for a in node.names]
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "Lark":
+            assert not node.attr.startswith("_"), node.attr
+
+
 def test_keywords_are_the_grammars_word_terminals():
     words = {
         t.pattern.value
-        for t in parser_module._lark().terminals
+        for t in parser_module._tree_parser().terminals
         if t.pattern.type == "str" and t.pattern.value.isidentifier()
     }
     assert words == KEYWORDS
