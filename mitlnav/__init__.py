@@ -8,4 +8,22 @@ exact dense-time semantics. The public API is in :mod:`mitlnav.api`.
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+from typing import Any
+
+__all__ = ["__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    """``mitlnav.__version__``: the installed package's version, read from its metadata when asked."""
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return version("mitlnav")
+        except PackageNotFoundError:  # a checkout on the path, not installed
+            return "0+unknown"
+    raise AttributeError(f"module 'mitlnav' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return list(__all__)

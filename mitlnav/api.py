@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -25,6 +24,7 @@ from mitlnav.plan.automaton import HybridAutomaton, build
 from mitlnav.plan.decompose import Decomposition, decompose
 from mitlnav.plan.disjunction import branches, estimated_cost
 from mitlnav.plan.order import OrderSearch, branch_and_bound
+from mitlnav.plan.result import Branch, Plan, Spec
 from mitlnav.plan.schedule import Schedule, schedule
 from mitlnav.world.model import MAX_LENGTH, World
 
@@ -54,49 +54,6 @@ __all__ = [
     "sweep",
     "accepted",
 ]
-
-
-@dataclass(frozen=True)
-class Spec:
-    """A parsed spec: the formula as written (with spans) and its source text."""
-
-    formula: Formula
-    source: Source
-
-
-@dataclass(frozen=True)
-class Branch:
-    """One alternative of a disjunction: its text, its estimated cost (``None``: not plannable), why."""
-
-    text: str
-    cost: float | None
-    chosen: bool
-    reason: str
-
-
-@dataclass(frozen=True)
-class Plan:
-    """Everything ``compile`` derives from a spec: normal form, tasks, schedule and automaton.
-
-    ``guidance`` lists the reach modes split into legs through via-points (docs/guidance.md);
-    ``guidance_notes`` says, per guided mode, why and along which route. For a formula with
-    disjunctions, ``branches`` are its bounded-DNF alternatives, the chosen one first-class in
-    ``normalized``/``decomposition``/…, each with why it was (not) chosen; the verdict is still
-    computed on the original formula.
-    """
-
-    spec: Spec
-    normalized: Formula
-    decomposition: Decomposition
-    schedule: Schedule
-    automaton: HybridAutomaton
-    warnings: tuple[str, ...] = ()
-    guidance: tuple[Approach, ...] = ()
-    branches: tuple[Branch, ...] = ()
-
-    @property
-    def guidance_notes(self) -> tuple[str, ...]:
-        return tuple(a.describe() for a in self.guidance)
 
 
 def parse_spec(text: str, name: str = "<string>") -> Spec:
@@ -433,3 +390,8 @@ def accepted(r: Run, verdict: Verdict) -> bool:
     """A run meets its world's promise: the plan completed (``done``), the original formula is
     satisfied, and its robustness is at least the margin the world asked (``mitlnav simulate`` exits 0)."""
     return r.outcome == "done" and verdict.satisfied is True and verdict.robustness >= r.margin
+
+
+def __dir__() -> list[str]:
+    """Only what the module exports (its ``__all__``), not the names it uses."""
+    return list(__all__)

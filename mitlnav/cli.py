@@ -19,7 +19,7 @@ from typing import Any, NoReturn, TypeVar
 
 import click
 
-from mitlnav import __version__
+from mitlnav import extras
 from mitlnav.errors import MitlError, SimulationError
 from mitlnav.files import Staging, check_outputs
 
@@ -84,12 +84,12 @@ class _Commands(click.Group):
 
 
 @click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="mitlnav")
+@click.version_option(package_name="mitlnav", prog_name="mitlnav")  # read from the metadata when asked
 def main() -> None:
     """Plan, simulate and check robot missions written in MITL.
 
     \b
-    mitlnav compile SPEC.mitl            decompose and build the hybrid automaton
+    mitlnav compile SPEC.mitl|WORLD.yaml decompose and build the hybrid automaton
     mitlnav simulate WORLD.yaml          run the plan in a world and check the run
     mitlnav check WORLD.yaml TRAJ.csv    check any trajectory against the world's spec
     mitlnav sweep WORLD.yaml --starts N  run the plan from many starts, check every run
@@ -100,7 +100,9 @@ def main() -> None:
 
 
 @main.command("compile")
-@click.argument("spec", type=click.Path(path_type=Path, dir_okay=False))
+@click.argument(
+    "spec", metavar="SPEC|WORLD|-", type=click.Path(path_type=Path, dir_okay=False, allow_dash=True)
+)
 @click.option(
     "--world",
     "-w",
@@ -124,22 +126,29 @@ def main() -> None:
 def compile_cmd(
     spec: Path, world: Path | None, fmt: str, output: Path | None, force: bool, hold_window: str | None
 ) -> None:
-    """Parse SPEC, decompose it (eqs. 33, 35), schedule it and print the hybrid automaton."""
+    """Parse a spec, decompose it (eqs. 33, 35), schedule it and print the hybrid automaton.
+
+    \b
+    The spec is a .mitl file, a world file (.yaml, .yml: its formula: or spec:, and the world
+    itself, as with --world), or - for the spec's text on standard input.
+    """
     from mitlnav import api
     from mitlnav.io import export
 
-    s = api.read_spec(spec)
-    w = api.load_world(world) if world else None
+    s, w, inputs = _compile_inputs(spec, world)
     if output is not None:
-        check_outputs([output], [spec, *(w.source_files if w else ())], force=force)
+        check_outputs([output], inputs, force=force)
     p = api.plan(s, w, hold_window=hold_window)
     _warn(p.warnings)
     _guided(p.guidance_notes)
     choice = _branch_lines(p.branches)
-    title = f"{spec}: {len(p.schedule.visits)} visit(s), {len(p.automaton.Q)} modes"
-    text = export.render(fmt, p.automaton, title="\n".join([title, *choice]), name=spec.stem)
+    unnamed = _unnamed_obstacles(s, w)
+    name = "<stdin>" if str(spec) == "-" else str(spec)
+    title = f"{name}: {len(p.schedule.visits)} visit(s), {len(p.automaton.Q)} modes"
+    stem = "stdin" if str(spec) == "-" else spec.stem
+    text = export.render(fmt, p.automaton, title="\n".join([title, *choice, *unnamed]), name=stem)
     if fmt != "text":
-        for line in choice:
+        for line in [*choice, *unnamed]:
             click.echo(f"note: {line.strip()}", err=True)
     if output is not None:
         with Staging() as st:
@@ -147,6 +156,54 @@ def compile_cmd(
         click.echo(f"wrote {output}", err=True)
     else:
         click.echo(text, nl=False)
+
+
+_WORLD_SUFFIXES = (".yaml", ".yml")
+
+
+def _compile_inputs(spec: Path, world: Path | None) -> tuple[Any, Any, list[Path]]:
+    """The spec, the world (or ``None``) and the files read, for ``compile SPEC|WORLD|- [--world W]``."""
+    from mitlnav import api
+
+    if str(spec) == "-":
+        from mitlnav.files import SPEC_LIMIT
+
+        cap = SPEC_LIMIT.bytes
+        text = sys.stdin.read(cap + 1)  # characters: at least as many as the bytes of a file's cap
+        if len(text) > cap:
+            raise MitlError(
+                f"<stdin>: the spec is larger than {cap} bytes (raise {SPEC_LIMIT.variable} to read it)"
+            )
+        s = api.parse_spec(text.removeprefix("\ufeff"), "<stdin>")
+        w = api.load_world(world) if world else None
+        return s, w, list(w.source_files) if w else []
+    if spec.suffix.lower() in _WORLD_SUFFIXES:
+        if world is not None:
+            raise MitlError(
+                f"{spec} is a world file, and --world {world} gives another: give the world once "
+                "(compile WORLD, or compile SPEC --world WORLD)"
+            )
+        w = api.load_world(spec)
+        return api.spec_of_world(w), w, list(w.source_files)
+    s = api.read_spec(spec)
+    w = api.load_world(world) if world else None
+    return s, w, [spec, *(w.source_files if w else ())]
+
+
+def _unnamed_obstacles(spec: Any, world: Any) -> list[str]:
+    """A line saying which world obstacles the formula does not name: they are avoided and checked all the same."""
+    if world is None or not world.obstacles:
+        return []
+    from mitlnav.mitl.passes import atoms
+
+    named = atoms(spec.formula)
+    others = [o for o in world.obstacles if o not in named]
+    if not others:
+        return []
+    return [
+        f"world obstacles the formula does not name ({', '.join(others)}): avoided in every mode all the "
+        "same, and checked as G !O"
+    ]
 
 
 @main.command("simulate")
@@ -180,10 +237,16 @@ def simulate_cmd(
     w = api.load_world(world)
     plots: list[Path] = []
     if plot_out is not None:
+        extras.require("plot", f"--plot {plot_out}: drawing the figures")
         from mitlnav.io.plot import distance_path
 
         plots = [plot_out, distance_path(plot_out)]
     outputs = ([traj_out] if traj_out is not None else []) + plots
+    if traj_out is not None:
+        from mitlnav.io.trajio import is_parquet
+
+        if is_parquet(traj_out):
+            extras.require("logs", f"--trajectory {traj_out}: writing Parquet")
     check_outputs(outputs, w.source_files, force=force)
     spec = api.spec_of_world(w)
     p = api.plan(spec, w)
@@ -271,6 +334,16 @@ def _log_options(fn: F) -> F:
     return fn
 
 
+def _log_reader_note(path: Path) -> None:
+    """Parquet needs pyarrow (exit 2 without it); a CSV log goes through the line reader (said once)."""
+    from mitlnav.io.trajio import is_parquet
+
+    if is_parquet(path):
+        extras.require("logs", f"{path}: a Parquet log")
+    else:
+        extras.fallback_note("logs")
+
+
 def _columns(
     time_col: str | None, position_cols: str | None, mode_col: str | None, time_scale: float | None
 ) -> Any:
@@ -343,6 +416,7 @@ def _read_log(
         return read_bag(log, w, bag)
     from mitlnav.io.trajio import read_trajectory
 
+    _log_reader_note(log)
     return read_trajectory(log, w, _columns(time_col, position_cols, mode_col, time_scale))
 
 
@@ -464,6 +538,50 @@ def sweep_cmd(
     import time
 
     from mitlnav import api
+
+    _check_sweep_options(n_starts, grid, starts_file, workers, seed, out, scheduler)
+    w = _sweep_world(world, disturbance, disturbance_kind, repeats)
+    outputs = [f for f in (out, retry, plot_out) if f is not None]
+    check_outputs(outputs, [*w.source_files, *([starts_file] if starts_file else [])], force=force)
+    if plot_out is not None:
+        extras.require("plot", f"--plot {plot_out}: drawing the map")
+    # the starts (and their options) are checked before the plan is built and its warnings printed
+    starts, how = _sweep_starts(w, n_starts, grid, starts_file, seed, repeats)
+    p = api.plan(api.spec_of_world(w), w)
+    if not as_json:
+        _warn(p.warnings)
+    extras.fallback_note("fast")
+    client, where = _sweep_client(scheduler, workers, len(starts) * repeats)
+    began = time.perf_counter()
+    table = _run_sweep(p, w, starts, client, scheduler is None, repeats, seed, show_bar=not as_json)
+    elapsed = time.perf_counter() - began
+    _write_sweep_outputs(table, w, world, out, retry, plot_out)
+    if as_json:
+        from mitlnav import sweep as sw
+
+        doc = {"summary": table.summary().to_json(), "columns": table.columns(), "rows": sw.json_rows(table)}
+        click.echo(json.dumps(doc, ensure_ascii=False))
+    else:
+        from mitlnav import sweep as sw
+
+        click.echo(sw.summary_text(str(world), table, how, where, elapsed))
+        for f in outputs:
+            click.echo(f"wrote {f}", err=True)
+    summary = table.summary()
+    sys.exit(0 if summary.satisfied == summary.runs else 1)
+
+
+def _check_sweep_options(
+    n_starts: int | None,
+    grid: float | None,
+    starts_file: Path | None,
+    workers: int | None,
+    seed: int,
+    out: Path | None,
+    scheduler: str | None,
+) -> None:
+    """Step 1 of ``sweep``: the options that need no file — one way to give the starts, a sane
+    number of workers, a seed, a table format this installation writes, Dask for ``--scheduler``."""
     from mitlnav import sweep as sw
 
     chosen = [
@@ -486,16 +604,27 @@ def sweep_cmd(
     sw.check_seed(seed)
     if out is not None:
         sw.check_table_path(out)
-    # the disturbance is the world's before planning: the preflight checks the tasks against it
-    w = sw.with_disturbance(api.load_world(world), disturbance, disturbance_kind)
-    sw.check_repeats(repeats, w)
-    outputs = [f for f in (out, retry, plot_out) if f is not None]
-    check_outputs(outputs, [*w.source_files, *([starts_file] if starts_file else [])], force=force)
-    if plot_out is not None:
-        from mitlnav.io.plot import figure_format
+    if scheduler is not None:
+        extras.require("dask", f"--scheduler {scheduler}: a Dask cluster")
 
-        fmt = figure_format(plot_out)
-    # the starts (and their options) are checked before the plan is built and its warnings printed
+
+def _sweep_world(world: Path, disturbance: float | None, kind: str | None, repeats: int) -> Any:
+    """Step 2: the world, with ``--disturbance`` made its own before planning (the preflight checks
+    the tasks against it), and the repeats checked against it."""
+    from mitlnav import api
+    from mitlnav import sweep as sw
+
+    w = sw.with_disturbance(api.load_world(world), disturbance, kind)
+    sw.check_repeats(repeats, w)
+    return w
+
+
+def _sweep_starts(
+    w: Any, n_starts: int | None, grid: float | None, starts_file: Path | None, seed: int, repeats: int
+) -> tuple[Any, str]:
+    """Step 3: the starts (uniform, a grid or a file) and how they were drawn, in words."""
+    from mitlnav import sweep as sw
+
     if n_starts is not None:
         starts, how = sw.uniform_starts(w, n_starts, seed), f"uniform in free space, seed {seed}"
     elif grid is not None:
@@ -504,21 +633,33 @@ def sweep_cmd(
         assert starts_file is not None
         starts, how = sw.read_starts(starts_file, w), str(starts_file)
     sw.check_repeats(repeats, w, len(starts))
-    spec = api.spec_of_world(w)
-    p = api.plan(spec, w)
-    if not as_json:
-        _warn(p.warnings)
-    k = workers if workers is not None else sw.default_workers()
-    client: Any = None
-    where = "in this process"
+    return starts, how
+
+
+def _sweep_client(scheduler: str | None, workers: int | None, runs: int) -> tuple[Any, str]:
+    """Step 4: where the runs go — a remote cluster, a local one, or this process (small sweeps, one
+    worker, or no Dask installed)."""
+    from mitlnav import sweep as sw
+
     if scheduler is not None:
-        client = sw.remote_client(scheduler)
-        where = f"on the cluster at {scheduler}"
-    elif k > 1 and len(starts) * repeats > sw.SERIAL_BELOW:
-        client = sw.local_client(k)
-        where = f"on a local cluster of {k} workers"
+        return sw.remote_client(scheduler), f"on the cluster at {scheduler}"
+    k = workers if workers is not None else sw.default_workers()
+    if k > 1 and runs > sw.SERIAL_BELOW:
+        if extras.installed("dask"):
+            return sw.local_client(k), f"on a local cluster of {k} workers"
+        extras.fallback_note("dask")
+    return None, "in this process"
+
+
+def _run_sweep(
+    p: Any, w: Any, starts: Any, client: Any, local: bool, repeats: int, seed: int, *, show_bar: bool
+) -> Any:
+    """Step 5: the runs, with a progress bar on a terminal; the client is closed whatever happens."""
+    from mitlnav import api
+    from mitlnav import sweep as sw
+
     bar = None
-    if not as_json and sys.stderr.isatty():
+    if show_bar and sys.stderr.isatty():
         from tqdm import tqdm
 
         bar = tqdm(total=len(starts) * repeats, unit="run", file=sys.stderr, smoothing=0.1)
@@ -527,9 +668,8 @@ def sweep_cmd(
         if bar is not None:
             bar.update(n)
 
-    began = time.perf_counter()
     try:
-        table = api.sweep(
+        return api.sweep(
             p,
             w,
             starts,
@@ -542,36 +682,29 @@ def sweep_cmd(
         if bar is not None:
             bar.close()
         if client is not None:
-            sw.close_client(client, local=scheduler is None)
-    elapsed = time.perf_counter() - began
-    summary = table.summary()
+            sw.close_client(client, local=local)
+
+
+def _write_sweep_outputs(
+    table: Any, w: Any, world: Path, out: Path | None, retry: Path | None, plot_out: Path | None
+) -> None:
+    """Step 6: the table, the starts to retry and the map, all or none."""
+    from mitlnav import sweep as sw
+
     with Staging() as st:
         if out is not None:
             sw.write_table(table, st.temp(out), out)
         if retry is not None:
             st.temp(retry).write_text(table.retry_csv(), encoding="utf-8")
         if plot_out is not None:
+            from mitlnav.io.plot import figure_format
             from mitlnav.io.sweepmap import write_sweep_map
 
             # one dot per start: its least robustness over the repeats, marked if any run failed
             at, robustness, failed = table.per_start()
             write_sweep_map(
-                w,
-                at,
-                robustness,
-                failed,
-                st.temp(plot_out),
-                fmt,
-                title=str(world),
+                w, at, robustness, failed, st.temp(plot_out), figure_format(plot_out), title=str(world)
             )
-    if as_json:
-        doc = {"summary": summary.to_json(), "columns": table.columns(), "rows": sw.json_rows(table)}
-        click.echo(json.dumps(doc, ensure_ascii=False))
-    else:
-        click.echo(sw.summary_text(str(world), table, how, where, elapsed))
-        for f in outputs:
-            click.echo(f"wrote {f}", err=True)
-    sys.exit(0 if summary.satisfied == summary.runs else 1)
 
 
 @main.command("monitor")
@@ -629,6 +762,7 @@ def monitor_cmd(
     bag = _bag_options(follow, topic, tf, stamp, table)
     cols = _columns(time_col, position_cols, mode_col, time_scale) if bag is None else None
     monitor = OnlineMonitor(spec.formula, w, interpolation, block)  # type: ignore[arg-type]
+    extras.fallback_note("logs")
     for text in monitor.unbounded_memory:
         _warn([f"{text}: no finite horizon to bound it, so the monitor keeps every sample for it"])
 

@@ -192,3 +192,8 @@ class FileError(MitlError):
 
     def __str__(self) -> str:
         return self.render()
+
+
+def __dir__() -> list[str]:
+    """Only what the module exports (its ``__all__``), not the names it uses."""
+    return list(__all__)

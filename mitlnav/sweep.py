@@ -31,13 +31,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from mitlnav import extras
 from mitlnav.errors import MitlError
 from mitlnav.files import Limit, read_text, strict_float
 from mitlnav.world.model import Disturbance, World
 
 if TYPE_CHECKING:
-    from mitlnav.api import Plan
     from mitlnav.control.flows import Outcome
+    from mitlnav.plan.result import Plan
 
 __all__ = [
     "COLUMNS",
@@ -639,6 +640,7 @@ def run_sweep(
 
 def local_client(workers: int) -> Any:
     """A ``distributed`` client on a new in-process ``LocalCluster`` of ``workers`` single-threaded processes."""
+    extras.require("dask", f"--workers {workers}: a local Dask cluster")
     from distributed import Client, LocalCluster
 
     cluster = LocalCluster(
@@ -649,6 +651,7 @@ def local_client(workers: int) -> Any:
 
 def remote_client(address: str) -> Any:
     """A ``distributed`` client connected to the scheduler at ``address`` (tcp://host:port)."""
+    extras.require("dask", f"--scheduler {address}: a Dask cluster")
     from distributed import Client
 
     try:
@@ -682,24 +685,13 @@ def close_client(client: Any, *, local: bool) -> None:
         cluster.close()
 
 
-def _have_pyarrow() -> bool:
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def check_table_path(path: Path) -> None:
     """Refuse a table path this installation cannot write (before any work is done)."""
     suffix = path.suffix.lower()
     if suffix == ".csv":
         return
     if suffix == ".parquet":
-        if not _have_pyarrow():
-            raise MitlError(
-                f"--out {path}: writing Parquet needs pyarrow, which is not installed; use a .csv file"
-            )
+        extras.require("logs", f"--out {path}: writing Parquet (or write a .csv table)")
         return
     raise MitlError(
         f"--out {path}: the table is written as .csv or .parquet, not {suffix or 'a file without suffix'}"
@@ -768,3 +760,8 @@ def summary_text(world: str, table: SweepTable, how: str, where: str, elapsed: f
             lines.append(f"    {cause:<12} {n:>7}")
         lines.append(f"  {len(s.retry)} starts to retry (--retry FILE writes them for --starts-file)")
     return "\n".join(lines)
+
+
+def __dir__() -> list[str]:
+    """Only what the module exports (its ``__all__``), not the names it uses."""
+    return list(__all__)

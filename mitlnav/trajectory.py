@@ -96,3 +96,8 @@ class Trajectory:
     def mode_spans(self) -> tuple[tuple[str, float, float], ...]:
         """Runs of equal labels as ``(mode, start, end)``; ``end`` is the next run's start (or T)."""
         return tuple((m, float(self.t[i]), float(self.t[j])) for m, i, j in self.mode_runs())
+
+
+def __dir__() -> list[str]:
+    """Only what the module exports (its ``__all__``), not the names it uses."""
+    return list(__all__)

@@ -19,15 +19,16 @@ RANK = {
     "frozen": 0,
     "trajectory": 0,
     "labels": 0,
+    "extras": 0,
     "mitl": 1,
     "world": 2,
     "plan": 3,
     "control": 4,
     "check": 5,
     "io": 6,
-    "api": 7,
     "sweep": 7,
-    "cli": 8,
+    "api": 8,
+    "cli": 9,
 }
 
 #: Third-party libraries and the modules (dotted, under mitlnav) allowed to import them.
@@ -103,6 +104,71 @@ def test_imports_run_only_downwards(path):
         assert RANK[other] <= RANK[me], (
             f"{_dotted(path)} (stage {me}) imports mitlnav.{other}, a later stage: imports must run downwards"
         )
+
+
+def _module_of(name: str) -> str | None:
+    """The module of the package a dotted import name refers to (``mitlnav.a.b`` or its package ``a``)."""
+    if not name.startswith("mitlnav.") or name == "mitlnav":
+        return None
+    parts = name.split(".")[1:]
+    while parts:
+        dotted = ".".join(parts)
+        if PKG.joinpath(*parts).with_suffix(".py").is_file():
+            return dotted
+        if PKG.joinpath(*parts, "__init__.py").is_file():
+            return f"{dotted}.__init__"
+        parts = parts[:-1]
+    return None
+
+
+def test_no_circle_of_imports():
+    """No module reaches itself through imports, lazy and ``TYPE_CHECKING`` imports included: each of
+    them is an edge, so a circle would mean two modules that cannot be read (or tested) apart."""
+    graph: dict[str, set[str]] = {}
+    for path in MODULES:
+        me = _dotted(path)
+        graph[me] = {m for m in map(_module_of, imported(path)) if m is not None and m != me}
+    state: dict[str, int] = {}  # 1: on the current path, 2: finished
+    path_now: list[str] = []
+
+    def visit(node: str) -> None:
+        state[node] = 1
+        path_now.append(node)
+        for nxt in sorted(graph.get(node, set())):
+            if state.get(nxt) == 1:
+                circle = path_now[path_now.index(nxt) :] + [nxt]
+                raise AssertionError("a circle of imports: " + " -> ".join(circle))
+            if nxt not in state:
+                visit(nxt)
+        path_now.pop()
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node)
+
+
+def test_public_modules_expose_only_their_all():
+    """``dir()`` of a public module lists what it exports, not the names it uses (``math``, ``Any``)."""
+    import importlib
+
+    for name in PUBLIC:
+        module = importlib.import_module(name)
+        assert sorted(dir(module)) == sorted(module.__all__), name
+        for exported in module.__all__:
+            assert hasattr(module, exported), f"{name}.__all__ names {exported}, which it does not define"
+
+
+#: The modules the documentation's API reference presents (docs/api.md).
+PUBLIC = [
+    "mitlnav",
+    "mitlnav.api",
+    "mitlnav.sweep",
+    "mitlnav.extras",
+    "mitlnav.errors",
+    "mitlnav.trajectory",
+    "mitlnav.plan.result",
+]
 
 
 def test_no_module_shadows_the_standard_library():

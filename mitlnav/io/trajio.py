@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from mitlnav import extras
 from mitlnav.errors import FileError, TrajectoryError, listing
 from mitlnav.files import TRAJECTORY_LIMIT, read_bytes, strict_float
 from mitlnav.trajectory import LABEL_FORMS, Trajectory, parse_mode_label
@@ -626,10 +627,11 @@ def read_csv(path: str | Path, world: World | None = None, columns: Columns | No
     cols = columns or Columns()
     held = [_log_bytes(path, where)]
     bom = 3 if held[0].startswith(b"\xef\xbb\xbf") else 0  # a spreadsheet's byte-order mark
-    try:
-        return _fast_csv(held, cols, world, where, bom)
-    except (_Rejected, UnicodeDecodeError):
-        pass
+    if extras.installed("logs"):  # without pyarrow the line reader reads every file (docs/install.md)
+        try:
+            return _fast_csv(held, cols, world, where, bom)
+        except (_Rejected, UnicodeDecodeError):
+            pass
     data = (held[0] if held else _log_bytes(path, where))[bom:]
     held.clear()
     try:
@@ -696,6 +698,8 @@ class LogStream:
         try:
             if not block.strip():
                 return np.empty(0), np.empty((0, self.dimension)), ()
+            if not extras.installed("logs"):  # without pyarrow: the line reader (docs/install.md)
+                raise _Rejected
             table = _arrow_csv(block, self.lay, self.integer)
             stamps, x, modes = _table_samples(
                 table, self.lay, _arrow_names(self.lay), self.world, self.where, False
@@ -748,6 +752,7 @@ class LogStream:
 
 def read_parquet(path: str | Path, world: World | None = None, columns: Columns | None = None) -> Trajectory:
     """Read a Parquet log (same columns and checks as :func:`read_csv`; errors name the row)."""
+    extras.require("logs", f"{path}: a Parquet log")
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -805,6 +810,7 @@ def write_csv(traj: Trajectory, path: str | Path) -> None:
 def write_parquet(traj: Trajectory, path: str | Path) -> None:
     """Write ``traj`` as a Parquet table with columns ``t, x1…xn, mode`` (float64, float64…, string), and
     ``theta`` (float64, before ``mode``) for a unicycle, as :func:`write_csv`."""
+    extras.require("logs", f"{path}: writing Parquet")
     import pyarrow as pa
     import pyarrow.parquet as pq
 
