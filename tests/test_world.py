@@ -310,3 +310,28 @@ def test_random_worlds_satisfy_the_papers_assumptions(seed: int, n: int) -> None
     assert RAY_CLEARANCE_DEG >= 10.0
     # a reproducible generator
     assert random_sphere_world(seed, n=n, n_obstacles=5) == w
+
+
+@pytest.mark.parametrize(
+    "body, where, key",
+    [
+        ("  A: {center: [4, 2], radius: -1}\n", ":5:23", "regions.A.radius"),
+        ("  A: {centre: [4, 2], radius: 1}\n", ":5:7", "regions.A.centre"),
+        ("  A:\n    center: [4, 2]\n    radius: [1]\n", ":7:5", "regions.A.radius"),
+        ("  A: {radius: 1}\n", ":5:3", "regions.A.center"),  # missing: the mapping that lacks it
+    ],
+)
+def test_world_errors_name_the_line_and_column_of_the_key(tmp_path, body, where, key):
+    """docs/worlds.md: ``FILE:LINE:COL: key.path: reason`` and the line with a caret under the key."""
+    w = tmp_path / "w.yaml"
+    w.write_text('formula: "F[0, 5] A"\nworkspace: {radius: 10}\nstart: [1, 1]\nregions:\n' + body)
+    with pytest.raises(WorldError) as e:
+        load_world(w)
+    text = str(e.value)
+    assert text.startswith(f"{w}{where}: {key}: "), text
+    line, col = (int(v) for v in where.strip(":").split(":"))
+    shown, mark = text.splitlines()[-2:]
+    assert shown.strip() == body.splitlines()[line - 5].strip()
+    assert mark.index("^") - (len(shown) - len(shown.lstrip())) == col - 1 - (
+        len(body.splitlines()[line - 5]) - len(body.splitlines()[line - 5].lstrip())
+    )

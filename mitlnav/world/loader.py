@@ -130,6 +130,8 @@ def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> Any:
     return yaml.SafeLoader.construct_yaml_int(loader, node)
 
 
+_Composer = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # only composes: the nodes carry their marks
+
 if hasattr(yaml, "CSafeLoader"):  # libyaml parses and composes (its own nesting cap is 1000 levels)
 
     class _Loader(_Checked, yaml.CSafeLoader):  # type: ignore[misc,unused-ignore]
@@ -195,7 +197,44 @@ def load_world(path: str | os.PathLike[str]) -> World:
         raise WorldError(f"invalid YAML: {exc}", path=shown) from None
     except RecursionError:  # pragma: no cover - only the pure-Python composer recurses
         raise WorldError(f"invalid YAML: nested deeper than {MAX_YAML_DEPTH} levels", path=shown) from None
-    return world_from_mapping(data, path=p, base_dir=p.parent)
+    try:
+        return world_from_mapping(data, path=p, base_dir=p.parent)
+    except WorldError as exc:
+        at = _locate(text, exc.key) if exc.key and exc.path == shown else None
+        if at is None:
+            raise
+        line, col = at
+        raise WorldError(
+            f"{exc.reason}\n{caret(text, line, col)}", path=f"{shown}:{line}:{col}", key=exc.key
+        ) from None
+
+
+_KEY_PART = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
+
+
+def _locate(text: str, key: str) -> tuple[int, int] | None:
+    """Line and column (1-based) of ``key`` (a key path such as ``regions.A.radius`` or ``start[1]``)
+    in the YAML ``text``: the key's own mark, or the deepest part of the path the file has (the
+    mapping that lacks a required key). Composed again only to word an error."""
+    try:
+        node: yaml.Node | None = yaml.compose(text, Loader=_Composer)
+    except yaml.YAMLError:  # pragma: no cover - the text loaded a moment ago
+        return None
+    mark = None
+    for name, index in _KEY_PART.findall(key):
+        if isinstance(node, yaml.MappingNode) and name:
+            hit = next(
+                ((k, v) for k, v in node.value if isinstance(k, yaml.ScalarNode) and k.value == name), None
+            )
+            if hit is None:
+                break
+            mark, node = hit[0].start_mark, hit[1]
+        elif isinstance(node, yaml.SequenceNode) and index and int(index) < len(node.value):
+            node = node.value[int(index)]
+            mark = node.start_mark
+        else:
+            break
+    return None if mark is None else (mark.line + 1, mark.column + 1)
 
 
 def world_from_mapping(
