@@ -17,9 +17,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from mitlnav.errors import MitlError
-from mitlnav.io.palette import mode_colour
+from mitlnav.io.palette import mode_colours, text_colour
 from mitlnav.plan.automaton import (
-    REGION_KINDS,
     Flow,
     Guard,
     HybridAutomaton,
@@ -373,15 +372,13 @@ def to_dot(h: HybridAutomaton, *, name: str = "mitlnav") -> str:
         '  edge [fontname="Helvetica", fontsize=10];',
         '  __start [shape=point, width=0.1, label=""];',
     ]
-    order = 0
+    colours = mode_colours(m.name for m in h.modes())
     for m in h.modes():
-        colour = mode_colour(m.name, order)
-        if m.kind in REGION_KINDS:
-            order += 1
+        colour = colours[m.name]
         label = (
             f"{m.name}\\nẋ = {_dot_escape(flow_text(m.flow))}\\n{_dot_escape(invariant_text(m.invariant))}"
         )
-        font = "white" if m.kind in _DARK_KINDS else "black"
+        font = text_colour(colour)
         lines.append(
             f'  "{_dot_escape(m.name)}" [label="{label}", fillcolor="{colour}", fontcolor="{font}"];'
         )

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from mitlnav.files import Staging, check_outputs
-from mitlnav.io.palette import mode_colour
+from mitlnav.io.palette import mode_colour, mode_colours
 from mitlnav.plan.automaton import REGION_KINDS, HybridAutomaton
 from mitlnav.world.inflate import inflation
 from mitlnav.world.model import World
@@ -108,14 +108,8 @@ def write_figures(
 
 
 def _mode_colours(h: HybridAutomaton) -> dict[str, str]:
-    """Mode name → colour, with the visit order numbered exactly as the DOT export numbers it."""
-    out: dict[str, str] = {}
-    order = 0
-    for m in h.modes():
-        out[m.name] = mode_colour(m.name, order)
-        if m.kind in REGION_KINDS:
-            order += 1
-    return out
+    """Mode name → colour, the DOT export's (:func:`mitlnav.io.palette.mode_colours`)."""
+    return mode_colours(m.name for m in h.modes())
 
 
 def _colour(colours: dict[str, str], name: str) -> str:
@@ -275,9 +269,36 @@ def _workspace_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colo
     n = world.dimension
     traj = run.trajectory
     r_w = float(world.workspace_radius)
-    zooms = _goal_regions(world, h)[:3]
+    vias = [m for m in h.modes() if m.kind == "leg" and m.flow.via is not None]
+    final = traj.mode[-1] if traj.mode else ""
+    entries = _mode_legend(run, colours)
+    entries += [
+        (Line2D([], [], ls="none", marker="*", ms=12, color="black"), f"start $x(0)$ = {list(world.start)}"),
+        (
+            Line2D([], [], ls="none", marker="o", ms=6, color=_colour(colours, final), mec="black"),
+            f"final state (t = {traj.duration:g} s)",
+        ),
+        *(
+            [
+                (
+                    Line2D([], [], ls="none", marker="D", ms=5, color="#808080", mec="black"),
+                    "via-points (guided legs)",
+                )
+            ]
+            if vias
+            else []
+        ),
+        (Patch(fc=_REGION_BLUE, alpha=0.3, ec=_REGION_BLUE), "goal regions (balls)"),
+        (Patch(fc=_OBSTACLE_FILL, ec="black"), "obstacles"),
+        (Line2D([], [], color="black", lw=1.4), rf"workspace boundary $\|x\| = {r_w:g}$"),
+    ]
+    # the legend and the zooms share the right column: fewer zooms as the legend grows (14 modes fit)
+    zooms = _goal_regions(world, h)[: 3 if len(entries) <= 12 else 2 if len(entries) <= 16 else 1]
     gs = fig.add_gridspec(
-        len(zooms) + 1, 2, width_ratios=[2.7, 1.0], height_ratios=[1.25] + [1.0] * len(zooms)
+        len(zooms) + 1,
+        2,
+        width_ratios=[2.7, 1.0],
+        height_ratios=[max(1.25, 0.12 * len(entries))] + [1.0] * len(zooms),
     )
     ax = fig.add_subplot(gs[:, 0])
     _draw_scene(ax, world, run, colours, main=True)
@@ -292,7 +313,6 @@ def _workspace_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colo
         lines.append(f"projection onto the $(x_1, x_2)$ plane of $\\mathbb{{R}}^{n}$")
     lines.append(second)
     ax.set_title("\n".join(lines), fontsize=11)
-    vias = [m for m in h.modes() if m.kind == "leg" and m.flow.via is not None]
     for m in vias:
         assert m.flow.via is not None
         vx, vy = m.flow.via[0], m.flow.via[1]
@@ -319,35 +339,13 @@ def _workspace_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colo
         z.tick_params(labelsize=7.5)
         z.set_title(f"around {q} ($r_{{{q}}}$ = {ball.radius:g} m)", fontsize=9, color=_REGION_BLUE)
 
-    final = traj.mode[-1] if traj.mode else ""
-    entries = _mode_legend(run, colours)
-    entries += [
-        (Line2D([], [], ls="none", marker="*", ms=12, color="black"), f"start $x(0)$ = {list(world.start)}"),
-        (
-            Line2D([], [], ls="none", marker="o", ms=6, color=_colour(colours, final), mec="black"),
-            f"final state (t = {traj.duration:g} s)",
-        ),
-        *(
-            [
-                (
-                    Line2D([], [], ls="none", marker="D", ms=5, color="#808080", mec="black"),
-                    "via-points (guided legs)",
-                )
-            ]
-            if vias
-            else []
-        ),
-        (Patch(fc=_REGION_BLUE, alpha=0.3, ec=_REGION_BLUE), "goal regions (balls)"),
-        (Patch(fc=_OBSTACLE_FILL, ec="black"), "obstacles"),
-        (Line2D([], [], color="black", lw=1.4), rf"workspace boundary $\|x\| = {r_w:g}$"),
-    ]
     box = fig.add_subplot(gs[0, 1])
     box.axis("off")
     box.legend(
         [e[0] for e in entries],
         [e[1] for e in entries],
         loc="upper left",
-        fontsize=8.5,
+        fontsize=8.5 if len(entries) <= 16 else 7.0,
         title="modes (stays)",
         title_fontsize=9,
         frameon=False,
@@ -413,68 +411,103 @@ def _is_number(text: str) -> bool:
 
 
 def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colours: dict[str, str]) -> None:
-    from matplotlib.lines import Line2D
-    from matplotlib.transforms import blended_transform_factory
-
-    traj = run.trajectory
-    t = np.asarray(traj.t, dtype=float)
-    x = np.asarray(traj.x, dtype=float)
+    """Paper Fig. 6: per goal region, the distance to its centre against the radius, the deadlines and
+    the events (named on a top axis); the speed against the limit when the robot has one; a legend."""
     goals = _goal_regions(world, h)
-    deadlines = _deadlines(h, dict(run.events))
-    events = sorted(run.events.items(), key=lambda kv: kv[1])
-    t_end = float(t[-1]) if len(t) else 1.0
-    exits = {m.event: m.exit for m in run.modes if m.event}
-
     if not goals:
         ax = fig.add_subplot(1, 1, 1)
         ax.text(0.5, 0.5, "no goal regions", ha="center", va="center", transform=ax.transAxes)
         return
+    t = np.asarray(run.trajectory.t, dtype=float)
+    x = np.asarray(run.trajectory.x, dtype=float)
+    deadlines = _deadlines(h, dict(run.events))
+    events = sorted(run.events.items(), key=lambda kv: kv[1])
+    t_end = float(t[-1]) if len(t) else 1.0
     limit = world.robot.max_speed
-    panels = fig.subplots(len(goals) + (limit is not None), 1, sharex=True, squeeze=False)[:, 0]
+    n_panels = len(goals) + (limit is not None)
+    fig.set_size_inches(8.6, max(6.0, 1.1 * n_panels + 2.0))  # many goals: taller, not thinner panels
+    panels = fig.subplots(n_panels, 1, sharex=True, squeeze=False)[:, 0]
     axes = panels[: len(goals)]
-    if limit is not None and len(t) > 1:  # speed over time (finite differences) against the limit
-        sp = panels[-1]
-        speed = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.diff(t)
-        sp.step(t[:-1], speed, where="post", color="black", lw=1.0)
-        sp.axhline(limit, color="#c0392b", lw=1.1, ls="--")
-        sp.set_ylabel("speed [m/s]")
-        sp.set_ylim(0.0, 1.1 * max(limit, float(speed.max())))
-        sp.grid(True, lw=0.4, alpha=0.4)
-    event_style: dict[str, Any] = {"color": "#404040", "lw": 1.0, "ls": (0, (2, 2))}
+    if limit is not None and len(t) > 1:
+        _speed_panel(panels[-1], t, x, limit)
+    short = len(goals) > 3  # short panel labels, the long one once for the figure
     for ax, q in zip(axes, goals, strict=True):
-        reg = world.regions[q]
-        centre = np.asarray(reg.ball.center, dtype=float)
-        d = np.linalg.norm(x - centre, axis=1)
-        for name, i, j in traj.mode_runs():
-            ax.plot(t[i : j + 1], d[i : j + 1], color=_colour(colours, name), lw=1.8, zorder=4)
-        r = reg.ball.radius
-        ax.axhline(r, color=_REGION_BLUE, lw=1.1, ls=":", zorder=2)
-        ax.axhline(r - world.margin, color=_REGION_BLUE, lw=0.8, ls=(0, (1, 2)), zorder=2)  # r − margin
-        ax.text(
-            1.0,
-            r,
-            f" $r_{{{q}}}$ = {r:g}",
-            transform=blended_transform_factory(ax.transAxes, ax.transData),
-            ha="left",
-            va="center",
-            fontsize=8.5,
-            color=_REGION_BLUE,
-        )
-        top = max(float(np.max(d)) if len(d) else 1.0, r) * 1.06
-        ax.set_ylim(0.0, top)
-        for mode, _, td in deadlines:
-            leg = "@" in mode  # a guided leg's deadline: thinner, dotted
-            ax.axvline(
-                td, color=_colour(colours, mode), lw=0.8 if leg else 1.2, ls=":" if leg else "--", zorder=3
-            )
-        for _, te in events:
-            ax.axvline(te, zorder=3, **event_style)
-        ax.set_ylabel(rf"$\|x(t) - x_{{{q}}}\|$ [m]")
-        ax.grid(True, lw=0.4, alpha=0.4)
+        _distance_panel(ax, world, q, run, colours, deadlines, events)
         ax.set_xlim(0.0, t_end)
+        if short:
+            ax.set_ylabel(rf"$d_{{{q}}}$ [m]")
+    if short:
+        fig.supylabel(r"$d_q(t) = \|x(t) - x_q\|$, the distance to goal region q's centre", fontsize=10)
     panels[-1].set_xlabel("time $t$ [s]")
+    rows = _top_marks(axes[0], _marked_times(deadlines, events, colours), t_end)
+    name, second = _title_lines(world, run)
+    axes[0].set_title(
+        f"{name}: distance to the goal regions' centres\n{second}", fontsize=11, pad=6.0 + 11.0 * rows
+    )
+    _distance_legend(fig, run, colours, deadlines, events)
 
-    # short names of the marked times on a top axis, so no label sits on the curves
+
+_EVENT_STYLE: dict[str, Any] = {"color": "#404040", "lw": 1.0, "ls": (0, (2, 2))}
+
+
+def _speed_panel(ax: Any, t: Any, x: Any, limit: float) -> None:
+    """The speed over time (finite differences of the samples) against the robot's limit."""
+    speed = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.diff(t)
+    ax.step(t[:-1], speed, where="post", color="black", lw=1.0)
+    ax.axhline(limit, color="#c0392b", lw=1.1, ls="--")
+    ax.set_ylabel("speed [m/s]")
+    ax.set_ylim(0.0, 1.1 * max(limit, float(speed.max())))
+    ax.grid(True, lw=0.4, alpha=0.4)
+
+
+def _distance_panel(
+    ax: Any,
+    world: World,
+    q: str,
+    run: Any,
+    colours: dict[str, str],
+    deadlines: list[tuple[str, str, float]],
+    events: list[tuple[str, float]],
+) -> None:
+    """One goal region: ‖x(t) − x_q‖ by mode, its radius r and the guard's r − margin, the deadlines
+    (a guided leg's thin and dotted) and the events."""
+    from matplotlib.transforms import blended_transform_factory
+
+    traj = run.trajectory
+    t = np.asarray(traj.t, dtype=float)
+    reg = world.regions[q]
+    d = np.linalg.norm(np.asarray(traj.x, dtype=float) - np.asarray(reg.ball.center, dtype=float), axis=1)
+    for name, i, j in traj.mode_runs():
+        ax.plot(t[i : j + 1], d[i : j + 1], color=_colour(colours, name), lw=1.8, zorder=4)
+    r = reg.ball.radius
+    ax.axhline(r, color=_REGION_BLUE, lw=1.1, ls=":", zorder=2)
+    ax.axhline(r - world.margin, color=_REGION_BLUE, lw=0.8, ls=(0, (1, 2)), zorder=2)  # the guard
+    ax.text(
+        1.0,
+        r,
+        f" $r_{{{q}}}$ = {r:g}",
+        transform=blended_transform_factory(ax.transAxes, ax.transData),
+        ha="left",
+        va="center",
+        fontsize=8.5,
+        color=_REGION_BLUE,
+    )
+    ax.set_ylim(0.0, max(float(np.max(d)) if len(d) else 1.0, r) * 1.06)
+    for mode, _, td in deadlines:
+        leg = "@" in mode
+        ax.axvline(
+            td, color=_colour(colours, mode), lw=0.8 if leg else 1.2, ls=":" if leg else "--", zorder=3
+        )
+    for _, te in events:
+        ax.axvline(te, zorder=3, **_EVENT_STYLE)
+    ax.set_ylabel(rf"$\|x(t) - x_{{{q}}}\|$ [m]")
+    ax.grid(True, lw=0.4, alpha=0.4)
+
+
+def _marked_times(
+    deadlines: list[tuple[str, str, float]], events: list[tuple[str, float]], colours: dict[str, str]
+) -> dict[float, tuple[list[str], str]]:
+    """Time → (the short names marked there, their colour): deadlines (not a guided leg's) and events."""
     marks: dict[float, tuple[list[str], str]] = {}
     for mode, text, td in deadlines:
         if "@" in mode:  # legs are listed in the legend only
@@ -483,23 +516,68 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
         marks.setdefault(round(td, 9), ([], _colour(colours, mode)))[0].append(label)
     for ev, te in events:
         marks.setdefault(round(te, 9), ([], "#404040"))[0].append(_event_text(ev))
-    if marks:
-        ticks = sorted(marks)
-        top_axis = axes[0].secondary_xaxis("top")
-        top_axis.set_xticks(ticks, [", ".join(marks[k][0]) for k in ticks])
-        gaps = np.diff(ticks) / max(t_end, 1e-12)
-        crowded = bool(len(gaps) and np.min(gaps) < 0.06)
-        top_axis.tick_params(axis="x", labelsize=9, length=3)
-        for lbl, k in zip(top_axis.get_xticklabels(), ticks, strict=True):
-            lbl.set_color(marks[k][1])
-            if crowded:
-                lbl.set_rotation(45)
-                lbl.set_ha("left")
-                lbl.set_rotation_mode("anchor")
+    return marks
 
-    name, second = _title_lines(world, run)
-    axes[0].set_title(f"{name}: distance to the goal regions' centres\n{second}", fontsize=11)
 
+#: Width of one character of a top-axis label at 9 pt, as a share of a distance panel's width (about
+#: 5.2 in of the 8.6 in figure): what the rows of labels are laid out with.
+_CHAR_WIDTH = 0.0125
+
+
+def _visible_length(label: str) -> int:
+    """How many characters ``label`` shows (mathtext's markup not counted: ``$\tau_{1}$`` shows 2)."""
+    return len(re.sub(r"[${}_^]", "", re.sub(r"\\[A-Za-z]+", "x", label)))
+
+
+def _top_marks(ax: Any, marks: dict[float, tuple[list[str], str]], t_end: float) -> int:
+    """Name the marked times above ``ax``: a tick at each, its label on the first row where it overlaps
+    no other (rows stack upwards). Returns the number of rows."""
+    from matplotlib.transforms import blended_transform_factory, offset_copy
+
+    if not marks:
+        return 0
+    ticks = sorted(marks)
+    top_axis = ax.secondary_xaxis("top")
+    top_axis.set_xticks(ticks, [""] * len(ticks))
+    top_axis.tick_params(axis="x", length=3)
+    base = blended_transform_factory(ax.transData, ax.transAxes)
+    row_ends: list[float] = []  # per row, where its last label ends (a share of the axis width)
+    span = max(t_end, 1e-12)
+    for k in ticks:
+        label, colour = ", ".join(marks[k][0]), marks[k][1]
+        half = 0.5 * _CHAR_WIDTH * _visible_length(label) + 0.006
+        at = k / span
+        row = next((i for i, end in enumerate(row_ends) if at - half > end), len(row_ends))
+        if row == len(row_ends):
+            row_ends.append(at + half)
+        else:
+            row_ends[row] = at + half
+        ax.text(
+            k,
+            1.0,
+            label,
+            transform=offset_copy(base, fig=ax.figure, y=4.0 + 11.0 * row, units="points"),
+            ha="center",
+            va="bottom",
+            fontsize=9,
+            color=colour,
+            clip_on=False,
+        )
+    return len(row_ends)
+
+
+def _distance_legend(
+    fig: Any,
+    run: Any,
+    colours: dict[str, str],
+    deadlines: list[tuple[str, str, float]],
+    events: list[tuple[str, float]],
+) -> None:
+    """The legend beside the panels: the modes, the radius, the deadlines and the events; smaller and
+    in two columns when there are many (14 modes and their deadlines still fit)."""
+    from matplotlib.lines import Line2D
+
+    exits = {m.event: m.exit for m in run.modes if m.event}
     entries = _mode_legend(run, colours)
     entries.append((Line2D([], [], color=_REGION_BLUE, lw=1.1, ls=":"), "region radius $r_q$"))
     leg_times: dict[str, list[float]] = {}
@@ -519,12 +597,14 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
         )
     for ev, te in events:
         why = f" ({exits[ev]})" if ev in exits and exits[ev] else ""
-        entries.append((Line2D([], [], **event_style), f"event {_event_text(ev)} = {te:.4g} s{why}"))
+        entries.append((Line2D([], [], **_EVENT_STYLE), f"event {_event_text(ev)} = {te:.4g} s{why}"))
+    many = len(entries) > 22
     fig.legend(
         [e[0] for e in entries],
         [e[1] for e in entries],
         loc="outside right upper",
-        fontsize=8.5,
+        fontsize=7.0 if many else 8.5,
+        ncols=2 if len(entries) > 34 else 1,
         title="modes (stays) and marked times",
         title_fontsize=9,
         frameon=False,
