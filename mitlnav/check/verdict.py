@@ -681,7 +681,11 @@ def obstacle_text(
     rel = at - c.t0
     when = f"{rel:.3g}" if abs(rel) < 1e3 else _t(rel)
     stamp = f" (stamp {c.stamp(at)} s)" if c.stamped else ""
-    return None, None, f"obstacle {name}: minimum clearance {clearance:.3g} at t = {when} s{stamp}"
+    return (
+        None,
+        None,
+        f"obstacle {name}: minimum clearance {clearance:.3g} of the centre at t = {when} s{stamp}",
+    )
 
 
 def _explain_until(

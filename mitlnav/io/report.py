@@ -57,15 +57,21 @@ def run_text(name: str, run: Run, verdict: Verdict) -> str:
         f"{name}: simulated to T = {run.trajectory.duration:g} s ({len(run.trajectory.t)} samples, "
         f"{run.rhs_evaluations} right-hand-side evaluations, {run.wall_time:.2f} s)",
         "",
-        "  mode        start      end        event",
     ]
+    width = max([10, *(len(m.name) for m in run.modes)])
+    lines.append(f"  {'mode':<{width}}  {'start':>9}  {'end':>9}  event")
     for m in run.modes:
         ev = f"{m.event.replace('tau', 'τ')} = {run.events[m.event]:.4f}" if m.event else ""
-        lines.append(f"  {m.name:<10}  {m.start:9.4f}  {m.end:9.4f}  {ev:<16} {m.exit}")
+        lines.append(f"  {m.name:<{width}}  {m.start:9.4f}  {m.end:9.4f}  {ev:<16} {m.exit}")
+    if run.events:  # the guard's τ and the verdict's first entries differ by design: say so
+        lines.append(
+            f"  (τᵢ: when the guard fired, {run.margin:g} m inside the region; the verdict below measures the "
+            "true regions, so its first entries come a little earlier)"
+        )
     lines.append("")
     lines.append(f"  outcome: {run.outcome} ({run.reason})")
     cl = f"{run.min_clearance:.4g}" + (f" (to {run.nearest_obstacle})" if run.nearest_obstacle else "")
-    lines.append(f"  minimum clearance to obstacles: {cl}")
+    lines.append(f"  minimum clearance to obstacles, body surface: {cl}")
     limit = f" (limit {run.max_speed:g})" if run.max_speed is not None else ""
     lines.append(f"  peak speed: {run.peak_speed:.4g}{limit}")
     met = "met" if verdict.robustness >= run.margin else "NOT met"
