@@ -351,14 +351,15 @@ def sweep(
     x1 … xn           the start
     outcome           done, violated, stalled or failed (the simulator's)
     cause             deadline, collision, workspace, funnel, stalled, budget, integrator,
-                      verdict or undecided; empty when satisfied
+                      verdict, start_inside (a start inside a set avoided from t = 0) or
+                      undecided; empty when satisfied
     satisfied         the verdict on the original formula (true, false, empty: undecided)
     robustness        the formula's robustness at t0; ``worst``: its least conjunct
     min_clearance     to the obstacles (m, the body's surface); ``nearest``: which one
     peak_speed        the largest speed between samples (m/s)
     tau…              each event time τᵢ (s), empty if it did not occur
     rhs_evaluations   the integrator's work; ``steps``: its accepted steps
-    reason            the simulator's one-line reason
+    reason            the simulator's one-line reason, or why the verdict failed
     ================  ==================================================================
 
     ``table.summary()`` gives the satisfied fraction of the runs and of the starts (a start counts

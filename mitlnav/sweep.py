@@ -70,7 +70,8 @@ COLUMNS: dict[str, str] = {
     "x1 … xn": "the start",
     "outcome": "done (every task completed), violated or stalled (the simulator's outcome); failed: integrator failure",
     "cause": "why the run failed: deadline, collision, workspace, funnel, stalled, budget, integrator, "
-    "verdict (done, yet the formula is violated) or undecided; empty when satisfied",
+    "verdict (done, yet the formula is violated), start_inside (the start lies inside a set avoided from t = 0) "
+    "or undecided; empty when satisfied",
     "satisfied": "the verdict on the original formula: true, false or empty (undecided)",
     "robustness": "robustness of the formula at t0 (the least of its conjuncts')",
     "worst": "the conjunct with the least robustness",
@@ -80,7 +81,7 @@ COLUMNS: dict[str, str] = {
     "tau…": "each event time τᵢ of the plan (s), empty if it did not occur",
     "rhs_evaluations": "integrator work: right-hand-side evaluations (the watchdog's unit)",
     "steps": "accepted integrator steps",
-    "reason": "the simulator's one-line reason",
+    "reason": "the run's one-line reason: the simulator's, or why the verdict failed after the plan completed",
 }
 
 #: The stall watchdog is the simulator's (4 000 evaluations for 1 ms of progress); these bound a sweep.
@@ -521,17 +522,11 @@ def run_chunk(
         plan.automaton, world, starts, t_final=t_final, engine=engine, disturbance_seeds=seeds
     )
     assess = Assessor(plan.spec.formula, world)
+    avoided_at_start = _avoided_at_start(plan, world)
     rows = []
     for j, r in enumerate(runs):
         a = assess(r.trajectory, r.obstacle_minima)
-        if a.satisfied is True:
-            cause = ""
-        elif r.cause:
-            cause = r.cause
-        elif a.satisfied is None:
-            cause = "undecided"
-        else:
-            cause = "verdict"
+        cause, reason = _cause(r, a, _inside(world, avoided_at_start, starts[j]))
         rows.append(
             SweepRow(
                 first + j,
@@ -547,13 +542,47 @@ def run_chunk(
                 dict(r.events),
                 r.rhs_evaluations,
                 r.steps,
-                r.reason,
+                reason,
                 int(start_ids[j]),
                 int(repeat_ids[j]),
                 None if seeds is None else int(seeds[j]),
             )
         )
     return rows
+
+
+def _avoided_at_start(plan: Plan, world: World) -> tuple[str, ...]:
+    """The regions the plan's first mode avoids (from t = 0): a start inside one fails at once."""
+    first = next(iter(plan.automaton.modes()), None)
+    if first is None:
+        return ()
+    return tuple(n for n in first.invariant.free_of if n in world.regions)
+
+
+def _inside(world: World, names: tuple[str, ...], x: Array) -> str | None:
+    """The first of ``names`` whose (closed) ball holds ``x``."""
+    for n in names:
+        ball = world.ball(n)
+        if math.dist(x, ball.center) <= ball.radius:
+            return n
+    return None
+
+
+def _cause(run: Any, a: Any, inside: str | None) -> tuple[str, str]:
+    """A row's ``cause`` and ``reason``: the simulator's, unless the run completed and the verdict
+    failed (``verdict``, or ``start_inside`` when the start lies inside a set avoided from t = 0)."""
+    if a.satisfied is True:
+        return "", run.reason
+    if run.cause:
+        return run.cause, run.reason
+    if a.satisfied is None:
+        return "undecided", f"{run.reason}, but the trace is too short to decide {a.worst}"
+    if inside is not None:
+        return (
+            "start_inside",
+            f"the start lies inside {inside}, which is avoided from t = 0: {a.worst} fails at once",
+        )
+    return "verdict", f"the plan completed, but the formula is violated: {a.worst} fails"
 
 
 #: The most starts of one chunk: a chunk's samples (about 50 kB a run on the paper world) are in memory
