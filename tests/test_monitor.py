@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from sigtools import values
 from strategies import formulas
 
 from mitlnav.check import signals as sg
@@ -198,7 +199,7 @@ def test_robustness_equals_half_grid_oracle(phi: Formula, data: st.DataObject) -
     for mode in ("finite", "low", "high"):
         got = robustness(phi, atoms, mode)  # type: ignore[arg-type]
         want, want_tail = oracle.rob(phi, mode)
-        np.testing.assert_array_equal(got.values(HALF), want, err_msg=f"mode {mode}")
+        np.testing.assert_array_equal(values(got, HALF), want, err_msg=f"mode {mode}")
         assert got.tail == want_tail
         for i in (0, 3, 8, 2 * N):  # the root-only evaluation used by the verdict
             assert robustness_at(phi, atoms, float(HALF[i]), mode) == want[i]  # type: ignore[arg-type]
@@ -301,7 +302,7 @@ def test_windows_on_continuous_signals_equal_dense_grid_oracle(
     keep = np.concatenate(([True], t[1:] > t[:-1]))
     f = sg.from_samples(t[keep], f.v[keep])
     grid = np.arange(0, f.end + 1e-9, 0.25)
-    vals = f.values(grid)
+    vals = values(f, grid)
     itv = Interval(lo, lo + w, flags[0], flags[1] and math.isfinite(w))
     got_f = robustness(Eventually(itv, Prop("p")), {"p": f})
     got_g = robustness(Always(itv, Prop("p")), {"p": f})
@@ -326,7 +327,7 @@ def test_until_on_continuous_signals_equals_dense_grid_oracle(
     step = 1e-3
     fine = np.arange(0, f.end, step)
     fine = np.append(fine, f.end)
-    fv, gv = f.values(fine), g.values(fine)
+    fv, gv = values(f, fine), values(g, fine)
     slope = max(np.max(np.abs(np.diff(f.v) / np.diff(f.t))), np.max(np.abs(np.diff(g.v) / np.diff(g.t))))
     for s in (0.0, f.end * 0.3, f.end * 0.6):
         i0 = int(np.searchsorted(fine, s))
@@ -346,7 +347,7 @@ def test_until_on_continuous_signals_equals_dense_grid_oracle(
 
 
 def _robust_equal(a: sg.Signal, b: sg.Signal, times: np.ndarray) -> None:
-    np.testing.assert_allclose(a.values(times), b.values(times), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(values(a, times), values(b, times), rtol=0, atol=1e-9)
 
 
 @given(phi=formulas(NAMES, max_depth=3, max_leaves=6), data=st.data())
@@ -371,10 +372,10 @@ def test_eventually_is_true_until_and_always_is_its_dual(itv: Interval, data: st
     for mode in ("finite", "low", "high"):
         f1 = robustness(Eventually(itv, p), atoms, mode)  # type: ignore[arg-type]
         f2 = robustness(Until(Const(True), itv, p), atoms, mode)  # type: ignore[arg-type]
-        np.testing.assert_array_equal(f1.values(HALF), f2.values(HALF))
+        np.testing.assert_array_equal(values(f1, HALF), values(f2, HALF))
         g1 = robustness(Always(itv, p), atoms, mode)  # type: ignore[arg-type]
         g2 = robustness(Not(Until(Const(True), itv, Not(p))), atoms, mode)  # type: ignore[arg-type]
-        np.testing.assert_array_equal(g1.values(HALF), g2.values(HALF))
+        np.testing.assert_array_equal(values(g1, HALF), values(g2, HALF))
         s1 = satisfaction(Eventually(itv, p), atoms, mode)  # type: ignore[arg-type]
         s2 = satisfaction(Until(Const(True), itv, p), atoms, mode)  # type: ignore[arg-type]
         assert s1.pieces == s2.pieces
@@ -388,7 +389,7 @@ def test_de_morgan(data: st.DataObject) -> None:
     lhs = Not(And((p, q)))
     rhs = Or((Not(p), Not(q)))
     assert satisfaction(lhs, atoms).pieces == satisfaction(rhs, atoms).pieces
-    np.testing.assert_array_equal(robustness(lhs, atoms).values(HALF), robustness(rhs, atoms).values(HALF))
+    np.testing.assert_array_equal(values(robustness(lhs, atoms), HALF), values(robustness(rhs, atoms), HALF))
 
 
 # ------------------------------------------------------------------------------------------------ units

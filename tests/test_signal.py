@@ -26,7 +26,7 @@ def sliding_max_lemire(values: Sequence[float], lo: Sequence[int], hi: Sequence[
     D. Lemire, "Streaming maximum-minimum filter using no more than three comparisons per element",
     Nordic J. Computing 13(4), 2006: a deque of indices with decreasing values; push pops dominated
     entries from the back, the front leaves when it falls out of the window. Both ``lo`` and ``hi`` must be
-    non-decreasing. O(n + queries). The pure-Python reference for ``range_max``.
+    non-decreasing. O(n + queries). The pure-Python reference for ``_range_max``.
     """
     wedge: deque[int] = deque()
     nxt = 0
@@ -153,7 +153,7 @@ def test_range_max_equals_lemire(vals: list[float], data: st.DataObject) -> None
     lo = sorted(data.draw(st.lists(st.integers(0, n), min_size=k, max_size=k)))
     width = data.draw(st.lists(st.integers(0, n), min_size=k, max_size=k))
     hi = np.maximum.accumulate(np.minimum(np.array(lo) + np.array(width), n)).tolist()
-    got = sg.range_max(np.array(vals), np.array(lo), np.array(hi))
+    got = sg._range_max(np.array(vals), np.array(lo), np.array(hi))
     assert got.tolist() == sliding_max_lemire(vals, lo, hi)
     for i in range(k):  # and the definition
         want = max(vals[lo[i] : hi[i]], default=-INF)
@@ -237,9 +237,9 @@ def test_range_max_sliding_windows_equal_lemire(vals: list[float], data: st.Data
     w = data.draw(st.integers(1, n))
     lo = np.arange(n)
     hi = np.minimum(lo + w, n)
-    got = sg.range_max(np.array(vals), lo, hi)
+    got = sg._range_max(np.array(vals), lo, hi)
     assert got.tolist() == sliding_max_lemire(vals, lo.tolist(), hi.tolist())
-    full = sg.range_max(np.array(vals), lo[: n - w + 1], hi[: n - w + 1])  # every query on one level
+    full = sg._range_max(np.array(vals), lo[: n - w + 1], hi[: n - w + 1])  # every query on one level
     assert full.tolist() == sliding_max_lemire(vals, lo[: n - w + 1].tolist(), hi[: n - w + 1].tolist())
 
 

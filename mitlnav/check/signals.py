@@ -43,7 +43,6 @@ __all__ = [
     "until",
     "window_value",
     "until_start_value",
-    "range_max",
     "positive_set",
 ]
 
@@ -105,25 +104,6 @@ class Signal:
         if self.t[k] == s:
             return float(self.v[k])
         return float(_lin(self.a[k], self.b[k], (s - self.t[k]) / (self.t[k + 1] - self.t[k])))
-
-    def values(self, s: NDArray[np.float64]) -> Array:
-        """Vectorised :meth:`at` for times inside the domain."""
-        s = np.asarray(s, dtype=float)
-        k = np.searchsorted(self.t, s, side="right") - 1
-        k = np.clip(k, 0, len(self) - 1)
-        on = self.t[k] == s
-        ks = np.minimum(k, len(self) - 2)
-        if len(self) == 1:
-            return np.where(on, self.v[k], np.nan)
-        frac = (s - self.t[ks]) / (self.t[ks + 1] - self.t[ks])
-        inner = _lin(self.a[ks], self.b[ks], frac)
-        return np.where(on, self.v[k], inner)
-
-    def pieces(self) -> list[tuple[float, float, float, float]]:
-        """The signal as ``(t_k, v_k, a_k, b_k)`` rows (``nan`` limits on the last row), for debugging."""
-        a = np.append(self.a, np.nan)
-        b = np.append(self.b, np.nan)
-        return list(zip(self.t.tolist(), self.v.tolist(), a.tolist(), b.tolist(), strict=True))
 
 
 def _lin(a: Array | float, b: Array | float, frac: Array | float) -> Array:
@@ -509,7 +489,7 @@ def shift(s: Signal, d: float, fill: float) -> Signal:
 # ------------------------------------------------------------------------------------------------ windows
 
 
-def range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Array:
+def _range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Array:
     """``max(values[lo[i]:hi[i]])`` for every query (``-inf`` when empty), vectorised.
 
     A sparse table built one level at a time (doubling): level ``j`` holds the maxima of blocks of
@@ -524,7 +504,7 @@ def range_max(values: Array, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> Arra
 def _range_max_multi(
     values: Array, los: Sequence[NDArray[np.intp]], his: Sequence[NDArray[np.intp]]
 ) -> list[Array]:
-    """:func:`range_max` of several query sets on one table (built once). A query of length ``L`` is
+    """:func:`_range_max` of several query sets on one table (built once). A query of length ``L`` is
     answered on level ``floor(log2 L)`` as the table is built; the levels are kept as one byte per query
     and the answers gathered block by block, so the memory beside the results is a few blocks."""
     values = np.asarray(values, dtype=float)
@@ -604,7 +584,7 @@ def _sup_window(s: Signal, lo_closed: bool, width: float, hi_closed: bool, thin:
     DFM 2013's decomposition, extended to one-sided limits: the sup over ``<p, q>`` is the max of the
     value at ``p`` (if closed) and ``s(p+)``, the value at ``q`` (if closed) and ``s(q-)``, and the
     peaks ``max(s(t_k-), s(t_k), s(t_k+))`` of the breakpoints strictly inside ``(p, q)`` — a sliding
-    maximum over monotone index windows (:func:`range_max`). The part of the window after ``T``
+    maximum over monotone index windows (:func:`_range_max`). The part of the window after ``T``
     contributes the tail (nothing when it is unknown).
 
     ``thin``: a bounded window first drops the interior points of the ``+inf`` runs of ``s`` (a negated
@@ -679,7 +659,7 @@ def _sup_window_start(s: Signal, lo_closed: bool, width: float, hi_closed: bool)
     """``_sup_window(s, lo_closed, width, hi_closed).v[0]`` for a finite ``width``, the same float, without
     the window signal: the lower end's value at ``t0``, the upper end's at ``t0 + width`` (found on the
     shifted breakpoints ``t - width`` as the event grid finds it) and the sliding maximum of the peaks
-    strictly inside, one query of :func:`range_max` (the same blocks on a slice of the peaks)."""
+    strictly inside, one query of :func:`_range_max` (the same blocks on a slice of the peaks)."""
     m = len(s)
     if m < 3 or math.isinf(width):
         return float(_sup_window(s, lo_closed, width, hi_closed).v[0])
@@ -705,7 +685,7 @@ def _sup_window_start(s: Signal, lo_closed: bool, width: float, hi_closed: bool)
     if hi > 1:
         right = s.a[1:hi] if hi <= m - 1 else np.append(s.a[1:], fill)
         peaks = np.maximum(np.maximum(s.b[: hi - 1], right), s.v[1:hi])
-        in_v = range_max(peaks, np.zeros(1, dtype=np.intp), np.array([hi - 1], dtype=np.intp))
+        in_v = _range_max(peaks, np.zeros(1, dtype=np.intp), np.array([hi - 1], dtype=np.intp))
     else:
         in_v = np.array([-_INF])
     return float(np.maximum(np.maximum(lo_v, hi_v), in_v)[0])
