@@ -566,8 +566,8 @@ def test_a_bad_heading_cell_is_named_by_its_line(tmp_path) -> None:
 
 
 def _documented_disturbance_bounds() -> list[tuple[str, str, float]]:
-    """The README's table of the largest disturbance each example world tolerates (bench_robot.py)."""
-    text = (SPECS.parent / "README.md").read_text(encoding="utf-8")
+    """The table of the largest disturbance each example world tolerates (docs/studies.md, bench_robot.py)."""
+    text = (SPECS.parent / "docs" / "studies.md").read_text(encoding="utf-8")
     table = text[text.index("| world | largest d, smooth random | largest d, constant drift |") :]
     rows: list[tuple[str, str, float]] = []
     for line in table.splitlines()[2:]:
