@@ -1,8 +1,9 @@
 site_name: mitlnav
 site_description: Plan, simulate and check robot navigation missions written in MITL
-repo_url: https://github.com/mitlnav/mitlnav
 docs_dir: docs
 strict: true
+exclude_docs: |
+  *.py
 theme:
   name: material
   features:
@@ -48,6 +49,8 @@ plugins:
         python:
           paths: [.]
           options:
+            extensions:
+              - docs/griffe_roles.py:SphinxRoles
             docstring_style: numpy
             show_source: false
             show_root_heading: true
