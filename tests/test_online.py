@@ -211,3 +211,89 @@ def test_api_arrays_form() -> None:
         api.check(spec, [0.0, 1.0], [[0, 0]], WORLD)
     with pytest.raises(api.MitlError, match="not a mode name"):
         api.check(spec, [0.0, 1.0], [[0, 0], [1, 1]], WORLD, mode=["fly", ""])
+
+
+# ------------------------------------------------------------------------------------------ determinism
+
+
+@st.composite
+def splits(draw: st.DrawFn, n: int) -> list[tuple[int, bool]]:
+    """Random blocks of a log of ``n`` samples: (block length, flush after it: the input fell idle)."""
+    out, left = [], n
+    while left > 0:
+        k = draw(st.integers(1, max(1, min(left, 9))))
+        out.append((k, draw(st.booleans())))
+        left -= k
+    return out
+
+
+def _online(
+    phi: Formula, log: Trajectory, labelled: bool | None, plan: list[tuple[int, bool]], block: int
+) -> list[Any]:
+    mon = OnlineMonitor(phi, WORLD, "geometric", block, labelled=labelled)
+    out, i = [], 0
+    for k, idle in plan:
+        out += mon.feed(log.t[i : i + k], log.x[i : i + k], log.mode[i : i + k])
+        if idle:
+            out += mon.flush()
+        i += k
+    out += mon.flush()
+    mon.finish()
+    return out
+
+
+def _first_deciding_samples(phi: Formula, log: Trajectory) -> dict[int, tuple[int, bool]]:
+    """The oracle: for each conjunct, the first prefix of the log that ``check`` decides, and how."""
+    first: dict[int, tuple[int, bool]] = {}
+    for k in range(2, len(log.t) + 1):
+        v = check(phi, Trajectory(log.t[:k], log.x[:k], log.mode[:k]), WORLD)
+        for i, c in enumerate(v.conjuncts):
+            if i not in first and c.status in ("satisfied", "violated"):
+                first[i] = (k - 1, bool(c.satisfied))
+    return first
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    log=logs(),
+    parts=st.lists(st.one_of(_shapes.map(parse), _formula), min_size=1, max_size=3),
+    data=st.data(),
+    labelled=st.booleans(),
+)
+def test_each_decision_comes_at_the_first_sample_that_decides_it_whatever_the_blocks(
+    log: Trajectory, parts: list[Formula], data: st.DataObject, labelled: bool
+) -> None:
+    """Issue 20, item 5: random block splits (and idle flushes) give the decisions ``check`` gives on
+    the prefixes of the log — each at the first prefix that decides it — in the same order."""
+    n = min(len(log.t), 24)
+    modes = tuple(m or "reach:A" for m in log.mode[:n]) if labelled else ("",) * n
+    log = Trajectory(log.t[:n], log.x[:n], modes)
+    phi = parts[0] if len(parts) == 1 else And(tuple(parts))
+    expected = _first_deciding_samples(phi, log)
+    outputs = []
+    for _ in range(2):
+        plan = data.draw(splits(n))
+        block = data.draw(st.integers(1, 30))
+        got = _online(phi, log, None if labelled else False, plan, block)
+        assert {d.index: (d.at, d.satisfied) for d in got} == {
+            i: (float(log.t[k]), s) for i, (k, s) in expected.items()
+        }
+        assert [d.at for d in got] == sorted(d.at for d in got)
+        outputs.append([d.render() for d in got])
+    assert outputs[0] == outputs[1]
+
+
+def test_the_report_of_the_issue_is_the_same_for_every_block_size(tmp_path: Path) -> None:
+    """``monitor --block 1`` and ``--block 4096`` print the same lines (the Until at the sample that decides it)."""
+    csv = tmp_path / "paper.csv"
+    r = CliRunner().invoke(main, ["simulate", "specs/paper.yaml", "--trajectory", str(csv)])
+    assert r.exit_code == 0, r.output
+    text = csv.read_text()
+    runs = [
+        CliRunner().invoke(main, ["monitor", "specs/paper.yaml", "--block", str(b), "--mode", ""], input=text)
+        for b in (1, 7, 4096)
+    ]
+    assert all(m.exit_code == 0 for m in runs), runs[0].output
+    assert runs[0].stdout == runs[1].stdout == runs[2].stdout
+    first = runs[0].stdout.splitlines()[0]
+    assert first.startswith("t = 6.98 s  ok   line 8: !B U[0, 10] G[0, 3] A: satisfied at t = 3.98 s"), first

@@ -26,7 +26,7 @@ check; a conjunct of finite horizon is re-examined each time its samples grow by
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -147,7 +147,7 @@ class _Finite:
     horizon: float
     final: ConjunctVerdict | None = None
     decided: bool = False
-    seen: int = 0  # buffer length at the last look
+    seen: int = 0  # the longest prefix (samples from t0) known not to decide it
 
 
 @dataclass
@@ -169,6 +169,7 @@ class _Segments:
     clearance: float | None = None
     clearance_at: float | None = None
     decided: bool = False
+    seen: int = 0  # samples (counted from t0) known not to decide it
 
 
 @dataclass
@@ -225,6 +226,8 @@ class OnlineMonitor:
     _results: dict[int, ConjunctVerdict] = field(init=False, default_factory=dict)
     samples: int = field(init=False, default=0)
     peak_buffer: int = field(init=False, default=0)
+    _base: int = field(init=False, default=0)  # samples trimmed from the front of the buffer
+    _labelled_from: int | None = field(init=False, default=None)  # the first sample with a mode label
 
     def __post_init__(self) -> None:
         if self.interpolation not in ("geometric", "robustness"):
@@ -313,6 +316,8 @@ class OnlineMonitor:
             if self.labelled is False:
                 raise MitlError("mode labels given to a monitor of a log without labels")
             self.labelled = True
+            if self._labelled_from is None:
+                self._labelled_from = self.samples + next(i for i, m in enumerate(labels) if m)
         if self._t0 is None:
             self._t0 = float(ta[0])
         self._count_steps(np.concatenate((self._x[-1:], xa)), both)
@@ -324,7 +329,7 @@ class OnlineMonitor:
         self.samples += ta.shape[0]
         self.peak_buffer = max(self.peak_buffer, self.buffered)
         self._pending += ta.shape[0]
-        return self.flush() if self._pending >= self.block else []
+        return self._flush(force=False) if self._pending >= self.block else []
 
     def _refine(self, t: NDArray[np.float64], x: NDArray[np.float64], labels: list[str]) -> None:
         """Refine the new segments (from the last sample on) once; slices of the result serve every conjunct."""
@@ -350,11 +355,15 @@ class OnlineMonitor:
             st.longest, st.span = float(step[k]), (float(t[k]), float(t[k + 1]))
 
     def flush(self) -> list[Decision]:
-        """Process the samples gathered so far (the CLI calls it whenever its input is idle)."""
+        """Process the samples gathered so far (the CLI calls it whenever its input is idle): every
+        conjunct is examined on all of them."""
+        return self._flush(force=True)
+
+    def _flush(self, force: bool) -> list[Decision]:
         if self._pending == 0 or self.buffered < 2:
             return []
         self._pending = 0
-        return self._step(final=False)
+        return self._step(final=False, force=force)
 
     def finish(self) -> Verdict:
         """The verdict of the whole log (the same as ``check``'s on it); the monitor takes no more samples."""
@@ -405,42 +414,113 @@ class OnlineMonitor:
         """Whether a conjunct with task atoms waits for the log to show whether it has mode labels."""
         return self.labelled is None and not final and index in self._tasks
 
-    def _step(self, final: bool) -> list[Decision]:
-        out: list[Decision] = []
+    def _step(self, final: bool, force: bool = True) -> list[Decision]:
+        """Examine the conjuncts on the samples so far; the decisions they make, each at the first sample
+        that makes it (:meth:`_first_deciding`), sorted by that sample and then by conjunct.
+
+        A conjunct of finite horizon is examined when its samples have grown by a quarter (or when
+        ``force``, or when another conjunct is decided: so that every decision up to the last sample is
+        found in this step, and the order of the output does not depend on the blocks)."""
+        found: list[tuple[int, int, Decision]] = []
         if self.buffered < 2:
-            return out
+            return []
         if final and self.labelled is None:
             self.labelled = False  # no label in the whole log: check reads it as unlabelled
         t0 = self._t0 if self._t0 is not None else float(self._t[0])
         end = float(self._t[-1])
-        n = self.buffered
+        n = self.samples
+        later: list[_Finite] = []
         for c in self._finite:
             if c.final is not None or self._waits(c.index, final):
                 continue
             if math.isfinite(c.horizon) and end >= t0 + c.horizon and not final:
                 stop = int(np.searchsorted(self._t, t0 + c.horizon, side="left")) + 1
                 c.final = self._verdict(c.part, *self._slice(0, stop))
+                if not c.decided and c.final.status in (SATISFIED, VIOLATED):
+                    found.append(self._finite_decision(c, stop))
             elif final:
                 c.final = self._verdict(c.part, *self._slice(0))
-            elif not c.decided and n - c.seen >= max(2, c.seen // 2):
-                c.seen = n
-                cv = self._verdict(c.part, *self._slice(0))
-                if cv.status in (SATISFIED, VIOLATED):
-                    c.decided = True
-                    out.append(self._decision(c.index, cv, end))
+            elif not c.decided:
+                if force or n - c.seen >= max(2, c.seen // 4):
+                    d = self._finite_check(c, t0)
+                    if d is not None:
+                        found.append(d)
+                else:
+                    later.append(c)
             if c.final is not None:
                 self._results[c.index] = c.final
-                if not c.decided and c.final.status in (SATISFIED, VIOLATED) and not final:
-                    c.decided = True
-                    out.append(self._decision(c.index, c.final, end))
         for s in self._segments:
             if s.index in self._results or self._waits(s.index, final):
                 continue
-            d = self._segment(s, t0, end, final)
-            if d is not None:
-                out.append(d)
+            made = self._segment(s, t0, end, final)
+            if made is not None:
+                found.append(made)
+        if found:  # every conjunct examined on every sample: no decision up to the last one is left out
+            for c in later:
+                made = self._finite_check(c, t0)
+                if made is not None:
+                    found.append(made)
+        for _, _, decision in found:
+            self._mark(decision.index)
         self._trim(t0)
-        return out
+        return [decision for _, _, decision in sorted(found, key=lambda f: (f[0], f[1]))]
+
+    def _mark(self, index: int) -> None:
+        for c in self._finite:
+            if c.index == index:
+                c.decided = True
+        for s in self._segments:
+            if s.index == index:
+                s.decided = True
+
+    def _finite_check(self, c: _Finite, t0: float) -> tuple[int, int, Decision] | None:
+        """``c`` on every sample so far: its decision if they decide it, else None (and ``seen`` moves on)."""
+        n = self.buffered  # a conjunct of finite horizon keeps every sample from t0: n = samples
+        if self._decides(c, t0, n):
+            return self._finite_decision(c, n)
+        c.seen = n
+        return None
+
+    def _finite_decision(self, c: _Finite, hi: int) -> tuple[int, int, Decision]:
+        """The decision of ``c`` at the first prefix that decides it, in ``(seen, hi]`` (``hi`` decides)."""
+        t0 = float(self._t[0])
+        k = max(
+            2, self._first_deciding(c.seen, hi, lambda m: self._decides(c, t0, m))
+        )  # a trace has 2 samples
+        if self._labelled_from is not None and c.index in self._tasks:
+            k = max(k, self._labelled_from + 1)  # tasks are observed from the first labelled sample on
+        cv = self._verdict(c.part, *self._slice(0, k))
+        return k - 1, c.index, self._decision(c.index, cv, float(self._t[k - 1]))
+
+    @staticmethod
+    def _first_deciding(lo: int, hi: int, decides: Any) -> int:
+        """The least prefix length in ``(lo, hi]`` that decides, given that ``hi`` does and ``lo`` does not
+        (a decision stays made as the log grows: the completions of a longer prefix are completions of the
+        shorter one, docs/semantics.md §7): bisection."""
+        lo = max(lo, 1)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if decides(mid):
+                hi = mid
+            else:
+                lo = mid
+        return hi
+
+    def _decides(self, c: _Finite, t0: float, m: int) -> bool:
+        """Whether the first ``m`` samples decide ``c`` (both completions of the future agree)."""
+        if m < 2:
+            return False
+        traj, refined = self._slice(0, m)
+        end = float(traj.t[-1])
+        if math.isfinite(c.horizon) and end - t0 >= c.horizon:
+            return True
+        atoms = atom_signals_of(
+            [c.part[1]], traj, self.world, self.interpolation, self._balls, self.labelled, refined
+        )
+        dom = (t0, end)
+        memo: dict[tuple[str, Completion], IntervalSet] = {}
+        low = satisfied_at(c.part[1], atoms, t0, "low", dom, memo)
+        return low == satisfied_at(c.part[1], atoms, t0, "high", dom, memo)
 
     def _verdict(self, part: Part, traj: Trajectory, refined: Refined | None) -> ConjunctVerdict:
         return conjunct_verdict(
@@ -461,6 +541,7 @@ class OnlineMonitor:
                 need = min(need, max(0, int(np.searchsorted(self._t, s.cursor, side="right")) - 2))
         need = min(need, self.buffered - 2)
         if need > 0:
+            self._base += need
             self._t = self._t[need:]
             self._x = self._x[need:]
             del self._modes[:need]
@@ -471,8 +552,23 @@ class OnlineMonitor:
                 del self._rmodes[:i]
                 self._zeros = [z[z >= lo] for z in self._zeros]
 
-    def _segment(self, s: _Segments, t0: float, end: float, final: bool) -> Decision | None:
-        """Accumulate ψ on the part of the window that the samples now determine."""
+    def _segment(self, s: _Segments, t0: float, end: float, final: bool) -> tuple[int, int, Decision] | None:
+        """Accumulate ψ on the part of the window that the samples now determine; first, whether the new
+        samples decide the conjunct (with the completions of the future, at the first sample that does)."""
+        decision = None
+        if not final and not s.decided:
+            n = self.buffered
+            if self._segment_decides(s, t0, n):
+                k = self._first_deciding(
+                    max(1, s.seen - self._base), n, lambda m: self._segment_decides(s, t0, m)
+                )
+                if self._labelled_from is not None and s.index in self._tasks:
+                    k = max(k, self._labelled_from + 1 - self._base)
+                k = max(k, 2 - self._base)
+                cv = self._segment_verdict(s, t0, k)
+                decision = (self._base + k - 1, s.index, self._decision(s.index, cv, float(self._t[k - 1])))
+            else:
+                s.seen = self.samples
         if not s.started:
             s.cursor, s.closed = t0 + s.itv.lo, s.itv.lo_closed
             start = 0
@@ -480,7 +576,7 @@ class OnlineMonitor:
             start = max(0, int(np.searchsorted(self._t, s.cursor, side="right")) - 2)
         det = end if final else end - s.h
         if not final and det < s.cursor:
-            return None
+            return decision
         traj, refined = self._slice(start)
         atoms = atom_signals_of(
             [s.part[1]], traj, self.world, self.interpolation, self._balls, self.labelled, refined
@@ -491,15 +587,28 @@ class OnlineMonitor:
             return None
         self._accumulate(s, atoms, dom, s.cursor, det)
         s.started, s.cursor, s.closed = True, det, True
-        if s.first is not None and not s.decided:
-            s.decided = True
-            bounds = (-math.inf, s.acc) if s.always else (s.acc, math.inf)
-            _, _, why = self._explained(s, t0, end, not s.always)
-            text = to_text(s.part[0]) + (" (world obstacle)" if s.part[2] != "spec" else "")
-            return Decision(
-                s.index, text, s.part[0].span.line, not s.always, end, s.first, bounds, why, self.clock
-            )
-        return None
+        return decision
+
+    def _segment_verdict(self, s: _Segments, t0: float, m: int) -> ConjunctVerdict:
+        """The conjunct's verdict on the first ``m`` samples of the buffer: what was accumulated, and the
+        rest of the window with the completions of the future (the state ``s`` is not changed)."""
+        probe = replace(s)
+        if not probe.started:
+            start = 0
+        else:
+            start = max(0, int(np.searchsorted(self._t, probe.cursor, side="right")) - 2)
+        start = min(start, m - 2)
+        traj, refined = self._slice(start, m)
+        atoms = atom_signals_of(
+            [s.part[1]], traj, self.world, self.interpolation, self._balls, self.labelled, refined
+        )
+        end = float(traj.t[-1])
+        return self._final_segment(probe, atoms, (float(traj.t[0]), end), t0, end)
+
+    def _segment_decides(self, s: _Segments, t0: float, m: int) -> bool:
+        if m < 2:
+            return False
+        return self._segment_verdict(s, t0, m).status in (SATISFIED, VIOLATED)
 
     def _accumulate(
         self, s: _Segments, atoms: dict[str, sg.Signal], dom: tuple[float, float], a: float, b: float
