@@ -221,10 +221,21 @@ def _unnamed_obstacles(spec: Any, world: Any) -> list[str]:
     type=click.Path(path_type=Path, dir_okay=False),
     help="Write the figures (PNG): FILE and FILE's -distance twin.",
 )
+@click.option(
+    "--rrd",
+    "rrd_out",
+    type=click.Path(path_type=Path, dir_okay=False),
+    help="Write the run as a Rerun recording (.rrd) the Rerun viewer opens (needs the ros extra).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--force", is_flag=True, help="Overwrite existing output files.")
 def simulate_cmd(
-    world: Path, traj_out: Path | None, plot_out: Path | None, as_json: bool, force: bool
+    world: Path,
+    traj_out: Path | None,
+    plot_out: Path | None,
+    rrd_out: Path | None,
+    as_json: bool,
+    force: bool,
 ) -> None:
     """Plan the world's spec, simulate it in the world and check the run.
 
@@ -241,13 +252,19 @@ def simulate_cmd(
         from mitlnav.io.plot import distance_path
 
         plots = [plot_out, distance_path(plot_out)]
-    outputs = ([traj_out] if traj_out is not None else []) + plots
+    outputs = (
+        ([traj_out] if traj_out is not None else []) + plots + ([rrd_out] if rrd_out is not None else [])
+    )
     if traj_out is not None:
         from mitlnav.io.trajio import is_parquet
 
         if is_parquet(traj_out):
             extras.require("logs", f"--trajectory {traj_out}: writing Parquet")
     check_outputs(outputs, w.source_files, force=force)
+    if rrd_out is not None:
+        from mitlnav.io.viewer import require_rerun
+
+        require_rerun()
     spec = api.spec_of_world(w)
     p = api.plan(spec, w)
     _warn(p.warnings)
@@ -268,6 +285,10 @@ def simulate_cmd(
             from mitlnav.io.plot import figure_format, write_figures
 
             write_figures(w, p.automaton, r, st.temp(plots[0]), st.temp(plots[1]), figure_format(plot_out))
+        if rrd_out is not None:
+            from mitlnav.io.viewer import write_run
+
+            write_run(w, r, verdict, spec, st.temp(rrd_out), world.stem)
     if as_json:
         click.echo(json.dumps(run_json(r, verdict, p.warnings), indent=2, ensure_ascii=False))
     else:
@@ -515,6 +536,12 @@ def check_cmd(
     type=click.Path(path_type=Path, dir_okay=False),
     help="Write the robustness map (PNG).",
 )
+@click.option(
+    "--rrd",
+    "rrd_out",
+    type=click.Path(path_type=Path, dir_okay=False),
+    help="Write the robustness map as a Rerun recording (.rrd; needs the ros extra).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--force", is_flag=True, help="Overwrite existing output files.")
 def sweep_cmd(
@@ -531,6 +558,7 @@ def sweep_cmd(
     out: Path | None,
     retry: Path | None,
     plot_out: Path | None,
+    rrd_out: Path | None,
     as_json: bool,
     force: bool,
 ) -> None:
@@ -541,10 +569,14 @@ def sweep_cmd(
 
     _check_sweep_options(n_starts, grid, starts_file, workers, seed, out, scheduler)
     w = _sweep_world(world, disturbance, disturbance_kind, repeats)
-    outputs = [f for f in (out, retry, plot_out) if f is not None]
+    outputs = [f for f in (out, retry, plot_out, rrd_out) if f is not None]
     check_outputs(outputs, [*w.source_files, *([starts_file] if starts_file else [])], force=force)
     if plot_out is not None:
         extras.require("plot", f"--plot {plot_out}: drawing the map")
+    if rrd_out is not None:
+        from mitlnav.io.viewer import require_rerun
+
+        require_rerun()
     # the starts (and their options) are checked before the plan is built and its warnings printed
     starts, how = _sweep_starts(w, n_starts, grid, starts_file, seed, repeats)
     p = api.plan(api.spec_of_world(w), w)
@@ -555,7 +587,7 @@ def sweep_cmd(
     began = time.perf_counter()
     table = _run_sweep(p, w, starts, client, scheduler is None, repeats, seed, show_bar=not as_json)
     elapsed = time.perf_counter() - began
-    _write_sweep_outputs(table, w, world, out, retry, plot_out)
+    _write_sweep_outputs(table, w, world, out, retry, plot_out, rrd_out)
     if as_json:
         from mitlnav import sweep as sw
 
@@ -686,9 +718,15 @@ def _run_sweep(
 
 
 def _write_sweep_outputs(
-    table: Any, w: Any, world: Path, out: Path | None, retry: Path | None, plot_out: Path | None
+    table: Any,
+    w: Any,
+    world: Path,
+    out: Path | None,
+    retry: Path | None,
+    plot_out: Path | None,
+    rrd_out: Path | None = None,
 ) -> None:
-    """Step 6: the table, the starts to retry and the map, all or none."""
+    """Step 6: the table, the starts to retry and the map (PNG, Rerun recording), all or none."""
     from mitlnav import sweep as sw
 
     with Staging() as st:
@@ -705,6 +743,11 @@ def _write_sweep_outputs(
             write_sweep_map(
                 w, at, robustness, failed, st.temp(plot_out), figure_format(plot_out), title=str(world)
             )
+        if rrd_out is not None:
+            from mitlnav.io.viewer import write_sweep
+
+            at, robustness, failed = table.per_start()
+            write_sweep(w, at, robustness, failed, st.temp(rrd_out), world.stem)
 
 
 @main.command("monitor")

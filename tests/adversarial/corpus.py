@@ -1518,6 +1518,24 @@ def _bag_cases() -> list[Case]:
             ("monitor", ("monitor", "w.yaml", "--follow", file, *opts)),
         ):
             cs.append(Case(f"issue20_{cmd}_{name}", argv, dict(files), code, err, env=env, setup=setup))
+    # viewer files out: never onto an input, never over a file without --force, all or nothing
+    for k, opt, code in (
+        ("onto_world", ("--rrd", "w.yaml", "--force"), 2),
+        ("exists", ("--rrd", "old.rrd"), 2),
+        ("folder", ("--rrd", ".", "--force"), 2),
+        ("full_disk", ("--rrd", "/dev/full", "--force"), 2),
+        ("missing_folder", ("--rrd", "no/such/r.rrd"), 2),
+        ("good", ("--rrd", "r.rrd"), 0),
+    ):
+        cs.append(
+            Case(
+                f"issue20_simulate_rrd_{k}",
+                ("simulate", "w.yaml", *opt),
+                {"w.yaml": w, "old.rrd": b"my recording"},
+                code,
+                outputs=("r.rrd",),
+            )
+        )
     # a FIFO, a folder and a dangling link where a bag should be: refused at once
     for kind in ("fifo", "dangling"):
         cs.append(
