@@ -359,3 +359,24 @@ def test_a_log_in_milliseconds_gets_a_warning_and_times_are_relative(tmp_path: P
     )
     assert "trace [0.00, 28.00] s, from the first stamp 1734567890.00 s)" in c.stdout
     assert "1734567900.0000" not in c.stdout
+
+
+def test_a_unicycle_heading_from_the_quaternion(tmp_path: Path) -> None:
+    """The unicycle run's heading, written as the odometry's quaternion, is read back as its theta."""
+    csv = tmp_path / "u.csv"
+    r = CliRunner().invoke(main, ["simulate", "specs/paper_unicycle.yaml", "--trajectory", str(csv)])
+    assert r.exit_code == 0, r.output
+    from mitlnav.io.trajio import read_csv
+
+    run = read_csv(csv)
+    assert run.theta is not None
+    msgs = []
+    for t, (x, y), th in zip(run.t.tolist(), run.x.tolist(), run.theta.tolist(), strict=True):
+        ns = EPOCH + round(t * 1e9)
+        msgs.append((ns, odometry(ROS2, ns, x, y, th)))
+    path = write_bag(tmp_path / "u", {"/odom": ("nav_msgs/msg/Odometry", msgs)})
+    log = read_bag(path, api.load_world("specs/paper_unicycle.yaml"))
+    assert log.theta is not None
+    assert np.allclose(np.angle(np.exp(1j * (log.theta - run.theta))), 0.0, atol=1e-9)
+    c = CliRunner().invoke(main, ["check", "specs/paper_unicycle.yaml", str(path)])
+    assert c.exit_code == 0, c.output

@@ -199,16 +199,65 @@ def _mcap_batches(path: Path, chunks: Sequence[Any], channels: set[int]) -> Iter
             yield _Raw(records, offs + 31, length - 22, log_time)
 
 
-def _sqlite_batches(storage: Any, topic_ids: Sequence[int], prefix: int) -> Iterator[_Raw]:
-    """Raw messages of ``topic_ids`` from a ROS 2 SQLite bag (one query, in batches): the first ``prefix``
-    bytes of each (the pose is near the start; a longer message is read whole, see :func:`_read_poses`)."""
+def _sqlite_batches(storage: Any, topic_ids: Sequence[int], prefix: int, span: Any = None) -> Iterator[_Raw]:
+    """Raw messages of ``topic_ids`` from a ROS 2 SQLite bag, in the order of their recording times:
+    the first ``prefix`` bytes of each (the pose is near the start; a longer message is read whole, see
+    :func:`_read_poses`). ``span``, given the first message whole, says how many bytes its pose needs:
+    the prefix read is that and a margin for longer frame names.
+
+    SQLite itself packs each batch of messages into one text of fixed-width hexadecimal records (stamp,
+    row id, length, the prefix padded): one row per batch instead of one per message, which is what
+    costs in Python (keyset pagination on the timestamp index, so every batch is one index range)."""
+    marks = ",".join("?" for _ in topic_ids)
+    ids = tuple(topic_ids)
+    if span is not None and prefix < 1 << 40:
+        row = storage.dbconn.execute(
+            f"SELECT timestamp, data FROM messages WHERE topic_id IN ({marks}) ORDER BY timestamp, id LIMIT 1",
+            ids,
+        ).fetchall()
+        if row:
+            prefix = min(prefix, span(_join([row[0][1]], [row[0][0]])) + 64)
+    if prefix >= 1 << 40:  # whole messages: one row each
+        yield from _sqlite_rows(storage, ids, marks)
+        return
+    k = len(ids)
+    query = (
+        f"SELECT string_agg(printf('%016X%016X%08X', timestamp, id, length(data)) || "
+        f"substr(hex(substr(data, 1, ?1)) || printf('%.*c', 2 * ?1, '0'), 1, 2 * ?1), '') FROM "
+        f"(SELECT timestamp, id, data FROM messages WHERE topic_id IN ({','.join(f'?{i + 4}' for i in range(k))}) "
+        f"AND (timestamp > ?2 OR (timestamp = ?2 AND id > ?3)) ORDER BY timestamp, id LIMIT {_BATCH})"
+    )
+    last_t, last_id = -(1 << 63), -(1 << 63)
+    width = 20 + prefix
+    while True:
+        try:
+            ((text,),) = storage.dbconn.execute(query, (prefix, last_t, last_id, *ids)).fetchall()
+        except Exception:  # noqa: BLE001 - an SQLite without string_agg (before 3.44): one row per message
+            if last_t == -(1 << 63):
+                yield from _sqlite_rows(storage, ids, marks, prefix)
+                return
+            raise
+        if not text:
+            return
+        rec = np.frombuffer(bytes.fromhex(text), dtype=np.uint8).reshape(-1, width)
+        stamps = np.ascontiguousarray(rec[:, :8]).view(">i8").ravel().astype(np.int64)
+        rows = np.ascontiguousarray(rec[:, 8:16]).view(">i8").ravel()
+        whole = np.ascontiguousarray(rec[:, 16:20]).view(">u4").ravel().astype(np.int64)
+        n = rec.shape[0]
+        starts = np.arange(n, dtype=np.int64) * width + 20
+        raw = _Raw(rec.reshape(-1), starts, np.minimum(whole, prefix), stamps, whole)
+        yield raw
+        last_t, last_id = int(stamps[-1]), int(rows[-1])
+
+
+def _sqlite_rows(storage: Any, ids: tuple[int, ...], marks: str, prefix: int | None = None) -> Iterator[_Raw]:
+    """Raw messages from a SQLite bag, one row per message (whole, or their first ``prefix`` bytes)."""
     import itertools
 
-    marks = ",".join("?" for _ in topic_ids)
+    what = "data" if prefix is None else f"substr(data, 1, {int(prefix)})"
     cursor = storage.dbconn.execute(
-        f"SELECT timestamp, substr(data, 1, ?), length(data) FROM messages WHERE topic_id IN ({marks}) "
-        "ORDER BY timestamp, id",
-        (prefix, *topic_ids),
+        f"SELECT timestamp, {what}, length(data) FROM messages WHERE topic_id IN ({marks}) ORDER BY timestamp, id",
+        ids,
     )
     while True:
         rows = list(itertools.islice(cursor, _BATCH))
@@ -263,6 +312,7 @@ class _Layout:
     def __init__(self, ros1: bool) -> None:
         self.ros1 = ros1
         self.whole: NDArray[np.int64] | None = None
+        self.span = 0
 
     def decode(self, raw: _Raw, msgtype: str, where: str, first: int) -> _Poses:
         buf = raw.buf
@@ -313,6 +363,7 @@ class _Layout:
         pos = values[:, :3]
         quat = values[:, 3:7] if doubles == 7 else None
         stamp = sec * 1_000_000_000 + nsec
+        self.span = int(np.max(a + 8 * doubles)) + (0 if self.ros1 else 4)  # bytes up to the pose's end
         return _Poses(stamp, raw.recv, np.ascontiguousarray(pos), quat, frame, same)
 
     @staticmethod
@@ -566,7 +617,9 @@ def _choose(topics: list[_Topic], opts: BagOptions, where: str) -> list[_Topic]:
     )
 
 
-def _batches(reader: Any, ros1: bool, chosen: list[_Topic], prefix: int = 1 << 62) -> Iterator[_Raw]:
+def _batches(
+    reader: Any, ros1: bool, chosen: list[_Topic], prefix: int = 1 << 62, span: Any = None
+) -> Iterator[_Raw]:
     """Raw messages of the chosen topics in the order the bag recorded them, by the fastest way available."""
     connections = [c for t in chosen for c in t.connections]
     storage = getattr(reader, "storage", None)
@@ -594,7 +647,7 @@ def _batches(reader: Any, ros1: bool, chosen: list[_Topic], prefix: int = 1 << 6
             except _Corrupt:
                 pass  # rosbags reads it again, and says what is wrong
         elif kind == "Sqlite3Reader" and getattr(s, "dbconn", None) is not None:
-            yield from _sqlite_batches(s, [c.id for c in own], prefix)
+            yield from _sqlite_batches(s, [c.id for c in own], prefix, span)
             continue
         yield from _generic_batches(s, own)
 
@@ -720,7 +773,13 @@ def _read_poses_from(
     quats: list[NDArray[np.float64]] = []
     frame: bytes | None = None
     count = 0
-    for raw in _batches(reader, ros1, [topic], prefix):
+
+    def span(raw: _Raw) -> int:  # the bytes the first message's pose needs
+        probe = _Layout(ros1)
+        probe.decode(raw, topic.msgtype, where, 0)
+        return probe.span
+
+    for raw in _batches(reader, ros1, [topic], prefix, span):
         if raw.starts.shape[0] == 0:
             continue
         poses = layout.decode(raw, topic.msgtype, where, count)
