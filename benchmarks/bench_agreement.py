@@ -10,7 +10,7 @@ processes, or in this process for WORKERS = 1). The reference's wall-clock safet
 
 Per start it compares the outcome, the set of events τᵢ and their times, the minimum clearance and
 its obstacle, the right-hand-side evaluations and the mode timeline; each run is also checked on the
-formula (``check.assess``) for both trajectories. It prints a summary table (for the README) and
+formula (``check.assess``) for both trajectories. It prints a summary table (for docs/studies.md) and
 every disagreement with its start. The issue's bar: the same outcome on ≥ 99.9 % of the starts,
 event times within 1e-3 s, clearances within 1e-4 m. ``tests/test_batch.py`` runs a 16-start version.
 """

@@ -219,7 +219,7 @@ def test_speed_limited_unicycle_and_disturbed_worlds_agree_with_the_reference(na
         # the reference flies the unicycle slowly (a Python right-hand side): three starts
         del starts[2]
     else:
-        # the B/O2 trap: a stall, at the same instant (the unicycle there: see the README, whose figures
+        # the B/O2 trap: a stall, at the same instant (the unicycle there: see docs/sweeps.md, whose figures
         # were once a chattering of ~1e-7 s steps, the stall instant decided by the last ulp)
         starts.append((12.0, 8.0))
     seeds = [11 + 7 * i for i in range(len(starts))]

@@ -145,7 +145,7 @@ def _mode_legend(run: Any, colours: dict[str, str]) -> list[tuple[Any, str]]:
 def _title_lines(world: World, run: Any) -> tuple[str, str]:
     name = world.path.name if world.path is not None else world.spec_name
     clearance = (
-        f"min. clearance {run.min_clearance:.3g} m"
+        f"min. clearance of the body {run.min_clearance:.3g} m"
         + (f" (to {run.nearest_obstacle})" if run.nearest_obstacle else "")
         if math.isfinite(run.min_clearance)
         else "no obstacles"
