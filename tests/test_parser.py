@@ -75,6 +75,8 @@ def test_prebuilt_tables_are_fresh():
 
     assert parser_tables.GRAMMAR == parser_module.grammar_text(), "grammar changed: regenerate"
     assert parser_tables.LARK_VERSION == lark_version, "lark changed: regenerate parser_tables.py"
+    for which in ("TREE", "INLINE"):  # and they load (the reducer and post-lexer classes they name exist)
+        assert parser_module._saved(which) is not None, f"{which}: regenerate parser_tables.py"
 
 
 def test_prebuilt_parser_equals_the_built_one():

@@ -205,8 +205,12 @@ def _saved(which: str) -> Lark | None:
     if t.LARK_VERSION != lark.__version__ or getattr(t, "GRAMMAR", None) != grammar_text():
         return None
     import io
+    import pickle
 
-    return Lark.load(io.BytesIO(getattr(t, which)))
+    try:
+        return Lark.load(io.BytesIO(getattr(t, which)))
+    except (AttributeError, ImportError, EOFError, TypeError, ValueError, pickle.UnpicklingError):
+        return None  # saved with a class this module no longer has: build (a test fails meanwhile)
 
 
 @cache
