@@ -1,6 +1,6 @@
-"""The README's and the tutorial's commands run as shown (docs/tutorial.md says the suite runs them).
+"""The README's, the tutorial's and the home page's commands run as shown (docs/tutorial.md says so).
 
-Each ``sh`` block of README.md and docs/tutorial.md is split into commands (a ``<<'X'`` here-document
+Each ``sh`` block of README.md, docs/tutorial.md and docs/index.md is split into commands (a ``<<'X'`` here-document
 stays with its command) and each is run with bash in a copy of ``specs/`` and ``tests/data/``, with
 this environment's ``mitlnav`` first on the PATH; a command must exit 0, or the code its comment
 names (``# exits 1: …``). The set-up and test commands
@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PAGES = [ROOT / "README.md", ROOT / "docs" / "tutorial.md"]
+PAGES = [ROOT / "README.md", ROOT / "docs" / "tutorial.md", ROOT / "docs" / "index.md"]
 BIN = Path(sys.executable).parent
 #: Commands that set up the environment or run this suite: .ci/run runs them, not this test.
 SET_UP = ("python3 -m venv", ".venv/bin/pip", "pip install", ".venv/bin/python -m pytest", "source ")
