@@ -213,21 +213,24 @@ def test_every_pose_type_and_the_heading(tmp_path: Path, paper: Any, name: str) 
     assert got["satisfied"] is True
 
 
-def test_tf_and_a_chain_of_transforms(tmp_path: Path, paper: Any) -> None:
+@pytest.mark.parametrize("kind", ["mcap", "db3"])
+def test_tf_and_a_chain_of_transforms(tmp_path: Path, paper: Any, kind: str) -> None:
     """map -> odom (static: a turn by 90° and a shift) -> base_link (moving): the chain composes to the run."""
     traj, _, expected = paper
     tf = "tf2_msgs/msg/TFMessage"
-    ty = ROS2.types
+    store = ROS1 if kind == "ros1" else ROS2
+    ty = store.types
     # odom -> base_link such that map -> odom -> base_link is the run: p_odom = R(-90°)(p_map - (1, 2))
     c, s = 0.0, -1.0
     moving = []
     for t, (x, y) in zip(traj.t.tolist(), traj.x.tolist(), strict=True):
         ns = EPOCH + round(t * 1e9)
         dx, dy = x - 1.0, y - 2.0
-        msg = transform(ROS2, ns, c * dx - s * dy, s * dx + c * dy, -math.pi / 2, frame="odom")
+        msg = transform(store, ns, c * dx - s * dy, s * dx + c * dy, -math.pi / 2, frame="odom")
         moving.append((ns, ty[tf]([msg])))
-    static = [(EPOCH, ty[tf]([transform(ROS2, EPOCH, 1.0, 2.0, math.pi / 2, frame="map", child="odom")]))]
-    path = write_bag(tmp_path / "tf", {"/tf": (tf, moving), "/tf_static": (tf, static)})
+    static = [(EPOCH, ty[tf]([transform(store, EPOCH, 1.0, 2.0, math.pi / 2, frame="map", child="odom")]))]
+    name = "tf.bag" if kind == "ros1" else "tf"
+    path = write_bag(tmp_path / name, {"/tf": (tf, moving), "/tf_static": (tf, static)}, kind)
     log = read_bag(path, api.load_world(PAPER), BagOptions(tf=("map", "base_link")))
     assert np.allclose(log.x, traj.x, atol=1e-9) and np.allclose(log.theta, 0.0, atol=1e-9)
     code, got, err = _check(str(path), "--tf", "map:base_link")

@@ -8,7 +8,10 @@ dimension, its ``frame:``, a unicycle's heading). The containers are opened with
 the raw messages of a topic are gathered into one byte array per chunk of the bag and the fixed-offset
 fields (stamp, frame, position, orientation) are read with numpy, so that 10⁶ messages cost about what
 a CSV of 10⁶ rows costs (``benchmarks/bench_io.py``). MCAP chunks are located through their message
-indexes and SQLite bags are read with one query, without deserialising messages one by one.
+indexes, SQLite bags are read a batch of messages per row, and ROS 1 bags are read here directly
+(their index section, then each chunk located through the index records that follow it; rosbags
+reads any bag this reader finds unexpected, and says what is wrong with it), without deserialising
+messages one by one.
 
 Message types with a pose (ROS 2 names; the ROS 1 ones are the same without ``/msg/``):
 ``nav_msgs/msg/Odometry`` (``pose.pose``), ``geometry_msgs/msg/PoseStamped``,
@@ -28,6 +31,7 @@ backwards or repeat, a frame that is not the world's, a bag larger than :data:`B
 from __future__ import annotations
 
 import os
+import struct
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -494,6 +498,192 @@ def _interpolate(
     return np.concatenate((a[:, :3] * (1 - s) + b[:, :3] * s, q), axis=1)
 
 
+# ------------------------------------------------------------------------------------------ ROS 1, directly
+
+
+@dataclass
+class _Conn:
+    """A connection of a ROS 1 bag read directly (what :func:`_topics` asks of rosbags' connections)."""
+
+    id: int
+    topic: str
+    msgtype: str
+    msgcount: int
+
+
+def _ros1_fields(header: bytes) -> dict[str, bytes]:
+    out: dict[str, bytes] = {}
+    pos = 0
+    while pos < len(header):
+        if pos + 4 > len(header):
+            raise _Corrupt
+        (n,) = struct.unpack_from("<I", header, pos)
+        pos += 4
+        field = header[pos : pos + n]
+        if len(field) != n or b"=" not in field:
+            raise _Corrupt
+        k, _, v = field.partition(b"=")
+        out[k.decode("latin-1")] = v
+        pos += n
+    return out
+
+
+def _ros1_record(fh: Any, size: int) -> tuple[dict[str, bytes], int, int]:
+    """The fields of the record at the file's position, and where its data lies (offset, length)."""
+    head = fh.read(4)
+    if len(head) != 4:
+        raise _Corrupt
+    (hl,) = struct.unpack("<I", head)
+    if hl > 1 << 24:
+        raise _Corrupt
+    fields = _ros1_fields(fh.read(hl))
+    tail = fh.read(4)
+    if len(tail) != 4:
+        raise _Corrupt
+    (dl,) = struct.unpack("<I", tail)
+    at = fh.tell()
+    if at + dl > size:
+        raise _Corrupt
+    return fields, at, dl
+
+
+def _ros1_u32(v: bytes) -> int:
+    if len(v) != 4:
+        raise _Corrupt
+    return int(struct.unpack("<I", v)[0])
+
+
+def _ros1_u64(v: bytes) -> int:
+    if len(v) != 8:
+        raise _Corrupt
+    return int(struct.unpack("<Q", v)[0])
+
+
+class _Ros1:
+    """A ROS 1 bag (format 2.0) read directly, vectorised: its index section (connections, chunk infos,
+    message counts), then each chunk with the index records that follow it, whose (time, offset) arrays
+    locate the messages in the decompressed chunk. Anything unexpected is :class:`_Corrupt`: rosbags
+    then reads the bag (and says what is wrong)."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.fh = open(path, "rb")  # noqa: SIM115 - closed by close()
+        try:
+            self._index()
+        except BaseException:
+            self.fh.close()
+            raise
+
+    def _index(self) -> None:
+        """Read the bag header and the index section: connections, chunk infos, message counts."""
+        size = os.fstat(self.fh.fileno()).st_size
+        self.size = size
+        if self.fh.read(13) != b"#ROSBAG V2.0\n":
+            raise _Corrupt
+        fields, _, _ = _ros1_record(self.fh, size)
+        if fields.get("op") != b"\x03":
+            raise _Corrupt
+        index_pos = _ros1_u64(fields["index_pos"])
+        nconn, nchunk = _ros1_u32(fields["conn_count"]), _ros1_u32(fields["chunk_count"])
+        if not 0 < index_pos <= size:
+            raise _Corrupt
+        self.fh.seek(index_pos)
+        self.by_id: dict[int, tuple[str, str]] = {}
+        self.chunks: list[tuple[int, int]] = []  # (start time, position)
+        self.counts: dict[int, int] = {}
+        for _ in range(nconn + nchunk):
+            fields, at, dl = _ros1_record(self.fh, size)
+            op = fields.get("op")
+            if op == b"\x07":
+                conn = _ros1_u32(fields["conn"])
+                meta = _ros1_fields(self.fh.read(dl))
+                self.by_id[conn] = (fields["topic"].decode(), meta["type"].decode())
+            elif op == b"\x06":
+                pos = _ros1_u64(fields["chunk_pos"])
+                if len(fields["start_time"]) != 8:
+                    raise _Corrupt
+                secs, nsecs = struct.unpack("<II", fields["start_time"])  # a ROS 1 time: sec, nsec
+                start = secs * 1_000_000_000 + nsecs
+                data = self.fh.read(dl)
+                pairs = np.frombuffer(data, dtype="<u4").reshape(-1, 2)
+                for c, k in pairs.tolist():
+                    self.counts[c] = self.counts.get(c, 0) + k
+                self.chunks.append((start, pos))
+            else:
+                raise _Corrupt
+        if len(self.by_id) != nconn or len(self.chunks) != nchunk:
+            raise _Corrupt
+        self.connections = [
+            _Conn(cid, topic, _canonical(msgtype), self.counts.get(cid, 0))
+            for cid, (topic, msgtype) in self.by_id.items()
+        ]
+
+    def close(self) -> None:
+        self.fh.close()
+
+    def batches(self, conns: set[int]) -> Iterator[_Raw]:
+        """The raw messages of ``conns``, chunk by chunk, in the order of their recording times."""
+        fh, size = self.fh, self.size
+        for _, pos in sorted(self.chunks):
+            fh.seek(pos)
+            fields, at, dl = _ros1_record(fh, size)
+            if fields.get("op") != b"\x05":
+                raise _Corrupt
+            comp = fields.get("compression", b"none")
+            usize = _ros1_u32(fields["size"])
+            data = fh.read(dl)
+            if comp == b"none":
+                raw = data
+            elif comp == b"bz2":
+                import bz2
+
+                raw = bz2.decompress(data)
+            elif comp == b"lz4":
+                import lz4.frame  # type: ignore[import-untyped]
+
+                raw = lz4.frame.decompress(data)
+            else:
+                raise _Corrupt
+            if len(raw) != usize:
+                raise _Corrupt
+            # the index records that follow the chunk: one per connection in it
+            offs, stamps = [], []
+            fh.seek(at + dl)
+            while fh.tell() < size:
+                mark = fh.tell()
+                fields, iat, idl = _ros1_record(fh, size)
+                if fields.get("op") != b"\x04":
+                    fh.seek(mark)
+                    break
+                conn = _ros1_u32(fields["conn"])
+                if conn in conns:
+                    entries = np.frombuffer(fh.read(idl), dtype="<u4").reshape(-1, 3)
+                    stamps.append(entries[:, 0].astype(np.int64) * 1_000_000_000 + entries[:, 1])
+                    offs.append(entries[:, 2].astype(np.int64))
+                else:
+                    fh.seek(iat + idl)
+            if not offs:
+                continue
+            off = np.concatenate(offs)
+            recv = np.concatenate(stamps)
+            order = np.argsort(recv, kind="stable")
+            off, recv = off[order], recv[order]
+            buf = np.frombuffer(raw, dtype=np.uint8)
+            n = buf.shape[0]
+            if bool((off + 4 > n).any()):
+                raise _Corrupt
+            idx = off[:, None] + np.arange(4)
+            hl = np.ascontiguousarray(buf[idx]).view("<u4").ravel().astype(np.int64)
+            dpos = off + 4 + hl
+            if bool((dpos + 4 > n).any()):
+                raise _Corrupt
+            dl2 = np.ascontiguousarray(buf[dpos[:, None] + np.arange(4)]).view("<u4").ravel().astype(np.int64)
+            starts = dpos + 4
+            if bool((starts + dl2 > n).any()):
+                raise _Corrupt
+            yield _Raw(buf, starts, dl2, recv)
+
+
 # ------------------------------------------------------------------------------------------ the reader
 
 
@@ -505,8 +695,14 @@ class _Topic:
     connections: list[Connection]
 
 
-def _open(path: Path, where: str) -> tuple[Any, bool]:
-    """The rosbags reader of ``path`` (opened) and whether it is a ROS 1 bag."""
+def _open(path: Path, where: str, direct: bool = True) -> tuple[Any, bool]:
+    """The reader of ``path`` (opened) and whether it is a ROS 1 bag: a ROS 1 bag read directly when
+    ``direct`` and it can be, else rosbags' reader."""
+    if direct and path.suffix.lower() == ".bag":
+        try:
+            return _Ros1(str(path)), True
+        except (_Corrupt, OSError, KeyError, ValueError, UnicodeDecodeError, struct.error):
+            pass
     try:
         from rosbags.rosbag1 import Reader as Reader1
         from rosbags.rosbag2 import Reader as Reader2
@@ -622,6 +818,9 @@ def _batches(
 ) -> Iterator[_Raw]:
     """Raw messages of the chosen topics in the order the bag recorded them, by the fastest way available."""
     connections = [c for t in chosen for c in t.connections]
+    if isinstance(reader, _Ros1):
+        yield from reader.batches({c.id for c in connections})
+        return
     storage = getattr(reader, "storage", None)
     if ros1 or storage is None:
         yield from _generic_batches(reader, connections)
@@ -673,7 +872,16 @@ def read_bag(
     dim = world.dimension if world is not None else 2
     if dim > 3:
         raise TrajectoryError(f"a bag's poses are 3-D, the world has dimension {dim}", path=where)
-    reader, ros1 = _open(p, where)
+    try:
+        return _read_bag(p, where, world, opts, dim, direct=True)
+    except _Corrupt:  # the direct ROS 1 reader found something unexpected: rosbags reads it, and says what
+        return _read_bag(p, where, world, opts, dim, direct=False)
+
+
+def _read_bag(
+    p: Path, where: str, world: World | None, opts: BagOptions, dim: int, direct: bool
+) -> Trajectory:
+    reader, ros1 = _open(p, where, direct)
     try:
         topics = _topics(reader)
         chosen = _choose(topics, opts, where)
@@ -684,7 +892,7 @@ def read_bag(
                 stamps, pos, quat, frame = _read_tf(reader, ros1, chosen, opts, where)
             else:
                 stamps, pos, quat, frame = _read_poses(reader, ros1, chosen[0], opts, where)
-        except TrajectoryError:
+        except (TrajectoryError, _Corrupt):
             raise
         except Exception as e:  # noqa: BLE001 - a damaged container can make rosbags raise anything
             raise TrajectoryError(f"cannot read {shown} from the bag ({_why(e)})", path=where) from None
