@@ -383,3 +383,21 @@ def test_a_unicycle_heading_from_the_quaternion(tmp_path: Path) -> None:
     assert np.allclose(np.angle(np.exp(1j * (log.theta - run.theta))), 0.0, atol=1e-9)
     c = CliRunner().invoke(main, ["check", "specs/paper_unicycle.yaml", str(path)])
     assert c.exit_code == 0, c.output
+
+
+@pytest.mark.parametrize("compression", ["BZ2", "LZ4"])
+def test_compressed_ros1_bags(tmp_path: Path, paper: Any, compression: str) -> None:
+    """ROS 1 chunks compressed with bz2 or lz4 read as the uncompressed bag does."""
+    traj, _, expected = paper
+    path = tmp_path / "c.bag"
+    writer = Writer1(path)
+    writer.set_compression(getattr(Writer1.CompressionFormat, compression))
+    with writer as w1:
+        conn = w1.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=ROS1)
+        for ns, m in run_messages(traj, odometry, ROS1):
+            w1.write(conn, ns, ROS1.serialize_ros1(m, "nav_msgs/msg/Odometry"))
+    log = read_bag(path, api.load_world(PAPER))
+    assert np.array_equal(log.x, traj.x)
+    code, got, err = _check(str(path))
+    assert code == 0, err
+    _same_verdict(got, expected)
