@@ -315,7 +315,7 @@ def trace_notes(
     first = origin + t0
     if first != 0.0:
         notes.append(
-            f"the trace starts at t0 = {number_text(first)} s, not 0: the formula is checked from its first "
+            f"the trace starts at t0 = {_stamp_text(first)} s, not 0: the formula is checked from its first "
             "sample (every window is relative to t0), and times are shown relative to t0 with the stamp beside them"
         )
     if end is not None and hrz is not None:
@@ -328,6 +328,11 @@ def trace_notes(
     if coarse is not None:
         notes.append(coarse)
     return tuple(notes)
+
+
+def _stamp_text(t: float) -> str:
+    """A stamp to the microsecond, without trailing zeros (``1734567890.025``, not ``…0.0249999``)."""
+    return f"{t:.6f}".rstrip("0").rstrip(".")
 
 
 #: A trace this many times longer than the formula's (decision) horizon is suspicious: its stamps are

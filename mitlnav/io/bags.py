@@ -691,8 +691,114 @@ class _Ros1:
 class _Topic:
     name: str
     msgtype: str
-    count: int
+    count: int  # -1: not counted yet (``counter`` counts, when a listing needs it)
     connections: list[Connection]
+    counter: Any = None
+
+    @property
+    def messages(self) -> int:
+        if self.count < 0 and self.counter is not None:
+            self.count = int(self.counter(self))
+        return self.count
+
+
+class _Sqlite:
+    """ROS 2 SQLite storage files read directly (immutable, read-only): the topics table gives the
+    topics, a bag folder's metadata.yaml their counts (a bare ``.db3`` is counted only when a listing
+    needs it: rosbags counts every topic when it opens a file, a scan of the whole file). Anything
+    unexpected is :class:`_Corrupt`: rosbags then reads the bag."""
+
+    def __init__(self, files: Sequence[Path], counts: dict[str, int] | None) -> None:
+        try:
+            import apsw
+        except ImportError:
+            raise _Corrupt from None
+        self.storages: list[Any] = []
+        self.connections: list[Any] = []
+        try:
+            for f in files:
+                conn = apsw.Connection(
+                    f"file:{f.resolve().as_uri()[7:]}?immutable=1",
+                    flags=apsw.SQLITE_OPEN_READONLY | apsw.SQLITE_OPEN_URI,
+                )
+                store = _Store(conn, [])
+                cols = {r[1] for r in conn.execute("PRAGMA table_info(messages)")}
+                if not {"id", "topic_id", "timestamp", "data"} <= cols:
+                    raise _Corrupt
+                for cid, name, msgtype, fmt in conn.execute(
+                    "SELECT id, name, type, serialization_format FROM topics"
+                ):
+                    if fmt != "cdr":
+                        raise _Corrupt
+                    c = _Conn(
+                        int(cid), str(name), str(msgtype), -1 if counts is None else counts.get(name, 0)
+                    )
+                    store.connections.append(c)
+                    self.connections.append(c)
+                self.storages.append(store)
+        except _Corrupt:
+            self.close()
+            raise
+        except Exception:  # noqa: BLE001 - not a SQLite bag as expected: rosbags says what it is
+            self.close()
+            raise _Corrupt from None
+        self.counted = counts is not None
+
+    def count(self, topic: _Topic) -> int:
+        total = 0
+        for st in self.storages:
+            ids = [c.id for c in st.connections if c.topic == topic.name]
+            if ids:
+                marks = ",".join("?" for _ in ids)
+                ((k,),) = st.dbconn.execute(
+                    f"SELECT count(*) FROM messages WHERE topic_id IN ({marks})", ids
+                ).fetchall()
+                total += int(k)
+        return total
+
+    def close(self) -> None:
+        for st in self.storages:
+            st.dbconn.close()
+        self.storages = []
+
+
+@dataclass
+class _Store:
+    """One storage file of a :class:`_Sqlite` (what :func:`_sqlite_batches` asks of rosbags' storages)."""
+
+    dbconn: Any
+    connections: list[Any]
+
+
+def _sqlite_files(path: Path) -> tuple[list[Path], dict[str, int] | None] | None:
+    """The storage files of a SQLite bag (a ``.db3``, or a folder whose metadata.yaml names them, not
+    compressed), and the folder's counts per topic; None when it is not one."""
+    if path.suffix.lower() == ".db3" and path.is_file():
+        return [path], None
+    if not path.is_dir():
+        return None
+    import yaml
+
+    from mitlnav.files import read_text
+
+    try:
+        meta = yaml.safe_load(read_text(path / "metadata.yaml", BAG_LIMIT, what="bag metadata"))
+        info = meta["rosbag2_bagfile_information"]
+        if (
+            info.get("storage_identifier") != "sqlite3"
+            or (info.get("compression_mode") or "none").lower() != "none"
+        ):
+            return None
+        files = [path / Path(str(f)).name for f in info["relative_file_paths"]]
+        counts = {
+            str(t["topic_metadata"]["name"]): int(t["message_count"])
+            for t in info["topics_with_message_count"]
+        }
+    except Exception:  # noqa: BLE001 - rosbags reads the metadata again, and says what is wrong
+        return None
+    if not files or not all(f.is_file() for f in files):
+        return None
+    return files, counts
 
 
 def _open(path: Path, where: str, direct: bool = True) -> tuple[Any, bool]:
@@ -702,6 +808,12 @@ def _open(path: Path, where: str, direct: bool = True) -> tuple[Any, bool]:
         try:
             return _Ros1(str(path)), True
         except (_Corrupt, OSError, KeyError, ValueError, UnicodeDecodeError, struct.error):
+            pass
+    sqlite = _sqlite_files(path) if direct else None
+    if sqlite is not None:
+        try:
+            return _Sqlite(*sqlite), False
+        except _Corrupt:
             pass
     try:
         from rosbags.rosbag1 import Reader as Reader1
@@ -751,9 +863,13 @@ def _size_check(path: Path, where: str) -> None:
 
 def _topics(reader: Any) -> list[_Topic]:
     by: dict[str, _Topic] = {}
+    counter = reader.count if isinstance(reader, _Sqlite) and not reader.counted else None
     for c in reader.connections:
-        t = by.setdefault(c.topic, _Topic(c.topic, _canonical(c.msgtype), 0, []))
-        t.count += int(c.msgcount)
+        t = by.setdefault(
+            c.topic, _Topic(c.topic, _canonical(c.msgtype), 0 if counter is None else -1, [], counter)
+        )
+        if counter is None:
+            t.count += int(c.msgcount)
         t.connections.append(c)
         if _canonical(c.msgtype) != t.msgtype:
             t.msgtype = "(mixed types)"
@@ -764,7 +880,8 @@ def _topic_list(topics: Sequence[_Topic]) -> str:
     if not topics:
         return "the bag has no topics"
     shown = [
-        f"{t.name} ({_short(t.msgtype)}, {t.count} message{'s' if t.count != 1 else ''})" for t in topics
+        f"{t.name} ({_short(t.msgtype)}, {t.messages} message{'s' if t.messages != 1 else ''})"
+        for t in topics
     ]
     return "topics: " + listing(shown, limit=20)
 
@@ -820,6 +937,13 @@ def _batches(
     connections = [c for t in chosen for c in t.connections]
     if isinstance(reader, _Ros1):
         yield from reader.batches({c.id for c in connections})
+        return
+    if isinstance(reader, _Sqlite):
+        names = {t.name for t in chosen}
+        for st in reader.storages:
+            own = [c.id for c in st.connections if c.topic in names]
+            if own:
+                yield from _sqlite_batches(st, own, prefix, span)
         return
     storage = getattr(reader, "storage", None)
     if ros1 or storage is None:
@@ -1120,6 +1244,6 @@ def bag_topic_summary(path: str | os.PathLike[str]) -> list[tuple[str, str, int]
     p = Path(path)
     reader, _ = _open(p, str(path))
     try:
-        return [(t.name, _short(t.msgtype), t.count) for t in _topics(reader)]
+        return [(t.name, _short(t.msgtype), t.messages) for t in _topics(reader)]
     finally:
         reader.close()
