@@ -777,12 +777,12 @@ def _sqlite_files(path: Path) -> tuple[list[Path], dict[str, int] | None] | None
         return [path], None
     if not path.is_dir():
         return None
-    import yaml
-
     from mitlnav.files import read_text
 
     try:
-        meta = yaml.safe_load(read_text(path / "metadata.yaml", BAG_LIMIT, what="bag metadata"))
+        from ruamel.yaml import YAML  # rosbags' YAML library, as it reads the same file
+
+        meta = YAML(typ="safe").load(read_text(path / "metadata.yaml", BAG_LIMIT, what="bag metadata"))
         info = meta["rosbag2_bagfile_information"]
         if (
             info.get("storage_identifier") != "sqlite3"
