@@ -308,8 +308,10 @@ def test_monitor_replays_a_bag(tmp_path: Path, paper: Any) -> None:
 
 def test_a_missing_extra_names_it(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     import builtins
+    import importlib.util
 
     real = builtins.__import__
+    real_spec = importlib.util.find_spec
 
     def no_rosbags(name: str, *args: Any, **kw: Any) -> Any:
         if name.startswith("rosbags"):
@@ -321,6 +323,18 @@ def test_a_missing_extra_names_it(monkeypatch: pytest.MonkeyPatch, tmp_path: Pat
     bag.write_bytes(b"#ROSBAG V2.0\n")
     with pytest.raises(TrajectoryError, match=r"needs the ros extra: pip install 'mitlnav\[ros\]'"):
         read_bag(bag)
+    import importlib.util
+
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "rosbags" else real_spec(name)
+    )
+    write_bag(
+        tmp_path / "ok.bag",
+        {"/odom": ("nav_msgs/msg/Odometry", [(EPOCH, odometry(ROS1, EPOCH, 0.0, 0.0))])},
+        "ros1",
+    )
+    with pytest.raises(TrajectoryError, match=r"pip install 'mitlnav\[ros\]'"):
+        read_bag(tmp_path / "ok.bag")  # a valid ROS 1 bag too, though mitlnav could read it alone
 
 
 def test_the_csv_twin_of_a_bag_has_the_same_times(tmp_path: Path, paper: Any) -> None:

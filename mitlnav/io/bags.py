@@ -803,7 +803,12 @@ def _sqlite_files(path: Path) -> tuple[list[Path], dict[str, int] | None] | None
 
 def _open(path: Path, where: str, direct: bool = True) -> tuple[Any, bool]:
     """The reader of ``path`` (opened) and whether it is a ROS 1 bag: a ROS 1 bag read directly when
-    ``direct`` and it can be, else rosbags' reader."""
+    ``direct`` and it can be, else rosbags' reader. Bags need the ros extra, whichever reads them (so
+    that a bag is refused the same way, whatever its kind, in an installation without it)."""
+    from importlib.util import find_spec
+
+    if find_spec("rosbags") is None:
+        raise missing_extra("reading ROS bags")
     if direct and path.suffix.lower() == ".bag":
         try:
             return _Ros1(str(path)), True
