@@ -542,18 +542,122 @@ def _effective_releases(s: Schedule, v: Visit) -> tuple[At, ...]:
 
 @dataclass
 class _Chain:
-    """The modes of the chain being built, where the robot is, and the name counters."""
+    """The chain of modes being built for one schedule (:func:`build`'s steps).
 
+    ``modes`` pairs each mode with the visit it serves (``None`` for a leave mode); ``position`` is the
+    region the robot is in (``None``: x0 or a standoff point), ``prev_end`` when the last mode ends.
+    """
+
+    s: Schedule
+    obstacles: tuple[str, ...]
+    world: World | None
     modes: list[tuple[Mode, Visit | None]] = field(default_factory=list)
     names: dict[str, int] = field(default_factory=dict)
-    position: str | None = None  # the region the robot is in (None: x0 or a standoff point)
+    position: str | None = None
     at_start: bool = True
+    prev_end: At = field(default_factory=lambda: At(0.0))
 
     def name(self, kind: ModeKind, region: str) -> str:
         key = f"{kind}:{region}"
         self.names[key] = self.names.get(key, 0) + 1
         n = self.names[key]
         return key if n == 1 else f"{key}#{n}"
+
+    def ensure_clear(self, free_of: tuple[str, ...], toward: str | None) -> None:
+        """Insert a leave mode when the robot may be inside a set the next mode avoids."""
+        s, world, obstacles = self.s, self.world, self.obstacles
+        inside: list[str] = []
+        if self.position is not None:
+            inside = [n for n in free_of if n == self.position or _overlaps(world, self.position, n)]
+        elif self.at_start and world is not None:
+            x0 = world.start
+            inside = [n for n in free_of if math.dist(x0, world.ball(n).center) <= world.ball(n).radius]
+        if not inside:
+            return
+        left = self.position if self.position is not None else inside[0]
+        opens = _opening(s, inside, self.prev_end)
+        budget = max(2.0 * leave_time(world, left), 1.0)
+        deadline = _leave_deadline(s, self.prev_end, opens, budget, left)
+        avoid = tuple(n for n in free_of if n not in inside) + tuple(
+            o for o in obstacles if o not in free_of and o not in inside
+        )
+        point = PointGoal(f"standoff({left})", None, 0.0)
+        if world is not None:
+            goal = world.ball(toward).center if toward is not None else None
+            try:
+                ball = standoff(world, left, tuple(dict.fromkeys((*free_of, *obstacles))), goal)
+            except ValueError as e:
+                raise ScheduleError(str(e)) from None
+            point = PointGoal(f"standoff({left})", ball.center, ball.radius)
+        mode = Mode(
+            self.name("leave", left),
+            "leave",
+            Flow(point=point, deadline=deadline, avoid=avoid),
+            Invariant(until=deadline, free_of=avoid),
+            left,
+            self.prev_end,
+            None,
+        )
+        self.modes.append((mode, None))
+        self.position, self.at_start = None, False
+
+    def add_visit(self, v: Visit) -> None:
+        """The modes of one visit: a wait for the end of its region's avoid window when the robot would
+        come too early, the reach, and the task of a hold (each after a leave mode where needed)."""
+        s, obstacles = self.s, self.obstacles
+        entry = At(0.0, v.id)
+        go = [b for b in v.go if not s.surely_before(b, self.prev_end)]
+        if go:
+            go_at = max(go, key=lambda b: (s.latest(b), s.earliest(b)))
+            free = _avoided(s, self.prev_end, go_at, obstacles)
+            self.ensure_clear(free, v.region)
+            wait = Mode(
+                self.name("wait", v.region),
+                "wait",
+                Flow(),
+                Invariant(until=go_at, free_of=free),
+                v.region,
+                self.prev_end,
+                go_at,
+            )
+            self.modes.append((wait, v))
+            self.prev_end = go_at
+        free = _avoided(s, self.prev_end, entry, obstacles)
+        self.ensure_clear(free, v.region)
+        reach = Mode(
+            self.name("reach", v.region),
+            "reach",
+            Flow(attract=v.region, deadline=v.deadline, avoid=free),
+            Invariant(until=v.deadline, free_of=free),
+            v.region,
+            self.prev_end,
+            entry,
+        )
+        self.modes.append((reach, v))
+        self.position, self.at_start = v.region, False
+        self.prev_end = entry
+        if v.hold_end is not None:
+            avoid = _avoided(s, entry, v.hold_end, obstacles)
+            task = Mode(
+                self.name("task", v.region),
+                "task",
+                Flow(task=v.region, avoid=avoid),
+                Invariant(until=v.hold_end, free_of=avoid),
+                v.region,
+                entry,
+                v.hold_end,
+            )
+            self.modes.append((task, v))
+            self.prev_end = v.hold_end
+
+    def finish(self) -> tuple[Mode, Mode]:
+        """``done`` (resting outside every set avoided after the plan, after a leave mode where needed)
+        and ``violated``."""
+        later = tuple(n for n in _avoided(self.s, self.prev_end, At(math.inf), ()) if n not in self.obstacles)
+        self.ensure_clear(later, None)
+        done = Mode("done", "done", Flow(), Invariant(free_of=later), None, self.prev_end, None)
+        violated = Mode("violated", "violated", Flow(), Invariant(), None, None, None)
+        return done, violated
 
 
 def build(
@@ -573,6 +677,10 @@ def build(
     outside by the time that set's avoid window opens; the final ``done`` rests outside every set
     avoided after the plan ends. Sets are avoided in a mode when their window may overlap it.
 
+    The steps: the chain of modes (:class:`_Chain`: ``add_visit`` per visit, then ``finish``),
+    its transitions (:func:`_transitions`), the decomposition text and the event windows
+    (:func:`_decomposition_text`, :func:`_event_windows`); the result is validated.
+
     Parameters
     ----------
     s : Schedule
@@ -588,98 +696,25 @@ def build(
     ScheduleError
         When a region cannot be left before its avoid window opens.
     """
-    c = _Chain()
-    prev_end: At = At(0.0)
-
-    def ensure_clear(free_of: tuple[str, ...], toward: str | None) -> None:
-        """Insert a leave mode when the robot may be inside a set the next mode avoids."""
-        nonlocal prev_end
-        inside: list[str] = []
-        if c.position is not None:
-            inside = [n for n in free_of if n == c.position or _overlaps(world, c.position, n)]
-        elif c.at_start and world is not None:
-            x0 = world.start
-            inside = [n for n in free_of if math.dist(x0, world.ball(n).center) <= world.ball(n).radius]
-        if not inside:
-            return
-        left = c.position if c.position is not None else inside[0]
-        opens = _opening(s, inside, prev_end)
-        budget = max(2.0 * leave_time(world, left), 1.0)
-        deadline = _leave_deadline(s, prev_end, opens, budget, left)
-        avoid = tuple(n for n in free_of if n not in inside) + tuple(
-            o for o in obstacles if o not in free_of and o not in inside
-        )
-        point = PointGoal(f"standoff({left})", None, 0.0)
-        if world is not None:
-            goal = world.ball(toward).center if toward is not None else None
-            try:
-                ball = standoff(world, left, tuple(dict.fromkeys((*free_of, *obstacles))), goal)
-            except ValueError as e:
-                raise ScheduleError(str(e)) from None
-            point = PointGoal(f"standoff({left})", ball.center, ball.radius)
-        mode = Mode(
-            c.name("leave", left),
-            "leave",
-            Flow(point=point, deadline=deadline, avoid=avoid),
-            Invariant(until=deadline, free_of=avoid),
-            left,
-            prev_end,
-            None,
-        )
-        c.modes.append((mode, None))
-        c.position, c.at_start = None, False
-
+    c = _Chain(s, obstacles, world)
     for v in s.visits:
-        entry = At(0.0, v.id)
-        go = [b for b in v.go if not s.surely_before(b, prev_end)]
-        if go:
-            go_at = max(go, key=lambda b: (s.latest(b), s.earliest(b)))
-            free = _avoided(s, prev_end, go_at, obstacles)
-            ensure_clear(free, v.region)
-            wait = Mode(
-                c.name("wait", v.region),
-                "wait",
-                Flow(),
-                Invariant(until=go_at, free_of=free),
-                v.region,
-                prev_end,
-                go_at,
-            )
-            c.modes.append((wait, v))
-            prev_end = go_at
-        free = _avoided(s, prev_end, entry, obstacles)
-        ensure_clear(free, v.region)
-        reach = Mode(
-            c.name("reach", v.region),
-            "reach",
-            Flow(attract=v.region, deadline=v.deadline, avoid=free),
-            Invariant(until=v.deadline, free_of=free),
-            v.region,
-            prev_end,
-            entry,
-        )
-        c.modes.append((reach, v))
-        c.position, c.at_start = v.region, False
-        prev_end = entry
-        if v.hold_end is not None:
-            avoid = _avoided(s, entry, v.hold_end, obstacles)
-            task = Mode(
-                c.name("task", v.region),
-                "task",
-                Flow(task=v.region, avoid=avoid),
-                Invariant(until=v.hold_end, free_of=avoid),
-                v.region,
-                entry,
-                v.hold_end,
-            )
-            c.modes.append((task, v))
-            prev_end = v.hold_end
-    later = tuple(n for n in _avoided(s, prev_end, At(math.inf), ()) if n not in obstacles)
-    ensure_clear(later, None)
-    done = Mode("done", "done", Flow(), Invariant(free_of=later), None, prev_end, None)
-    violated = Mode("violated", "violated", Flow(), Invariant(), None, None, None)
+        c.add_visit(v)
+    done, violated = c.finish()
     chain = c.modes
     modes = (*(m for m, _ in chain), done, violated)
+    initial = chain[0][0].name if chain else "done"
+    symbolic, numeric = _decomposition_text(s, obstacles)
+    balls = {n: world.ball(n) for n in world.names} if world is not None else {}
+    h = HybridAutomaton(
+        modes, _transitions(s, chain), initial, dimension, start, symbolic, numeric, _event_windows(s), balls
+    )
+    h.validate()
+    return h
+
+
+def _transitions(s: Schedule, chain: list[tuple[Mode, Visit | None]]) -> tuple[Transition, ...]:
+    """The edges of the chain: each mode's way on (entry, arrival at a standoff, a clock) to the next
+    mode (the last to ``done``) and its violation edge (a deadline, an avoided set)."""
     edges: list[Transition] = []
     for i, (m, of) in enumerate(chain):
         nxt = chain[i + 1][0].name if i + 1 < len(chain) else "done"
@@ -713,16 +748,15 @@ def build(
             edges.append((m.name, nxt, Guard("elapsed", time=m.invariant.until), Reset()))
             if m.invariant.free_of:
                 edges.append((m.name, "violated", Guard("violation", sets=m.invariant.free_of), Reset()))
-    initial = chain[0][0].name if chain else "done"
-    symbolic, numeric = _decomposition_text(s, obstacles)
-    windows = {
+    return tuple(edges)
+
+
+def _event_windows(s: Schedule) -> dict[str, str]:
+    """What each event τᵢ is: the first entry into its region within its window (Remark 4)."""
+    return {
         v.id: f"first entry into {v.region} in [{', '.join(str(b) for b in _effective_releases(s, v))}, {v.deadline}]"
         for v in s.visits
     }
-    balls = {n: world.ball(n) for n in world.names} if world is not None else {}
-    h = HybridAutomaton(modes, tuple(edges), initial, dimension, start, symbolic, numeric, windows, balls)
-    h.validate()
-    return h
 
 
 def _overlaps(world: World | None, a: str, b: str) -> bool:

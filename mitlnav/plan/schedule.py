@@ -27,7 +27,7 @@ from mitlnav.errors import ScheduleError
 from mitlnav.frozen import FrozenDict
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.plan.decompose import Avoid, Decomposition, Visit
-from mitlnav.plan.order import OrderProblem, OrderSearch, branch_and_bound
+from mitlnav.plan.order import OrderProblem, OrderResult, OrderSearch, branch_and_bound
 from mitlnav.plan.travel import leave_time, leg, speed_limit
 from mitlnav.world.model import World
 
@@ -233,6 +233,12 @@ def schedule(
 ) -> Schedule:
     """Order the visits and anchor their windows (Section IV-D; docs/design.md §5).
 
+    The steps, each a function of its own: the precedence DAG (:func:`_precedences`, refused when
+    cyclic by :func:`_refuse_cycles`), the visits placed against their region's avoid windows
+    (:func:`_place_against_windows`), the visiting order (:func:`_search_order`), the legs no robot
+    can fly in time (:func:`_leg_findings`), the events renamed τ1, τ2, … in that order
+    (:func:`_renamed`), and the avoids checked against the visits (:func:`_check_avoid_conflicts`).
+
     Parameters
     ----------
     d : Decomposition
@@ -248,16 +254,36 @@ def schedule(
         the same time, or (with the world's ``robot.max_speed``) a leg too fast for the robot; the
         error points at the conjunct concerned.
     """
-    visits = {v.id: v for v in d.visits}
     index = {v.id: i for i, v in enumerate(d.visits)}
-    edges: dict[tuple[str, str], str] = {}  # insertion-ordered; a repeated edge keeps its last reason
-    # precedence 1: a window anchored to another visit's event (nested ◇_I (p ∧ ψ))
+    edges, released = _precedences(d)
+    succ = _refuse_cycles(d.visits, edges)
+    visits = {
+        v.id: replace(v, releases=v.releases + tuple(released[v.id])) if v.id in released else v
+        for v in d.visits
+    }
+    topo = _topological(list(visits), succ, lambda vid: (0.0, index[vid]))
+    visits = _place_against_windows(visits, d.avoids, _latest_guess(visits, topo), world)
+    found, problem = _search_order(visits, index, edges, succ, topo, world, order)
+    warnings = ([found.note] if found.note else []) + _leg_findings(problem, visits, found.order, world)
+    s = _renamed(tuple(visits[vid] for vid in found.order), d.avoids, edges, tuple(warnings))
+    _check_avoid_conflicts(s)
+    return s
+
+
+def _precedences(d: Decomposition) -> tuple[dict[tuple[str, str], str], dict[str, list[At]]]:
+    """The DAG's edges ``(u, v) -> why`` (v's visit comes after u's) and the release bounds they add.
+
+    ``anchor``: v's window is anchored to u's event (nested ``◇_I (p ∧ ψ)``). ``precedence``
+    (eq. 35): p is avoided until u's τ (+ hold), so every visit of p comes after u, released at
+    the avoid window's end (eq. 35's ``◇_[τ, t_Jf] p₂``). Insertion-ordered; a repeated edge
+    keeps its last reason.
+    """
+    edges: dict[tuple[str, str], str] = {}
     for v in d.visits:
         for b in (*v.releases, v.deadline, v.hold_end):
             if b is not None and b.event is not None and b.event != v.id:
                 edges[(b.event, v.id)] = "anchor"
-    # precedence 2 (eq. 35): p avoided until another visit's τ (+hold) ⇒ every visit of p comes after
-    extra_release: dict[str, list[At]] = {}
+    released: dict[str, list[At]] = {}
     for a in d.avoids:
         if a.end.event is None:
             continue
@@ -265,74 +291,99 @@ def schedule(
         for v in d.visits:
             if v.region == a.region and v.id != first:
                 edges[(first, v.id)] = "precedence"
-                extra_release.setdefault(v.id, []).append(a.end)
-    succ: dict[str, list[str]] = {vid: [] for vid in visits}
+                released.setdefault(v.id, []).append(a.end)
+    return edges, released
+
+
+def _refuse_cycles(visits: tuple[Visit, ...], edges: Mapping[tuple[str, str], str]) -> dict[str, list[str]]:
+    """The successor lists of the DAG; a cycle of precedences is a :class:`ScheduleError`."""
+    by_id = {v.id: v for v in visits}
+    succ: dict[str, list[str]] = {v.id: [] for v in visits}
     for u, w in edges:
         succ[u].append(w)
-    cycle = _find_cycle(list(visits), succ)
+    cycle = _find_cycle(list(by_id), succ)
     if cycle:
-        path = " → ".join(visits[u].region for u in cycle) + f" → {visits[cycle[0]].region}"
+        path = " → ".join(by_id[u].region for u in cycle) + f" → {by_id[cycle[0]].region}"
         raise ScheduleError(
             f"the precedences form a cycle ({path}): no order of the visits satisfies them all",
-            span=visits[cycle[0]].span,
+            span=by_id[cycle[0]].span,
         )
-    visits = {
-        k: (replace(v, releases=v.releases + tuple(extra_release[k])) if k in extra_release else v)
-        for k, v in visits.items()
-    }
-    topo = _topological(list(visits), succ, lambda vid: (0.0, index[vid]))
-    latest_guess = _latest_guess(visits, topo)
-    visits = _place_against_windows(visits, d.avoids, latest_guess, world)
-    latest_guess = _latest_guess(visits, topo)
+    return succ
 
-    def key(vid: str) -> tuple[float, int]:
-        return (latest_guess[vid], index[vid])
 
-    edd = tuple(_topological(list(visits), succ, key))
-    preds: dict[str, frozenset[str]] = {vid: frozenset(u for (u, w) in edges if w == vid) for vid in visits}
-    speed = speed_limit(world)
+def _search_order(
+    visits: Mapping[str, Visit],
+    index: Mapping[str, int],
+    edges: Mapping[tuple[str, str], str],
+    succ: Mapping[str, list[str]],
+    topo: list[str],
+    world: World | None,
+    order: OrderSearch,
+) -> tuple[OrderResult, OrderProblem]:
+    """The visiting order (:mod:`mitlnav.plan.order`) with earliest-deadline-first as its first incumbent."""
+    latest = _latest_guess(visits, topo)
+    edd = tuple(_topological(list(visits), succ, lambda vid: (latest[vid], index[vid])))
+    preds = {vid: frozenset(u for (u, w) in edges if w == vid) for vid in visits}
     problem = _problem(visits, index, preds, edd, _Travel(world))
-    found = order(problem)
-    warnings: list[str] = [found.note] if found.note else []
-    ordered = tuple(visits[vid] for vid in found.order)
-    state = _run(problem, found.order)
-    if state.failure is not None and world is not None:
-        i, available = state.failure
-        free = _run(_problem(visits, index, preds, edd, _Travel(None)), found.order)
-        v = ordered[i]
-        origin = ordered[i - 1].region if i > 0 else "start"
-        lg = leg(world, origin, v.region)
-        if free.failure is None and speed.explicit:
-            raise ScheduleError(
-                f"the leg {lg.describe(available)}: no robot at robot.max_speed = {speed.value:g} "
-                f"can enter {v.region} by its deadline",
-                span=v.span,
-                hint="relax the deadline, raise robot.max_speed, or reorder the tasks",
-            )
-        if free.failure is None:
-            warnings.append(
-                f"the leg {lg.describe(available)}: faster than the default speed limit "
-                f"{speed.value:g} (set robot.max_speed to make this an error); expect a violent manoeuvre"
-            )
-    names = {vid: f"tau{i + 1}" for i, vid in enumerate(found.order)}
-    renamed: list[Visit] = []
-    for v in ordered:
-        renamed.append(
-            replace(
-                v,
-                id=names[v.id],
-                releases=tuple(_rename(b, names) for b in v.releases),
-                deadline=_rename(v.deadline, names),
-                hold_end=None if v.hold_end is None else _rename(v.hold_end, names),
-                go=tuple(_rename(b, names) for b in v.go),
-            )
+    return order(problem), problem
+
+
+def _leg_findings(
+    problem: OrderProblem, visits: Mapping[str, Visit], order: tuple[str, ...], world: World | None
+) -> list[str]:
+    """The first leg of the order that no robot at the speed limit flies in time (with travel bounds).
+
+    With the world's ``robot.max_speed`` it is a :class:`ScheduleError`; at the default speed, a
+    warning. A visit late even with free travel is left to the timing check, which explains it.
+    """
+    state = _run(problem, order)
+    if state.failure is None or world is None:
+        return []
+    i, available = state.failure
+    positions = {vid: k for k, vid in enumerate(problem.ids)}
+    free = _run(_problem(visits, positions, problem.predecessors, problem.edd, _Travel(None)), order)
+    if free.failure is not None:
+        return []
+    ordered = [visits[vid] for vid in order]
+    v = ordered[i]
+    origin = ordered[i - 1].region if i > 0 else "start"
+    lg = leg(world, origin, v.region)
+    speed = speed_limit(world)
+    if speed.explicit:
+        raise ScheduleError(
+            f"the leg {lg.describe(available)}: no robot at robot.max_speed = {speed.value:g} "
+            f"can enter {v.region} by its deadline",
+            span=v.span,
+            hint="relax the deadline, raise robot.max_speed, or reorder the tasks",
         )
-    avoids = tuple(replace(a, start=_rename(a.start, names), end=_rename(a.end, names)) for a in d.avoids)
+    return [
+        f"the leg {lg.describe(available)}: faster than the default speed limit "
+        f"{speed.value:g} (set robot.max_speed to make this an error); expect a violent manoeuvre"
+    ]
+
+
+def _renamed(
+    ordered: tuple[Visit, ...],
+    avoids: tuple[Avoid, ...],
+    edges: Mapping[tuple[str, str], str],
+    warnings: tuple[str, ...],
+) -> Schedule:
+    """The schedule with the events renamed τ1, τ2, … in visiting order, as the paper numbers them."""
+    names = {v.id: f"tau{i + 1}" for i, v in enumerate(ordered)}
+    renamed = tuple(
+        replace(
+            v,
+            id=names[v.id],
+            releases=tuple(_rename(b, names) for b in v.releases),
+            deadline=_rename(v.deadline, names),
+            hold_end=None if v.hold_end is None else _rename(v.hold_end, names),
+            go=tuple(_rename(b, names) for b in v.go),
+        )
+        for v in ordered
+    )
+    avoids = tuple(replace(a, start=_rename(a.start, names), end=_rename(a.end, names)) for a in avoids)
     precedences = tuple((names[u], names[w], why) for (u, w), why in edges.items())
-    timing = _timing(tuple(renamed))
-    s = Schedule(tuple(renamed), avoids, precedences, timing, tuple(warnings))
-    _check_avoid_conflicts(s)
-    return s
+    return Schedule(renamed, avoids, precedences, _timing(renamed), warnings)
 
 
 def _find_cycle(nodes: list[str], succ: Mapping[str, list[str]]) -> list[str]:
