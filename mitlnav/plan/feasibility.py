@@ -272,20 +272,64 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
                 t = max(arrival, release)
                 if reset.event:
                     events[reset.event] = t
-                where, origin = aim, label
+                where = _entered(where, aim, drift=release > arrival) if guard.region else aim
+                origin = label
                 q = tgt
-            elif mode.kind == "task" and "elapsed" in succ:
+            elif mode.kind in ("task", "wait") and "elapsed" in succ:
                 tgt, guard, _ = succ["elapsed"]
                 if guard.time is None or guard.time.is_infinite:
                     break
-                t = max(t, guard.time.resolve(events))
-                heading = None  # a task ends facing any way
+                began, t = t, max(t, guard.time.resolve(events))
+                if mode.kind == "task":
+                    if mode.flow.task is not None and mode.flow.task in world.regions:
+                        where = _after_task(world, mode.flow.task, where, t - began)
+                    heading = None  # a task ends facing any way
                 q = tgt
             else:
                 break
         except KeyError:  # a bound on an event this walk has not met (another branch): stop here
             break
     return out
+
+
+def _entered(came: Ball, aim: Ball, *, drift: bool) -> Ball:
+    """Where a robot that flew into ``aim`` from ``came`` is when it enters: at c + r·u, u toward
+    where it came from (straight in, as the walk flies every leg), give or take what the size of the
+    ball it came from allows; when a guard's ``not_before`` kept it in the reach mode (``drift``), u_γ
+    drew it on toward the centre: on the segment from that point to c (in the ball on its middle)."""
+    d = math.dist(came.center, aim.center)
+    if d == 0.0 or aim.radius == 0.0:
+        return aim
+    spread = min(aim.radius, aim.radius * came.radius / d)
+    if drift:
+        half = aim.radius / 2.0
+        mid = tuple(c + half * (p - c) / d for c, p in zip(aim.center, came.center, strict=True))
+        return Ball(mid, half + spread)
+    entry = tuple(c + aim.radius * (p - c) / d for c, p in zip(aim.center, came.center, strict=True))
+    return Ball(entry, spread)
+
+
+def _after_task(world: World, region: str, where: Ball, seconds: float) -> Ball:
+    """Where ``region``'s task leaves a robot that began it in ``where`` and ran it ``seconds``: in place
+    (no task, or a hold task), on its way to the centre by at most k√r·``seconds`` (a converge task,
+    u = −k‖e‖^{-1/2}e: the ball on that segment's middle), or moved along its circle by at most the
+    circle's speed times ``seconds`` (the whole aim ball once that is half the circle)."""
+    task = world.regions[region].task
+    centre = world.ball(region).center
+    aim = Ball(centre, max(aim_radius(world, region), 0.0))
+    if isinstance(task, Converge):  # u = −k‖e‖^{-1/2} e: at most k√r toward the centre
+        d = math.dist(where.center, centre)
+        step = min(d, task.gain * math.sqrt(max(aim.radius, 0.0)) * max(seconds, 0.0))
+        if d == 0.0 or step == 0.0:
+            return where
+        mid = tuple(a + (b - a) * step / (2.0 * d) for a, b in zip(where.center, centre, strict=True))
+        return Ball(mid, step / 2.0 + where.radius)
+    if isinstance(task, Circle):
+        arc = task.speed * max(seconds, 0.0)
+        if arc >= math.pi * aim.radius:
+            return aim
+        return Ball(where.center, where.radius + arc)
+    return where
 
 
 def _turned(leg: LegSpeed) -> str:
