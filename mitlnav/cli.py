@@ -20,7 +20,7 @@ from typing import Any, NoReturn, TypeVar
 import click
 
 from mitlnav import extras
-from mitlnav.errors import MitlError, SimulationError
+from mitlnav.errors import MitlError, SimulationError, fold_repeats
 from mitlnav.files import Staging, check_outputs
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -44,7 +44,7 @@ def _branch_lines(branches: Any) -> list[str]:
 
 
 def _warn(lines: tuple[str, ...] | list[str]) -> None:
-    for w in lines:
+    for w in fold_repeats(lines):
         click.echo(f"warning: {w}", err=True)
 
 

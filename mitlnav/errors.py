@@ -9,6 +9,7 @@ other exception is a bug and keeps its traceback.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 
 from mitlnav.source import NO_SPAN, Source, Span
@@ -26,6 +27,7 @@ __all__ = [
     "Source",
     "caret",
     "listing",
+    "fold_repeats",
 ]
 
 
@@ -66,6 +68,39 @@ def listing(names: Iterable[object], limit: int = 12) -> str:
     if len(items) <= limit:
         return ", ".join(items)
     return ", ".join(items[:limit]) + f", … ({len(items)} in all)"
+
+
+_MODE = re.compile(r"\bmodes? ([A-Za-z_]+:[^\s:,]+(?:, [A-Za-z_]+:[^\s:,]+)*):")
+_NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def fold_repeats(lines: Iterable[str]) -> list[str]:
+    """Warnings that differ only in their mode names and numbers, said once with a count.
+
+    A patrol of fourteen visits saturates the speed limit in fourteen reach modes; the user reads
+    the first warning in full and how many more modes say the same.
+
+    >>> fold_repeats(["mode reach:A: too fast by 2.5", "mode reach:B: too fast by 3", "done"])
+    ['mode reach:A: too fast by 2.5 (the same in 1 more mode: reach:B)', 'done']
+    """
+    groups: dict[str, list[str]] = {}
+    for line in lines:
+        key = _NUMBER.sub("#", _MODE.sub("mode …:", line))
+        groups.setdefault(key, []).append(line)
+    out: list[str] = []
+    for same in groups.values():
+        if len(same) == 1:
+            out.append(same[0])
+            continue
+        modes = [m.group(1) for m in (_MODE.search(x) for x in same[1:]) if m]
+        if len(modes) == len(same) - 1:
+            more = len(modes)
+            out.append(
+                f"{same[0]} (the same in {more} more mode{'s' if more > 1 else ''}: {listing(modes, 6)})"
+            )
+        else:
+            out.append(f"{same[0]} (said {len(same)} times, with other numbers)")
+    return out
 
 
 class MitlError(Exception):

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
+from mitlnav.errors import fold_repeats
+
 if TYPE_CHECKING:  # the run's type lives with scipy in control.simulate; only its fields are read here
     from mitlnav.check.verdict import Verdict
     from mitlnav.control.simulate import Run
@@ -45,7 +47,7 @@ def run_json(run: Run, verdict: Verdict, warnings: tuple[str, ...] = ()) -> dict
             "margin": run.margin,
             "margin_met": verdict.robustness >= run.margin,
             "rhs_evaluations": run.rhs_evaluations,
-            "warnings": list(warnings) + list(run.notes),
+            "warnings": fold_repeats([*warnings, *run.notes]),
         }
     )
     return out
