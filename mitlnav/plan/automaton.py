@@ -752,11 +752,39 @@ def _transitions(s: Schedule, chain: list[tuple[Mode, Visit | None]]) -> tuple[T
 
 
 def _event_windows(s: Schedule) -> dict[str, str]:
-    """What each event τᵢ is: the first entry into its region within its window (Remark 4)."""
-    return {
-        v.id: f"first entry into {v.region} in [{', '.join(str(b) for b in _effective_releases(s, v))}, {v.deadline}]"
-        for v in s.visits
-    }
+    """What each event τᵢ is: the first entry into its region within its window (Remark 4), and the
+    conjuncts whose visits it serves as well (:mod:`mitlnav.plan.merge`), with why."""
+    out: dict[str, str] = {}
+    for v in s.visits:
+        text = f"first entry into {v.region} in [{', '.join(str(b) for b in _effective_releases(s, v))}, {v.deadline}]"
+        text += "".join(
+            f" (due by {b} in its conjunct, moved earlier to leave the next leg time)"
+            for e, b in s.moved
+            if e == v.id
+        )
+        for m in s.merged:
+            if m.kept == v.id:
+                where = (
+                    f" (line {m.dropped.span.line}, column {m.dropped.span.column})"
+                    if m.dropped.span.line
+                    else ""
+                )
+                verb = "also serves" if m.why == "implied" else "also serves, met in one visit,"
+                text += f"; {verb} {_visit_text(m.dropped)}{where}: {m.reason}"
+        out[v.id] = text
+    return out
+
+
+def _visit_text(v: Visit) -> str:
+    """A visit in the paper's τ notation: ``◇[0,5] B``, ``◇[0,5] B ∧ □[τ,τ+3] B``, ``□[2,4] B``."""
+    window = ", ".join(str(b) for b in v.releases) if len(v.releases) != 1 else str(v.releases[0])
+    reach = f"◇[{window},{v.deadline}] {v.region}"
+    h = v.hold_end
+    if h is None:
+        return reach
+    if h.event == v.id:
+        return f"{reach} ∧ □[{tau_text(v.id)},{h}] {v.region}"
+    return f"□[{v.deadline},{h}] {v.region}"
 
 
 def _overlaps(world: World | None, a: str, b: str) -> bool:

@@ -35,8 +35,9 @@ from mitlnav.mitl.syntax import (
     Until,
 )
 from mitlnav.plan.bounds import ZERO, At, number_text
+from mitlnav.plan.merge import Merge, merge_visits
 
-__all__ = ["Visit", "Avoid", "Decomposition", "decompose", "SetKind"]
+__all__ = ["Visit", "Avoid", "Patrol", "Decomposition", "decompose", "SetKind"]
 
 SetKind = str  # "region" | "obstacle"
 
@@ -82,11 +83,38 @@ class Avoid:
 
 
 @dataclass(frozen=True, slots=True)
+class Patrol:
+    """A bounded recurrence ``□_[a,b] ◇_[0,c] p`` (or ``◇_[0,c] □_[0,h] q``): ``region`` reached
+    within ``period`` c of every t in [``start``, ``end``], each visit held ``hold`` seconds (0: none).
+    ``brief``: the hold is not the formula's but the brief run of a task atom's task (the formula's
+    horizon is then b + c, not b + c + h).
+
+    The scheduler turns it into visits (:mod:`mitlnav.plan.patrol`: a timetable shared with the other
+    patrols of the conjunction, from the travel times between them); ``id`` prefixes their ids.
+    """
+
+    id: str
+    region: str
+    start: At
+    end: At
+    period: float
+    hold: float
+    brief: bool = False
+    span: Span = field(default=NO_SPAN, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
 class Decomposition:
-    """The tasks of a formula: visits (reach / reach-hold / stay) and avoids, in order of appearance."""
+    """The tasks of a formula: visits (reach / reach-hold / stay) and avoids, in order of appearance.
+
+    ``merged`` lists the visits of a region that another visit serves (:mod:`mitlnav.plan.merge`):
+    they are not in ``visits``, and bounds on their events refer to the visit kept instead.
+    """
 
     visits: tuple[Visit, ...]
     avoids: tuple[Avoid, ...]
+    merged: tuple[Merge, ...] = ()
+    patrols: tuple[Patrol, ...] = ()
 
 
 HOLD_WINDOWS = ("exact", "paper")
@@ -107,10 +135,11 @@ class _Builder:
         self.hold_window = hold_window
         self.visits: list[Visit] = []
         self.avoids: list[Avoid] = []
+        self.patrols: list[Patrol] = []
 
     # -- helpers -------------------------------------------------------------------------------
     def _new_id(self) -> str:
-        return f"v{len(self.visits)}"
+        return f"v{len(self.visits) + len(self.patrols)}"
 
     def _check_name(self, p: Prop) -> None:
         if self.kinds is not None and p.name not in self.kinds:
@@ -235,11 +264,11 @@ class _Builder:
     def _patrol(
         self, phi: Formula, itv: Interval, inner: Interval, body: Formula, anchor: str | None
     ) -> None:
-        """Bounded recurrence ``□_[a,b] ◇_[0,c] p`` as a chain of visits (sufficient for the formula).
+        """Bounded recurrence ``□_[a,b] ◇_[0,c] p`` (or ``◇_[0,c] □_[0,h] q``, h < c): a :class:`Patrol`,
+        which the scheduler turns into visits (a timetable, :mod:`mitlnav.plan.patrol`).
 
-        Entries τ₁ ∈ [a, a + c] and τ_{k+1} ≤ τ_k + c (p is then reached within c of every t in
-        [a, b]) with τ_k ≥ a + (k − 1)s, where s = c/2, or (c + h)/2 with a hold G[0, h] q (h < c,
-        the task of one visit ends before the next must begin), until a release reaches b.
+        A region with a task under G is a task atom (true where its task runs), so each visit of a
+        patrol ``□ ◇_[0,c] p`` of such a region runs the task briefly, h = min(c/20, 0.25).
         """
         if not itv.bounded:
             raise UnsupportedFormula(
@@ -249,6 +278,7 @@ class _Builder:
             )
         c = inner.hi
         h = 0.0
+        brief = False
         if isinstance(body, Always):
             if body.interval.lo != 0 or not body.interval.bounded:
                 raise UnsupportedFormula("a patrol's hold must be G[0, h] with h finite", span=body.span)
@@ -264,30 +294,31 @@ class _Builder:
             assert isinstance(body, Prop)
             region = self._region(body, "patrolled")
             if region in self.tasked:
-                # p stands under G, so it is a task atom (true where p's task runs): each visit runs
-                # the task briefly, h = min(c/4, 1), as a hold G[0, h] p would
-                h = min(c / 4.0, 1.0)
-        base = self._base(anchor)
+                # p stands under G, so it is a task atom (true where p's task runs, on a closed
+                # interval): each visit runs the task briefly, h = min(c/20, 0.25)
+                h = min(c / 20.0, 0.25)
+                brief = True
         a, b = itv.lo, itv.hi
-        step = c / 2.0 if h == 0.0 else (c + h) / 2.0
-        n = 1 + max(0, math.ceil((b - a) / step - 1e-12))
+        n = max(1, math.ceil((b - a) / c - 1e-12))  # the fewest visits any trajectory needs
         if n > MAX_PATROL_VISITS:
             raise UnsupportedFormula(
-                f"this patrol needs {n} visits (more than {MAX_PATROL_VISITS})",
+                f"this patrol needs at least {n} visits (more than {MAX_PATROL_VISITS})",
                 span=phi.span,
                 hint="shorten G's window or lengthen F's",
             )
-        prev: str | None = None
-        for k in range(n):
-            vid = self._new_id()
-            release = _add(base, min(a + k * step, b), None)
-            if prev is None:
-                deadline = _add(base, a + c, None)
-            else:
-                deadline = At(c, prev)
-            hold_end = At(h, vid) if h > 0 else None
-            self.visits.append(Visit(vid, region, (release,), deadline, hold_end, "patrol", phi.span))
-            prev = vid
+        base = self._base(anchor)
+        self.patrols.append(
+            Patrol(
+                self._new_id(),
+                region,
+                _add(base, a, itv.lo_text),
+                _add(base, b, itv.hi_text),
+                c,
+                h,
+                brief,
+                phi.span,
+            )
+        )
 
     def _avoid_sets(self, lhs: Formula) -> tuple[Prop, ...]:
         """The sets avoided on the left of a precedence Until (eq. 35): ``¬p₂``, ``¬p ∧ ¬q``, or ``⊤``."""
@@ -500,6 +531,10 @@ def decompose(
         Regions that have a task: under G such a region is a task atom (true where its task runs),
         so each visit of a patrol ``□ ◇_[0,c] p`` of one runs the task briefly.
 
+    Visits of one region that another visit serves are merged into it (:func:`~mitlnav.plan.merge.merge_visits`:
+    ``F[0, a] p`` implies ``F[0, b] p`` for b ≥ a, a hold implies a shorter hold inside its window,
+    …); ``Decomposition.merged`` says which and why.
+
     Raises
     ------
     UnsupportedFormula
@@ -516,4 +551,5 @@ def decompose(
     """
     b = _Builder(kinds, hold_window, tasked)
     b.conjunct(phi)
-    return Decomposition(tuple(b.visits), tuple(b.avoids))
+    visits, avoids, merged = merge_visits(tuple(b.visits), tuple(b.avoids))
+    return Decomposition(visits, avoids, merged, tuple(b.patrols))

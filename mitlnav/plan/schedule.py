@@ -16,6 +16,7 @@ bounded below by straight-line distance, not by the path around obstacles.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from collections import OrderedDict
 from collections.abc import Callable, Mapping
@@ -27,9 +28,11 @@ from mitlnav.errors import ScheduleError
 from mitlnav.frozen import FrozenDict
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.plan.decompose import Avoid, Decomposition, Visit
+from mitlnav.plan.merge import Merge, meet, merge_visits
 from mitlnav.plan.order import OrderProblem, OrderResult, OrderSearch, branch_and_bound
-from mitlnav.plan.travel import leave_time, leg, speed_limit
-from mitlnav.world.model import World
+from mitlnav.plan.patrol import timetable
+from mitlnav.plan.travel import after_task, flight_time, leave_time, leg, speed_limit
+from mitlnav.world.model import Circle, Converge, World
 
 if TYPE_CHECKING:  # networkx loads only when ``Schedule.dag`` is asked for
     import networkx as nx
@@ -64,6 +67,11 @@ class Schedule:
         Earliest / latest entry times, used to decide which avoids are active in which mode.
     warnings : tuple of str
         Legs faster than the default speed limit; an order found by a heuristic, not proven best.
+    merged : tuple of Merge
+        Visits another visit serves (:mod:`mitlnav.plan.merge`), ``kept`` and their bounds renamed.
+    moved : tuple of (event, At)
+        Visits whose deadline was moved earlier to leave the next leg time, with the deadline their
+        conjunct gives.
 
     Derived on construction (read-only, not compared): ``positions`` (event -> index in ``visits``),
     ``origin_separations`` (:meth:`separation` from time 0), ``permanent_avoids`` (regions avoided on [0, ∞), in every mode) and
@@ -75,6 +83,8 @@ class Schedule:
     precedences: tuple[tuple[str, str, str], ...]
     timing: Mapping[str, Timing]
     warnings: tuple[str, ...] = ()
+    merged: tuple[Merge, ...] = ()
+    moved: tuple[tuple[str, At], ...] = ()
     positions: Mapping[str, int] = field(init=False, repr=False, compare=False)
     origin_separations: Mapping[str, float] = field(init=False, repr=False, compare=False)
     permanent_avoids: tuple[str, ...] = field(init=False, repr=False, compare=False)
@@ -254,9 +264,11 @@ def schedule(
         the same time, or (with the world's ``robot.max_speed``) a leg too fast for the robot; the
         error points at the conjunct concerned.
     """
+    d, warnings = _with_patrols(d, world)
     index = {v.id: i for i, v in enumerate(d.visits)}
     edges, released = _precedences(d)
     succ = _refuse_cycles(d.visits, edges)
+    edges, succ = _same_region_order(d.visits, edges, succ)
     visits = {
         v.id: replace(v, releases=v.releases + tuple(released[v.id])) if v.id in released else v
         for v in d.visits
@@ -264,10 +276,233 @@ def schedule(
     topo = _topological(list(visits), succ, lambda vid: (0.0, index[vid]))
     visits = _place_against_windows(visits, d.avoids, _latest_guess(visits, topo), world)
     found, problem = _search_order(visits, index, edges, succ, topo, world, order)
-    warnings = ([found.note] if found.note else []) + _leg_findings(problem, visits, found.order, world)
-    s = _renamed(tuple(visits[vid] for vid in found.order), d.avoids, edges, tuple(warnings))
+    warnings += ([found.note] if found.note else []) + _leg_findings(problem, visits, found.order, world)
+    ordered, avoids, edges, merged = _merge_neighbours(
+        tuple(visits[vid] for vid in found.order), d.avoids, edges, d.merged
+    )
+    visits = {v.id: v for v in ordered}
+    ordered = _leave_time(ordered, world)
+    moved = tuple((v.id, visits[v.id].deadline) for v in ordered if v.deadline != visits[v.id].deadline)
+    s = _renamed(ordered, avoids, edges, tuple(warnings), merged, moved)
     _check_avoid_conflicts(s)
     return s
+
+
+def _with_patrols(d: Decomposition, world: World | None) -> tuple[Decomposition, list[str]]:
+    """The decomposition with its patrols turned into visits (a timetable, :mod:`mitlnav.plan.patrol`)
+    and the visits of one region merged again (a patrol's visit may serve another conjunct)."""
+    if not d.patrols:
+        return d, []
+    speed = speed_limit(world)
+    limit = f"robot.max_speed = {speed.value:g}" if speed.explicit else f"the default speed {speed.value:g}"
+    travel = _Travel(world)
+    patrol_visits, warnings = timetable(
+        d.patrols,
+        lambda origin, goal, came, paced: _WALK_MARGIN * _tour_flight(world, origin, goal, came, paced),
+        lambda origin, goal, came, paced: travel(origin, goal),
+        paced=lambda region: speed.explicit and world is not None and after_task(world, region) != "entry",
+        refuse=speed.explicit and world is not None,
+        speed_text=limit,
+    )
+    visits, avoids, merged = merge_visits(d.visits + patrol_visits, d.avoids)
+    return Decomposition(visits, avoids, d.merged + merged), list(warnings)
+
+
+def _merge_neighbours(
+    ordered: tuple[Visit, ...],
+    avoids: tuple[Avoid, ...],
+    edges: dict[tuple[str, str], str],
+    merged: tuple[Merge, ...],
+) -> tuple[tuple[Visit, ...], tuple[Avoid, ...], dict[tuple[str, str], str], tuple[Merge, ...]]:
+    """Two visits of one region next to each other in the order become one where one entry can serve
+    both (:func:`~mitlnav.plan.merge.meet`): the robot is there already, and a second visit would
+    only stop and restart its task. Bounds on the second one's event are renamed the first's."""
+    out = list(ordered)
+    made: list[Merge] = []
+    i = 0
+    while i + 1 < len(out):
+        a, b = out[i], out[i + 1]
+        m = meet(a, b, needed=False) if a.region == b.region else None
+        if m is None or any(x.event == b.id for x in (*a.releases, a.deadline)):
+            i += 1
+            continue
+        why = "the order puts it right after this visit of its region, and one entry serves both"
+        made.append(Merge(a.id, b, "meet", why))
+        rest, avoids_list = _rename_all([m, *out[i + 2 :]], list(avoids), b.id, a.id)
+        out = [*out[:i], *rest]
+        avoids = tuple(avoids_list)
+        edges = {(u if u != b.id else a.id, w if w != b.id else a.id): why_ for (u, w), why_ in edges.items()}
+        edges = {k: v for k, v in edges.items() if k[0] != k[1]}
+    return tuple(out), avoids, edges, merged + tuple(made)
+
+
+def _rename_all(
+    visits: list[Visit], avoids: list[Avoid], old: str, new: str
+) -> tuple[list[Visit], list[Avoid]]:
+    def ren(b: At) -> At:
+        return At(b.offset, new, b.text) if b.event == old else b
+
+    vs = [
+        replace(
+            v,
+            releases=tuple(dict.fromkeys(ren(b) for b in v.releases if not (v.id == new and b.event == old))),
+            deadline=ren(v.deadline),
+            hold_end=None if v.hold_end is None else ren(v.hold_end),
+            go=tuple(ren(b) for b in v.go),
+        )
+        for v in visits
+    ]
+    return vs, [replace(a, start=ren(a.start), end=ren(a.end)) for a in avoids]
+
+
+def _tour_flight(world: World | None, origin: str | None, goal: str, came: str | None, paced: bool) -> float:
+    """A patrol tour's leg (:func:`~mitlnav.plan.travel.flight_time`), from where the visit before
+    left the robot: its entry point (no task, or a hold task), on the way to the centre (a converge
+    task), anywhere on its circle (a circle task run to the deadline) or near the entry point (one
+    run briefly, ``paced``, the robot then waiting where it is)."""
+    if world is None or origin is None or came is None:
+        return flight_time(world, origin, goal)
+    where = after_task(world, origin)
+    if where == "anywhere" and not paced:
+        return flight_time(world, origin, goal)
+    task = world.regions[origin].task
+    if not paced:
+        return flight_time(world, origin, goal, entered_from=came, drift=where == "centre")
+    spread = 0.0
+    if isinstance(task, Circle):  # along its circle
+        spread = task.speed * _BRIEF_TASK
+    elif isinstance(task, Converge):  # toward the centre, at most k√r
+        spread = task.gain * math.sqrt(world.ball(origin).radius) * _BRIEF_TASK
+    return flight_time(world, origin, goal, entered_from=came, spread=spread)
+
+
+_WALK_MARGIN = 1.04
+"""A tour's legs are shared out at this multiple of their flight time: the preflight walk also counts
+where in the previous ball the robot may be and how u_γ slows as it closes in (a few per cent)."""
+
+_BRIEF_TASK = 0.25
+"""The longest brief task of a patrol visit (mitlnav.plan.decompose: min(c/20, 0.25) seconds)."""
+
+
+def _same_region_order(
+    visits: tuple[Visit, ...], edges: dict[tuple[str, str], str], succ: dict[str, list[str]]
+) -> tuple[dict[tuple[str, str], str], dict[str, list[str]]]:
+    """Visits of one region in the order of their windows (``window``): the robot never serves a later
+    window first while an earlier one waits (the funnel of the later one would aim at its deadline).
+
+    Compared on one clock only (absolute time, or the same event): by deadline, then release, then
+    appearance. An edge that would close a cycle with the other precedences is left out.
+    """
+    edges, succ = dict(edges), {k: list(v) for k, v in succ.items()}
+    groups: dict[tuple[str, str | None], list[tuple[float, float, int, str]]] = {}
+    for i, v in enumerate(visits):
+        clock = v.deadline.event
+        if clock == v.id or any(b.event != clock for b in v.releases):
+            continue
+        release = max((b.offset for b in v.releases), default=0.0)
+        groups.setdefault((v.region, clock), []).append((v.deadline.offset, release, i, v.id))
+    for members in groups.values():
+        members.sort()
+        for (*_, u), (*_, w) in itertools.pairwise(members):
+            if (u, w) in edges or _reaches(succ, w, u):
+                continue
+            edges[(u, w)] = "window"
+            succ[u].append(w)
+    return edges, succ
+
+
+def _reaches(succ: Mapping[str, list[str]], a: str, b: str) -> bool:
+    """Whether ``b`` can be reached from ``a`` along the edges."""
+    seen, stack = {a}, [a]
+    while stack:
+        for w in succ[stack.pop()]:
+            if w == b:
+                return True
+            if w not in seen:
+                seen.add(w)
+                stack.append(w)
+    return False
+
+
+_TARGET_SHARE = 1.5
+"""A leg is given up to this multiple of its flight time when an earlier deadline makes room for it."""
+_FLOOR_SHARE = 1.1
+"""An earlier visit keeps at least this multiple of its own flight time when its deadline moves."""
+
+
+def _leave_time(ordered: tuple[Visit, ...], world: World | None) -> tuple[Visit, ...]:
+    """Move absolute deadlines earlier where the next leg would otherwise be left too little time.
+
+    u_γ's funnel (eqs. 6–9) spreads a leg over the time to its deadline, so a visit whose deadline is
+    close to the next one's leaves that next leg little time even when a robot at the speed limit
+    would have plenty (two visits due by the same t). Walking the order backward, visit k's absolute
+    deadline becomes at most ``d_{k+1} − h_k − 1.5·T_{k+1}`` (T: :func:`~mitlnav.plan.travel.flight_time`,
+    d_{k+1} the next deadline, h_k visit k's hold), never less than the latest start of its own leg
+    plus 1.1·T_k with the deadlines as they were, and never below the next visit's release (waiting
+    for it gains nothing). Only tightened, so a run that meets the new deadlines meets the old.
+    Deadlines anchored at an event, and visits that end at a fixed time (stays), are left as they
+    are; so is everything without a world.
+    """
+    if world is None or len(ordered) < 2:
+        return ordered
+    flights = [_flight(world, ordered, k) for k in range(len(ordered))]
+    starts = _latest_starts(ordered)
+    out = list(ordered)
+    for k in range(len(out) - 2, -1, -1):
+        v, nxt = out[k], out[k + 1]
+        if v.deadline.event is not None or nxt.deadline.event is not None:
+            continue
+        hold = v.hold_length
+        if v.hold_end is not None and hold is None:
+            continue  # a stay: its end is fixed
+        hold = hold or 0.0
+        release = max((b.offset for b in (*nxt.releases, *nxt.go) if b.event is None), default=0.0)
+        need = max(nxt.deadline.offset - _TARGET_SHARE * flights[k + 1], release) - hold
+        floor = starts[k] + _FLOOR_SHARE * flights[k]
+        cap = max(need, floor)
+        cap = math.floor(cap * 100.0) / 100.0  # a readable bound, only ever earlier
+        if cap < v.deadline.offset:
+            out[k] = replace(v, deadline=At(cap))
+    return tuple(out)
+
+
+def _flight(world: World, ordered: tuple[Visit, ...], k: int) -> float:
+    """The flight time of the leg into ``ordered[k]`` (:func:`~mitlnav.plan.travel.flight_time`): from
+    where the visit before it left the robot (its entry point, on the way to the centre after a
+    converge task or a wait for a release, anywhere after a circle task)."""
+    if k == 0:
+        return flight_time(world, None, ordered[0].region)
+    prev = ordered[k - 1]
+    came = ordered[k - 2].region if k >= 2 else "start"
+    where = after_task(world, prev.region) if prev.hold_end is not None else "entry"
+    if where == "anywhere":
+        return flight_time(world, prev.region, ordered[k].region)
+    waits = any(b.offset > 0 or b.event is not None for b in prev.releases)
+    return flight_time(
+        world, prev.region, ordered[k].region, entered_from=came, drift=waits or where == "centre"
+    )
+
+
+def _latest_starts(ordered: tuple[Visit, ...]) -> list[float]:
+    """When each leg starts at the latest: after the previous visit, entered at its deadline, ends,
+    and after the leg's releases (∞ where a bound depends on an event not resolved this way)."""
+    latest: dict[str, float] = {}
+    out: list[float] = []
+    end = 0.0
+    for v in ordered:
+
+        def at(b: At) -> float:
+            return b.offset + (latest.get(b.event, math.inf) if b.event is not None else 0.0)
+
+        out.append(max([end, *(at(b) for b in (*v.releases, *v.go))]))
+        entry = at(v.deadline)
+        latest[v.id] = entry
+        end = (
+            entry
+            if v.hold_end is None
+            else max(entry, at(v.hold_end) if v.hold_end.event != v.id else entry + v.hold_end.offset)
+        )
+    return out
 
 
 def _precedences(d: Decomposition) -> tuple[dict[tuple[str, str], str], dict[str, list[At]]]:
@@ -367,11 +602,21 @@ def _renamed(
     avoids: tuple[Avoid, ...],
     edges: Mapping[tuple[str, str], str],
     warnings: tuple[str, ...],
+    merged: tuple[Merge, ...] = (),
+    moved: tuple[tuple[str, At], ...] = (),
 ) -> Schedule:
-    """The schedule with the events renamed τ1, τ2, … in visiting order, as the paper numbers them."""
+    """The schedule with the events renamed τ1, τ2, … in visiting order, as the paper numbers them
+    (a merged visit's event is the name of the visit that serves it)."""
     names = {v.id: f"tau{i + 1}" for i, v in enumerate(ordered)}
-    renamed = tuple(
-        replace(
+    alias = {m.dropped.id: m.kept for m in merged}
+    for dropped in alias:
+        kept = alias[dropped]
+        while kept in alias:  # a visit kept by one merge may be dropped by a later one
+            kept = alias[kept]
+        names[dropped] = names[kept]
+
+    def visit(v: Visit) -> Visit:
+        return replace(
             v,
             id=names[v.id],
             releases=tuple(_rename(b, names) for b in v.releases),
@@ -379,11 +624,13 @@ def _renamed(
             hold_end=None if v.hold_end is None else _rename(v.hold_end, names),
             go=tuple(_rename(b, names) for b in v.go),
         )
-        for v in ordered
-    )
+
+    renamed = tuple(visit(v) for v in ordered)
     avoids = tuple(replace(a, start=_rename(a.start, names), end=_rename(a.end, names)) for a in avoids)
     precedences = tuple((names[u], names[w], why) for (u, w), why in edges.items())
-    return Schedule(renamed, avoids, precedences, _timing(renamed), warnings)
+    served = tuple(replace(m, kept=names[m.kept], dropped=visit(m.dropped)) for m in merged)
+    earlier = tuple((names[vid], _rename(b, names)) for vid, b in moved)
+    return Schedule(renamed, avoids, precedences, _timing(renamed), warnings, served, earlier)
 
 
 def _find_cycle(nodes: list[str], succ: Mapping[str, list[str]]) -> list[str]:

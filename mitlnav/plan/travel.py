@@ -20,7 +20,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from mitlnav.world.model import Ball, World
+from mitlnav.world.inflate import aim_radius
+from mitlnav.world.model import Ball, Converge, Hold, World
 
 __all__ = [
     "DEFAULT_MAX_SPEED",
@@ -37,6 +38,10 @@ __all__ = [
     "FUNNEL_XI_STARTS",
     "funnel_speed",
     "FUNNEL_SLACK",
+    "flight_time",
+    "holds_position",
+    "after_task",
+    "MIN_LEG",
 ]
 
 DEFAULT_MAX_SPEED = 2.0
@@ -232,3 +237,77 @@ def leave_time(world: World | None, region: str) -> float:
     ball = world.ball(region)
     d = min(1.0, max(0.05, 0.5 * ball.radius))
     return (ball.radius + d) / speed_limit(world).value
+
+
+MIN_LEG = 0.5
+"""Seconds kept for a leg that starts inside its goal (a second visit of the region just visited):
+the robot is there, but a task may have left it at the edge of the aim ball."""
+
+
+def holds_position(world: World, region: str) -> bool:
+    """Whether a task mode in ``region`` keeps the robot where it entered (no task, or a hold task)."""
+    task = world.regions[region].task
+    return task is None or isinstance(task, Hold)
+
+
+def after_task(world: World, region: str) -> str:
+    """Where ``region``'s task leaves the robot: ``"entry"`` (no task or a hold task: where it entered),
+    ``"centre"`` (a converge task: on its way there from the entry point), ``"anywhere"`` (a circle
+    task: anywhere on its circle)."""
+    task = world.regions[region].task
+    if task is None or isinstance(task, Hold):
+        return "entry"
+    return "centre" if isinstance(task, Converge) else "anywhere"
+
+
+def flight_time(
+    world: World | None,
+    origin: str | None,
+    goal: str,
+    *,
+    entered_from: str | None = None,
+    drift: bool = False,
+    spread: float = 0.0,
+) -> float:
+    """How long u_γ takes to fly a leg as the preflight walk models it (docs/design.md §4): from
+    where the robot is in ``origin`` (the start itself for ``origin=None``) into ``goal``'s aim ball,
+    around the obstacles (2-D), at ū = ``SPEED_HEADROOM``·``max_speed`` (the default speed when the
+    world gives none), stretched by eq. (9)'s slack (the funnel is in by τ/(1 + s)); a unicycle
+    also turns toward the leg (π/``max_turn_rate``, what the walk allows after a task).
+
+    Where the robot is in ``origin``: anywhere in its aim ball after a task that moves it (a circle
+    ends on its circle) or when ``entered_from`` is not given; else at its entry point on the side of
+    ``entered_from`` (a region or ``"start"``; straight in), or, with ``drift`` (a guard's
+    ``not_before`` kept it in the reach mode), anywhere between that point and the centre; ``spread``
+    more where a brief task moved it (a circle's arc).
+
+    Not a lower bound like :func:`leg_time`: it is the time the planner gives a leg when it shares
+    out a window (patrol timetables, deadlines moved earlier to leave time for what follows).
+    Zero without a world; at least :data:`MIN_LEG` within one region.
+    """
+    if world is None:
+        return 0.0
+    if origin == goal:
+        return MIN_LEG
+    a = _ball_of(world, origin or "start")
+    b = world.ball(goal)
+    aim = max(aim_radius(world, goal), 0.0)
+    detour = max(0.0, leg_distance(world, a, b) - _gap(a, b))
+    if origin is None:
+        far = math.dist(a.center, b.center)
+    elif entered_from is not None and entered_from != origin:
+        came = _ball_of(world, entered_from).center
+        r = max(aim_radius(world, origin), 0.0)
+        d = math.dist(came, a.center)
+        entry = tuple(c + r * (p - c) / d for c, p in zip(a.center, came, strict=True)) if d > 0 else a.center
+        far = math.dist(entry, b.center) + min(spread, 2.0 * r)
+        if drift:
+            far = max(far, math.dist(a.center, b.center))
+    else:
+        far = math.dist(a.center, b.center) + max(aim_radius(world, origin), 0.0)
+    path = max(far - aim, 0.0) + detour
+    seconds = path / (SPEED_HEADROOM * speed_limit(world).value) * (1.0 + FUNNEL_SLACK)
+    turn = world.robot.max_turn_rate if world.robot.is_unicycle else None
+    if origin is not None and turn:
+        seconds += math.pi / turn
+    return max(seconds, MIN_LEG)
