@@ -1,6 +1,6 @@
 """Study: the planner on seeded random missions of every plannable family, in 2-D and 3-D worlds.
 
-Run: ``python benchmarks/bench_planner.py [--missions 240] [--seed 0]``
+Run: ``python benchmarks/bench_planner.py [--missions 288] [--seed 0]``
 
 Each mission is a random sphere world (three regions, one to three obstacles, a free start) and a
 formula of one family, with windows sized from the straight-line travel times at the default
@@ -21,6 +21,7 @@ lists every failure with its seed, world and formula, so that it can be replayed
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import random
 import sys
@@ -222,6 +223,131 @@ def patrol_hold_too_long(rng: random.Random, w: dict[str, Any]) -> tuple[str, bo
     return "G[0, 10] F[0, 3] G[0, 4] B", False
 
 
+def _gap_time(w: dict[str, Any], a: str, b: str, speed: float) -> float:
+    """The straight-line gap between two balls (or the start and a ball) at ``speed``: a leg's least time."""
+
+    def ball(n: str) -> tuple[list[float], float]:
+        if n == "start":
+            return w["start"], 0.0
+        return w["regions"][n]["center"], w["regions"][n]["radius"]
+
+    (ca, ra), (cb, rb) = ball(a), ball(b)
+    return max(0.0, math.dist(ca, cb) - ra - rb) / speed
+
+
+def _tour_sequence(rng: random.Random) -> list[str]:
+    """A visiting sequence of 3 to 5 visits in which one region comes two or three times, the others
+    around and between its visits (sometimes one right after another of the same region)."""
+    x = rng.choice("ABC")
+    others = [r for r in "ABC" if r != x]
+    seq = [x] * rng.choice((2, 3))
+    for _ in range(rng.randint(1, 2)):
+        seq.insert(rng.randint(0, len(seq)), rng.choice(others))
+    return seq
+
+
+def _repeated_conjuncts(rng: random.Random, w: dict[str, Any], seq: list[str]) -> list[str]:
+    """One conjunct per visit of ``seq``, each due when a robot that entered every earlier visit at its
+    deadline (and held what it holds) can still make it with the study's slack: reaches (some with a
+    release), holds (eq. 33), stays and precedences (eq. 35, avoiding a region not visited before)."""
+    out: list[str] = []
+    here, free = "start", 0.0  # where the robot is and when it is free to go, in the worst case
+    for j, region in enumerate(seq):
+        leg = 2.0 if region == here else _t(w, here, region)
+        due = round(free + leg, 2)
+        hold = round(rng.uniform(1.0, 3.0), 2)
+        later = [r for r in "ABC" if r != region and r not in seq[: j + 1]]
+        kinds = ["reach", "release", "hold", "stay"] + (["until", "until-hold"] if later else [])
+        kind = rng.choice(kinds)
+        if kind == "reach":
+            out.append(f"F[0, {due}] {region}")
+            free = due
+        elif kind == "release":
+            out.append(f"F[{round(rng.uniform(0.0, 0.8) * free, 2)}, {due}] {region}")
+            free = due
+        elif kind == "hold":
+            out.append(f"F[0, {due}] G[0, {hold}] {region}")
+            free = round(due + hold, 2)
+        elif kind == "stay":
+            out.append(f"G[{due}, {round(due + hold, 2)}] {region}")
+            free = round(due + hold, 2)
+        elif kind == "until":
+            out.append(f"!{rng.choice(later)} U[0, {due}] {region}")
+            free = due
+        else:
+            out.append(f"!{rng.choice(later)} U[0, {due}] G[0, {hold}] {region}")
+            free = round(due + hold, 2)
+        here = region
+    return out
+
+
+def repeated(rng: random.Random, w: dict[str, Any]) -> tuple[str, bool]:
+    """One region named two or three times, mixed with the others, conjuncts in any order."""
+    parts = _repeated_conjuncts(rng, w, _tour_sequence(rng))
+    rng.shuffle(parts)
+    return " & ".join(parts), True
+
+
+def repeated_infeasible(rng: random.Random, w: dict[str, Any]) -> tuple[str, bool]:
+    """A region named more than once in a mission that contradicts itself: its second visit due
+    sooner than any robot at robot.max_speed gets back, two stays at once, or a stay in a window
+    the region is avoided in."""
+    x, o = rng.sample("ABC", 2)
+    kind = rng.choice(("too fast", "two stays", "avoided stay"))
+    if kind == "too fast":  # x, then o within 0.2 s of its release, then x again 0.3 s after: too soon
+        w["robot"] = {"max_speed": SPEED}
+        d1 = _t(w, "start", x)
+        r2 = round(d1 + _t(w, x, o), 2)
+        back = _gap_time(w, o, x, SPEED)
+        parts = [
+            f"F[0, {d1}] {x}",
+            f"F[{r2}, {round(r2 + 0.2, 2)}] {o}",
+            f"F[{round(r2 + 0.3, 2)}, {round(r2 + 0.3 + 0.3 * back, 2)}] {x}",
+        ]
+    elif kind == "two stays":
+        a = _t(w, "start", x)
+        parts = [
+            f"G[{a}, {round(a + 4, 2)}] {x}",
+            f"G[{round(a + 2, 2)}, {round(a + 6, 2)}] {o}",
+            f"F[0, {round(a + 20, 2)}] {x}",
+        ]
+    else:
+        a = _t(w, "start", x)
+        parts = [
+            f"G[{a}, {round(a + 4, 2)}] {x}",
+            f"F[0, {round(a + 9, 2)}] G[0, 1] {x}",
+            f"G[{round(a + 1, 2)}, {round(a + 2, 2)}] !{x}",
+        ]
+    rng.shuffle(parts)
+    return " & ".join(parts), False
+
+
+PATROL_SLACK = 1.5
+"""A patrol tour's period: this multiple of the tour's least time at robot.max_speed (little slack)."""
+
+
+def patrol_tour(rng: random.Random, w: dict[str, Any]) -> tuple[str, bool]:
+    """Two or three regions patrolled on one window, each every c seconds, at robot.max_speed 1, 2 or 3:
+    c is PATROL_SLACK times the longer of the tour's least time at that speed (the cycle through the
+    regions, in the better order, straight-line gaps) and the least time to reach them from the start."""
+    speed = float(rng.choice((1, 2, 3)))
+    w["robot"] = {"max_speed": speed}
+    for r in w["regions"].values():  # a circle task no faster than the robot
+        if "circle" in r.get("task", {}):
+            r["task"] = {"circle": {**r["task"]["circle"], "speed": round(0.5 * speed, 2)}}
+    regions = rng.sample("ABC", rng.choice((2, 3)))
+    best = math.inf
+    for order in ([regions[0], *rest] for rest in itertools.permutations(regions[1:])):
+        cycle = sum(_gap_time(w, order[i], order[(i + 1) % len(order)], speed) for i in range(len(order)))
+        reach = _gap_time(w, "start", order[0], speed) + sum(
+            _gap_time(w, order[i], order[i + 1], speed) for i in range(len(order) - 1)
+        )
+        best = min(best, max(cycle, reach))
+    c = round(PATROL_SLACK * best, 1)
+    b = round(c * rng.uniform(2.0, 4.0), 1)
+    return " & ".join(f"G[0, {b}] F[0, {c}] {r}" for r in regions), True
+
+
 FAMILIES: dict[str, Family] = {
     "reach": reach,
     "reach and hold (33)": reach_hold,
@@ -235,9 +361,12 @@ FAMILIES: dict[str, Family] = {
     "patrol": patrol,
     "patrol with task": patrol_task,
     "anchored chain": chain,
+    "repeated regions": repeated,
+    "patrol tour at max_speed": patrol_tour,
     "infeasible: too fast": too_fast,
     "infeasible: avoid covers visit": avoid_covers_visit,
     "infeasible: patrol hold": patrol_hold_too_long,
+    "infeasible: repeated regions": repeated_infeasible,
 }
 
 
@@ -318,7 +447,7 @@ def table(results: list[Outcome]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--missions", type=int, default=240)
+    ap.add_argument("--missions", type=int, default=288)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     started = time.perf_counter()
