@@ -272,7 +272,8 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
                 t = max(arrival, release)
                 if reset.event:
                     events[reset.event] = t
-                where = _entered(where, aim, drift=release > arrival) if guard.region else aim
+                entered = guard.kind == "enter" and guard.region is not None  # a region, not a via-point
+                where = _entered(where, aim, drift=release > arrival) if entered else aim
                 origin = label
                 q = tgt
             elif mode.kind in ("task", "wait") and "elapsed" in succ:
