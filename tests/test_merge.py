@@ -5,6 +5,7 @@ project's own monitor (docs/semantics.md: closed balls, non-strict closed Until,
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from hypothesis import strategies as st
 from mitlnav import api
 from mitlnav.mitl.passes import normalize
 from mitlnav.plan.decompose import decompose
-from mitlnav.plan.merge import guarantee
+from mitlnav.plan.merge import guarantee, merge_visits
 from mitlnav.world.loader import world_from_mapping
 
 WORLD = world_from_mapping(
@@ -30,7 +31,10 @@ KINDS = {"A": "region", "Q": "region"}
 
 
 def visits(text: str):
-    return decompose(normalize(api.parse_spec(text).formula), KINDS)
+    """The visits of a formula after the merge (the scheduler's first step)."""
+    d = decompose(normalize(api.parse_spec(text).formula), KINDS)
+    kept, avoids, merged = merge_visits(d.visits, d.avoids)
+    return SimpleNamespace(visits=kept, avoids=avoids, merged=merged)
 
 
 @pytest.mark.parametrize(

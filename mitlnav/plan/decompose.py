@@ -35,7 +35,6 @@ from mitlnav.mitl.syntax import (
     Until,
 )
 from mitlnav.plan.bounds import ZERO, At, number_text
-from mitlnav.plan.merge import Merge, merge_visits
 
 __all__ = ["Visit", "Avoid", "Patrol", "Decomposition", "decompose", "SetKind"]
 
@@ -105,15 +104,12 @@ class Patrol:
 
 @dataclass(frozen=True, slots=True)
 class Decomposition:
-    """The tasks of a formula: visits (reach / reach-hold / stay) and avoids, in order of appearance.
-
-    ``merged`` lists the visits of a region that another visit serves (:mod:`mitlnav.plan.merge`):
-    they are not in ``visits``, and bounds on their events refer to the visit kept instead.
-    """
+    """The tasks of a formula: visits (reach / reach-hold / stay), avoids and patrols, in order of
+    appearance. A region named more than once has a visit per conjunct; the scheduler merges those
+    that one visit serves (:mod:`mitlnav.plan.merge`) and turns the patrols into visits."""
 
     visits: tuple[Visit, ...]
     avoids: tuple[Avoid, ...]
-    merged: tuple[Merge, ...] = ()
     patrols: tuple[Patrol, ...] = ()
 
 
@@ -531,10 +527,6 @@ def decompose(
         Regions that have a task: under G such a region is a task atom (true where its task runs),
         so each visit of a patrol ``□ ◇_[0,c] p`` of one runs the task briefly.
 
-    Visits of one region that another visit serves are merged into it (:func:`~mitlnav.plan.merge.merge_visits`:
-    ``F[0, a] p`` implies ``F[0, b] p`` for b ≥ a, a hold implies a shorter hold inside its window,
-    …); ``Decomposition.merged`` says which and why.
-
     Raises
     ------
     UnsupportedFormula
@@ -551,5 +543,4 @@ def decompose(
     """
     b = _Builder(kinds, hold_window, tasked)
     b.conjunct(phi)
-    visits, avoids, merged = merge_visits(tuple(b.visits), tuple(b.avoids))
-    return Decomposition(visits, avoids, merged, tuple(b.patrols))
+    return Decomposition(tuple(b.visits), tuple(b.avoids), tuple(b.patrols))

@@ -264,7 +264,7 @@ def schedule(
         the same time, or (with the world's ``robot.max_speed``) a leg too fast for the robot; the
         error points at the conjunct concerned.
     """
-    d, warnings = _with_patrols(d, world)
+    d, merged, warnings = _tasks(d, world)
     index = {v.id: i for i, v in enumerate(d.visits)}
     edges, released = _precedences(d)
     succ = _refuse_cycles(d.visits, edges)
@@ -278,7 +278,7 @@ def schedule(
     found, problem = _search_order(visits, index, edges, succ, topo, world, order)
     warnings += ([found.note] if found.note else []) + _leg_findings(problem, visits, found.order, world)
     ordered, avoids, edges, merged = _merge_neighbours(
-        tuple(visits[vid] for vid in found.order), d.avoids, edges, d.merged
+        tuple(visits[vid] for vid in found.order), d.avoids, edges, merged
     )
     visits = {v.id: v for v in ordered}
     ordered = _leave_time(ordered, world)
@@ -288,24 +288,30 @@ def schedule(
     return s
 
 
-def _with_patrols(d: Decomposition, world: World | None) -> tuple[Decomposition, list[str]]:
+def _tasks(d: Decomposition, world: World | None) -> tuple[Decomposition, tuple[Merge, ...], list[str]]:
     """The decomposition with its patrols turned into visits (a timetable, :mod:`mitlnav.plan.patrol`)
-    and the visits of one region merged again (a patrol's visit may serve another conjunct)."""
-    if not d.patrols:
-        return d, []
-    speed = speed_limit(world)
-    limit = f"robot.max_speed = {speed.value:g}" if speed.explicit else f"the default speed {speed.value:g}"
-    travel = _Travel(world)
-    patrol_visits, warnings = timetable(
-        d.patrols,
-        lambda origin, goal, came, paced: _WALK_MARGIN * _tour_flight(world, origin, goal, came, paced),
-        lambda origin, goal, came, paced: travel(origin, goal),
-        paced=lambda region: speed.explicit and world is not None and after_task(world, region) != "entry",
-        refuse=speed.explicit and world is not None,
-        speed_text=limit,
-    )
+    and the visits that another visit of their region serves merged into it (:mod:`mitlnav.plan.merge`),
+    with what was merged and the timetable's warnings."""
+    patrol_visits: tuple[Visit, ...] = ()
+    warnings: tuple[str, ...] = ()
+    if d.patrols:
+        speed = speed_limit(world)
+        limit = (
+            f"robot.max_speed = {speed.value:g}" if speed.explicit else f"the default speed {speed.value:g}"
+        )
+        travel = _Travel(world)
+        patrol_visits, warnings = timetable(
+            d.patrols,
+            lambda origin, goal, came, paced: _WALK_MARGIN * _tour_flight(world, origin, goal, came, paced),
+            lambda origin, goal, came, paced: travel(origin, goal),
+            paced=lambda region: (
+                speed.explicit and world is not None and after_task(world, region) != "entry"
+            ),
+            refuse=speed.explicit and world is not None,
+            speed_text=limit,
+        )
     visits, avoids, merged = merge_visits(d.visits + patrol_visits, d.avoids)
-    return Decomposition(visits, avoids, d.merged + merged), list(warnings)
+    return Decomposition(visits, avoids), merged, list(warnings)
 
 
 def _merge_neighbours(
@@ -431,12 +437,16 @@ _FLOOR_SHARE = 1.1
 
 
 def _leave_time(ordered: tuple[Visit, ...], world: World | None) -> tuple[Visit, ...]:
-    """Move absolute deadlines earlier where the next leg would otherwise be left too little time.
+    """Move a visit's absolute deadline earlier where the next visit, of the same region, would
+    otherwise be left too little time.
 
-    u_γ's funnel (eqs. 6–9) spreads a leg over the time to its deadline, so a visit whose deadline is
-    close to the next one's leaves that next leg little time even when a robot at the speed limit
-    would have plenty (two visits due by the same t). Walking the order backward, visit k's absolute
-    deadline becomes at most ``d_{k+1} − h_k − 1.5·T_{k+1}`` (T: :func:`~mitlnav.plan.travel.flight_time`,
+    u_γ's funnel (eqs. 6–9) spreads a leg over the time to its deadline, so a visit that holds its
+    region leaves the next visit of that region no time when it enters late: the hold may end after
+    the next one is due, and that reach would then begin after its deadline, a violation. Where the
+    next leg would have less than its flight time T_{k+1} if visit k came at its deadline (within one
+    region, :data:`~mitlnav.plan.travel.MIN_LEG`), walking the order backward, visit k's absolute
+    deadline becomes at most
+    ``d_{k+1} − h_k − 1.5·T_{k+1}`` (T: :func:`~mitlnav.plan.travel.flight_time`,
     d_{k+1} the next deadline, h_k visit k's hold), never less than the latest start of its own leg
     plus 1.1·T_k with the deadlines as they were, and never below the next visit's release (waiting
     for it gains nothing). Only tightened, so a run that meets the new deadlines meets the old.
@@ -450,13 +460,15 @@ def _leave_time(ordered: tuple[Visit, ...], world: World | None) -> tuple[Visit,
     out = list(ordered)
     for k in range(len(out) - 2, -1, -1):
         v, nxt = out[k], out[k + 1]
-        if v.deadline.event is not None or nxt.deadline.event is not None:
+        if v.region != nxt.region or v.deadline.event is not None or nxt.deadline.event is not None:
             continue
         hold = v.hold_length
         if v.hold_end is not None and hold is None:
             continue  # a stay: its end is fixed
         hold = hold or 0.0
         release = max((b.offset for b in (*nxt.releases, *nxt.go) if b.event is None), default=0.0)
+        if nxt.deadline.offset - max(v.deadline.offset + hold, release) >= flights[k + 1]:
+            continue  # the next leg has its flight time even when this visit comes at its deadline
         need = max(nxt.deadline.offset - _TARGET_SHARE * flights[k + 1], release) - hold
         floor = starts[k] + _FLOOR_SHARE * flights[k]
         cap = max(need, floor)
