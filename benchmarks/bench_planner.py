@@ -1,6 +1,6 @@
 """Study: the planner on seeded random missions of every plannable family, in 2-D and 3-D worlds.
 
-Run: ``python benchmarks/bench_planner.py [--missions 288] [--seed 0]``
+Run: ``python benchmarks/bench_planner.py [--missions 288] [--seed 0] [--family NAME]... [--patrol-slack 1.5]``
 
 Each mission is a random sphere world (three regions, one to three obstacles, a free start) and a
 formula of one family, with windows sized from the straight-line travel times at the default
@@ -446,12 +446,28 @@ def table(results: list[Outcome]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    global PATROL_SLACK
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--missions", type=int, default=288)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--family", action="append", choices=list(FAMILIES), help="only this family (repeatable)")
+    ap.add_argument(
+        "--patrol-slack",
+        type=float,
+        default=PATROL_SLACK,
+        help=f"period of a patrol tour over its least time at max_speed (default {PATROL_SLACK})",
+    )
     args = ap.parse_args(argv)
+    PATROL_SLACK = args.patrol_slack
+    if args.family:  # the missions of the chosen families only, drawn as in the full study
+        chosen = set(args.family)
+        todo = [m for m in missions(args.missions * len(FAMILIES), args.seed) if m.family in chosen][
+            : args.missions
+        ]
+    else:
+        todo = missions(args.missions, args.seed)
     started = time.perf_counter()
-    results = [fly(m) for m in missions(args.missions, args.seed)]
+    results = [fly(m) for m in todo]
     print(table(results))
     slow = max(results, key=lambda r: r.seconds)
     print(
