@@ -1,6 +1,6 @@
 """Study: the planner on seeded random missions of every plannable family, in 2-D and 3-D worlds.
 
-Run: ``python benchmarks/bench_planner.py [--missions 288] [--seed 0] [--family NAME]... [--patrol-slack 1.5]``
+Run: ``python benchmarks/bench_planner.py [--missions 288] [--seed 0] [--family NAME]... [--patrol-slack 1.5] [--first N]``
 
 Each mission is a random sphere world (three regions, one to three obstacles, a free start) and a
 formula of one family, with windows sized from the straight-line travel times at the default
@@ -457,8 +457,17 @@ def main(argv: list[str] | None = None) -> int:
         default=PATROL_SLACK,
         help=f"period of a patrol tour over its least time at max_speed (default {PATROL_SLACK})",
     )
+    ap.add_argument(
+        "--first",
+        type=int,
+        metavar="N",
+        help="only the first N families, drawn as a study of those alone (15: the study before issue 19)",
+    )
     args = ap.parse_args(argv)
     PATROL_SLACK = args.patrol_slack
+    if args.first:
+        for name in list(FAMILIES)[args.first :]:
+            del FAMILIES[name]
     if args.family:  # the missions of the chosen families only, drawn as in the full study
         chosen = set(args.family)
         todo = [m for m in missions(args.missions * len(FAMILIES), args.seed) if m.family in chosen][
