@@ -176,7 +176,10 @@ def test_missed_deadline_goes_to_violated():
 
 def test_guard_true_on_entry_fires_at_once():
     w = dataclasses.replace(
-        api.load_world(SPECS / "fig2.yaml"), formula_text="F[0, 5] G[0, 1] A & F[0, 9] G[0, 1] A"
+        # the second visit's window starts after the first's ends, so that one visit cannot serve both
+        # (plan/merge.py), and its release has passed when the first hold ends: it fires on entry
+        api.load_world(SPECS / "fig2.yaml"),
+        formula_text="F[0, 5] G[0, 4] A & F[5.5, 9] G[0, 1] A",
     )
     _, r, v = run_world(w)
     names = [m.name for m in r.modes]
