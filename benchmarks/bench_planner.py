@@ -361,11 +361,12 @@ FAMILIES: dict[str, Family] = {
     "patrol": patrol,
     "patrol with task": patrol_task,
     "anchored chain": chain,
-    "repeated regions": repeated,
-    "patrol tour at max_speed": patrol_tour,
     "infeasible: too fast": too_fast,
     "infeasible: avoid covers visit": avoid_covers_visit,
     "infeasible: patrol hold": patrol_hold_too_long,
+    # issue 19: regions named more than once, patrol tours (``--first 15``: the study before them)
+    "repeated regions": repeated,
+    "patrol tour at max_speed": patrol_tour,
     "infeasible: repeated regions": repeated_infeasible,
 }
 

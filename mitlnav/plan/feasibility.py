@@ -273,7 +273,8 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
                 if reset.event:
                     events[reset.event] = t
                 entered = guard.kind == "enter" and guard.region is not None  # a region, not a via-point
-                where = _entered(where, aim, drift=release > arrival) if entered else aim
+                drift = speed * max(release - arrival, 0.0)  # u_γ draws it on while the guard waits
+                where = _entered(where, aim, drift=drift) if entered else aim
                 origin = label
                 q = tgt
             elif mode.kind in ("task", "wait") and "elapsed" in succ:
@@ -293,21 +294,20 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
     return out
 
 
-def _entered(came: Ball, aim: Ball, *, drift: bool) -> Ball:
+def _entered(came: Ball, aim: Ball, *, drift: float) -> Ball:
     """Where a robot that flew into ``aim`` from ``came`` is when it enters: at c + r·u, u toward
     where it came from (straight in, as the walk flies every leg), give or take what the size of the
-    ball it came from allows; when a guard's ``not_before`` kept it in the reach mode (``drift``), u_γ
-    drew it on toward the centre: on the segment from that point to c (in the ball on its middle)."""
+    ball it came from allows; when a guard's ``not_before`` kept it in the reach mode, u_γ drew it on
+    toward the centre by at most ``drift`` (ū times the wait): on that segment (in the ball on its
+    middle)."""
     d = math.dist(came.center, aim.center)
     if d == 0.0 or aim.radius == 0.0:
         return aim
     spread = min(aim.radius, aim.radius * came.radius / d)
-    if drift:
-        half = aim.radius / 2.0
-        mid = tuple(c + half * (p - c) / d for c, p in zip(aim.center, came.center, strict=True))
-        return Ball(mid, half + spread)
-    entry = tuple(c + aim.radius * (p - c) / d for c, p in zip(aim.center, came.center, strict=True))
-    return Ball(entry, spread)
+    on = min(max(drift, 0.0), aim.radius)  # how far toward the centre, at most to it
+    mid = aim.radius - on / 2.0  # the segment's middle, from the centre toward where it came from
+    centre = tuple(c + mid * (p - c) / d for c, p in zip(aim.center, came.center, strict=True))
+    return Ball(centre, on / 2.0 + spread)
 
 
 def _after_task(world: World, region: str, where: Ball, seconds: float) -> Ball:

@@ -119,7 +119,7 @@ def timetable(
             )
         if why:
             warnings.append(why + "; expect a violent manoeuvre")
-        visits.extend(_visits(members, plan, tour, clock, least))
+        visits.extend(_visits(members, plan, tour, clock, flight, least))
     return tuple(visits), tuple(warnings)
 
 
@@ -298,7 +298,7 @@ def _too_fast(plan: _Plan, speed_text: str) -> str:
 
 
 def _visits(
-    members: dict[str, Patrol], plan: _Plan, tour: Tour, clock: str | None, least: Flight
+    members: dict[str, Patrol], plan: _Plan, tour: Tour, clock: str | None, flight: Flight, least: Flight
 ) -> list[Visit]:
     """The timetable's visits, region by region: deadlines U = U₁ + o_i + k·s from the first at or
     after a to the first that reaches b; then, in the order of their deadlines, each paced visit's
@@ -344,14 +344,13 @@ def _visits(
         goes: list[float] = []
         if prev is not None and prev.hold_end is not None and prev.hold_end.event == prev.id:
             idle = tour.idle if prev.region == tour.regions[-1] else 0.0
-            goes.append(
-                prev.deadline.offset + prev.hold_end.offset + idle
-            )  # after a paced visit: leave at U + h
-        if (
-            v.releases[0].offset > 0 and v.id not in last
-        ):  # paced: leave late enough not to wait (and drift) in it
-            lag = least(prev.region if prev is not None else None, v.region, None, False)
-            goes.append(v.releases[0].offset - RELEASE_SHARE * lag)
+            goes.append(prev.deadline.offset + prev.hold_end.offset + idle)  # after a paced visit: at U + h
+        if v.releases[0].offset > 0:  # paced: leave late enough not to wait (and drift) in it
+            origin = prev.region if prev is not None else None
+            late = v.releases[0].offset - RELEASE_SHARE * least(origin, v.region, None, False)
+            # a last visit, released at b − h, only where the leg still has its flight time after it
+            if v.id not in last or v.deadline.offset - late >= flight(origin, v.region, None, False):
+                goes.append(late)
         go = max(goes, default=0.0)
         if go > 0:
             out[i] = replace(v, go=(At(go, clock),))
