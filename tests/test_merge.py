@@ -141,3 +141,25 @@ def test_a_trajectory_that_flies_the_merged_visit_satisfies_every_original_conju
     for part in parts:
         verdict = api.check(api.parse_spec(part), t, x, WORLD)
         assert verdict.satisfied, (text, part, entry, end, [c.explanation for c in verdict.conjuncts])
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(st.lists(conjuncts(), min_size=2, max_size=2), st.floats(0, 1))
+def test_two_neighbours_met_in_one_visit_satisfy_both_conjuncts(parts, where):
+    """The scheduler's meet of two visits of a region next to each other in the order (one entry
+    serving both, ``needed=False``) is sound by the monitor too."""
+    from mitlnav.plan.merge import meet
+
+    d = decompose(normalize(api.parse_spec(" & ".join(parts)).formula), KINDS)
+    assume(len(d.visits) == 2)
+    a, b = d.visits
+    m = meet(a, b, needed=False)
+    assume(m is not None)
+    g = guarantee(m)
+    assert g is not None and g.clock is None
+    entry = g.lo + where * (g.hi - g.lo)
+    end = g.end if g.end is not None else entry + g.hold
+    assume(math.isfinite(end))
+    t, x = _fly(entry, end, 2 * end + 40.0)
+    for part in parts:
+        assert api.check(api.parse_spec(part), t, x, WORLD).satisfied, (parts, part, entry, end)
