@@ -326,10 +326,47 @@ PATROL_SLACK = 1.5
 """A patrol tour's period: this multiple of the tour's least time at robot.max_speed (little slack)."""
 
 
+def _touring(w: dict[str, Any], names: list[str], *, closed: bool) -> float:
+    """The length of the shortest path that touches the balls ``names`` in order (from the start when
+    not ``closed``; back to the first when ``closed``): a lower bound on any robot's way through them.
+    Each touching point is moved, 50 times over, to the point of its ball nearest to the segment
+    between its neighbours (on the segment where it crosses the ball)."""
+    balls = [(w["regions"][n]["center"], w["regions"][n]["radius"]) for n in names]
+    pts = [list(c) for c, _ in balls]
+    start = w["start"]
+    m = len(pts)
+
+    def near(c: list[float], r: float, a: list[float], b: list[float] | None) -> list[float]:
+        if b is None:
+            q = a
+        else:
+            ab = [y - x for x, y in zip(a, b, strict=True)]
+            den = sum(v * v for v in ab)
+            t = (
+                0.0
+                if den == 0
+                else max(0.0, min(1.0, sum((ci - ai) * v for ci, ai, v in zip(c, a, ab, strict=True)) / den))
+            )
+            q = [ai + t * v for ai, v in zip(a, ab, strict=True)]
+        d = math.dist(q, c)
+        return q if d <= r else [ci + r * (qi - ci) / d for ci, qi in zip(c, q, strict=True)]
+
+    for _ in range(50):
+        for i in range(m):
+            prev = pts[(i - 1) % m] if (closed or i > 0) else start
+            nxt = pts[(i + 1) % m] if (closed or i < m - 1) else None
+            if closed and m == 1:
+                continue
+            pts[i] = near(balls[i][0], balls[i][1], prev, nxt)
+    legs = [math.dist(pts[i], pts[(i + 1) % m]) for i in range(m if closed else m - 1)] if m > 1 else []
+    return sum(legs) + (0.0 if closed else math.dist(start, pts[0]))
+
+
 def patrol_tour(rng: random.Random, w: dict[str, Any]) -> tuple[str, bool]:
     """Two or three regions patrolled on one window, each every c seconds, at robot.max_speed 1, 2 or 3:
-    c is PATROL_SLACK times the longer of the tour's least time at that speed (the cycle through the
-    regions, in the better order, straight-line gaps) and the least time to reach them from the start."""
+    c is PATROL_SLACK times the least time any robot at that speed needs (the shortest closed path
+    touching the regions, in the better order, or the shortest path touching them all from the start,
+    whichever is longer: :func:`_touring`)."""
     speed = float(rng.choice((1, 2, 3)))
     w["robot"] = {"max_speed": speed}
     for r in w["regions"].values():  # a circle task no faster than the robot
@@ -338,11 +375,10 @@ def patrol_tour(rng: random.Random, w: dict[str, Any]) -> tuple[str, bool]:
     regions = rng.sample("ABC", rng.choice((2, 3)))
     best = math.inf
     for order in ([regions[0], *rest] for rest in itertools.permutations(regions[1:])):
-        cycle = sum(_gap_time(w, order[i], order[(i + 1) % len(order)], speed) for i in range(len(order)))
-        reach = _gap_time(w, "start", order[0], speed) + sum(
-            _gap_time(w, order[i], order[i + 1], speed) for i in range(len(order) - 1)
-        )
-        best = min(best, max(cycle, reach))
+        for first in range(len(order)):  # the way in from the start may begin anywhere on the cycle
+            rotated = order[first:] + order[:first]
+            least = max(_touring(w, rotated, closed=True), _touring(w, rotated, closed=False))
+            best = min(best, least / speed)
     c = round(PATROL_SLACK * best, 1)
     b = round(c * rng.uniform(2.0, 4.0), 1)
     return " & ".join(f"G[0, {b}] F[0, {c}] {r}" for r in regions), True

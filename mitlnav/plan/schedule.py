@@ -840,7 +840,10 @@ def _run(p: OrderProblem, order: tuple[str, ...]) -> _Prefix:
 
 
 def _timing(visits: tuple[Visit, ...]) -> dict[str, Timing]:
-    """Earliest/latest entry times in order; raises on contradictory deadlines (EDD test, docs/design.md §5)."""
+    """Earliest/latest entry times in order; raises on contradictory deadlines (EDD test, docs/design.md §5).
+
+    The latest times are the deadlines, then no later than the next visit's latest entry (less the
+    hold between them: the next reach begins when this visit ends)."""
     timing: dict[str, Timing] = {}
     prev_end_early = 0.0
 
@@ -868,6 +871,12 @@ def _timing(visits: tuple[Visit, ...]) -> dict[str, Timing]:
                 f"the stay in {v.region} must end at t = {v.hold_end}, before it can begin", span=v.span
             )
         prev_end_early = max(e, early(v.hold_end))
+    # visits come one after the other: τ_k + h_k ≤ τ_{k+1} (a relative hold h_k), so no entry is later
+    # than the next one's latest (less the hold between them)
+    for v, nxt in zip(reversed(visits[:-1]), reversed(visits[1:]), strict=True):
+        hold = v.hold_length if v.hold_length is not None and math.isfinite(v.hold_length) else 0.0
+        t = timing[v.id]
+        timing[v.id] = Timing(t.earliest, max(t.earliest, min(t.latest, timing[nxt.id].latest - hold)))
     return timing
 
 
