@@ -94,11 +94,12 @@ def timetable(
 
     ``flight`` gives the time the planner shares out to each leg, ``least`` a lower bound on it (the
     straight-line or tangent-graph gap at the speed limit); ``paced(region)``: the region's visits
-    are paced (see the module). A tour whose cycle, or whose first leg from the start, no robot at the
-    speed limit flies in time, by ``least``, is a :class:`ScheduleError` when ``refuse`` (the world's
+    are paced (see the module). A tour whose cycle no robot at the speed limit flies in the shortest
+    period, by ``least``, is a :class:`ScheduleError` when ``refuse`` (the world's
     ``robot.max_speed``), else a warning (the default speed, which the controller does not enforce);
-    ``speed_text`` names the limit. A tour that falls short only by ``flight`` is planned as well as
-    it can be and left to the preflight.
+    ``speed_text`` names the limit (the way from the start is the order search's travel check). A
+    tour that falls short only by ``flight`` is planned as well as it can be and left to the
+    preflight.
     """
     visits: list[Visit] = []
     warnings: list[str] = []
@@ -283,16 +284,17 @@ def _shares(plan: _Plan) -> Tour:
 
 
 def _too_fast(plan: _Plan, speed_text: str) -> str:
-    """Why no robot at the speed limit flies the tour (by the least times), or ``""``."""
-    if len(plan.order) > 1 and _fits(plan, 0.0) < 0:
+    """Why no robot at the speed limit can fly the tour, or ``""``: its least times and holds per cycle
+    exceed the shortest period. (The way from the start is the scheduler's travel check; a tour that
+    only this timetable cannot fit is planned as well as it can be and left to the preflight walk.)"""
+    holds = sum(plan.holds)
+    period = min(plan.periods)
+    if len(plan.order) > 1 and sum(plan.least) + holds > period:
         loop = " → ".join((*plan.order, plan.order[0]))
-        holds = sum(plan.holds)
-        periods = ", ".join(number_text(c) for c in plan.periods)
         return (
             f"a tour {loop} needs at least {sum(plan.least):.3g} s of flight"
             + (f" and {holds:.3g} s in the regions" if holds > 0 else "")
-            + f" per cycle at {speed_text} (and {plan.start_least:.3g} s from the start), more than "
-            f"the periods ({periods} s) leave"
+            + f" per cycle at {speed_text}, more than the shortest period {number_text(period)} s"
         )
     return ""
 
