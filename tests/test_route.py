@@ -161,3 +161,43 @@ def test_routes_stay_inside_the_workspace():
     assert np.all(np.linalg.norm(np.asarray(r.points), axis=1) <= 10.9 + 1e-9)
     with pytest.raises(RouteError):
         route((-5.0, 0.0), (5.0, 0.0), wall, clearance=0.1, workspace_radius=9.2)
+
+
+def _scene_case(rng: np.random.Generator, dim: int) -> tuple:
+    m = int(rng.integers(1, 9))
+    balls = [Ball(tuple(rng.uniform(-6, 6, dim)), float(rng.uniform(0.3, 2.0))) for _ in range(m)]
+    return balls, float(rng.uniform(0.05, 0.5))
+
+
+@pytest.mark.parametrize("dim, cases", [(2, 160), (3, 24)])
+def test_the_kept_graph_finds_the_routes_of_the_one_shot_search(dim, cases):
+    """The graph of the sets kept per world (SetGraph, its tree toward each goal) is the one-shot
+    search's graph: the same routes exist, with the same length, from random starts to random goal
+    balls, starts and goals inside an inflation included; and the route it returns stays clear."""
+    rng = np.random.default_rng(dim)
+    compared = 0
+    for _ in range(cases):
+        balls, clearance = _scene_case(rng, dim)
+        for _ in range(3):
+            s, g = rng.uniform(-8, 8, dim), rng.uniform(-8, 8, dim)
+            gr = float(rng.choice([0.0, 0.5, 1.5]))
+            kw = dict(clearance=clearance, workspace_radius=12.0, goal_radius=gr, samples=40)
+            try:
+                want = route(s, g, balls, cache=False, **kw).length
+            except RouteError:
+                want = None
+            try:
+                got = route(s, g, balls, **kw)
+            except RouteError:
+                got = None
+            assert (got is None) == (want is None)
+            if got is None:
+                continue
+            compared += 1
+            assert got.length == pytest.approx(want, rel=1e-9)
+            pts = np.asarray(got.points)
+            c = np.array([b.center for b in balls])
+            r = np.array([b.radius for b in balls])
+            inner = segment_clearance(pts[1:-2], pts[2:-1], c, r) if len(pts) > 3 else np.zeros((0, 1))
+            assert np.all(inner >= 0.5 * clearance * (1 - 1e-6))
+    assert compared > cases  # most cases have a route

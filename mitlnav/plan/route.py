@@ -24,10 +24,11 @@ No route → :class:`RouteError` (the goal is enclosed, or the start is).
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,7 +36,7 @@ from numpy.typing import NDArray
 from mitlnav.errors import MitlError
 from mitlnav.world.model import Ball
 
-__all__ = ["Route", "RouteError", "route", "segment_clearance"]
+__all__ = ["Route", "RouteError", "route", "segment_clearance", "SetGraph"]
 
 Array = NDArray[np.float64]
 
@@ -76,10 +77,11 @@ def segment_clearance(a: Array, b: Array, centres: Array, radii: Array) -> Array
     """
     d = (b - a)[..., None, :]
     w = centres - a[..., None, :]
-    dd = np.sum(d * d, axis=-1)
-    t = np.clip(np.sum(w * d, axis=-1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-    closest = a[..., None, :] + t[..., None] * d
-    out: Array = np.linalg.norm(centres - closest, axis=-1) - radii
+    dd = np.einsum("...j,...j->...", d, d)
+    t = np.einsum("...j,...j->...", w, d) / np.where(dd > 0, dd, 1.0)
+    np.clip(t, 0.0, 1.0, out=t)
+    off = w - t[..., None] * d
+    out: Array = np.sqrt(np.einsum("...j,...j->...", off, off)) - radii
     return out
 
 
@@ -184,6 +186,7 @@ def route(
     goal_radius: float = 0.0,
     start_radius: float = 0.0,
     samples: int = 96,
+    cache: bool = True,
 ) -> Route:
     """A shortest collision-free route from ``start`` to ``goal`` around ``balls`` inflated by ``clearance``.
 
@@ -197,6 +200,9 @@ def route(
     start_radius : likewise for the start (a lower bound from anywhere in a region: the route
         length less both radii)
     samples : points per sphere for the n ≥ 3 visibility graph
+    cache : search the graph of the sets kept per (sets, clearance, workspace) and its shortest-path
+        tree toward the goal kept per goal (:class:`SetGraph`): a query then costs the start's own
+        edges; ``False`` builds the whole graph for this query (the same route, the test oracle)
 
     Raises
     ------
@@ -215,9 +221,15 @@ def route(
     direct = scene.visible(s[None], g[None], scene.R_start, to_goal=True, from_start=True)[0]
     if direct:
         return Route((tuple(s.tolist()), tuple(g.tolist())), float(np.linalg.norm(g - s)), "direct")
-    if s.shape[0] == 2:
-        return _tangent_route(scene, clearance)
-    return _sampled_route(scene, samples, clearance)
+    if not cache:
+        if s.shape[0] == 2:
+            return _tangent_route(scene, clearance)
+        return _sampled_route(scene, samples, clearance)
+    key = tuple((tuple(float(v) for v in b.center), float(b.radius)) for b in balls)
+    graph = _graph(
+        key, float(clearance), None if workspace_radius is None else float(workspace_radius), samples
+    )
+    return graph.route(scene, graph.toward(tuple(float(v) for v in g), float(goal_radius)))
 
 
 # -- 2-D: the tangent graph ----------------------------------------------------------------------
@@ -300,10 +312,12 @@ def _tangent_route(scene: _Scene, clearance: float) -> Route:
         return len(nodes) - 1
 
     candidates: list[tuple[int, int, bool]] = []  # node pairs to connect by a segment; to_goal flag
+    start_nodes: list[int] = []
     # tangents from the start (relaxed) and the goal
     for i in range(m):
         for th in _tangent_angles(scene.start, scene.c[i], float(scene.R[i])):
-            candidates.append((0, add_node(i, th), False))
+            start_nodes.append(add_node(i, th))
+            candidates.append((0, start_nodes[-1], False))
         for th in _tangent_angles(scene.goal, scene.c[i], float(scene.R[i])):
             candidates.append((add_node(i, th), 1, True))
     for i in range(m):
@@ -313,6 +327,12 @@ def _tangent_route(scene: _Scene, clearance: float) -> Route:
     pts = np.array(nodes)
     free = scene.point_free(pts)
     free[0] = free[1] = True
+    # a tangent point of the start that the start cannot see is not a node (it would only be an
+    # arbitrary point of its circle; SetGraph keeps the same graph)
+    seen = np.array([k for k in start_nodes if free[k]], dtype=np.int64)
+    if seen.size:
+        starts = np.repeat(scene.start[None], seen.size, axis=0)
+        free[seen[~scene.visible(starts, pts[seen], scene.R_start, from_start=True)]] = False
     # a goal inside an inflated set (a region next to an obstacle) is joined to every tangent node
     # whose segment reaches its ball from free space; likewise a start inside an inflation
     goal_inside = not _tangent_angles_ok(scene.goal, scene)
@@ -427,14 +447,14 @@ def _sampled_route(scene: _Scene, samples: int, clearance: float) -> Route:
     iu, ju = np.triu_indices(k, 1)
     ok = np.zeros(len(iu), dtype=bool)
     from_start = iu == 0
-    to_goal = ju == 1
+    to_goal = (ju == 1) | (iu == 1)  # index 1 is the goal: (0, 1), or (1, v) for a sample v
     plain = ~from_start & ~to_goal
     ok[plain] = scene.visible(pts[iu[plain]], pts[ju[plain]])
     sg = from_start & ~to_goal
     ok[sg] = scene.visible(pts[iu[sg]], pts[ju[sg]], scene.R_start, from_start=True)
-    # edges into the goal: from the goal's side (b is the goal) with its ball unchecked
+    # edges into the goal: from a sample (a) to the goal (b) with the goal's ball unchecked
     tg = to_goal & ~from_start
-    ok[tg] = scene.visible(pts[iu[tg]], pts[ju[tg]], to_goal=True)
+    ok[tg] = scene.visible(pts[ju[tg]], pts[iu[tg]], to_goal=True)
     both = from_start & to_goal
     ok[both] = scene.visible(pts[iu[both]], pts[ju[both]], scene.R_start, to_goal=True, from_start=True)
     adj: list[list[tuple[int, float, int]]] = [[] for _ in range(k)]
@@ -442,8 +462,8 @@ def _sampled_route(scene: _Scene, samples: int, clearance: float) -> Route:
     for e in np.flatnonzero(ok).tolist():
         u, v, ww = int(iu[e]), int(ju[e]), float(w[e])
         # goal edges are directed (the goal is entered, never left)
-        if v == 1:
-            adj[u].append((v, ww, e))
+        if v == 1 or u == 1:
+            adj[v if u == 1 else u].append((1, ww, e))
             continue
         adj[u].append((v, ww, e))
         adj[v].append((u, ww, e))
@@ -467,22 +487,29 @@ def _sampled_route(scene: _Scene, samples: int, clearance: float) -> Route:
 def _pull(scene: _Scene, points: list[Array], keep: float) -> tuple[tuple[float, ...], ...]:
     """Drop vertices while the shortcut stays ``keep`` clear of every set (string pulling).
 
-    The first segment keeps the start's relaxed inflation, the last one leaves the goal ball
+    From each kept vertex the farthest later vertex it sees is kept next (all of them tested at
+    once). The first segment keeps the start's relaxed inflation, the last one leaves the goal ball
     unchecked, as in the search; interior shortcuts must clear ``keep``.
     """
     pts = _dedupe(points)
-    arr = [np.asarray(p) for p in pts]
+    arr = np.asarray(pts, dtype=float)
     radii = np.minimum(scene.R, scene.r + keep)
     out = [arr[0]]
     i = 0
     last = len(arr) - 1
     while i < last:
-        j = last
-        while j > i + 1:
+        j = i + 1
+        if last > i + 1:
             rr = np.minimum(radii, scene.R_start) if i == 0 else radii
-            if scene.visible(arr[i][None], arr[j][None], rr, to_goal=j == last, from_start=i == 0)[0]:
-                break
-            j -= 1
+            a = np.repeat(arr[i][None], last - i - 1, axis=0)
+            far = scene.visible(arr[i : i + 1], arr[last : last + 1], rr, to_goal=True, from_start=i == 0)[0]
+            if far:
+                j = last
+            else:
+                mid = scene.visible(a[:-1], arr[i + 2 : last], rr, from_start=i == 0) if last > i + 2 else []
+                seen = np.flatnonzero(mid)
+                if seen.size:
+                    j = i + 2 + int(seen[-1])
         out.append(arr[j])
         i = j
     return tuple(tuple(float(v) for v in p) for p in out)
@@ -504,4 +531,417 @@ def _no_route_text(scene: _Scene) -> str:
     return (
         f"no collision-free route from {np.round(s, 4).tolist()} to {np.round(g, 4).tolist()}: "
         "the avoided sets, inflated by the clearance, enclose the goal or the start"
+    )
+
+
+# -- the graph of the sets, kept per world: a query adds only the start's edges -------------------
+#
+# The shortest route's graph has three parts: what joins the sets to each other (2-D: the
+# bitangents of every pair of inflated circles and the free arcs between their contact points;
+# n ≥ 3: the visible pairs of points sampled on the spheres), what joins the goal to them, and what
+# joins the start to them. Only the last depends on the start. A SetGraph keeps the first, a
+# GoalTree per goal the second together with the shortest distance from every node to the goal
+# (Dijkstra run once, from the goal), and a query adds the start's edges and takes the best of
+# (start → node) + (node → goal), or a path through the start's and the goal's own points only.
+# The graph is the same as the one-shot search's (:func:`_tangent_route`, :func:`_sampled_route`),
+# so is the route's length; ``tests/test_route.py`` holds one to the other.
+
+#: An edge of the graph: a segment, or an arc of circle ``circle`` swept by ``sweep`` radians from
+#: its first node (counter-clockwise when positive).
+_Edge = tuple[str, int, float]
+
+
+@dataclass
+class GoalTree:
+    """Shortest paths from every node of a :class:`SetGraph` (and the goal's own tangent points,
+    appended after its nodes) to one goal ball: the distance ``dist[k]`` and the next node ``step[k]``
+    (``len(pts)``: the goal itself)."""
+
+    goal: Array
+    goal_radius: float
+    pts: Array
+    on_circle: list[int]
+    angle: list[float]
+    dist: Array
+    step: list[int]
+    edges: dict[tuple[int, int], _Edge]
+    inside: bool
+    by_circle: dict[int, list[int]] = field(default_factory=dict)
+
+
+@dataclass
+class SetGraph:
+    """The part of the route graph that depends only on the sets (see the comment above): the inflated
+    balls, the nodes (2-D: free bitangent contact points, with their circle and angle; n ≥ 3: free
+    sphere samples), the edges between them, and in 2-D each circle's crossing angles (where another
+    inflated circle or the workspace boundary cuts it) and its nodes by angle."""
+
+    balls: tuple[Ball, ...]
+    clearance: float
+    workspace_radius: float | None
+    samples: int
+    n: int
+    c: Array
+    R: Array
+    pts: Array
+    on_circle: list[int]
+    angle: list[float]
+    adj: list[list[tuple[int, float]]]
+    edges: dict[tuple[int, int], _Edge]
+    crossings: list[Array]
+    by_circle: list[tuple[Array, Array]]
+    trees: dict[tuple[tuple[float, ...], float], GoalTree] = field(default_factory=dict)
+
+    def scene(self, start: Array, goal: Array, goal_radius: float, start_radius: float = 0.0) -> _Scene:
+        return _Scene(
+            self.balls, self.clearance, self.workspace_radius, start, goal, goal_radius, start_radius
+        )
+
+    # -- arcs on a circle (2-D) --------------------------------------------------------------------
+    def free_arc(self, i: int, a: float, sweep: float) -> bool:
+        """Whether the arc of circle i from angle a over the signed ``sweep`` crosses no other set (its
+        end points are free, so a crossing strictly inside is what blocks it)."""
+        cr = self.crossings[i]
+        if not cr.size or abs(sweep) <= 1e-12:
+            return True
+        lo, width = (a, sweep) if sweep > 0 else (a + sweep, -sweep)
+        rel = (cr - lo) % (2 * math.pi)
+        return not bool(np.any((rel > 1e-12) & (rel < width - 1e-12)))
+
+    def _empty_between(self, i: int, a: float, sweep: float) -> bool:
+        """Whether no graph node of circle i lies strictly inside the arc from a over ``sweep``."""
+        angles, _ = self.by_circle[i]
+        if not angles.size:
+            return True
+        lo, width = (a, sweep) if sweep > 0 else (a + sweep, -sweep)
+        rel = (angles - lo) % (2 * math.pi)
+        return not bool(np.any((rel > 1e-12) & (rel < width - 1e-12)))
+
+    def neighbours(self, i: int, th: float) -> list[tuple[int, float, float]]:
+        """A free point of circle i at angle th: the graph nodes of that circle next to it either way,
+        as (node, arc length, signed sweep from th), over free arcs only."""
+        angles, nodes = self.by_circle[i]
+        if not angles.size:
+            return []
+        a = th % (2 * math.pi)
+        k = int(np.searchsorted(angles, a))
+        after, before = k % angles.size, (k - 1) % angles.size
+        out = []
+        for j, ccw in ((after, True), (before, False)):
+            sweep = (
+                (float(angles[j]) - a) % (2 * math.pi) if ccw else -((a - float(angles[j])) % (2 * math.pi))
+            )
+            if self.free_arc(i, a, sweep):
+                out.append((int(nodes[j]), float(self.R[i]) * abs(sweep), sweep))
+        return out
+
+    def chords(self, out: list[Array], i: int, a0: float, sweep: float) -> None:
+        """Append the interior points of inscribed chords along circle i from a0 over ``sweep``
+        (sagitta at most a quarter of the clearance)."""
+        Ri = float(self.R[i])
+        max_step = 2 * math.acos(max(-1.0, 1.0 - self.clearance / (2 * Ri)))
+        k = max(1, math.ceil(abs(sweep) / max(max_step, 1e-3)))
+        for j in range(1, k):
+            th = a0 + sweep * j / k
+            out.append(self.c[i] + Ri * np.array([math.cos(th), math.sin(th)]))
+
+    # -- the end points' edges ---------------------------------------------------------------------
+    def tangents(
+        self, scene: _Scene, p: Array, radii: Array, into_goal: bool
+    ) -> tuple[Array, list[int], list[float], Array]:
+        """2-D: p's free tangent points on every inflated circle, and which of them are joined to p by a
+        visible segment (the start's relaxed inflation ``radii``; the goal's ball unchecked
+        ``into_goal``). The others are still nodes of the graph: arcs reach them."""
+        pts: list[Array] = []
+        circ: list[int] = []
+        ang: list[float] = []
+        for i in range(len(self.R)):
+            for th in _tangent_angles(p, self.c[i], float(self.R[i])):
+                pts.append(self.c[i] + self.R[i] * np.array([math.cos(th), math.sin(th)]))
+                circ.append(i)
+                ang.append(th)
+        if not pts:
+            return np.zeros((0, self.n)), [], [], np.zeros(0, dtype=bool)
+        q = np.array(pts)
+        free = scene.point_free(q)
+        keep = np.flatnonzero(free).tolist()
+        q = q[keep]
+        seen = self.seen(scene, p, q, radii, into_goal)
+        return q, [circ[k] for k in keep], [ang[k] for k in keep], seen
+
+    def seen(self, scene: _Scene, p: Array, targets: Array, radii: Array, into_goal: bool) -> Array:
+        """Mask of the ``targets`` joined to p by a visible segment (p → target, or target → goal)."""
+        if not targets.shape[0]:
+            return np.zeros(0, dtype=bool)
+        a = np.repeat(p[None], targets.shape[0], axis=0)
+        if into_goal:
+            return scene.visible(targets, a, radii, to_goal=True)
+        return scene.visible(a, targets, radii, from_start=True)
+
+    # -- the tree toward a goal, and a query -----------------------------------------------------------
+    def toward(self, goal: tuple[float, ...], goal_radius: float) -> GoalTree:
+        """The shortest-path tree toward ``goal`` (a ball of ``goal_radius``), built on first use."""
+        key = (goal, goal_radius)
+        tree = self.trees.get(key)
+        if tree is None:
+            tree = self.trees[key] = self._tree(np.asarray(goal, dtype=float), goal_radius)
+        return tree
+
+    def _tree(self, g: Array, goal_radius: float) -> GoalTree:
+        scene = self.scene(g, g, goal_radius)
+        k0 = self.pts.shape[0]
+        inside = self.n != 2 or not _tangent_angles_ok(g, scene)
+        if self.n == 2:
+            q, circ, ang, sees = self.tangents(scene, g, scene.R, True)
+        else:
+            q, circ, ang, sees = np.zeros((0, self.n)), [], [], np.zeros(0, dtype=bool)
+        pts = np.vstack([self.pts, q])
+        goal_node = len(pts)
+        adj = [list(e) for e in self.adj] + [[] for _ in range(len(q) + 1)]
+        edges = dict(self.edges)
+        for j in range(len(q)):
+            u = k0 + j
+            if sees[j]:
+                adj[u].append((goal_node, float(np.linalg.norm(g - q[j]))))
+                edges[(u, goal_node)] = ("segment", -1, 0.0)
+            for nb, w, sweep in self.neighbours(circ[j], ang[j]):
+                adj[u].append((nb, w))
+                adj[nb].append((u, w))
+                edges[(u, nb)] = ("arc", circ[j], sweep)
+                edges[(nb, u)] = ("arc", circ[j], -sweep)
+        if inside:  # every node whose segment reaches the goal's ball from free space
+            ok = self.seen(scene, g, self.pts, scene.R, True)
+            for nb in np.flatnonzero(ok).tolist():
+                adj[nb].append((goal_node, float(np.linalg.norm(g - self.pts[nb]))))
+                edges[(nb, goal_node)] = ("segment", -1, 0.0)
+        into: list[list[tuple[int, float]]] = [[] for _ in range(goal_node + 1)]
+        for u, es in enumerate(adj):
+            for v, w in es:
+                into[v].append((u, w))
+        dist = [math.inf] * (goal_node + 1)
+        step = [-1] * (goal_node + 1)
+        dist[goal_node] = 0.0
+        heap = [(0.0, goal_node)]
+        while heap:
+            d, v = heapq.heappop(heap)
+            if d > dist[v]:
+                continue
+            for u, w in into[v]:
+                if d + w < dist[u]:
+                    dist[u], step[u] = d + w, v
+                    heapq.heappush(heap, (d + w, u))
+        by_circle: dict[int, list[int]] = {}
+        for j, ci in enumerate(circ):
+            by_circle.setdefault(ci, []).append(k0 + j)
+        return GoalTree(
+            g,
+            goal_radius,
+            pts,
+            self.on_circle + circ,
+            self.angle + ang,
+            np.array(dist[:goal_node]),
+            step,
+            edges,
+            inside,
+            by_circle,
+        )
+
+    def route(self, scene: _Scene, tree: GoalTree) -> Route:
+        """The shortest route from ``scene.start`` to the tree's goal through the graph."""
+        s = scene.start
+        goal_node = len(tree.pts)
+        # the best way in: (length, the start's tangent point j or −1, the sweep of its arc, the tree node)
+        best: tuple[float, int, float, int] = (math.inf, -1, 0.0, -1)
+        inside = self.n != 2 or not _tangent_angles_ok(s, scene)
+        q = np.zeros((0, self.n))
+        circ: list[int] = []
+        ang: list[float] = []
+        if self.n == 2:  # the start's tangent points (on the circles it is outside of)
+            q, circ, ang, sees = self.tangents(scene, s, scene.R_start, False)
+            keep = np.flatnonzero(sees).tolist()
+            q, circ, ang = q[keep], [circ[k] for k in keep], [ang[k] for k in keep]
+            lead = np.linalg.norm(q - s, axis=1).tolist()
+            to_goal = self.seen(scene, tree.goal, q, scene.R, True) if tree.inside else np.zeros(len(q), bool)
+            for j in range(len(q)):
+                for nb, w, sweep in self.neighbours(circ[j], ang[j]):
+                    total = lead[j] + w + float(tree.dist[nb])
+                    if total < best[0]:
+                        best = (total, j, sweep, nb)
+                for u in tree.by_circle.get(circ[j], ()):  # the goal's tangent points, no node between
+                    for sweep in self._sweeps(ang[j], tree.angle[u]):
+                        total = lead[j] + float(self.R[circ[j]]) * abs(sweep) + float(tree.dist[u])
+                        if (
+                            total < best[0]
+                            and self.free_arc(circ[j], ang[j], sweep)
+                            and self._empty_between(circ[j], ang[j], sweep)
+                        ):
+                            best = (total, j, sweep, u)
+                if to_goal[j]:
+                    total = lead[j] + float(np.linalg.norm(tree.goal - q[j]))
+                    if total < best[0]:
+                        best = (total, j, 0.0, goal_node)
+        if inside:  # the start also joins every node (and every tangent point of the goal) it sees
+            ok = self.seen(scene, s, tree.pts, scene.R_start, False)
+            nodes = np.flatnonzero(ok)
+            if nodes.size:
+                totals = np.linalg.norm(tree.pts[nodes] - s, axis=1) + tree.dist[nodes]
+                k = int(np.argmin(totals))
+                if float(totals[k]) < best[0]:
+                    best = (float(totals[k]), -1, 0.0, int(nodes[k]))
+        length, j, sweep, node = best
+        if not math.isfinite(length):
+            raise RouteError(_no_route_text(scene))
+        out: list[Array] = [s]
+        if j >= 0:
+            out.append(q[j])
+            if node != goal_node:
+                self.chords(out, circ[j], ang[j], sweep)
+        while node != goal_node:
+            out.append(tree.pts[node])
+            nxt = tree.step[node]
+            kind, circle, arc = tree.edges[(node, nxt)]
+            if kind == "arc" and nxt != goal_node:
+                self.chords(out, circle, tree.angle[node], arc)
+            node = nxt
+        out.append(tree.goal)
+        method = "tangent graph" if self.n == 2 else f"visibility graph ({self.samples} samples per sphere)"
+        return Route(_pull(scene, out, 0.5 * self.clearance), length, method)
+
+    @staticmethod
+    def _sweeps(a: float, b: float) -> tuple[float, float]:
+        """The two signed sweeps from angle a to angle b (counter-clockwise, clockwise)."""
+        ccw = (b - a) % (2 * math.pi)
+        return ccw, ccw - 2 * math.pi
+
+
+@functools.lru_cache(maxsize=64)
+def _graph(
+    balls: tuple[tuple[tuple[float, ...], float], ...], clearance: float, ws: float | None, samples: int
+) -> SetGraph:
+    """The graph of one family of sets, built once per process (a world's modes reuse theirs)."""
+    found = tuple(Ball(c, r) for c, r in balls)
+    n = len(balls[0][0])
+    if n == 2:
+        return _sets_2d(found, clearance, ws, samples)
+    return _sets_nd(found, clearance, ws, samples)
+
+
+def _sets_2d(balls: tuple[Ball, ...], clearance: float, ws: float | None, samples: int) -> SetGraph:
+    """The tangent graph of the inflated circles: free bitangent contact points, the visible bitangent
+    segments, and the free arcs between angularly consecutive nodes of each circle."""
+    zero = np.zeros(2)
+    scene = _Scene(balls, clearance, ws, zero, zero, 0.0)
+    m = len(scene.R)
+    pts: list[Array] = []
+    on_circle: list[int] = []
+    angle: list[float] = []
+    pairs: list[tuple[int, int]] = []
+
+    def node(i: int, th: float) -> int:
+        pts.append(scene.c[i] + scene.R[i] * np.array([math.cos(th), math.sin(th)]))
+        on_circle.append(i)
+        angle.append(th % (2 * math.pi))
+        return len(pts) - 1
+
+    for i in range(m):
+        for j in range(i + 1, m):
+            for t1, t2 in _bitangents(scene.c[i], float(scene.R[i]), scene.c[j], float(scene.R[j])):
+                pairs.append((node(i, t1), node(j, t2)))
+    arr = np.array(pts).reshape(-1, 2)
+    free = scene.point_free(arr) if len(arr) else np.zeros(0, dtype=bool)
+    # renumber the free nodes
+    keep = np.flatnonzero(free)
+    new = {int(k): j for j, k in enumerate(keep.tolist())}
+    adj: list[list[tuple[int, float]]] = [[] for _ in keep]
+    edges: dict[tuple[int, int], _Edge] = {}
+    cand = [(new[u], new[v]) for u, v in pairs if u in new and v in new]
+    P = arr[keep]
+    if cand:
+        ok = scene.visible(P[[u for u, _ in cand]], P[[v for _, v in cand]])
+        for (u, v), good in zip(cand, ok.tolist(), strict=True):
+            if good:
+                w = float(np.linalg.norm(P[v] - P[u]))
+                adj[u].append((v, w))
+                adj[v].append((u, w))
+                edges[(u, v)] = edges[(v, u)] = ("segment", -1, 0.0)
+    circ = [on_circle[k] for k in keep.tolist()]
+    ang = [angle[k] for k in keep.tolist()]
+    crossings = [_crossing_angles(i, scene) for i in range(m)]
+    by_circle: list[tuple[Array, Array]] = []
+    graph = SetGraph(
+        balls, clearance, ws, samples, 2, scene.c, scene.R, P, circ, ang, adj, edges, crossings, []
+    )
+    for i in range(m):
+        ks = [k for k in range(len(P)) if circ[k] == i]
+        ks.sort(key=lambda k: ang[k])
+        by_circle.append((np.array([ang[k] for k in ks], dtype=float), np.array(ks, dtype=np.int64)))
+    graph.by_circle = by_circle
+    for i in range(m):  # arcs between consecutive nodes of each circle
+        angles, nodes = by_circle[i]
+        if nodes.size < 2:
+            continue
+        for k in range(nodes.size):
+            u, v = int(nodes[k]), int(nodes[(k + 1) % nodes.size])
+            sweep = (float(angles[(k + 1) % nodes.size]) - float(angles[k])) % (2 * math.pi)
+            if nodes.size == 2 and k == 1 and sweep == 0.0:
+                continue
+            if graph.free_arc(i, float(angles[k]), sweep):
+                w = float(scene.R[i]) * sweep
+                adj[u].append((v, w))
+                adj[v].append((u, w))
+                edges[(u, v)], edges[(v, u)] = ("arc", i, sweep), ("arc", i, -sweep)
+    return graph
+
+
+def _crossing_angles(i: int, scene: _Scene) -> Array:
+    """The angles where another inflated circle or the shrunk workspace boundary cuts circle i, sorted."""
+    ci, Ri = scene.c[i], float(scene.R[i])
+    out: list[float] = []
+    blockers: list[tuple[Array, float, bool]] = [
+        (scene.c[j], float(scene.R[j]), False) for j in range(len(scene.R)) if j != i
+    ]
+    if math.isfinite(scene.ws):
+        blockers.append((np.zeros(2), scene.ws, True))
+    for cj, Rj, outer in blockers:
+        d = cj - ci
+        dist = float(np.hypot(d[0], d[1]))
+        if dist == 0.0 or (not outer and dist >= Ri + Rj):
+            continue
+        x = (dist * dist + Ri * Ri - Rj * Rj) / (2 * dist)
+        if abs(x) >= Ri:
+            continue
+        base = math.atan2(d[1], d[0])
+        half = math.acos(x / Ri)
+        out.extend(((base + half) % (2 * math.pi), (base - half) % (2 * math.pi)))
+    return np.sort(np.array(out, dtype=float))
+
+
+def _sets_nd(balls: tuple[Ball, ...], clearance: float, ws: float | None, samples: int) -> SetGraph:
+    """n ≥ 3: the free sphere samples of :func:`_sampled_route` and their visible pairs."""
+    n = len(balls[0].center)
+    zero = np.zeros(n)
+    scene = _Scene(balls, clearance, ws, zero, zero, 0.0)
+    dirs = _fibonacci_sphere(n, samples)
+    spacing = min(1.2, 2.0 * math.sqrt(4 * math.pi / samples))
+    lift = 1.0 / math.cos(spacing / 2)
+    pts = (
+        np.vstack([scene.c[i] + scene.R[i] * lift * dirs for i in range(len(scene.R))])
+        if len(scene.R)
+        else np.zeros((0, n))
+    )
+    pts = pts[scene.point_free(pts)] if len(pts) else pts
+    k = len(pts)
+    adj: list[list[tuple[int, float]]] = [[] for _ in range(k)]
+    edges: dict[tuple[int, int], _Edge] = {}
+    if k > 1:
+        iu, ju = np.triu_indices(k, 1)
+        ok = scene.visible(pts[iu], pts[ju])
+        w = np.linalg.norm(pts[ju] - pts[iu], axis=1)
+        for e in np.flatnonzero(ok).tolist():
+            u, v, ww = int(iu[e]), int(ju[e]), float(w[e])
+            adj[u].append((v, ww))
+            adj[v].append((u, ww))
+            edges[(u, v)] = edges[(v, u)] = ("segment", -1, 0.0)
+    return SetGraph(
+        balls, clearance, ws, samples, n, scene.c, scene.R, pts, [-1] * k, [0.0] * k, adj, edges, [], []
     )
