@@ -332,7 +332,8 @@ def _tangent_route(scene: _Scene, clearance: float) -> Route:
     seen = np.array([k for k in start_nodes if free[k]], dtype=np.int64)
     if seen.size:
         starts = np.repeat(scene.start[None], seen.size, axis=0)
-        free[seen[~scene.visible(starts, pts[seen], scene.R_start, from_start=True)]] = False
+        sees = np.asarray(scene.visible(starts, pts[seen], scene.R_start, from_start=True), dtype=bool)
+        free[seen[~sees]] = False
     # a goal inside an inflated set (a region next to an obstacle) is joined to every tangent node
     # whose segment reaches its ball from free space; likewise a start inside an inflation
     goal_inside = not _tangent_angles_ok(scene.goal, scene)
@@ -506,8 +507,11 @@ def _pull(scene: _Scene, points: list[Array], keep: float) -> tuple[tuple[float,
             if far:
                 j = last
             else:
-                mid = scene.visible(a[:-1], arr[i + 2 : last], rr, from_start=i == 0) if last > i + 2 else []
-                seen = np.flatnonzero(mid)
+                seen = (
+                    np.flatnonzero(scene.visible(a[:-1], arr[i + 2 : last], rr, from_start=i == 0))
+                    if last > i + 2
+                    else np.zeros(0, dtype=np.int64)
+                )
                 if seen.size:
                     j = i + 2 + int(seen[-1])
         out.append(arr[j])
