@@ -136,7 +136,7 @@ def plan(
         hint = f"none of the {len(failed)} alternatives (bounded DNF) can be planned; the others: {others}"
         raise type(err)(err.reason, source=spec.source, span=err.span, hint=hint) from None
     best = min(range(len(tried)), key=lambda i: tried[i][1])
-    alt, cost, (d, s, h, warnings, guided) = tried[best]
+    alt, cost, (d, s, h, warnings, guided, example) = tried[best]
     report: list[Branch] = []
     if len(alternatives) > 1:
         for i, (f, c, _) in enumerate(tried):
@@ -148,10 +148,14 @@ def plan(
             report.append(Branch(to_text(f), c, i == best, why))
         for f, err in failed:
             report.append(Branch(to_text(f), None, False, _reason(err)))
-    return Plan(spec, alt if len(alternatives) > 1 else normal, d, s, h, warnings, guided, tuple(report))
+    return Plan(
+        spec, alt if len(alternatives) > 1 else normal, d, s, h, warnings, guided, tuple(report), example
+    )
 
 
-_Planned = tuple[Decomposition, Schedule, HybridAutomaton, tuple[str, ...], "tuple[Approach, ...]"]
+_Planned = tuple[
+    Decomposition, Schedule, HybridAutomaton, tuple[str, ...], "tuple[Approach, ...]", HybridAutomaton | None
+]
 
 
 def _reason(e: MitlError) -> str:
@@ -174,20 +178,23 @@ def _plan_branch(
     )
     warnings: tuple[str, ...] = s.warnings
     guided: tuple[Approach, ...] = ()
+    example: HybridAutomaton | None = None
     if world is not None:
-        from mitlnav.plan.guidance import refine
+        from mitlnav.plan.guidance import refine, route_at_run_time
         from mitlnav.plan.preflight import preflight  # numpy: only when a world is given
 
         warnings += preflight(h, world)
         if guide:
-            h, guided = refine(h, world)
+            h = route_at_run_time(h, world)
+            legs, guided = refine(h, world)
             if guided:
                 from mitlnav.plan.feasibility import refuse_funnel_speed
 
-                # the legs flown are the guided ones: their funnels into small via-point balls end
-                # later than the direct reach the preflight walked
-                refuse_funnel_speed(h, world)
-    return d, s, h, warnings, guided
+                # flown from the world's start, the reach is guided: its funnels into small via-point
+                # balls end later than the direct reach the preflight walked
+                refuse_funnel_speed(legs, world)
+                example = legs
+    return d, s, h, warnings, guided, example
 
 
 def simulation_horizon(p: Plan) -> float:

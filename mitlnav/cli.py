@@ -144,9 +144,16 @@ def compile_cmd(
     choice = _branch_lines(p.branches)
     unnamed = _unnamed_obstacles(s, w)
     name = "<stdin>" if str(spec) == "-" else str(spec)
-    title = f"{name}: {len(p.schedule.visits)} visit(s), {len(p.automaton.Q)} modes"
+    shown = p.example or p.automaton
+    title = f"{name}: {len(p.schedule.visits)} visit(s), {len(shown.Q)} modes"
+    if p.example is not None:  # the legs are those flown from the world's start
+        choice = [
+            *choice,
+            "the legs (reach:…@k) are an example, from the world's start: a reach is routed afresh from "
+            "wherever the robot is when it is flown (docs/guidance.md)",
+        ]
     stem = "stdin" if str(spec) == "-" else spec.stem
-    text = export.render(fmt, p.automaton, title="\n".join([title, *choice, *unnamed]), name=stem)
+    text = export.render(fmt, shown, title="\n".join([title, *choice, *unnamed]), name=stem)
     if fmt != "text":
         for line in [*choice, *unnamed]:
             click.echo(f"note: {line.strip()}", err=True)

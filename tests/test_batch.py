@@ -122,9 +122,14 @@ def _agree(b, ref):
         assert m.event == r.event
 
 
-def test_paper_world_starts_agree_with_the_reference():
-    """The paper's start, the B/O2 trap [12, 8] (a stall) and the M₄ ray [0, −12], run together."""
-    w, p, T = _plan(SPECS / "paper.yaml")
+@pytest.mark.parametrize("guide", [True, False])
+def test_paper_world_starts_agree_with_the_reference(guide):
+    """The paper's start, the B/O2 trap [12, 8] and the M₄ ray [0, −12], run together; routed from
+    where they start (docs/guidance.md) every one completes, and with the paper's field alone the
+    trap is a stall, in both engines alike."""
+    w = api.load_world(SPECS / "paper.yaml")
+    p = api.plan(api.spec_of_world(w), w, guide=guide)
+    T = api.simulation_horizon(p)
     starts = [w.start, (12.0, 8.0), (0.0, -12.0), (-13.0, -2.0), (9.0, -9.0)]
     runs = simulate_batch(p.automaton, w, np.array(starts), t_final=T)
     outcomes = []
@@ -134,8 +139,12 @@ def test_paper_world_starts_agree_with_the_reference():
         outcomes.append(b.outcome)
         assert b.start == pytest.approx(s)
         assert np.all(np.diff(b.trajectory.t) > 0)
-    assert "stalled" in outcomes and "done" in outcomes
-    assert runs[1].cause == "stalled" and "nearest sets: B" in runs[1].reason
+    if guide:
+        assert outcomes == ["done"] * len(starts)
+        assert runs[1].legs and all(leg.name.startswith("reach:A@") for leg in runs[1].legs)
+    else:
+        assert "stalled" in outcomes and "done" in outcomes
+        assert runs[1].cause == "stalled" and "nearest sets: B" in runs[1].reason
 
 
 @pytest.mark.parametrize("name", ["chain", "fig3", "patrol", "space", "stay", "window_avoid", "wait_leave"])
@@ -166,13 +175,15 @@ def test_guided_legs_agree_with_the_reference():
     w = api.load_world(SPECS / "paper.yaml")
     w = __import__("dataclasses").replace(w, start=(12.0, 8.0))
     p = api.plan(api.spec_of_world(w), w)
-    assert any(m.kind == "leg" for m in p.automaton.modes())
+    assert p.example is not None and any(m.kind == "leg" for m in p.example.modes())
     T = api.simulation_horizon(p)
     starts = [(12.0, 8.0), (11.5, 8.5), (12.5, 6.0)]
-    runs = simulate_batch(p.automaton, w, np.array(starts), t_final=T)
-    for s, b in zip(starts, runs, strict=True):
-        _agree(b, simulate(p.automaton, w, x0=s, t_final=T))
-    assert runs[0].outcome == "done"
+    # the automaton flown routes each start from where it is; the example flies the world start's legs
+    for h in (p.automaton, p.example):
+        runs = simulate_batch(h, w, np.array(starts), t_final=T)
+        for s, b in zip(starts, runs, strict=True):
+            _agree(b, simulate(h, w, x0=s, t_final=T))
+        assert runs[0].outcome == "done"
 
 
 def _with_disturbance(w, bound, kind="random", seed=0):
@@ -322,4 +333,6 @@ def test_random_paper_starts_agree_with_the_reference():
         assert b.nearest_obstacle == ref.nearest_obstacle
         assert [m.name for m in b.modes] == [m.name for m in ref.modes]
         assert abs(b.rhs_evaluations - ref.rhs_evaluations) <= 0.01 * ref.rhs_evaluations
-    assert {b.outcome for b in runs} == {"done", "stalled"}  # both kinds of run are compared
+    # routed from where they start (docs/guidance.md), none of the 16 is trapped behind B ∪ O1 ∪ O2
+    assert {b.outcome for b in runs} == {"done"}
+    assert any(b.legs for b in runs)  # and guided runs are among those compared

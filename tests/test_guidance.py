@@ -33,9 +33,16 @@ def _at(start: tuple[float, ...]) -> api.World:  # type: ignore[name-defined]
 
 def test_section_v_is_not_guided_and_reproduces():
     p = api.plan(api.spec_of_world(PAPER), PAPER)
-    assert p.guidance == ()
-    assert p.automaton == api.plan(api.spec_of_world(PAPER), PAPER, guide=False).automaton
+    assert p.guidance == () and p.example is None
+    plain = api.plan(api.spec_of_world(PAPER), PAPER, guide=False).automaton
+    # the same automaton, but that its reach modes are routed when they are flown (flow.guide)
+    unrouted = tuple(
+        dataclasses.replace(m, flow=dataclasses.replace(m.flow, guide=None)) for m in p.automaton.modes()
+    )
+    assert unrouted == plain.mode_table
+    assert p.automaton.mode("reach:A").flow.guide == pytest.approx(0.405)
     r = api.run(p, PAPER)
+    assert r.legs == ()
     assert r.events["tau1"] == pytest.approx(3.9817, abs=5e-5)
     assert r.events["tau2"] == pytest.approx(9.7488, abs=5e-5)  # B entered margin = 0.001 deep
 
@@ -65,7 +72,8 @@ def test_a_guided_reach_splits_into_legs_with_shares_of_the_deadline():
     w = _at(BEHIND)
     p = api.plan(api.spec_of_world(w), w)
     (a,) = p.guidance
-    h = p.automaton
+    h = p.example  # the legs flown from the world's start, as compile --world shows them
+    assert h is not None
     legs = [m for m in h.modes() if m.kind == "leg"]
     assert [m.name for m in legs] == [f"reach:A@{k}" for k in range(1, len(legs) + 1)]
     assert h.initial == "reach:A@1"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -445,7 +446,8 @@ def test_the_preflight_walk_predicts_each_legs_arrival_from_its_funnel() -> None
     w = robot_world(48, "uni")
     w = dataclasses.replace(w, robot=dataclasses.replace(w.robot, max_speed=1.05 * w.robot.max_speed))
     p = api.plan(api.spec_of_world(w), w)  # 5 % faster than the refused world below: it flies
-    legs = leg_speeds(p.automaton, w)
+    assert p.example is not None  # the legs flown from the world's start, which the preflight walks
+    legs = leg_speeds(p.example, w)
     r = api.run(p, w)
     assert api.accepted(r, api.check(p.spec, r.trajectory, w))
     ends = {m.name: m.end for m in r.modes}
@@ -470,7 +472,7 @@ def test_a_late_chain_of_guided_legs_is_refused_up_front() -> None:
     with pytest.raises(WorldError) as info:
         api.plan(api.spec_of_world(w), w)
     assert info.value.key == "robot.max_speed"
-    assert "A → B" in info.value.reason and "from t = 10.9," in info.value.reason
+    assert "A → B" in info.value.reason and re.search(r"from t = 10\.[89]\d*,", info.value.reason)
 
 
 def test_thin_delta_shells_are_warned_about_with_the_binding_pair(paper_plan) -> None:

@@ -313,7 +313,7 @@ def test_repeats_have_their_own_seeds_and_group_per_start(disturbed_serial):
     ok = [all(r.satisfied is True for r in table.rows if r.start_index == i) for i in range(4)]
     assert s.starts_satisfied == sum(ok) and s.satisfied == sum(r.satisfied is True for r in table.rows)
     assert [list(x) for x in s.retry] == [list(starts[i]) for i in range(4) if not ok[i]]
-    assert not ok[3]  # the B/O2 trap stalls under any disturbance
+    assert ok[3]  # the B/O2 trap start, routed from where it starts, is satisfied under the disturbance
     rec = table.records()[0]
     assert (rec["start"], rec["repeat"], rec["disturbance_seed"]) == (0, 0, sw.disturbance_seed(4, 0, 0))
     assert table.columns()[:5] == ["run", "start", "repeat", "disturbance_seed", "x1"]

@@ -16,6 +16,7 @@ once, with numpy or the compiled kernel (:mod:`mitlnav.control.kernels`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -24,7 +25,7 @@ from numpy.typing import NDArray
 
 from mitlnav.control import kernels
 from mitlnav.control.disturbance import DisturbanceRows, disturbance_rows
-from mitlnav.control.fleet import Fleet, Status
+from mitlnav.control.fleet import CHECK_PERIOD, Fleet, LegRun, Status
 from mitlnav.control.flows import ModeRun, Outcome, initial_heading
 from mitlnav.control.kernels import StepCode, Watch, field_rows, step_rows
 from mitlnav.control.modes import TIME_LIMIT, Rule, distinct, enter_all, rules, stalled
@@ -89,6 +90,7 @@ class BatchRun:
     steps: int
     obstacle_minima: Mapping[str, float] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    legs: tuple[LegRun, ...] = ()
 
 
 class _Engine:
@@ -103,7 +105,8 @@ class _Engine:
         compiled: bool,
         disturbance: DisturbanceRows | None = None,
     ) -> None:
-        self.fleet = fl = Fleet(h, world, starts, t_final)
+        period = CHECK_PERIOD if disturbance is not None else math.inf  # pushed off its way, it re-routes
+        self.fleet = fl = Fleet(h, world, starts, t_final, check_period=period)
         self.rules = rules(fl)
         opts = world.simulation
         self.rtol, self.atol, self.max_step = opts.rtol, opts.atol, opts.max_step
@@ -496,6 +499,7 @@ class _Engine:
                     int(self.steps[i]),
                     r.obstacle_minima,
                     r.notes,
+                    r.legs,
                 )
             )
         return out

@@ -44,17 +44,30 @@ from mitlnav.control.rk45 import dot
 from mitlnav.control.robots import SPEED_HEADROOM, Unicycle, kinematics
 from mitlnav.plan.automaton import HybridAutomaton
 from mitlnav.plan.bounds import At
+from mitlnav.plan.guidance import Approach
 from mitlnav.trajectory import Trajectory
 from mitlnav.world.inflate import inflated
 from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Phase, World
 
-__all__ = ["Fleet", "FieldTables", "StartRecord", "Status", "TASK_NONE", "TASK_CIRCLE", "TASK_CONVERGE"]
+__all__ = [
+    "Fleet",
+    "FieldTables",
+    "StartRecord",
+    "Status",
+    "LegRun",
+    "TASK_NONE",
+    "TASK_CIRCLE",
+    "TASK_CONVERGE",
+]
 
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 #: The task law of a task mode, as the field tables code it.
 TASK_NONE, TASK_CIRCLE, TASK_CONVERGE = 0, 1, 2
+
+#: How often (s) a routed reach checks its way where the robot can be pushed off it (docs/guidance.md).
+CHECK_PERIOD = 0.5
 
 #: u_β's widened band around the rays Mᵢ (docs/numerics.md §5) and the angular tolerance of Mᵢ itself.
 BAND_ANGLE, RAY_TOL = 0.2, 1e-9
@@ -64,7 +77,19 @@ class Status:
     """Where a start is in its mode: ``ENTER`` (the mode's entry rules are due), ``RUN`` (integrating
     or flying its field), ``OVER`` (the run ended)."""
 
-    ENTER, RUN, OVER = 0, 1, 2
+    ENTER, RUN, OVER, RESTART = 0, 1, 2, 3
+
+
+@dataclass(frozen=True, slots=True)
+class LegRun:
+    """One leg a guided reach flew (docs/guidance.md): its label (``reach:A@2``), via-point, arrival
+    radius, deadline (absolute), and why the reach was routed."""
+
+    name: str
+    via: tuple[float, ...]
+    radius: float
+    deadline: float
+    reason: str = ""
 
 
 class FieldTables(NamedTuple):
@@ -128,6 +153,7 @@ class StartRecord:
     peak_speed: float
     obstacle_minima: Mapping[str, float]
     notes: tuple[str, ...]
+    legs: tuple[LegRun, ...] = ()
 
 
 class Fleet:
@@ -135,9 +161,19 @@ class Fleet:
 
     ``states`` has shape (N, m): the robot's full states (m = n for the single integrator, (x, y, θ)
     for the unicycle). ``t_final`` is the end of the trace; a terminal mode holds position until then.
+    ``check_period`` (s): how often a routed reach checks that the robot is still on its way
+    (:class:`~mitlnav.control.modes.Reach`); infinite for a robot nothing pushes off it.
     """
 
-    def __init__(self, h: HybridAutomaton, world: World, states: Array, t_final: float) -> None:
+    def __init__(
+        self,
+        h: HybridAutomaton,
+        world: World,
+        states: Array,
+        t_final: float,
+        *,
+        check_period: float = math.inf,
+    ) -> None:
         self.h, self.world, self.t_final = h, world, float(t_final)
         self.robot = kinematics(world.robot, world.dimension)
         self.unicycle = isinstance(self.robot, Unicycle)
@@ -188,6 +224,17 @@ class Fleet:
             e: np.full(N, np.nan) for e in h.E if e not in ("elapsed", "violation")
         }
         self.evals = np.zeros(N, dtype=np.int64)  # the engines' work, for the task budget
+        # a reach's guard ball (its region's, or a leg's via-point), and a guided reach's route
+        self.guard_c = np.zeros((N, n))
+        self.guard_r = np.zeros(N)
+        self.leg = np.zeros(N, dtype=np.int64)  # the leg being flown (1, 2, …), 0 on the final approach
+        self.routes: list[tuple[Approach, list[float]] | None] = [None] * N  # the route, legs' deadlines
+        self.seg_a, self.seg_b = np.zeros((N, n)), np.zeros((N, n))  # the stretch the robot flies now
+        #: re-check a reach's route every ``check_period`` s (docs/guidance.md) — set by engines whose
+        #: robot can be pushed off it (a disturbance, a sampled loop's noise); inf: never
+        self.check_period = float(check_period)
+        self.check_at = np.full(N, np.inf)
+        self.legs_flown: list[list[LegRun]] = [[] for _ in range(N)]
         #: seconds taken off every deadline u_γ aims at: a sampled loop's detection delay (else 0)
         self.deadline_budget = 0.0
         # results
@@ -255,6 +302,10 @@ class Fleet:
         self.q[idx] = self.index[target]
         self.label[idx] = self.q[idx]
         self.status[idx] = Status.ENTER
+        self.leg[idx] = 0
+        self.check_at[idx] = np.inf
+        for i in np.atleast_1d(idx).tolist():
+            self.routes[i] = None
 
     def nearest(self, x: Array, k: int = 3) -> str:
         """The ``k`` sets nearest to the point ``x``, with their clearances (for reasons)."""
@@ -489,6 +540,7 @@ class Fleet:
                     peak[i],
                     dict(zip(obstacles, minima[i], strict=True)),
                     tuple(self.notes[i]),
+                    tuple(self.legs_flown[i]),
                 )
             )
         return out

@@ -20,6 +20,7 @@ guided reach), :class:`Task`, :class:`Wait`; ``done`` and ``violated`` hold posi
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -27,12 +28,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mitlnav.control.fields import attract_xi_batch, circle_plane_batch
-from mitlnav.control.fleet import TASK_CIRCLE, TASK_CONVERGE, Fleet, Status
+from mitlnav.control.fleet import TASK_CIRCLE, TASK_CONVERGE, Fleet, LegRun, Status
 from mitlnav.control.flows import VIA_DEPTH, ModeRun, guard_radius
 from mitlnav.control.rk45 import dot
 from mitlnav.errors import SimulationError
 from mitlnav.plan.automaton import Guard, Mode, Reset
 from mitlnav.plan.bounds import At, number_text
+from mitlnav.plan.guidance import GuidanceError, approach, approach_trapped, guide_of
 from mitlnav.world.geometry import mode_delta, task_delta
 from mitlnav.world.inflate import aim_radius
 from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge
@@ -181,7 +183,13 @@ class Reach(Rule):
 
     On entry the invariant is checked before the guard: a start that enters after the deadline is
     violated even when it is already inside; one already inside (at or before the deadline) fires the
-    guard at once, with zero dwell."""
+    guard at once, with zero dwell. A reach the automaton marks to be routed (``flow.guide``,
+    docs/guidance.md) runs the slide predictor from the robot's actual point on entry and, when the
+    straight approach would be trapped, flies the route's legs first — u_γ to each via-point by its
+    share of the time left, labelled ``reach:A@1``, ``reach:A@2``, … — then the final approach. Where
+    the robot can be pushed off its way (:attr:`Fleet.check_period` finite), the route is checked
+    every period: a robot more than a quarter of the route's clearance off its leg, or one whose
+    straight approach has become trapped, is routed afresh from where it is."""
 
     def __init__(self, fleet: Fleet, mode: Mode) -> None:
         super().__init__(fleet, mode)
@@ -198,6 +206,9 @@ class Reach(Rule):
         self.g_radius = gball.radius
         self.r_guard = guard_radius(w, guard.region if guard.goal is None else None, gball)
         self.centre = np.asarray(self.ball.center, dtype=float)
+        self.route_guide = (
+            guide_of(w, mode, fl.guide) if fl.guide is not None and mode.kind == "reach" else None
+        )
         fleet.has_att[self.qi] = True
         rg, gc = self.r_guard, self.g_centre
 
@@ -206,13 +217,25 @@ class Reach(Rule):
             out: Array = np.minimum(rg - np.sqrt(dot(d, d)), t - fleet.release[idx])
             return out
 
-        def funnel(idx: IntArray, t: Array, x: Array) -> Array:
-            return (1.0 - 1e-9) - attract_xi_batch(self.centre, fleet.phase(idx), fleet.t0[idx], t, x)
+        def arrive(idx: IntArray, t: Array, x: Array) -> Array:
+            d = x - fleet.guard_c[idx]
+            out: Array = np.minimum(fleet.guard_r[idx] - np.sqrt(dot(d, d)), t - fleet.release[idx])
+            return out
 
-        self.guards = [Guardfn("enter", 1.0, inside, "point")]
+        def funnel(idx: IntArray, t: Array, x: Array) -> Array:
+            return (1.0 - 1e-9) - attract_xi_batch(fleet.att_c[idx], fleet.phase(idx), fleet.t0[idx], t, x)
+
+        self.guards = [Guardfn("enter", 1.0, arrive if self.route_guide is not None else inside, "point")]
         if self.has_avoid:
             self.guards.append(Guardfn("collision", -1.0, self.hit))
         self.guards += [Guardfn("workspace", -1.0, self.out), Guardfn("funnel", -1.0, funnel, "point")]
+        if self.route_guide is not None and math.isfinite(fleet.check_period):
+
+            def check(idx: IntArray, t: Array, x: Array) -> Array:
+                out: Array = fleet.check_at[idx] - t
+                return out
+
+            self.guards.append(Guardfn("check", -1.0, check, "point"))
         self.inside = inside
 
     def deadline(self, idx: IntArray) -> Array:
@@ -238,26 +261,115 @@ class Reach(Rule):
             for i in fire.tolist():
                 f.stay(i, self.name, self.reset.event, f"already in {self.goal_text} on entry", zero=True)
             f.goto(fire, self.tgt)
-        go = ~already & ~late
-        run = idx[go]
-        f.t_bound[run] = np.minimum(deadline[go], f.t_final + 1e3)
-        aim_by = deadline[go] - f.deadline_budget
+        run = idx[~already & ~late]
+        self._route(run)
+        return run
+
+    # -- the way in: a route's legs, then the final approach ----------------------------------------
+    def _route(self, idx: IntArray) -> None:
+        """Plan the way in for the starts ``idx`` from where they are now, and start its first stretch."""
+        f = self.fleet
+        if self.route_guide is not None:
+            for i in idx.tolist():
+                self._plan(i, f.point(f.y[i : i + 1])[0])
+        legs = idx[f.leg[idx] > 0]
+        self._start_legs(legs)
+        self._start_final(idx[f.leg[idx] == 0])
+        if self.route_guide is not None:
+            f.check_at[idx] = f.t[idx] + f.check_period
+
+    def _plan(self, i: int, p: Array) -> None:
+        """Start i's route from point p: the legs of :func:`~mitlnav.plan.guidance.approach`, or none
+        (the straight approach is clear, or no route exists — then the paper's field is flown, noted)."""
+        f = self.fleet
+        g = self.route_guide
+        assert g is not None
+        f.routes[i], f.leg[i] = None, 0
+        try:
+            a = approach(g, self.ball, p)
+        except GuidanceError as e:
+            f.notes[i].append(
+                f"mode {self.name} at t = {f.t[i]:.4g} s: {e}; the paper's field is flown unguided"
+            )
+            return
+        if a is None or not a.route.via:
+            return
+        t = float(f.t[i])
+        end = float(self.deadline(np.array([i]))[0])
+        deadlines = [t + share * (end - t) if math.isfinite(end) else math.inf for share in a.shares]
+        f.routes[i] = (a, deadlines)
+        f.leg[i] = 1
+
+    def _start_legs(self, idx: IntArray) -> None:
+        """The starts ``idx`` fly leg ``fleet.leg`` of their route: u_γ to its via-point (a ball of the
+        arrival radius ε, 0.1 % deep) by its deadline, u_β with x_d the via-point and the legs' δ."""
+        f = self.fleet
+        for i in idx.tolist():
+            a, deadlines = f.routes[i]
+            k = int(f.leg[i])
+            via = np.asarray(a.route.via[k - 1], dtype=float)
+            p = f.point(f.y[i : i + 1])
+            ii = np.array([i])
+            f.guard_c[i], f.guard_r[i], f.release[i] = via, a.radius, -np.inf
+            f.t_bound[i] = min(deadlines[k - 1], f.t_final + 1e3)
+            f.label[i] = f.label_of(f"{self.name}@{k}")
+            f.mode_t0[i] = f.t[i]
+            f.seg_a[i], f.seg_b[i] = p[0], via
+            time_left = max(deadlines[k - 1] - f.deadline_budget, f.t[i] + 1e-9) - f.t[i]
+            f.set_phase(ii, p, Ball(tuple(via.tolist()), a.radius), np.array([time_left]), VIA_DEPTH, None)
+            f.set_repel(ii, via, a.delta)
+            f.legs_flown[i].append(
+                LegRun(f.labels[f.label[i]], tuple(via.tolist()), a.radius, deadlines[k - 1], a.reason)
+            )
+
+    def _start_final(self, idx: IntArray) -> None:
+        """The starts ``idx`` fly the final approach: u_γ to the region (or the point goal) by the deadline."""
+        if not idx.size:
+            return
+        f = self.fleet
+        deadline = self.deadline(idx)
+        x = f.point(f.y[idx])
+        f.guard_c[idx], f.guard_r[idx] = self.g_centre, self.r_guard  # the releases were set on entry
+        f.t_bound[idx] = np.minimum(deadline, f.t_final + 1e3)
+        f.label[idx] = self.qi
+        f.seg_a[idx], f.seg_b[idx] = x, self.centre
+        aim_by = deadline - f.deadline_budget
         f.set_phase(
-            run,
-            x[go],
+            idx,
+            x,
             self.ball,
-            np.maximum(aim_by, f.t[run] + 1e-9) - f.t[run],
+            np.maximum(aim_by, f.t[idx] + 1e-9) - f.t[idx],
             1.0 - self.r_guard / self.ball.radius,
             self.override,
         )
-        self._start_repel(run)
-        return run
+        guided = [i for i in idx.tolist() if f.routes[i] is not None]
+        f.mode_t0[guided] = f.t[guided]  # the stay in the mode proper begins at the last via-point
+        plain = np.array([i for i in idx.tolist() if f.routes[i] is None], dtype=np.int64)
+        self._start_repel(plain)
+        for i in guided:  # the last stretch of a route keeps the legs' δ, off the route's clearance
+            a, _ = f.routes[i]
+            f.set_repel(np.array([i]), self.repel[0] if self.repel is not None else self.centre, a.delta)
+
+    def _relaunch(self, idx: IntArray) -> None:
+        """The starts ``idx`` stay in the mode with a new stretch: the integration starts afresh."""
+        self.fleet.status[idx] = Status.RESTART
 
     def leave(self, idx: IntArray, what: int) -> None:
         f = self.fleet
-        what_text = self.mode.region if self.guard.goal is None else self.goal_text
+        in_leg = f.leg[idx] > 0
         if what == TIME_LIMIT:
-            for i in idx.tolist():
+            for i in idx[in_leg].tolist():
+                name = f.labels[f.label[i]]
+                via = [float(v) for v in f.guard_c[i]]
+                f.stay(i, name, None, "leg deadline expired")
+                f.fail(
+                    i,
+                    "violated",
+                    f"{name}: via-point {via} not reached by the leg's deadline t = {f.t[i]:.4g} s",
+                    "deadline",
+                )
+            what_text = self.mode.region if self.guard.goal is None else self.goal_text
+            for i in idx[~in_leg].tolist():
                 f.stay(i, self.name, None, "deadline expired")
                 f.fail(
                     i,
@@ -268,18 +380,89 @@ class Reach(Rule):
             f.goto(idx, "violated")
             return
         name = self.guards[what].name
-        if name == "enter":
-            f.set_event(self.reset.event, idx, f.t[idx])
-            for i in idx.tolist():
-                f.stay(
-                    i,
-                    self.name,
-                    self.reset.event,
-                    f"entered {self.goal_text}" if self.guard.goal is None else "left",
-                )
-            f.goto(idx, self.tgt)
+        if name == "check":
+            self._check(idx)
+        elif name == "enter" and in_leg.any():
+            self._arrived(idx[in_leg])
+            self._entered(idx[~in_leg])
+        elif name == "enter":
+            self._entered(idx)
         else:
             self._violate(idx, name)
+
+    def _entered(self, idx: IntArray) -> None:
+        if not idx.size:
+            return
+        f = self.fleet
+        f.set_event(self.reset.event, idx, f.t[idx])
+        for i in idx.tolist():
+            f.stay(
+                i,
+                self.name,
+                self.reset.event,
+                f"entered {self.goal_text}" if self.guard.goal is None else "left",
+            )
+        f.goto(idx, self.tgt)
+
+    def _arrived(self, idx: IntArray) -> None:
+        """The starts ``idx`` reached their leg's via-point: the next leg, or the final approach."""
+        f = self.fleet
+        for i in idx.tolist():
+            f.stay(i, f.labels[f.label[i]], None, "at the via-point")
+            a, _ = f.routes[i]
+            f.leg[i] = f.leg[i] + 1 if f.leg[i] < len(a.route.via) else 0
+        self._start_legs(idx[f.leg[idx] > 0])
+        self._start_final(idx[f.leg[idx] == 0])
+        self._relaunch(idx)
+        self._inside_now(idx[f.leg[idx] == 0])
+
+    def _inside_now(self, idx: IntArray) -> None:
+        """Starts on a fresh final approach that are already inside the goal (a via-point can lie in its
+        ball): the guard fires at once, as on entry."""
+        if not idx.size:
+            return
+        f = self.fleet
+        inside = self.inside(idx, f.t[idx], f.point(f.y[idx])) >= -1e-9 * max(1.0, self.g_radius)
+        self._entered(idx[inside])
+
+    def _check(self, idx: IntArray) -> None:
+        """The periodic check of the way in (see the class docstring): re-route the starts pushed off it."""
+        f = self.fleet
+        g = self.route_guide
+        assert g is not None
+        p = f.point(f.y[idx])
+        a_, b_ = f.seg_a[idx], f.seg_b[idx]
+        d = b_ - a_
+        dd = dot(d, d)
+        s = np.clip(dot(p - a_, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+        off = np.sqrt(dot(p - a_ - s[:, None] * d, p - a_ - s[:, None] * d))
+        guided = f.leg[idx] > 0
+        guided |= np.array([f.routes[i] is not None for i in idx.tolist()], dtype=bool)
+        tol = np.array(
+            [
+                (f.routes[i][0].clearance if f.routes[i] is not None else g.clearance) / 4.0
+                for i in idx.tolist()
+            ]
+        )
+        again: list[int] = []
+        for j, i in enumerate(idx.tolist()):
+            if guided[j]:
+                if off[j] > tol[j]:
+                    again.append(i)
+            elif approach_trapped(g, self.ball, p[j]):
+                again.append(i)
+        for i in again:
+            name = f.labels[f.label[i]]
+            f.stay(i, name, None, "pushed off its way: routed afresh")
+            f.mode_t0[i] = f.t[i]
+            self._plan(i, f.point(f.y[i : i + 1])[0])
+        moved = np.array(again, dtype=np.int64)
+        if moved.size:
+            self._start_legs(moved[f.leg[moved] > 0])
+            self._start_final(moved[f.leg[moved] == 0])
+        f.check_at[idx] = f.t[idx] + f.check_period
+        self._relaunch(idx)
+        self._inside_now(moved[f.leg[moved] == 0])
 
 
 class Leg(Rule):
@@ -523,6 +706,13 @@ def enter_all(fleet: Fleet, by_mode: dict[int, Rule]) -> list[tuple[Rule, IntArr
     A static mode (a wait) is not integrated: its starts hold still, sampled at both ends, and leave by
     its clock at once."""
     started: list[tuple[Rule, IntArray]] = []
+    again = np.flatnonzero(fleet.status == Status.RESTART)  # a new stretch in the same mode
+    if again.size:
+        qs = fleet.q[again]
+        for qi in distinct(qs):
+            sel = again[qs == qi]
+            fleet.status[sel] = Status.RUN
+            started.append((by_mode[qi], sel))
     while True:
         idx = np.flatnonzero(fleet.status == Status.ENTER)
         if idx.size == 0:

@@ -27,7 +27,7 @@ from scipy.integrate import solve_ivp
 
 from mitlnav.control.disturbance import disturbance_signal
 from mitlnav.control.fields import Field
-from mitlnav.control.fleet import Fleet, Status
+from mitlnav.control.fleet import CHECK_PERIOD, Fleet, LegRun, Status
 from mitlnav.control.flows import ModeRun, Outcome, initial_heading
 from mitlnav.control.modes import TIME_LIMIT, Guardfn, Rule, enter_all, failed, rules, stalled
 from mitlnav.control.robots import SPEED_HEADROOM, kinematics
@@ -48,7 +48,7 @@ class Run:
     ``outcome`` is ``"done"`` (the plan completed), ``"violated"`` (a deadline expired, a collision,
     the funnel was left) or ``"stalled"`` (a watchdog fired); ``reason`` says which and where.
     ``margin`` and ``max_speed`` are what the world asked (the robustness to guarantee, the speed
-    limit). ``notes`` are what the run found on the way (e.g. a phase override that breaks eq. 9); the
+    limit); ``legs`` the legs its routed reaches flew (docs/guidance.md). ``notes`` are what the run found on the way (e.g. a phase override that breaks eq. 9); the
     warnings before the run are :func:`mitlnav.plan.preflight.preflight`'s (``api.plan`` collects them).
     """
 
@@ -65,6 +65,7 @@ class Run:
     notes: tuple[str, ...] = field(default=())
     margin: float = 0.0
     max_speed: float | None = None
+    legs: tuple[LegRun, ...] = ()
 
 
 class _Stall(Exception):
@@ -200,11 +201,14 @@ class _Reference:
     def __init__(
         self, h: HybridAutomaton, world: World, state: Array, t_final: float, started: float
     ) -> None:
-        self.fleet = Fleet(h, world, state[None, :], t_final)
-        self.rules = rules(self.fleet)
         opts = world.simulation
-        self.watch = _Watch(opts.max_rhs_evaluations, opts.max_wall_time, started)
         self.disturbance = disturbance_signal(opts.disturbance, world.dimension)
+        period = (
+            CHECK_PERIOD if self.disturbance is not None else math.inf
+        )  # pushed off its way, it re-routes
+        self.fleet = Fleet(h, world, state[None, :], t_final, check_period=period)
+        self.rules = rules(self.fleet)
+        self.watch = _Watch(opts.max_rhs_evaluations, opts.max_wall_time, started)
         self.notes: list[str] = []
 
     def run(self) -> None:
@@ -373,4 +377,5 @@ def simulate(h: HybridAutomaton, world: World, *, x0: ArrayLike | None = None, t
         tuple(r.notes) + tuple(ref.notes),
         world.margin,
         world.robot.max_speed,
+        r.legs,
     )

@@ -68,7 +68,8 @@ JSON_SCHEMA_DOC = """\
   "modes": [{"name", "kind": reach|leg|task|wait|leave|done|violated, "region",
              "flow": {"attract", "deadline": Bound|null, "task", "avoid": [str], "point": Point|null,
                       # only on guided modes (docs/guidance.md):
-                      "via"?: [float], "share"?: float, "origin"?: Bound, "delta"?: float},
+                      "via"?: [float], "share"?: float, "origin"?: Bound, "delta"?: float,
+                      "guide"?: float},   # a reach routed when flown: the route's clearance s
              "invariant": {"until": Bound|null, "free_of": [str], "until_text"?: str},
              "start": Bound|null, "end": Bound|null}],
   "edges": [{"source", "target",
@@ -197,12 +198,15 @@ def _unbound(d: Mapping[str, Any] | None) -> At | None:
 
 
 def _guided_flow(f: Flow) -> dict[str, Any]:
-    """The optional flow keys of a guided mode (a leg's via-point and share, a δ override)."""
+    """The optional flow keys of a guided mode (a leg's via-point and share, a δ override, the route's
+    clearance of a reach routed when it is flown)."""
     out: dict[str, Any] = {}
     if f.via is not None:
         out.update(via=list(f.via), share=f.share, origin=_bound(f.origin))
     if f.delta is not None:
         out["delta"] = f.delta
+    if f.guide is not None:  # a reach routed when flown: the route's clearance (docs/guidance.md)
+        out["guide"] = f.guide
     return out
 
 
@@ -310,6 +314,7 @@ def from_dict(data: Mapping[str, Any]) -> HybridAutomaton:
                     _unbound(f.get("origin")),
                     float(f["delta"]) if f.get("delta") is not None else None,
                     _unpoint(f.get("point")),
+                    float(f["guide"]) if f.get("guide") is not None else None,
                 ),
                 Invariant(_unbound(inv["until"]), tuple(inv["free_of"]), inv.get("until_text")),
                 m["region"],

@@ -269,7 +269,10 @@ def _workspace_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colo
     n = world.dimension
     traj = run.trajectory
     r_w = float(world.workspace_radius)
-    vias = [m for m in h.modes() if m.kind == "leg" and m.flow.via is not None]
+    # the via-points the run flew (a reach is routed when it is flown), else the automaton's legs
+    vias: list[tuple[str, tuple[float, ...]]] = [(leg.name, leg.via) for leg in getattr(run, "legs", ())] or [
+        (m.name, m.flow.via) for m in h.modes() if m.kind == "leg" and m.flow.via is not None
+    ]
     final = traj.mode[-1] if traj.mode else ""
     entries = _mode_legend(run, colours)
     entries += [
@@ -313,14 +316,11 @@ def _workspace_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colo
         lines.append(f"projection onto the $(x_1, x_2)$ plane of $\\mathbb{{R}}^{n}$")
     lines.append(second)
     ax.set_title("\n".join(lines), fontsize=11)
-    for m in vias:
-        assert m.flow.via is not None
-        vx, vy = m.flow.via[0], m.flow.via[1]
-        ax.plot(
-            [vx], [vy], marker="D", ms=4.5, color=_colour(colours, m.name), mec="black", mew=0.6, zorder=9
-        )
+    for label, via in vias:
+        vx, vy = via[0], via[1]
+        ax.plot([vx], [vy], marker="D", ms=4.5, color=_colour(colours, label), mec="black", mew=0.6, zorder=9)
         ax.annotate(
-            m.name.rpartition("@")[2],
+            label.rpartition("@")[2],
             (vx, vy),
             xytext=(4, 4),
             textcoords="offset points",
@@ -387,9 +387,14 @@ def _goal_regions(world: World, h: HybridAutomaton) -> list[str]:
     return goals or list(world.regions)
 
 
-def _deadlines(h: HybridAutomaton, events: dict[str, float]) -> list[tuple[str, str, float]]:
-    """``(mode, bound text, time)`` for each reach mode whose deadline resolves with the run's events."""
-    out: list[tuple[str, str, float]] = []
+def _deadlines(
+    h: HybridAutomaton, events: dict[str, float], legs: tuple[Any, ...] = ()
+) -> list[tuple[str, str, float]]:
+    """``(mode, bound text, time)`` for each reach mode whose deadline resolves with the run's events,
+    and each leg the run flew (its share of the time left when it was routed)."""
+    out: list[tuple[str, str, float]] = [
+        (leg.name, f"{leg.deadline:.4g}", float(leg.deadline)) for leg in legs if math.isfinite(leg.deadline)
+    ]
     for m in h.modes():
         if m.kind not in ("reach", "leg") or m.flow.deadline is None:
             continue
@@ -420,7 +425,7 @@ def _distance_figure(fig: Any, world: World, h: HybridAutomaton, run: Any, colou
         return
     t = np.asarray(run.trajectory.t, dtype=float)
     x = np.asarray(run.trajectory.x, dtype=float)
-    deadlines = _deadlines(h, dict(run.events))
+    deadlines = _deadlines(h, dict(run.events), tuple(getattr(run, "legs", ())))
     events = sorted(run.events.items(), key=lambda kv: kv[1])
     t_end = float(t[-1]) if len(t) else 1.0
     limit = world.robot.max_speed

@@ -107,7 +107,9 @@ class Flow:
     by ``origin + share·(deadline − origin)``: its share of the approach's time budget, from the
     approach's start ``origin`` to the region's ``deadline``, in proportion to the route length
     (docs/guidance.md). ``delta`` overrides the δ of eq. (29) for u_β (guided approaches keep the
-    shells off the route).
+    shells off the route). ``guide`` is set on a reach that is routed when it is flown: the route's
+    clearance s (docs/guidance.md); the engines run the slide predictor from the robot's actual
+    state on entry and route the reach through via-points when it would be trapped.
     """
 
     attract: str | None = None
@@ -119,6 +121,7 @@ class Flow:
     origin: At | None = None
     delta: float | None = None
     point: PointGoal | None = None
+    guide: float | None = None
 
     @property
     def goal(self) -> str | None:

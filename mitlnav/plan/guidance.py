@@ -44,7 +44,19 @@ from mitlnav.world.geometry import mode_delta, positive_separation
 from mitlnav.world.inflate import aim_radius, inflation
 from mitlnav.world.model import Ball, World
 
-__all__ = ["Approach", "GuidanceError", "trap", "refine", "describe_route", "travel_distance"]
+__all__ = [
+    "Approach",
+    "Guide",
+    "GuidanceError",
+    "trap",
+    "guide_of",
+    "approach",
+    "approach_trapped",
+    "route_at_run_time",
+    "refine",
+    "describe_route",
+    "travel_distance",
+]
 
 Array = NDArray[np.float64]
 
@@ -124,6 +136,7 @@ def trap(
     inflation: float,
     *,
     max_slides: int = 32,
+    conclusive: bool = False,
 ) -> str | None:
     """Predict whether the sphere-world field (29)–(32) from ``x`` toward ``goal`` meets a local minimum.
 
@@ -132,6 +145,8 @@ def trap(
     sides when x_d is straight behind) up to the tangent point from x_d, then straight again. Returns
     why (``"the slide around B runs into O1"``) when an arc enters another inflated ball — there
     the two boundaries meet and the field stops — or None when the path reaches the goal's ball.
+    A path that is still sliding after ``max_slides`` arcs is reported as a trap too, unless
+    ``conclusive`` (then only a meeting of two boundaries counts).
     """
     p = np.asarray(x, dtype=float)
     xd = np.asarray(goal, dtype=float)
@@ -170,13 +185,20 @@ def trap(
                 return None  # the goal's centre lies in this ball's inflation: the slide ends at the goal
             ends.append(c + rad * (1.0 + 1e-6) * (math.cos(phi) * e1 + math.sin(phi) * e2))
         p = ends[0]
-    return f"the path toward the goal keeps sliding ({max_slides} slides)"
+    return None if conclusive else f"the path toward the goal keeps sliding ({max_slides} slides)"
 
 
 def _nominal_entries(h: HybridAutomaton, world: World) -> dict[str, tuple[float, ...]]:
-    """Where each reach mode is entered, nominally: the start, or the previous region's centre."""
+    """Where each reach mode is entered, nominally: the start (a unicycle's controlled point, ℓ ahead of
+    it toward the first goal), or the previous region's centre."""
     out: dict[str, tuple[float, ...]] = {}
     here: tuple[float, ...] = tuple(float(v) for v in world.start)
+    goal = h.mode(h.initial).flow.goal
+    if world.robot.is_unicycle and goal is not None:  # the controlled point, ℓ ahead toward the first goal
+        d = np.subtract(world.ball(goal).center, here)
+        norm = float(np.linalg.norm(d))
+        if norm > 0.0:
+            here = tuple(float(v) for v in np.asarray(here) + world.robot.lookahead * d / norm)
     q: str | None = h.initial
     seen: set[str] = set()
     while q is not None and q not in seen:
@@ -204,34 +226,83 @@ def _shares(points: tuple[tuple[float, ...], ...], goal_radius: float) -> tuple[
     return tuple(float(v) for v in cum[:-1])
 
 
-def _guide(world: World, m: Mode, entry: tuple[float, ...]) -> Approach | None:
-    """The guided approach of reach mode ``m`` from ``entry``, or None when the straight one is clear."""
+@dataclass(frozen=True, slots=True)
+class Guide:
+    """What routing one reach mode needs, whatever the start (docs/guidance.md): its goal, the sets it
+    avoids (without the goal) and their balls, how much the controllers see them grown (the body, the
+    margin, a unicycle's ℓ), the guard's radius, the mode's δ (eq. 29) and the route's clearance
+    s = min(δ, 0.9·r̄) — r̄ of Prop. 5 over the pairs that do not overlap."""
+
+    mode: str
+    goal: str
+    avoided: tuple[str, ...]
+    balls: tuple[Ball, ...]
+    body: float
+    guard_radius: float
+    delta: float
+    clearance: float
+    workspace_radius: float
+    world_path: str | None
+
+
+def guide_of(world: World, m: Mode, clearance: float | None = None) -> Guide | None:
+    """The :class:`Guide` of reach mode ``m`` (None when it avoids nothing but its goal); ``clearance``
+    overrides the route's s (the automaton's :attr:`~mitlnav.plan.automaton.Flow.guide`)."""
     goal_name = m.flow.attract
-    assert goal_name is not None
+    if goal_name is None:
+        return None
     avoided = tuple(n for n in m.flow.avoid if n != goal_name)
     if not avoided:
         return None
-    balls = [world.ball(n) for n in avoided]
-    goal = world.ball(goal_name)
-    body = inflation(world)  # radius + margin (+ ℓ): the growth the controllers see
-    guard_radius = aim_radius(world, goal_name)
+    balls = tuple(world.ball(n) for n in avoided)
     delta = mode_delta(world, avoided, goal_name)
-    why = trap(entry, goal.center, guard_radius, balls, avoided, delta + body)
+    if clearance is None:
+        rbar = positive_separation(dict(zip(avoided, balls, strict=True)), world.workspace_radius).r_bar
+        clearance = min(delta, 0.9 * rbar) if math.isfinite(rbar) else delta
+    return Guide(
+        m.name,
+        goal_name,
+        avoided,
+        balls,
+        inflation(world),  # radius + margin (+ ℓ): the growth the controllers see
+        aim_radius(world, goal_name),
+        delta,
+        float(clearance),
+        world.workspace_radius,
+        str(world.path) if world.path else None,
+    )
+
+
+def approach(g: Guide, goal: Ball, entry: Sequence[float] | Array) -> Approach | None:
+    """The guided approach of ``g``'s mode from ``entry``, or None when the straight one is clear.
+
+    The slide predictor (:func:`trap`) runs from ``entry`` with every avoided set inflated by the
+    mode's δ and the body; when it predicts a trap, a route (:func:`~mitlnav.plan.route.route`)
+    with the sets inflated by s (then s/4, which opens passages s closes) plus the body gives the
+    via-points, each leg's share of the time budget in proportion to its length, the via-points'
+    arrival radius ε = s/8 and the legs' δ = 0.9·(s/2 − ε).
+
+    Raises
+    ------
+    GuidanceError
+        When the approach would be trapped and no route exists (the goal or the entry is enclosed).
+    """
+    here = tuple(float(v) for v in entry)
+    why = trap(here, goal.center, g.guard_radius, g.balls, g.avoided, g.delta + g.body)
     if why is None:
         return None
-    rbar = positive_separation(dict(zip(avoided, balls, strict=True)), world.workspace_radius).r_bar
-    s = min(delta, 0.9 * rbar) if math.isfinite(rbar) else delta
     found: Route | None = None
     error: RouteError | None = None
-    for clearance in (s, s / 4):  # a narrower inflation opens passages the first one closes
+    s = g.clearance
+    for clearance in (g.clearance, g.clearance / 4):
         try:
             found = route(
-                entry,
+                here,
                 goal.center,
-                balls,
-                clearance=clearance + body,
-                workspace_radius=world.workspace_radius,
-                goal_radius=guard_radius,
+                g.balls,
+                clearance=clearance + g.body,
+                workspace_radius=g.workspace_radius,
+                goal_radius=g.guard_radius,
             )
             s = clearance
             break
@@ -239,25 +310,67 @@ def _guide(world: World, m: Mode, entry: tuple[float, ...]) -> Approach | None:
             error = e
     if found is None:
         raise GuidanceError(
-            f"mode {m.name}: the straight approach from {list(entry)} to {goal_name} would be trapped "
+            f"mode {g.mode}: the straight approach from {list(here)} to {g.goal} would be trapped "
             f"({why}; the sphere-world field (29)–(32) has a local minimum there), and {error}",
-            path=str(world.path) if world.path else None,
+            path=g.world_path,
         )
     eps = s / 8.0
     return Approach(
-        m.name,
-        entry,
-        why,
-        found,
-        s,
-        0.9 * (s / 2.0 - eps),
-        eps,
-        _shares(found.points, guard_radius),
+        g.mode, here, why, found, s, 0.9 * (s / 2.0 - eps), eps, _shares(found.points, g.guard_radius)
+    )
+
+
+def approach_trapped(g: Guide, goal: Ball, entry: Sequence[float] | Array) -> bool:
+    """Whether the straight approach of ``g``'s mode from ``entry`` runs into a trap: two inflated
+    boundaries that meet on its way (:func:`trap`, conclusive — a check on the way, from wherever the
+    robot is, even in contact with a shell, acts only on a definite trap)."""
+    here = tuple(float(v) for v in entry)
+    why = trap(here, goal.center, g.guard_radius, g.balls, g.avoided, g.delta + g.body, conclusive=True)
+    return why is not None
+
+
+def _guide(world: World, m: Mode, entry: tuple[float, ...]) -> Approach | None:
+    """The guided approach of reach mode ``m`` from ``entry``, or None when the straight one is clear."""
+    g = guide_of(world, m, m.flow.guide)
+    if g is None:
+        return None
+    return approach(g, world.ball(g.goal), entry)
+
+
+def route_at_run_time(h: HybridAutomaton, world: World) -> HybridAutomaton:
+    """``h`` with every reach mode that avoids sets besides its goal marked to be routed when flown
+    (:attr:`~mitlnav.plan.automaton.Flow.guide`: the route's clearance s, from its sets alone): the
+    engines run the slide predictor from the robot's actual state when such a mode is entered, and
+    route it through via-points when it would be trapped (docs/guidance.md)."""
+    modes = []
+    changed = False
+    for m in h.mode_table:
+        if m.kind == "reach" and m.flow.guide is None:
+            g = guide_of(world, m)
+            if g is not None:
+                m = replace(m, flow=replace(m.flow, guide=g.clearance))
+                changed = True
+        modes.append(m)
+    if not changed:
+        return h
+    return HybridAutomaton(
+        tuple(modes),
+        h.transition_table,
+        h.initial,
+        h.dimension,
+        h.start,
+        h.decomposition,
+        h.decomposition_numeric,
+        dict(h.event_windows),
+        dict(h.balls),
     )
 
 
 def refine(h: HybridAutomaton, world: World) -> tuple[HybridAutomaton, tuple[Approach, ...]]:
-    """Split every reach mode whose straight approach is predicted to be trapped into guided legs.
+    """Split every reach mode whose straight approach from its nominal entry (the world's start, or the
+    previous region's centre) is predicted to be trapped into guided legs: the example of what the
+    engines do at run time from the world's start (:func:`route_at_run_time`), shown by ``compile
+    --world`` and walked by the preflight.
 
     Returns the refined automaton (``h`` itself when no mode needs guidance) and the guided approaches.
 

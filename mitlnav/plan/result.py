@@ -43,8 +43,12 @@ class Branch:
 class Plan:
     """Everything ``compile`` derives from a spec: normal form, tasks, schedule and automaton.
 
-    ``guidance`` lists the reach modes split into legs through via-points (docs/guidance.md);
-    ``guidance_notes`` says, per guided mode, why and along which route. For a formula with
+    ``automaton`` is what the engines fly: its reach modes are routed from the robot's actual state
+    when they are entered (docs/guidance.md). ``guidance`` lists the reach modes that, flown from the
+    world's start, would be split into legs through via-points, and ``example`` is that automaton
+    with those legs (what ``compile --world`` shows and the preflight walks; None when no reach is
+    guided from the world's start); ``guidance_notes`` says, per guided mode, why and along which
+    route. For a formula with
     disjunctions, ``branches`` are its bounded-DNF alternatives, the chosen one first-class in
     ``normalized``/``decomposition``/…, each with why it was (not) chosen; the verdict is still
     computed on the original formula.
@@ -58,6 +62,7 @@ class Plan:
     warnings: tuple[str, ...] = ()
     guidance: tuple[Approach, ...] = ()
     branches: tuple[Branch, ...] = ()
+    example: HybridAutomaton | None = None
 
     @property
     def guidance_notes(self) -> tuple[str, ...]:
