@@ -194,6 +194,10 @@ def _plan_branch(
                 # balls end later than the direct reach the preflight walked
                 refuse_funnel_speed(legs, world)
                 example = legs
+        if world.robot.sampled:
+            from mitlnav.plan.feasibility import refuse_slow_loop
+
+            refuse_slow_loop(example or h, world)  # the rate each leg needs (docs/robot.md)
     return d, s, h, warnings, guided, example
 
 
@@ -214,20 +218,27 @@ def simulation_horizon(p: Plan) -> float:
     return t if t > 0 else 1.0
 
 
-def run(p: Plan, world: World, *, t_final: float | None = None) -> Run:
+def run(p: Plan, world: World, *, t_final: float | None = None, noise_seed: int = 0) -> Run:
     """Simulate the plan's automaton in ``world`` to ``t_final`` (default: :func:`simulation_horizon`).
 
+    A world whose robot has a ``control_rate`` is flown in its sampled control loop, through the
+    executor (:func:`mitlnav.control.sampled.simulate_sampled`; ``noise_seed`` seeds its pose errors);
+    any other world by the continuous-time reference (:func:`mitlnav.control.simulate.simulate`).
     Floating-point trouble (a world whose numbers overflow the fields, eqs. 15 and 29–32) is a
     :class:`~mitlnav.errors.SimulationError` that says so, never a numpy warning or a traceback: numpy's
     warnings are off during the run (a non-finite state is caught by the simulator itself).
     """
     import numpy as np
 
-    from mitlnav.control.simulate import simulate
-
     horizon_ = t_final if t_final is not None else simulation_horizon(p)
     try:
         with np.errstate(all="ignore"):
+            if world.robot.sampled:
+                from mitlnav.control.sampled import simulate_sampled
+
+                return simulate_sampled(p.automaton, world, t_final=horizon_, noise_seed=noise_seed)
+            from mitlnav.control.simulate import simulate
+
             return simulate(p.automaton, world, t_final=horizon_)
     except ArithmeticError as e:  # OverflowError, ZeroDivisionError, FloatingPointError
         raise SimulationError(

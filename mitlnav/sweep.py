@@ -153,6 +153,13 @@ class Summary:
     starts_interval: tuple[float, float] = (0.0, 1.0)
     repeats: int = 1
     disturbance: Disturbance | None = None
+    feasible: int = 0
+    feasible_satisfied: int = 0
+
+    @property
+    def feasible_fraction(self) -> float:
+        """The satisfied share of the runs whose start is not inside a set avoided from t = 0."""
+        return self.feasible_satisfied / self.feasible if self.feasible else 0.0
 
     def to_json(self) -> dict[str, Any]:
         d = self.disturbance
@@ -161,6 +168,9 @@ class Summary:
             "satisfied": self.satisfied,
             "fraction": self.fraction,
             "interval95": list(self.interval),
+            "feasible": self.feasible,
+            "feasible_satisfied": self.feasible_satisfied,
+            "feasible_fraction": self.feasible_fraction,
             "starts": self.starts,
             "starts_satisfied": self.starts_satisfied,
             "starts_fraction": self.starts_fraction,
@@ -250,6 +260,7 @@ class SweepTable:
         failures = Counter(r.cause for r in self.rows if r.satisfied is not True)
         starts, _, failed = self.per_start()
         ns, ks = len(starts), int(np.sum(~failed))
+        feasible = [r for r in self.rows if r.cause != "start_inside"]
         return Summary(
             n,
             k,
@@ -265,6 +276,8 @@ class SweepTable:
             wilson(ks, ns),
             self.repeats,
             self.disturbance,
+            len(feasible),
+            sum(1 for r in feasible if r.satisfied is True),
         )
 
     def to_csv(self) -> str:
@@ -569,19 +582,20 @@ def _inside(world: World, names: tuple[str, ...], x: Array) -> str | None:
 
 
 def _cause(run: Any, a: Any, inside: str | None) -> tuple[str, str]:
-    """A row's ``cause`` and ``reason``: the simulator's, unless the run completed and the verdict
-    failed (``verdict``, or ``start_inside`` when the start lies inside a set avoided from t = 0)."""
+    """A row's ``cause`` and ``reason``: ``start_inside`` when the start lies inside a set avoided from
+    t = 0 (no plan can meet the mission from there: such a start is reported apart, whatever the run
+    did), else the simulator's, unless the run completed and the verdict failed (``verdict``)."""
     if a.satisfied is True:
         return "", run.reason
-    if run.cause:
-        return run.cause, run.reason
-    if a.satisfied is None:
-        return "undecided", f"{run.reason}, but the trace is too short to decide {a.worst}"
     if inside is not None:
         return (
             "start_inside",
             f"the start lies inside {inside}, which is avoided from t = 0: {a.worst} fails at once",
         )
+    if run.cause:
+        return run.cause, run.reason
+    if a.satisfied is None:
+        return "undecided", f"{run.reason}, but the trace is too short to decide {a.worst}"
     return "verdict", f"the plan completed, but the formula is violated: {a.worst} fails"
 
 
@@ -774,6 +788,12 @@ def summary_text(world: str, table: SweepTable, how: str, where: str, elapsed: f
         f"  satisfied{' runs   ' if s.repeats > 1 else '        '} {s.satisfied} / {s.runs} = {_pct(s.fraction)}"
         f"   (95 % Wilson interval {_pct(s.interval[0])} – {_pct(s.interval[1])})"
     )
+    if s.feasible < s.runs:
+        lines.append(
+            f"  of feasible runs  {s.feasible_satisfied} / {s.feasible} = {_pct(s.feasible_fraction)}"
+            f"   ({s.runs - s.feasible} start{'s' if s.runs - s.feasible != 1 else ''} inside a set avoided "
+            "from t = 0, reported apart: start_inside)"
+        )
     if s.worst_start is not None:
         worst = min(table.rows, key=lambda r: r.robustness)
         rep_text = f", repeat {worst.repeat}" if s.repeats > 1 else ""

@@ -29,6 +29,7 @@ controller:
   # Table I (binding pair O2–O9). auto = 0.9·min(r̄, clearance of the goal centre) per mode;
   # for goal B that is 0.9 · 0.1623 (x_b = [3, 4] is 0.1623 from O1's surface).
   delta: auto
+robot: {max_speed: null}           # the paper's robot has no speed limit (its fields reach 12.8 m/s)
 margin: 0.001                      # metres: every goal entered this deep, every set kept this far
 simulation: {rtol: 1.0e-8, atol: 1.0e-10, max_step: 0.05}
 planner: {hold_window: paper}     # Section V reads (33) as the paper writes it: t_e = 25 − 3 = 22

@@ -36,6 +36,7 @@ controller:
   phases:
     A: {rho0: 270, rho_inf: 1.0e-9, l: 0.8}
     B: {rho0: 332, rho_inf: 1.0e-9, l: 0.35}
+robot: {max_speed: null}           # the paper's robot has no speed limit (its fields reach 12.8 m/s)
 margin: 0.001                      # metres: every goal entered this deep, every set kept this far
 simulation: {rtol: 1.0e-8, atol: 1.0e-10, max_step: 0.05}
 planner: {hold_window: paper}     # Section V reads (33) as the paper writes it: t_e = 25 − 3 = 22

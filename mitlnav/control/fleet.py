@@ -327,6 +327,20 @@ class Fleet:
         k, v, t1 = self.k_v_t1[idx, 0], self.k_v_t1[idx, 1], self.k_v_t1[idx, 2]
         return PhaseArrays(self.rho0[idx], self.rho_inf[idx], self.lam[idx], k, v, t1)
 
+    def xi(self, idx: IntArray, t: Array, x: Array) -> Array:
+        """u_γ's ξ = ‖x − x_d‖²/ρ(t − t0) (eq. 10) for the starts ``idx`` at points ``x``, with their phases
+        (:func:`~mitlnav.control.fields.attract_xi_batch`'s arithmetic, without building the arrays
+        of every phase parameter when no start has the speed-limited funnel)."""
+        e = x - self.att_c[idx]
+        t1 = self.k_v_t1[idx, 2]
+        if np.any(t1 > 0.0):
+            rho = self.phase(idx).rho_half_alpha(t - self.t0[idx])[0]
+        else:
+            rho0, rho_inf = self.rho0[idx], self.rho_inf[idx]
+            rho = (rho0 - rho_inf) * np.exp(-self.lam[idx] * (t - self.t0[idx])) + rho_inf
+        out: Array = dot(e, e) / rho
+        return out
+
     def phase_of(self, i: int) -> PhaseParameters:
         """Start i's phase as :class:`~mitlnav.control.fields.PhaseParameters` (for its one-state field)."""
         k, v, t1 = (float(a) for a in self.k_v_t1[i])

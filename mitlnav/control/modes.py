@@ -223,7 +223,7 @@ class Reach(Rule):
             return out
 
         def funnel(idx: IntArray, t: Array, x: Array) -> Array:
-            return (1.0 - 1e-9) - attract_xi_batch(fleet.att_c[idx], fleet.phase(idx), fleet.t0[idx], t, x)
+            return (1.0 - 1e-9) - fleet.xi(idx, t, x)
 
         self.guards = [Guardfn("enter", 1.0, arrive if self.route_guide is not None else inside, "point")]
         if self.has_avoid:
@@ -382,6 +382,8 @@ class Reach(Rule):
         name = self.guards[what].name
         if name == "check":
             self._check(idx)
+        elif name == "funnel":
+            self._rearm(idx)
         elif name == "enter" and in_leg.any():
             self._arrived(idx[in_leg])
             self._entered(idx[~in_leg])
@@ -389,6 +391,34 @@ class Reach(Rule):
             self._entered(idx)
         else:
             self._violate(idx, name)
+
+    def _rearm(self, idx: IntArray) -> None:
+        """The robot left u_γ's funnel (ξ ≥ 1: held back by the speed limit, pushed by a disturbance, or
+        late ticks of a sampled loop): Prop. 2's guarantee is gone, so a new funnel (eqs. 7–9) is set from
+        where it is toward the same ball by the same deadline (the deadline guard then decides)."""
+        f = self.fleet
+        for i in idx.tolist():
+            ii = np.array([i])
+            p = f.point(f.y[ii])
+            end = float(f.t_bound[i])
+            time_left = max(end - f.deadline_budget, float(f.t[i]) + 1e-9) - float(f.t[i])
+            c = tuple(float(v) for v in f.guard_c[i])
+            if f.leg[i] > 0:
+                f.set_phase(ii, p, Ball(c, float(f.guard_r[i])), np.array([time_left]), VIA_DEPTH, None)
+            else:
+                f.set_phase(
+                    ii,
+                    p,
+                    self.ball,
+                    np.array([time_left]),
+                    1.0 - self.r_guard / self.ball.radius,
+                    self.override,
+                )
+            f.notes[i].append(
+                f"mode {f.labels[f.label[i]]} at t = {f.t[i]:.4g} s: the robot left u_γ's funnel (ξ ≥ 1); a new "
+                f"funnel (eqs. 7–9) was set from there, by the same deadline"
+            )
+        self._relaunch(idx)
 
     def _entered(self, idx: IntArray) -> None:
         if not idx.size:
@@ -544,6 +574,11 @@ class Leg(Rule):
             for i in idx.tolist():
                 f.stay(i, self.name, None, "at the via-point")
             f.goto(idx, self.tgt)
+        elif self.guards[what].name == "funnel":  # as Reach._rearm: a new funnel from here, same deadline
+            x = f.point(f.y[idx])
+            left = np.maximum(f.t_bound[idx] - f.deadline_budget, f.t[idx] + 1e-9) - f.t[idx]
+            f.set_phase(idx, x, self.ball, left, VIA_DEPTH, None)
+            f.status[idx] = Status.RESTART
         else:
             self._violate(idx, self.guards[what].name)
 
@@ -699,12 +734,15 @@ def terminal(fleet: Fleet, idx: IntArray, name: str) -> None:
     fleet.status[idx] = Status.OVER
 
 
-def enter_all(fleet: Fleet, by_mode: dict[int, Rule]) -> list[tuple[Rule, IntArray]]:
+def enter_all(
+    fleet: Fleet, by_mode: dict[int, Rule], *, jump_static: bool = True
+) -> list[tuple[Rule, IntArray]]:
     """Apply the entry rules to every start whose entry is due, repeatedly (a guard already true moves a
     start on at once), until each start runs in a mode or has ended; returns the starts to run, by rule.
 
-    A static mode (a wait) is not integrated: its starts hold still, sampled at both ends, and leave by
-    its clock at once."""
+    A static mode (a wait) is not integrated: with ``jump_static`` its starts hold still, sampled at
+    both ends, and leave by its clock at once; without it (a control loop, whose clock is its ticks)
+    they run in it like any other mode."""
     started: list[tuple[Rule, IntArray]] = []
     again = np.flatnonzero(fleet.status == Status.RESTART)  # a new stretch in the same mode
     if again.size:
@@ -728,7 +766,7 @@ def enter_all(fleet: Fleet, by_mode: dict[int, Rule]) -> list[tuple[Rule, IntArr
             run = rule.enter(sel)
             if run.size == 0:
                 continue
-            if rule.static:
+            if rule.static and jump_static:
                 hold(fleet, rule, run)
                 continue
             fleet.status[run] = Status.RUN

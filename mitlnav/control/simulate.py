@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -27,45 +27,18 @@ from scipy.integrate import solve_ivp
 
 from mitlnav.control.disturbance import disturbance_signal
 from mitlnav.control.fields import Field
-from mitlnav.control.fleet import CHECK_PERIOD, Fleet, LegRun, Status
-from mitlnav.control.flows import ModeRun, Outcome, initial_heading
+from mitlnav.control.fleet import CHECK_PERIOD, Fleet, Status
+from mitlnav.control.flows import ModeRun, initial_heading
 from mitlnav.control.modes import TIME_LIMIT, Guardfn, Rule, enter_all, failed, rules, stalled
 from mitlnav.control.robots import SPEED_HEADROOM, kinematics
+from mitlnav.control.run import Run
 from mitlnav.errors import SimulationError
 from mitlnav.plan.automaton import HybridAutomaton
-from mitlnav.trajectory import Trajectory
 from mitlnav.world.model import World
 
 __all__ = ["ModeRun", "Run", "simulate", "initial_heading"]
 
 Array = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Run:
-    """The result of a simulation: the trajectory, the mode timeline and what the run measured.
-
-    ``outcome`` is ``"done"`` (the plan completed), ``"violated"`` (a deadline expired, a collision,
-    the funnel was left) or ``"stalled"`` (a watchdog fired); ``reason`` says which and where.
-    ``margin`` and ``max_speed`` are what the world asked (the robustness to guarantee, the speed
-    limit); ``legs`` the legs its routed reaches flew (docs/guidance.md). ``notes`` are what the run found on the way (e.g. a phase override that breaks eq. 9); the
-    warnings before the run are :func:`mitlnav.plan.preflight.preflight`'s (``api.plan`` collects them).
-    """
-
-    trajectory: Trajectory
-    modes: tuple[ModeRun, ...]
-    events: dict[str, float]
-    outcome: Outcome
-    reason: str
-    min_clearance: float
-    nearest_obstacle: str | None
-    peak_speed: float
-    rhs_evaluations: int
-    wall_time: float
-    notes: tuple[str, ...] = field(default=())
-    margin: float = 0.0
-    max_speed: float | None = None
-    legs: tuple[LegRun, ...] = ()
 
 
 class _Stall(Exception):

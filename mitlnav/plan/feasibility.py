@@ -25,10 +25,19 @@ from mitlnav.plan.automaton import REGION_KINDS, HybridAutomaton
 from mitlnav.plan.funnel import approach_time, phase_parameters
 from mitlnav.plan.travel import FUNNEL_SLACK, SPEED_HEADROOM, leg_distance
 from mitlnav.world.geometry import overlapping_pairs
-from mitlnav.world.inflate import aim_radius, inflated, inflation
+from mitlnav.world.inflate import GUARD_DEPTH, aim_radius, inflated, inflation
 from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, World
 
-__all__ = ["refuse_infeasible", "refuse_funnel_speed", "leg_speeds", "LegSpeed", "body_warnings"]
+__all__ = [
+    "refuse_infeasible",
+    "refuse_funnel_speed",
+    "refuse_slow_loop",
+    "rates_needed",
+    "RateNeed",
+    "leg_speeds",
+    "LegSpeed",
+    "body_warnings",
+]
 
 
 def _fail(world: World, key: str | None, reason: str) -> WorldError:
@@ -181,7 +190,7 @@ def _arrival(
     return approach_time(params, distance + detour, aim.radius, speed, window)
 
 
-def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
+def leg_speeds(h: HybridAutomaton, world: World, *, delay: float = 0.0) -> list[LegSpeed]:
     """The plan's legs (reach modes, leave modes to their standoff, legs of a guided reach to their
     via-points), walked from q0 as the robot will fly them: each leg starts from the far side of
     the ball the previous one entered (or at the start), gets the funnel the simulator computes
@@ -194,6 +203,11 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
     ends 2–5 % late, and over a chain of legs that is the margin of a tight deadline. Empty
     without a speed limit. The walk stops at a branch it cannot resolve (a bound on an event of
     another branch) and at a leg the model does not get through by its deadline.
+
+    ``delay`` (s) is what a sampled control loop adds to every switch — up to one period before a
+    guard is seen and the latency before the next command acts (docs/robot.md): each leg's funnel
+    then aims ``delay`` before its deadline, as the executor's does, and is over ``delay`` after it
+    enters its aim ball.
     """
     limit = world.robot.max_speed
     if limit is None:
@@ -249,7 +263,10 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
                 else:
                     turn = 0.0
                 heading = toward
-                arrival = t + _arrival(world, aim, reach + where.radius, detour, deadline - t, speed, label)
+                arrival = t + _arrival(
+                    world, aim, reach + where.radius, detour, deadline - delay - t, speed, label
+                )
+                arrival += delay if math.isfinite(arrival) else 0.0
                 out.append(
                     LegSpeed(
                         q,
@@ -281,7 +298,7 @@ def leg_speeds(h: HybridAutomaton, world: World) -> list[LegSpeed]:
                 tgt, guard, _ = succ["elapsed"]
                 if guard.time is None or guard.time.is_infinite:
                     break
-                began, t = t, max(t, guard.time.resolve(events))
+                began, t = t, max(t, guard.time.resolve(events)) + delay  # the clock is seen at a tick
                 if mode.kind == "task":
                     if mode.flow.task is not None and mode.flow.task in world.regions:
                         where = _after_task(world, mode.flow.task, where, t - began)
@@ -407,3 +424,123 @@ def body_warnings(world: World) -> list[str]:
             "the body cannot pass between them (Assumption 2 fails for the grown sets)"
         )
     return out
+
+
+@dataclass(frozen=True, slots=True)
+class RateNeed:
+    """The lowest control rate (Hz) at which one leg (or one task) of the plan keeps its guarantee in a
+    sampled loop with the robot's latency, pose error and speed (:func:`rates_needed`), and why."""
+
+    mode: str
+    rate: float
+    why: str
+
+
+#: The longest control period the walk considers (s): a plan that needs less than 1 Hz is flown at 1 Hz.
+_PERIOD_MAX = 1.0
+
+
+def rates_needed(h: HybridAutomaton, world: World) -> list[RateNeed]:
+    """Per leg and task, the lowest control rate at which the plan keeps its guarantee (docs/robot.md):
+
+    * **deadlines** — every switch in a sampled loop is seen up to a period late and acted on a latency
+      later: the walk of :func:`leg_speeds` with each switch delayed by period + latency (and each
+      funnel aiming that much early) must still bring every leg in by its deadline; the rate of a leg
+      is the least 1/period at which it and the legs before it do (bisection);
+    * **pose error and disturbance** — the executor's prediction may be off by the pose's error bound
+      plus the disturbance over the latency and a period (:func:`~mitlnav.world.inflate.loop_allowance`):
+      under a disturbance d each goal's aim radius must stay positive, period ≤ (r − margin − ℓ −
+      noise)/d − latency;
+    * **circle tasks** — a held period's chord spans speed·period/d_a of the circle: at most a quarter
+      turn, period ≤ (π/2)·d_a/speed.
+
+    Needs a speed limit (a sampled world has one); empty otherwise.
+    """
+    r = world.robot
+    if r.max_speed is None:
+        return []
+    latency = r.latency
+    out: list[RateNeed] = []
+    base = leg_speeds(h, world)
+    for k, leg in enumerate(base):
+        if not math.isfinite(leg.deadline):
+            continue
+
+        def fits(period: float, k: int = k) -> bool:
+            walked = leg_speeds(h, world, delay=period + latency)
+            return len(walked) > k and all(w.arrival <= w.deadline for w in walked[: k + 1])
+
+        if not fits(1e-6):
+            out.append(
+                RateNeed(
+                    leg.mode,
+                    math.inf,
+                    f"the leg {leg.origin} → {leg.goal} misses its deadline t = {leg.deadline:.4g} at any rate with latency {latency:g} s",
+                )
+            )
+            continue
+        lo, hi = 1e-6, _PERIOD_MAX
+        if fits(hi):
+            out.append(
+                RateNeed(
+                    leg.mode, 1.0 / hi, f"the leg {leg.origin} → {leg.goal} is due by t = {leg.deadline:.4g}"
+                )
+            )
+            continue
+        for _ in range(40):
+            mid = math.sqrt(lo * hi)
+            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        out.append(
+            RateNeed(
+                leg.mode,
+                1.0 / lo,
+                f"the leg {leg.origin} → {leg.goal} is due by t = {leg.deadline:.4g}: each switch before it is seen up "
+                f"to a period late and acted on {latency:g} s later",
+            )
+        )
+    d = world.simulation.disturbance
+    bound = d.bound if d is not None else 0.0
+    goals = sorted({m.flow.goal for m in h.modes() if m.kind in REGION_KINDS and m.flow.goal is not None})
+    for goal in goals:
+        room = world.ball(goal).radius - GUARD_DEPTH * world.margin - (r.lookahead if r.is_unicycle else 0.0)
+        room -= r.localization_noise
+        if bound > 0.0:
+            period = room / bound - latency
+            out.append(
+                RateNeed(
+                    f"reach {goal}",
+                    math.inf if period <= 0.0 else 1.0 / min(period, _PERIOD_MAX),
+                    f"a disturbance of {bound:g} m/s over the latency and a period must stay inside {goal}'s margin",
+                )
+            )
+        task = world.regions[goal].task
+        if isinstance(task, Circle) and task.speed > 0.0 and room > 0.0:
+            period = 0.5 * math.pi * room / task.speed
+            out.append(
+                RateNeed(
+                    f"task:{goal}",
+                    1.0 / min(period, _PERIOD_MAX),
+                    f"the circle task's chord over a period stays a quarter turn ({task.speed:g} m/s on radius ≤ {room:.3g})",
+                )
+            )
+    return out
+
+
+def refuse_slow_loop(h: HybridAutomaton, world: World) -> None:
+    """Refuse a sampled world whose ``control_rate`` is below the rate some leg needs (:func:`rates_needed`),
+    naming the leg and the rate."""
+    rate = world.robot.control_rate
+    if rate is None:
+        return
+    for need in rates_needed(h, world):
+        if need.rate > rate * (1.0 + 1e-9):
+            needed = (
+                "no rate"
+                if not math.isfinite(need.rate)
+                else f"at least {math.ceil(need.rate * 10) / 10:g} Hz"
+            )
+            raise _fail(
+                world,
+                "robot.control_rate",
+                f"mode {need.mode} needs {needed}, the loop runs at {rate:g} Hz: {need.why}",
+            )

@@ -16,7 +16,7 @@ from dataclasses import replace
 
 from mitlnav.world.model import Ball, Obstacle, Region, World
 
-__all__ = ["inflation", "aim_radius", "inflated", "GUARD_DEPTH"]
+__all__ = ["inflation", "aim_radius", "inflated", "loop_allowance", "GUARD_DEPTH"]
 
 #: The guard fires ``GUARD_DEPTH·margin`` deep, not exactly ``margin``: the extra 0.1 % keeps
 #: robustness ≥ margin against the rounding of the event location (a tie would otherwise fail it).
@@ -27,17 +27,30 @@ def _lookahead(world: World) -> float:
     return world.robot.lookahead if world.robot.is_unicycle else 0.0
 
 
+def loop_allowance(world: World) -> float:
+    """What a sampled control loop may put between the state the executor predicts and the true one
+    (docs/robot.md): the pose's error bound, plus the disturbance over the latency and one period
+    (the executor re-measures every tick, so the error does not build up); 0 in continuous time."""
+    r = world.robot
+    if not r.sampled:
+        return 0.0
+    d = world.simulation.disturbance
+    return r.localization_noise + (d.bound if d is not None else 0.0) * (r.latency + r.period)
+
+
 def inflation(world: World) -> float:
-    """s = body radius + margin (+ ℓ for the unicycle): how much every avoided set grows."""
-    return world.robot.radius + world.margin + _lookahead(world)
+    """s = body radius + margin (+ ℓ for the unicycle, + a sampled loop's allowance): how much every
+    avoided set grows."""
+    return world.robot.radius + world.margin + _lookahead(world) + loop_allowance(world)
 
 
 def aim_radius(world: World, region: str) -> float:
-    """The radius the controlled point aims at and the reach guard fires at: r − margin (− ℓ).
+    """The radius the controlled point aims at and the reach guard fires at: r − margin (− ℓ, − a
+    sampled loop's allowance).
 
     ≤ 0 means the region is too small for the margin (the preflight refuses such a world).
     """
-    return world.ball(region).radius - GUARD_DEPTH * world.margin - _lookahead(world)
+    return world.ball(region).radius - GUARD_DEPTH * world.margin - _lookahead(world) - loop_allowance(world)
 
 
 def inflated(world: World) -> World:

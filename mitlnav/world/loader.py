@@ -271,7 +271,18 @@ _TOP_KEYS = (
     "planner",
     "frame",
 )
-_ROBOT_KEYS = ("radius", "max_speed", "model", "lookahead", "max_turn_rate")
+_ROBOT_KEYS = (
+    "radius",
+    "max_speed",
+    "model",
+    "lookahead",
+    "max_turn_rate",
+    "control_rate",
+    "latency",
+    "localization_noise",
+    "response_time",
+    "max_accel",
+)
 _ROBOT_MODELS = ("single_integrator", "unicycle")
 _DISTURBANCE_KEYS = ("bound", "kind", "seed", "direction")
 _DISTURBANCE_KINDS = ("random", "constant")
@@ -612,9 +623,10 @@ class _Builder:
         radius = self.number(body.get("radius", d.radius), "robot.radius", nonneg=True)
         if radius > MAX_LENGTH:
             raise self.fail("robot.radius", _too_long(radius))
-        max_speed = None
-        if body.get("max_speed") is not None:
-            max_speed = self.number(body["max_speed"], "robot.max_speed", positive=True)
+        max_speed = d.max_speed  # a documented default unless the world says otherwise (null: none)
+        if "max_speed" in body:
+            value = body["max_speed"]
+            max_speed = None if value is None else self.number(value, "robot.max_speed", positive=True)
         model = body.get("model", d.model)
         if model not in _ROBOT_MODELS:
             raise self.fail("robot.model", _unknown(str(model), _ROBOT_MODELS, what="robot model"))
@@ -628,7 +640,42 @@ class _Builder:
         turn = None
         if body.get("max_turn_rate") is not None:
             turn = self.number(body["max_turn_rate"], "robot.max_turn_rate", positive=True)
-        return Robot(radius, max_speed, "unicycle" if unicycle else "single_integrator", lookahead, turn)
+        rate = None
+        if body.get("control_rate") is not None:
+            rate = self.number(body["control_rate"], "robot.control_rate", positive=True)
+        loop = {
+            k: self.number(body.get(k, 0.0), f"robot.{k}", nonneg=True)
+            for k in ("latency", "localization_noise", "response_time")
+        }
+        accel = None
+        if body.get("max_accel") is not None:
+            accel = self.number(body["max_accel"], "robot.max_accel", positive=True)
+        if rate is None:
+            for k in ("latency", "localization_noise", "response_time", "max_accel"):
+                if body.get(k) not in (None, 0, 0.0):
+                    raise self.fail(
+                        f"robot.{k}",
+                        f"{k} describes a sampled control loop: give robot.control_rate (Hz) too, or leave it out "
+                        "for the continuous-time reference",
+                    )
+        elif max_speed is None:
+            raise self.fail(
+                "robot.max_speed",
+                "a sampled control loop (robot.control_rate) needs a speed limit: a command held for a period "
+                "must be bounded to bound where it carries the robot; give robot.max_speed (m/s)",
+            )
+        return Robot(
+            radius,
+            max_speed,
+            "unicycle" if unicycle else "single_integrator",
+            lookahead,
+            turn,
+            rate,
+            loop["latency"],
+            loop["localization_noise"],
+            loop["response_time"],
+            accel,
+        )
 
     def planner(self, value: Any) -> PlannerOptions:
         if value is None:

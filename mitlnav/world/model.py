@@ -32,6 +32,7 @@ __all__ = [
     "World",
     "DEFAULT_MARGIN",
     "DEFAULT_LOOKAHEAD",
+    "DEFAULT_MAX_SPEED",
     "CIRCLE_RADIAL_GAIN",
 ]
 
@@ -43,6 +44,10 @@ CIRCLE_RADIAL_GAIN = 1.0
 
 #: ℓ of the unicycle's near-identity diffeomorphism when ``robot.lookahead`` is not given.
 DEFAULT_LOOKAHEAD = 0.1
+
+#: The speed limit (m/s) of a world that names none: a brisk mobile base. A world opts out with
+#: ``robot: {max_speed: null}`` (the paper's Section V, whose fields ask for 12.8 m/s, does).
+DEFAULT_MAX_SPEED = 2.0
 
 RobotModel = Literal["single_integrator", "unicycle"]
 DisturbanceKind = Literal["random", "constant"]
@@ -131,22 +136,43 @@ class Robot:
     """The robot's body and kinematics (world file ``robot:``).
 
     ``radius`` is the body's (obstacles and avoided sets are inflated by it, the workspace
-    deflated); ``max_speed`` bounds ‖u‖ (``None``: unbounded); ``model`` is ``single_integrator``
-    (ẋ = u, any dimension) or ``unicycle`` (ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω, 2-D), whose point ℓ =
-    ``lookahead`` ahead of the axle follows the vector field, with |ω| ≤ ``max_turn_rate``
-    (``None``: unbounded).
+    deflated); ``max_speed`` bounds ‖u‖ (:data:`DEFAULT_MAX_SPEED` unless the world says otherwise;
+    ``None``: unbounded, as the paper assumes); ``model`` is ``single_integrator`` (ẋ = u, any
+    dimension) or ``unicycle`` (ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω, 2-D), whose point ℓ = ``lookahead``
+    ahead of the axle follows the vector field, with |ω| ≤ ``max_turn_rate`` (``None``: unbounded).
+
+    The control loop (docs/robot.md): ``control_rate`` (Hz; ``None``: the continuous-time reference)
+    at which the robot reads its pose and sends a command it holds until the next; ``latency`` (s)
+    from the pose's stamp to the command taking effect; ``localization_noise`` (m), a bound on the
+    pose's position error; and the base's own response to a command, a first-order lag of time
+    constant ``response_time`` (s) with ‖acceleration‖ ≤ ``max_accel`` (m/s², ``None``: unbounded).
     """
 
     radius: float = 0.0
-    max_speed: float | None = None
+    max_speed: float | None = DEFAULT_MAX_SPEED
     model: RobotModel = "single_integrator"
     lookahead: float = DEFAULT_LOOKAHEAD
     max_turn_rate: float | None = None
+    control_rate: float | None = None
+    latency: float = 0.0
+    localization_noise: float = 0.0
+    response_time: float = 0.0
+    max_accel: float | None = None
 
     @property
     def is_unicycle(self) -> bool:
         """True for the differential-drive model (state x, y, θ)."""
         return self.model == "unicycle"
+
+    @property
+    def sampled(self) -> bool:
+        """True when the robot runs its controller in a sampled loop (``control_rate`` given)."""
+        return self.control_rate is not None
+
+    @property
+    def period(self) -> float:
+        """The control period 1/``control_rate`` (s); 0 for the continuous-time reference."""
+        return 1.0 / self.control_rate if self.control_rate is not None else 0.0
 
 
 @dataclass(frozen=True, slots=True)

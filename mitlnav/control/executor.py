@@ -1,0 +1,698 @@
+"""The executor: a plan run in a robot's own control loop, one tick at a time.
+
+Responsibility: ``Plan, World → Executor``; ``step(t, state) → Command``. Each tick hands it the pose
+as measured (late, noisy) and the time it was measured; it returns the velocity command to hold until
+the next tick, the mode, the events τᵢ fired, the status and why. The hybrid execution is the one
+every engine shares (:mod:`mitlnav.control.modes`: entry, guards, exits, the legs of a routed reach);
+what this module adds is what a sampled loop needs (docs/robot.md, docs/numerics.md §8):
+
+* **prediction** — the pose is ``latency`` old when it arrives and the command takes effect later
+  still: the executor carries the pose forward, through the commands still in flight and the base's
+  response (:class:`~mitlnav.control.plant.Base`), to the time its command will apply, and runs the
+  guards there;
+* **laws for a held command** — u_γ (eq. 15) with its gain frozen over the period and the error's
+  exact decay e^{−g·h} over it (it never carries the robot past its goal); the circle task steps along its circle (a chord), the finite-time law
+  (Section V) by its exact flow over the period; a reach's guard fires on the predicted point, and a
+  command that would carry the robot through its goal's ball in one period is shortened to end
+  inside it;
+* **per-tick safety** — the held command is projected so that, for every set the mode avoids and the
+  workspace, neither the period's motion nor the base's momentum after it can carry the controlled
+  point into the set grown by the body, the margin and the loop's allowance (a discrete-time
+  barrier on the predicted motion);
+* **deadlines budgeted** for one period and the latency: u_γ aims to arrive that much earlier.
+
+numpy only (no scipy); deterministic; the whole state is a :class:`Fleet` of one start plus the
+command history, inspectable and restorable (:meth:`Executor.snapshot`, :meth:`Executor.restore`).
+Ticks may come late or irregularly (the command's design assumes the longest recent period); a tick
+at a time already seen, or before it, is refused.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mitlnav.control.fields import Attract, CircleTask, ConvergeTask, Field, Sum
+from mitlnav.control.fleet import CHECK_PERIOD, TASK_CIRCLE, TASK_CONVERGE, Fleet, Status
+from mitlnav.control.flows import initial_heading
+from mitlnav.control.modes import TIME_LIMIT, Reach, Rule, Wait, enter_all, rules
+from mitlnav.control.plant import Base, arc_step
+from mitlnav.control.robots import SPEED_HEADROOM, Unicycle, kinematics
+from mitlnav.errors import MitlError
+from mitlnav.plan.automaton import HybridAutomaton
+from mitlnav.world.model import World
+
+if TYPE_CHECKING:
+    from mitlnav.plan.result import Plan
+
+__all__ = ["Executor", "Command", "ExecutorError", "ExecutorState", "RunStatus", "start_state"]
+
+Array = NDArray[np.float64]
+RunStatus = Literal["running", "done", "violated"]
+
+#: The barrier's rate: each period the motion may use at most this share of a set's clearance.
+BARRIER = 0.5
+
+_I0 = np.zeros(1, dtype=np.int64)
+
+
+class ExecutorError(MitlError):
+    """A tick the executor cannot take: a time already seen or earlier, a state of the wrong shape or
+    not finite, a start the plan cannot be flown from."""
+
+
+@dataclass(frozen=True)
+class Command:
+    """What to do until the next tick.
+
+    ``u``: the velocity to hold — the body's velocity vector for the single integrator, (v, ω) for
+    the unicycle (also as :attr:`v` and :attr:`omega`); ``mode``: the mode (a leg of a routed reach:
+    ``reach:A@2``); ``events``: the τᵢ fired at this tick, with their times; ``status``:
+    ``running``, ``done`` (every task completed: hold still) or ``violated`` (with ``reason``); ``v`` and
+    ``omega``: the unicycle's forward speed and turn rate (None for the single integrator); ``xi``:
+    u_γ's funnel ξ = ‖x − x_d‖²/ρ(t) (eq. 10) at the predicted point, ``None`` outside a reach;
+    ``clearance``: the body's surface to the nearest set the mode avoids (or obstacle), at the
+    predicted pose (m); ``t``: the mission time the command applies from (the tick's time plus the
+    latency).
+    """
+
+    u: tuple[float, ...]
+    mode: str
+    events: dict[str, float]
+    status: RunStatus
+    reason: str
+    xi: float | None
+    clearance: float
+    t: float = 0.0
+    v: float | None = None
+    omega: float | None = None
+
+
+@dataclass(frozen=True)
+class ExecutorState:
+    """Everything an executor carries between ticks (a deep copy): restore it with
+    :meth:`Executor.restore`. ``fleet`` holds the mode, the phase of its field, the τᵢ, the route and
+    the timeline; ``history`` the commands issued (mission time they apply from, command); ``t_last``
+    the last tick's mission time; ``base_velocity`` the base's velocity the executor's model predicts."""
+
+    fleet: Fleet | None
+    history: tuple[tuple[float, tuple[float, ...]], ...]
+    t_last: float | None
+    start_time: float | None
+    base_velocity: tuple[float, ...] | None
+    period: float
+
+
+class Executor:
+    """A plan flown by a robot's own control loop (see the module docstring).
+
+    Parameters
+    ----------
+    plan : Plan or HybridAutomaton
+        What to fly (``api.plan(spec, world)``; its automaton's reaches are routed from the robot's
+        state as they are entered).
+    world : World
+        The world the plan was made for; its ``robot:`` gives the model (single integrator or
+        unicycle), the speed limit, and the loop: ``control_rate``, ``latency``,
+        ``localization_noise``, ``response_time``, ``max_accel`` (docs/robot.md).
+    start_time : float, optional
+        The clock reading of mission time 0 (a ROS stamp, say); by default the first tick's time.
+
+    Example
+    -------
+    A loop that holds each command for a period (the robot's own loop would read its odometry)::
+
+        ex = Executor(plan, world)
+        x, t = np.array(world.start), 0.0
+        while True:
+            cmd = ex.step(t, x)
+            if cmd.status != "running":
+                break
+            x = x + np.array(cmd.u) / world.robot.control_rate
+            t += 1.0 / world.robot.control_rate
+    """
+
+    def __init__(
+        self, plan: Plan | HybridAutomaton, world: World, *, start_time: float | None = None
+    ) -> None:
+        self._h = plan if isinstance(plan, HybridAutomaton) else plan.automaton
+        self._world = world
+        self._robot = kinematics(world.robot, world.dimension)
+        self._unicycle = isinstance(self._robot, Unicycle)
+        self._base = Base.of(world.robot)
+        self._rate_period = world.robot.period
+        self._latency = world.robot.latency
+        self._limit = None if world.robot.max_speed is None else SPEED_HEADROOM * world.robot.max_speed
+        # the base's response as the command design sees it: a first-order lag τ (an acceleration limit
+        # a makes reaching full speed take v_max/a: half of that counts as lag), and the distance it
+        # needs to stop from speed v, at most v·(τ + v_max/(2a)) (docs/numerics.md §8)
+        r = world.robot
+        brake_a = 0.5 * r.max_speed / r.max_accel if r.max_accel is not None and r.max_speed else 0.0
+        self._tau = r.response_time + brake_a
+        self._brake = r.response_time + brake_a
+        self._fleet: Fleet | None = None
+        self._rules: dict[int, Rule] = {}
+        self._history: list[tuple[float, Array]] = []
+        self._t_last: float | None = None
+        self._start_time = start_time
+        self._vel: Array | None = None
+        self._t_vel: float | None = None
+        self._period = self._rate_period
+        self._field_key: tuple[Any, ...] | None = None
+        self._field: Field | None = None
+        self._n_events = 0  # switches that set a τ (to find the ones fired at a tick)
+        self._seen: dict[str, float] = {}
+        self._sets: dict[int, tuple[Array, Array, Array]] = {}  # per mode: avoided columns, their balls
+
+    # -- the public state ------------------------------------------------------------------------------
+    @property
+    def fleet(self) -> Fleet | None:
+        """The per-start state of the hybrid execution (None before the first tick)."""
+        return self._fleet
+
+    @property
+    def mode(self) -> str:
+        f = self._fleet
+        return self._h.initial if f is None else f.labels[int(f.label[0])]
+
+    @property
+    def events(self) -> dict[str, float]:
+        return {} if self._fleet is None else self._fleet.events_of(0)
+
+    @property
+    def status(self) -> RunStatus:
+        f = self._fleet
+        if f is None or f.status[0] != Status.OVER:
+            return "running"
+        return "done" if f.names[int(f.q[0])] == "done" and f.outcome[0] == "done" else "violated"
+
+    def snapshot(self) -> ExecutorState:
+        """A deep copy of the whole state (restore it with :meth:`restore`)."""
+        return ExecutorState(
+            copy.deepcopy(self._fleet),
+            tuple((t, tuple(float(v) for v in u)) for t, u in self._history),
+            self._t_last,
+            self._start_time,
+            None if self._vel is None else tuple(float(v) for v in self._vel),
+            self._period,
+        )
+
+    def restore(self, state: ExecutorState) -> None:
+        """Continue from ``state`` (of this plan and world)."""
+        self._fleet = copy.deepcopy(state.fleet)
+        self._rules = rules(self._fleet) if self._fleet is not None else {}
+        self._history = [(t, np.array(u, dtype=float)) for t, u in state.history]
+        self._t_last = state.t_last
+        self._start_time = state.start_time
+        self._vel = None if state.base_velocity is None else np.array(state.base_velocity, dtype=float)
+        self._period = state.period
+        self._field_key = None
+        self._sets = {}
+        self._seen = {} if self._fleet is None else self._fleet.events_of(0)
+
+    # -- one tick ---------------------------------------------------------------------------------------
+    def step(self, t: float, state: ArrayLike) -> Command:
+        """The command for the pose ``state`` measured at clock time ``t``.
+
+        ``state``: the position (single integrator, shape (n,)) or (x, y, θ) (unicycle). Raises
+        :class:`ExecutorError` for a time not later than the last tick's, a state of the wrong shape
+        or not finite.
+        """
+        s = self._checked(t, state)
+        t = float(t)
+        if self._start_time is None:
+            self._start_time = t
+        m = t - self._start_time
+        if self._t_last is not None:
+            dt = m - self._t_last
+            self._period = max(self._rate_period, dt) if self._rate_period > 0 else dt
+        self._t_last = m
+        ta = m + self._latency
+        if self._fleet is None:
+            self._begin(s, m)
+        f = self._fleet
+        assert f is not None
+        s_hat, v_hat = self._predict(s, m, ta)
+        f.t[0], f.y[0] = ta, s_hat
+        before = self._n_events
+        self._advance(ta)
+        fired: dict[str, float] = {}
+        if self._n_events != before:  # a τ was set at this tick
+            fired = {k: v for k, v in f.events_of(0).items() if k not in self._seen}
+            self._seen.update(fired)
+        u = self._command(ta, s_hat, v_hat) if f.status[0] != Status.OVER else self._stop()
+        self._history.append((ta, u))
+        # keep the commands still needed: the one in effect at this tick's measurement, and after
+        keep = 0
+        for k, (t_k, _) in enumerate(self._history):
+            if t_k <= m:
+                keep = k
+        if keep:
+            del self._history[:keep]
+        return self._report(u, fired, ta, s_hat)
+
+    def _checked(self, t: float, state: ArrayLike) -> Array:
+        try:
+            tf = float(t)
+        except (TypeError, ValueError):
+            raise ExecutorError(f"the tick's time {t!r} is not a number") from None
+        if not math.isfinite(tf):
+            raise ExecutorError(f"the tick's time {tf!r} is not finite")
+        if self._t_last is not None and self._start_time is not None:
+            m = tf - self._start_time
+            if m == self._t_last:
+                raise ExecutorError(
+                    f"a tick at t = {tf!r} again: a repeated time (the pose must be newer than the last one)"
+                )
+            if m < self._t_last:
+                raise ExecutorError(
+                    f"time went backwards: a tick at t = {tf!r} after one at t = {self._t_last + self._start_time!r}"
+                )
+        s = np.asarray(state, dtype=float).reshape(-1)
+        want = self._robot.state_size
+        if s.shape != (want,) or not np.all(np.isfinite(s)):
+            what = "(x, y, θ)" if self._unicycle else f"a point of R^{self._world.dimension}"
+            raise ExecutorError(f"the state {np.asarray(state).tolist()} is not {what} with finite values")
+        return s
+
+    def _begin(self, s: Array, m: float) -> None:
+        w = self._world
+        f = Fleet(self._h, w, s[None, :], math.inf, check_period=CHECK_PERIOD)
+        f.t[0] = m
+        f.deadline_budget = self._rate_period + self._latency
+        self._fleet = f
+        self._rules = rules(f)
+        self._vel = np.zeros(2 if self._unicycle else w.dimension)
+
+    # -- prediction ------------------------------------------------------------------------------------
+    def _command_at(self, t: float) -> Array:
+        """The command applied at mission time t (zero before the first)."""
+        for ta, u in reversed(self._history):
+            if ta <= t:
+                return u
+        return np.zeros(2 if self._unicycle else self._world.dimension)
+
+    def _carry(self, x: Array, vel: Array, a: float, b: float) -> tuple[Array, Array]:
+        """The state and base velocity carried from ``a`` to ``b`` under the commands issued, split
+        where each takes over (the executor's model of the plant, without the disturbance)."""
+        cuts = [a] + [t_k for t_k, _ in self._history if a < t_k < b] + [b]
+        for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
+            x, vel = self._base.advance(x, vel, self._command_at(lo), lo, hi - lo)
+        return x, vel
+
+    def _predict(self, s: Array, m: float, ta: float) -> tuple[Array, Array]:
+        """The state and base velocity at ``ta``, from the state measured at ``m`` and the commands in
+        flight; the base's velocity at ``m`` is its model's (the pose does not measure it)."""
+        zero = np.zeros(2 if self._unicycle else self._world.dimension)
+        if self._base.ideal and ta == m:  # no latency, no lag: the pose is the state the command acts on
+            return s, self._command_at(m)
+        if self._base.ideal:
+            vel = self._command_at(m)
+        else:
+            vel = self._vel if self._vel is not None else zero
+            if self._t_vel is not None and m > self._t_vel:
+                _, vel = self._carry(s, vel, self._t_vel, m)
+        x, vel = self._carry(s.copy(), vel, m, ta)
+        self._vel, self._t_vel = vel, ta
+        return x, vel
+
+    # -- the hybrid execution -----------------------------------------------------------------------------
+    def _advance(self, ta: float) -> None:
+        """Apply the modes' rules at the predicted state: entries, then the first guard that holds (a
+        collision or leaving the workspace first, then the reach's guard, the funnel, the route's
+        check; the time bound when it has passed), repeatedly — a guard already true moves on at once."""
+        f = self._fleet
+        assert f is not None
+        for _ in range(256):
+            if f.status[0] != Status.RUN:
+                enter_all(f, self._rules, jump_static=False)
+                self._n_events += 1
+            if f.status[0] == Status.OVER:
+                return
+            rule = self._rules[int(f.q[0])]
+            what = self._fired(rule, ta)
+            if what is None:
+                return
+            rule.leave(_I0, what)
+            self._n_events += 1
+        raise ExecutorError(f"mode {self.mode}: more than 256 switches at one tick (t = {ta:.6g} s)")
+
+    def _fired(self, rule: Rule, ta: float) -> int | None:
+        f = self._fleet
+        assert f is not None
+        bound = float(f.t_bound[0])
+        clock = isinstance(rule, Wait) or rule.mode.kind == "task"
+        if (clock and ta >= bound) or (not clock and ta > bound):
+            return TIME_LIMIT
+        tt = np.array([ta])
+        views = {"point": f.point(f.y[:1]), "centre": f.centre(f.y[:1])}
+        order = {"collision": 0, "workspace": 1, "enter": 2, "funnel": 3, "check": 4}
+        hit: tuple[int, int] | None = None
+        for k, g in enumerate(rule.guards):
+            v = float(g.g(_I0, tt, views[g.on])[0])
+            if (g.direction > 0 and v >= 0.0) or (g.direction < 0 and v <= 0.0):
+                rank = order.get(g.name, 5)
+                if hit is None or rank < hit[0]:
+                    hit = (rank, k)
+        return None if hit is None else hit[1]
+
+    # -- the held command ---------------------------------------------------------------------------------
+    def _stop(self) -> Array:
+        return np.zeros(2 if self._unicycle else self._world.dimension)
+
+    def _field_of_mode(self) -> Field:
+        f = self._fleet
+        assert f is not None
+        key = (
+            int(f.q[0]),
+            int(f.label[0]),
+            float(f.t0[0]),
+            tuple(f.att_c[0]),
+            float(f.circ_r[0]),
+            float(f.delta[0]),
+        )
+        if key != self._field_key or self._field is None:
+            self._field, self._field_key = f.field_of(0), key
+        return self._field
+
+    def _command(self, ta: float, s: Array, vel: Array) -> Array:
+        """The command to hold (see the module docstring): the mode's law for a held command at the
+        predicted point over the horizon h + τ (the period and the base's lag), the command whose lagged
+        response covers that motion, saturated, made safe for the period, mapped to (v, ω) for a unicycle."""
+        f = self._fleet
+        assert f is not None
+        rule = self._rules[int(f.q[0])]
+        p = f.point(s[None, :])[0]
+        h = max(self._period, 1e-6)
+        v0 = self._point_velocity(s, vel)
+        tau = self._tau
+        horizon = h + tau
+        if isinstance(rule, Wait):
+            u = np.zeros_like(p)
+        else:
+            u = self._law(rule, ta, p, horizon)
+        if tau > 0.0:  # the base covers A·v0 + B·u over the horizon: the command that makes it u·H
+            a = tau * -math.expm1(-horizon / tau)
+            u = (u * horizon - a * v0) / (horizon - a)
+        if self._limit is not None:
+            norm = float(np.linalg.norm(u))
+            if norm > self._limit:
+                u = u * (self._limit / norm)
+        u = self._safe(u, p, v0, h)
+        if self._unicycle:
+            return self._arc_safe(s, self._wheels(s, u, h), h)
+        return u
+
+    def _point_velocity(self, s: Array, vel: Array) -> Array:
+        """The controlled point's velocity for the base's velocity ``vel`` (a unicycle's (v, ω): ṗ =
+        R(θ)·(v, ℓω))."""
+        if not self._unicycle:
+            return vel
+        rob = self._robot
+        assert isinstance(rob, Unicycle)
+        c, st = math.cos(float(s[2])), math.sin(float(s[2]))
+        v, om = float(vel[0]), float(vel[1]) * rob.lookahead
+        return np.array((v * c - om * st, v * st + om * c))
+
+    def _law(self, rule: Rule, ta: float, p: Array, h: float) -> Array:
+        """The mode's law at point p as the mean velocity over ``h`` seconds from ``ta`` (the motion
+        each part asks for over that time, over h)."""
+        f = self._fleet
+        assert f is not None
+        field = self._field_of_mode()
+        parts = field.fields if isinstance(field, Sum) else (field,)
+        qi = int(f.q[0])
+        u = np.zeros_like(p)
+        for part in parts:
+            if isinstance(part, Attract):
+                # u_γ = −g·e held for h moves e by −g·h·e: with the gain frozen over the period, the
+                # exact decay is e·exp(−g·h), so the held command is −e·(1 − exp(−g·h))/h — never past
+                # x_d, and the continuous law's as h → 0
+                ua = part(ta, p)
+                dist = float(np.linalg.norm(p - part.centre))
+                if dist > 0.0:
+                    gh = float(np.linalg.norm(ua)) / dist * h
+                    ua = ua * (-math.expm1(-gh) / gh if gh > 1e-12 else 1.0)
+                u = u + ua
+            elif isinstance(part, CircleTask) and f.task_code[qi] == TASK_CIRCLE:
+                u = u + self._circle_step(part, p, h)
+            elif isinstance(part, ConvergeTask) and f.task_code[qi] == TASK_CONVERGE:
+                u = u + self._converge_step(part, p, h)
+            else:
+                u = u + part(ta, p)
+        if isinstance(rule, Reach):
+            u = self._into_goal(u, p, h)
+        return u
+
+    @staticmethod
+    def _circle_step(task: CircleTask, p: Array, h: float) -> Array:
+        """The circle task over a held period: the chord to the point ``speed·h`` further along the
+        circle of radius d_a (in its plane), so the robot advances along the circle, never off it."""
+        e = p - task.centre
+        a, b = float(e @ task.u1), float(e @ task.u2)
+        phi = math.atan2(b, a)
+        sign = 1.0 if task.clockwise else -1.0
+        phi1 = phi - sign * task.speed * h / max(task.radius, 1e-12)
+        target = task.centre + task.radius * (math.cos(phi1) * task.u1 + math.sin(phi1) * task.u2)
+        out: Array = (target - p) / h
+        return out
+
+    @staticmethod
+    def _converge_step(task: ConvergeTask, p: Array, h: float) -> Array:
+        """The finite-time law over a held period, by its exact flow: ‖e‖ → (√‖e‖ − k·h/2)², at most 0."""
+        e = p - task.centre
+        d = float(np.linalg.norm(e))
+        if d == 0.0:
+            return np.zeros_like(p)
+        root = max(math.sqrt(d) - 0.5 * task.gain * h, 0.0)
+        out: Array = (task.centre + e * (root * root / d) - p) / h
+        return out
+
+    def _into_goal(self, u: Array, p: Array, h: float) -> Array:
+        """A command whose period would carry the point through the guard's ball (and out) is shortened
+        to end at the segment's point nearest the ball's centre, inside it: the guard fires next tick."""
+        f = self._fleet
+        assert f is not None
+        c, r = f.guard_c[0], float(f.guard_r[0])
+        d = u * h
+        dd = float(d @ d)
+        if dd == 0.0:
+            return u
+        s = min(max(float((c - p) @ d) / dd, 0.0), 1.0)
+        near = p + s * d
+        if s < 1.0 and float(np.linalg.norm(near - c)) < r and float(np.linalg.norm(p + d - c)) >= r:
+            return u * s
+        return u
+
+    def _mode_sets(self) -> tuple[Array, Array, Array]:
+        """The current mode's avoided sets (every obstacle when it avoids none): their centres, grown
+        radii and true radii."""
+        f = self._fleet
+        assert f is not None
+        qi = int(f.q[0])
+        got = self._sets.get(qi)
+        if got is None:
+            cols = np.flatnonzero(f.avoid[qi])
+            if not cols.size:
+                cols = np.array([f.set_index[o] for o in self._world.obstacles], dtype=np.int64)
+            got = self._sets[qi] = (f.all_c[cols], f.field_r[cols], f.all_r[cols])
+        return got
+
+    def _safe(self, u: Array, p: Array, vel: Array, h: float) -> Array:
+        """Project ``u`` so that neither the held period's motion nor the base's momentum after it can
+        carry the point into a set the mode avoids (grown by the body, the margin and the loop's
+        allowance) or out of the shrunk workspace (docs/numerics.md §8)."""
+        f = self._fleet
+        assert f is not None
+        centres, grown, _ = self._mode_sets()
+        tau = self._tau
+        if tau > 0.0:
+            decay = math.exp(-h / tau)
+            A = tau * (1.0 - decay)
+        else:
+            decay, A = 0.0, 0.0
+        B = h - A
+        speed = self._limit if self._limit is not None else float(np.linalg.norm(u))
+        reach = speed * (h * 4.0 + self._brake) + float(np.linalg.norm(vel)) * A + 1e-9
+        rows: list[Array] = []
+        rhs: list[float] = []
+
+        def barrier(n: Array, cl: float) -> None:
+            # over the period: n·(A·v0 + B·u) ≥ −β·cl; and with the base's stopping distance c·(n·v1)⁻
+            # after it, v1 = decay·v0 + (1 − decay)·u: n·(A·v0 + B·u) + c·n·v1 ≥ −β·cl
+            nv = float(n @ vel)
+            rows.append(n * B)
+            rhs.append(-BARRIER * cl - A * nv)
+            if self._brake > 0.0:
+                rows.append(n * (B + self._brake * (1.0 - decay)))
+                rhs.append(-BARRIER * cl - A * nv - self._brake * decay * nv)
+
+        if centres.shape[0]:
+            q = p - centres
+            dist = np.sqrt(np.einsum("ij,ij->i", q, q))
+            cl = dist - grown
+            for j in np.flatnonzero(cl <= reach).tolist():
+                barrier(q[j] / dist[j] if dist[j] > 0.0 else np.eye(p.shape[0])[0], float(cl[j]))
+        r_w = f.grown.workspace_radius
+        dist0 = math.sqrt(float(p @ p))
+        if r_w - dist0 <= reach and dist0 > 0.0:
+            barrier(-p / dist0, r_w - dist0)
+        if not rows:
+            return u
+        return _project(u, np.array(rows), np.array(rhs), self._limit)
+
+    def _wheels(self, s: Array, u: Array, h: float) -> Array:
+        """The held (v, ω) that carry the unicycle's point ℓ ahead by u·h over the period, exactly.
+
+        With (v, ω) held for h, the point moves by v·h·sinc φ along the heading θ + φ and by 2ℓ·sin φ
+        across it, φ = ω·h/2; so for the displacement D, with a and b its components along the heading
+        θ and across it, φ = atan2(b, 2ℓ + a) and v = (a·cos φ + b·sin φ)/(h·sinc φ). Where |ω| would
+        pass max_turn_rate the displacement is shortened until it does not (the robot slows to turn,
+        as robots.Unicycle does), and where |v| would pass the speed limit, likewise."""
+        rob = self._robot
+        assert isinstance(rob, Unicycle)
+        ell = rob.lookahead
+        c, st = math.cos(float(s[2])), math.sin(float(s[2]))
+        a = (float(u[0]) * c + float(u[1]) * st) * h
+        b = (-float(u[0]) * st + float(u[1]) * c) * h
+        if rob.max_turn_rate is not None:
+            t_max = math.tan(min(0.5 * rob.max_turn_rate * h, 0.5 * math.pi - 1e-9))
+            phi = math.atan2(b, 2.0 * ell + a)
+            if abs(phi) > 0.5 * rob.max_turn_rate * h:
+                den = abs(b) - a * t_max
+                lam = 2.0 * ell * t_max / den if den > 0.0 else 1.0
+                a, b = a * min(lam, 1.0), b * min(lam, 1.0)
+        for _ in range(3):
+            phi = math.atan2(b, 2.0 * ell + a)
+            sinc = math.sin(phi) / phi if abs(phi) > 1e-12 else 1.0
+            v = (a * math.cos(phi) + b * math.sin(phi)) / (h * sinc)
+            if self._limit is None or abs(v) <= self._limit * (1.0 + 1e-12):
+                break
+            k = self._limit / abs(v)
+            a, b = a * k, b * k
+        return np.array((v, 2.0 * phi / h))
+
+    def _arc_safe(self, s: Array, vw: Array, h: float) -> Array:
+        """A unicycle's held (v, ω) moves its body along an arc, not the point's chord the barrier
+        checked: where a sample of that arc comes closer to a set the mode avoids (grown by the body,
+        the margin and the loop's allowance) than the barrier allows, (v, ω) are scaled down together
+        until none does (bisection; standing still is safe)."""
+        f = self._fleet
+        assert f is not None
+        centres, grown, _ = self._mode_sets()
+        if not centres.shape[0]:
+            return vw
+        rob = self._robot
+        assert isinstance(rob, Unicycle)
+        radii = grown - rob.lookahead  # the body centre stays out of the sets grown without ℓ
+        c0 = s[:2]
+        now = np.sqrt(np.einsum("ij,ij->i", c0 - centres, c0 - centres)) - radii
+        near = now <= (self._limit or float(abs(vw[0]))) * h * 2.0 + 1e-9
+        if not near.any():
+            return vw
+        floor = np.where(now > 0.0, (1.0 - BARRIER) * now, now)[near]
+        cn = centres[near]
+        rn = radii[near]
+
+        def ok(k: float) -> bool:
+            for frac in (0.25, 0.5, 0.75, 1.0):
+                c = arc_step(s, float(vw[0]) * k, float(vw[1]) * k, h * frac)[:2]
+                if np.any(np.sqrt(np.einsum("ij,ij->i", c - cn, c - cn)) - rn < floor):
+                    return False
+            return True
+
+        if ok(1.0):
+            return vw
+        lo, hi = 0.0, 1.0
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+        out: Array = vw * lo
+        return out
+
+    # -- the report ----------------------------------------------------------------------------------
+    def _report(self, u: Array, fired: dict[str, float], ta: float, s: Array) -> Command:
+        f = self._fleet
+        assert f is not None
+        over = f.status[0] == Status.OVER
+        xi = None
+        if not over and f.has_att[int(f.q[0])]:
+            field = self._field_of_mode()
+            for part in field.fields if isinstance(field, Sum) else (field,):
+                if isinstance(part, Attract):
+                    e = f.point(s[None, :])[0] - part.centre
+                    xi = float(e @ e) / part.params.gain_terms(ta - part.t0)[0]
+        centres, _, radii = self._mode_sets()
+        centre = f.centre(s[None, :])[0]
+        clearance = math.inf
+        if centres.shape[0]:
+            q = centres - centre
+            clearance = float(np.min(np.sqrt(np.einsum("ij,ij->i", q, q)) - radii)) - self._world.robot.radius
+        status = self.status
+        reason = f.reason[0] if status == "violated" else ("every task completed" if status == "done" else "")
+        uu = tuple(float(v) for v in u)
+        v, om = (uu[0], uu[1]) if self._unicycle else (None, None)
+        return Command(uu, self.mode, fired, status, reason, xi, clearance, ta, v, om)
+
+
+def _project(u: Array, a: Array, b: Array, limit: float | None) -> Array:
+    """The point nearest ``u`` of {x : a·x ≥ b} (rows of ``a``), then within ‖x‖ ≤ ``limit``.
+
+    A small active-set search: the unconstrained point, then the projection onto each violated
+    constraint, then onto each pair's intersection (enough in the plane; in n > 2 the pairs and a
+    final sequential pass), keeping the nearest feasible candidate; the origin (feasible whenever every
+    b ≤ 0, i.e. outside every grown set) is the fallback.
+    """
+    tol = 1e-12
+
+    def feasible(x: Array) -> bool:
+        return bool(np.all(a @ x >= b - tol * (1.0 + np.abs(b))))
+
+    if feasible(u):
+        best = u
+    else:
+        cands: list[Array] = []
+        m = a.shape[0]
+        for i in range(m):
+            ai = a[i]
+            nn = float(ai @ ai)
+            if nn > 0.0:
+                cands.append(u + max(0.0, (b[i] - float(ai @ u)) / nn) * ai)
+        for i in range(m):
+            for j in range(i + 1, m):
+                M = np.array([a[i], a[j]])
+                G = M @ M.T
+                if abs(float(np.linalg.det(G))) < 1e-14:
+                    continue
+                lam = np.linalg.solve(G, np.array([b[i], b[j]]) - M @ u)
+                if np.all(lam >= 0.0):
+                    cands.append(u + M.T @ lam)
+        x = u.copy()
+        for _ in range(50):  # a sequential projection (Dykstra-free, converges to a feasible point)
+            for i in range(m):
+                ai = a[i]
+                nn = float(ai @ ai)
+                if nn > 0.0 and float(ai @ x) < b[i]:
+                    x = x + (b[i] - float(ai @ x)) / nn * ai
+            if feasible(x):
+                break
+        cands.append(x)
+        ok = [c for c in cands if feasible(c)]
+        best = min(ok, key=lambda c: float(np.sum((c - u) ** 2))) if ok else np.zeros_like(u)
+    if limit is not None:
+        norm = float(np.linalg.norm(best))
+        if norm > limit:
+            scaled = best * (limit / norm)
+            best = scaled if feasible(scaled) else best  # a push out of a set may need the full speed
+    return best
+
+
+def start_state(h: HybridAutomaton, world: World, x0: ArrayLike) -> Array:
+    """The full state a run starts in from position (or state) ``x0``: a unicycle faces the first goal."""
+    robot = kinematics(world.robot, world.dimension)
+    return robot.initial(np.asarray(x0, dtype=float), initial_heading(h, world, x0))
