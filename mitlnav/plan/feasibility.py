@@ -452,7 +452,8 @@ def rates_needed(h: HybridAutomaton, world: World) -> list[RateNeed]:
       under a disturbance d each goal's aim radius must stay positive, period ≤ (r − margin − ℓ −
       noise)/d − latency;
     * **circle tasks** — a held period's chord spans speed·period/d_a of the circle: at most a quarter
-      turn, period ≤ (π/2)·d_a/speed.
+      turn, period ≤ (π/2)·d_a/speed (an eighth, π/4, for a unicycle, whose body follows an arc
+      between the chord's ends).
 
     Needs a speed limit (a sampled world has one); empty otherwise.
     """
@@ -515,12 +516,16 @@ def rates_needed(h: HybridAutomaton, world: World) -> list[RateNeed]:
             )
         task = world.regions[goal].task
         if isinstance(task, Circle) and task.speed > 0.0 and room > 0.0:
-            period = 0.5 * math.pi * room / task.speed
+            # a held period's chord spans at most a quarter turn (an eighth for a unicycle, whose body
+            # follows an arc between the chord's ends)
+            turn = 0.25 * math.pi if r.is_unicycle else 0.5 * math.pi
+            period = turn * room / task.speed
             out.append(
                 RateNeed(
                     f"task:{goal}",
                     1.0 / min(period, _PERIOD_MAX),
-                    f"the circle task's chord over a period stays a quarter turn ({task.speed:g} m/s on radius ≤ {room:.3g})",
+                    f"the circle task's chord over a period spans at most {turn:.3g} rad ({task.speed:g} m/s on "
+                    f"radius ≤ {room:.3g})",
                 )
             )
     return out
