@@ -42,7 +42,18 @@ def export(rev: str, into: Path) -> Path:
 def sweep(tree: Path, world: str, starts: int, workers: int) -> tuple[float, dict]:
     """One sweep as a whole process, with ``tree``'s package first on the path: (wall time, JSON)."""
     code = f"import sys; sys.path.insert(0, {str(tree)!r}); from mitlnav.cli import main; main()"
-    cmd = [sys.executable, "-c", code, "sweep", str(tree / world), "--starts", str(starts), "--workers", str(workers), "--json"]
+    cmd = [
+        sys.executable,
+        "-c",
+        code,
+        "sweep",
+        str(tree / world),
+        "--starts",
+        str(starts),
+        "--workers",
+        str(workers),
+        "--json",
+    ]
     t0 = time.perf_counter()
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=tree)
     elapsed = time.perf_counter() - t0
@@ -93,7 +104,7 @@ def main() -> None:
         trees = {"this checkout": ROOT, f"baseline {a.baseline}": base}
         times: dict[str, list[float]] = {k: [] for k in trees}
         docs: dict[str, dict] = {}
-        for name, tree in trees.items():  # warm-up: compile (or load) the numba kernel
+        for tree in trees.values():  # warm-up: compile (or load) the numba kernel
             sweep(tree, a.world, min(a.starts, 200), a.workers)
         for _ in range(a.repeat):
             for name, tree in trees.items():
@@ -102,7 +113,9 @@ def main() -> None:
     med = {k: statistics.median(v) for k, v in times.items()}
     inside = inside_avoided(ROOT / a.world)
     base_name = f"baseline {a.baseline}"
-    print(f"`{a.world}`, {a.starts} starts, {a.workers} workers, median of {a.repeat} whole-process runs each\n")
+    print(
+        f"`{a.world}`, {a.starts} starts, {a.workers} workers, median of {a.repeat} whole-process runs each\n"
+    )
     print("| sweep | wall time (median) | ratio | satisfied runs | feasible starts | satisfied of feasible |")
     print("| --- | ---: | ---: | ---: | ---: | ---: |")
     for name in trees:

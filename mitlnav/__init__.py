@@ -3,14 +3,15 @@
 Parse a mission written in Metric Interval Temporal Logic, decompose it with the paper's
 equivalences (33) and (35), schedule it into a hybrid automaton of time-dependent vector-field
 controllers, simulate it in a sphere world, and check the run against the original formula with
-exact dense-time semantics. The public API is in :mod:`mitlnav.api`.
+exact dense-time semantics. The public API is in :mod:`mitlnav.api`; :class:`mitlnav.Executor` runs a
+plan in a robot's own control loop (docs/robot.md).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["__version__"]
+__all__ = ["__version__", "Executor", "Command"]
 
 
 def __getattr__(name: str) -> Any:
@@ -22,6 +23,10 @@ def __getattr__(name: str) -> Any:
             return version("mitlnav")
         except PackageNotFoundError:  # a checkout on the path, not installed
             return "0+unknown"
+    if name in ("Executor", "Command"):  # numpy: loaded only when asked for (compile needs none)
+        from mitlnav.control import executor
+
+        return getattr(executor, name)
     raise AttributeError(f"module 'mitlnav' has no attribute {name!r}")
 
 

@@ -34,6 +34,7 @@ if TYPE_CHECKING:  # numpy, scipy (simulate) and the monitor load only when a ru
 
     from mitlnav.check.atoms import Interpolation
     from mitlnav.check.verdict import Verdict
+    from mitlnav.control.executor import Command, Executor
     from mitlnav.control.simulate import Run
     from mitlnav.plan.guidance import Approach
     from mitlnav.sweep import SweepTable
@@ -53,6 +54,8 @@ __all__ = [
     "simulation_horizon",
     "sweep",
     "accepted",
+    "Executor",
+    "Command",
 ]
 
 
@@ -409,6 +412,15 @@ def accepted(r: Run, verdict: Verdict) -> bool:
     """A run meets its world's promise: the plan completed (``done``), the original formula is
     satisfied, and its robustness is at least the margin the world asked (``mitlnav simulate`` exits 0)."""
     return r.outcome == "done" and verdict.satisfied is True and verdict.robustness >= r.margin
+
+
+def __getattr__(name: str) -> Any:
+    """``api.Executor`` and ``api.Command`` (:mod:`mitlnav.control.executor`), loaded when asked for."""
+    if name in ("Executor", "Command"):
+        from mitlnav.control import executor
+
+        return getattr(executor, name)
+    raise AttributeError(f"module 'mitlnav.api' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:

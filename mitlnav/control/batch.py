@@ -526,7 +526,9 @@ def simulate_batch(
     ``disturbance_seeds`` (N integers) gives each run its own seed of the world's disturbance (row i
     flies exactly the w(t) that :func:`simulate` flies with ``simulation.disturbance.seed =
     disturbance_seeds[i]``); by default every row uses the world's seed. ``engine`` is ``auto``
-    (the compiled kernel when numba is installed), ``numba`` or ``numpy``.
+    (the compiled kernel when numba is installed), ``numba`` or ``numpy``. A world whose robot has a
+    ``control_rate`` is flown in its sampled loop instead, start by start, by the executor
+    (:func:`mitlnav.control.sampled.simulate_sampled`; the row's seed also seeds its pose errors).
 
     Raises
     ------
@@ -556,5 +558,65 @@ def simulate_batch(
         seeds = [int(v) for v in disturbance_seeds]
         if len(seeds) != len(x0) or any(v < 0 for v in seeds):
             raise SimulationError(f"disturbance_seeds must be {len(x0)} non-negative integers")
+    if world.robot.sampled:
+        return _sampled(h, world, x0, t_final, seeds)
     compiled = engine != "numpy" and kernels.available()
     return _Engine(h, world, x0, t_final, compiled, disturbance_rows(d, world.dimension, seeds)).run()
+
+
+def _sampled(
+    h: HybridAutomaton, world: World, x0: Array, t_final: float, seeds: Sequence[int]
+) -> list[BatchRun]:
+    """A sampled-data world's starts, each flown by the executor in its control loop exactly as
+    :func:`mitlnav.control.sampled.simulate_sampled` flies it (row i with ``seeds[i]`` for both its
+    disturbance and its pose errors), one after the other."""
+    from dataclasses import replace
+
+    from mitlnav.control.sampled import simulate_sampled
+
+    d = world.simulation.disturbance
+    out = []
+    for row, seed in zip(x0, seeds, strict=True):
+        w = (
+            world
+            if d is None
+            else replace(world, simulation=replace(world.simulation, disturbance=replace(d, seed=seed)))
+        )
+        r = simulate_sampled(h, w, x0=row, t_final=t_final, noise_seed=seed)
+        minima = {
+            o: float(
+                np.min(np.linalg.norm(r.trajectory.x - np.asarray(w.ball(o).center), axis=1))
+                - w.ball(o).radius
+            )
+            for o in w.obstacles
+        }
+        out.append(
+            BatchRun(
+                tuple(float(v) for v in r.trajectory.x[0]),
+                r.trajectory,
+                r.modes,
+                r.events,
+                r.outcome,
+                r.reason,
+                _cause(r.outcome, r.reason),
+                r.min_clearance,
+                r.nearest_obstacle,
+                r.peak_speed,
+                r.rhs_evaluations,
+                r.rhs_evaluations,
+                minima,
+                r.notes,
+                r.legs,
+            )
+        )
+    return out
+
+
+def _cause(outcome: str, reason: str) -> str:
+    """The short key of a sampled run's failure (as the lockstep engine's ``cause``)."""
+    if outcome == "done":
+        return ""
+    for key, words in (("deadline", "deadline"), ("collision", "avoided set"), ("workspace", "workspace")):
+        if words in reason:
+            return key
+    return "violated"

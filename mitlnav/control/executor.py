@@ -148,12 +148,12 @@ class Executor:
         self._rate_period = world.robot.period
         self._latency = world.robot.latency
         self._limit = None if world.robot.max_speed is None else SPEED_HEADROOM * world.robot.max_speed
-        # the base's response as the command design sees it: a first-order lag τ (an acceleration limit
-        # a makes reaching full speed take v_max/a: half of that counts as lag), and the distance it
-        # needs to stop from speed v, at most v·(τ + v_max/(2a)) (docs/numerics.md §8)
+        # the base's response as the command design sees it: its first-order lag τ, and the distance it
+        # needs to stop from speed v, at most v·(τ + v_max/(2a)) with an acceleration limit a
+        # (docs/numerics.md §8)
         r = world.robot
         brake_a = 0.5 * r.max_speed / r.max_accel if r.max_accel is not None and r.max_speed else 0.0
-        self._tau = r.response_time + brake_a
+        self._tau = r.response_time
         self._brake = r.response_time + brake_a
         self._fleet: Fleet | None = None
         self._rules: dict[int, Rule] = {}
@@ -313,13 +313,12 @@ class Executor:
             return s, self._command_at(m)
         if self._base.ideal:
             vel = self._command_at(m)
-        else:
+        else:  # the base's velocity at this measurement: its model, carried on from the last one's
             vel = self._vel if self._vel is not None else zero
             if self._t_vel is not None and m > self._t_vel:
                 _, vel = self._carry(s, vel, self._t_vel, m)
-        x, vel = self._carry(s.copy(), vel, m, ta)
-        self._vel, self._t_vel = vel, ta
-        return x, vel
+            self._vel, self._t_vel = vel, m
+        return self._carry(s.copy(), vel, m, ta)
 
     # -- the hybrid execution -----------------------------------------------------------------------------
     def _advance(self, ta: float) -> None:
@@ -396,17 +395,39 @@ class Executor:
             u = np.zeros_like(p)
         else:
             u = self._law(rule, ta, p, horizon)
-        if tau > 0.0:  # the base covers A·v0 + B·u over the horizon: the command that makes it u·H
-            a = tau * -math.expm1(-horizon / tau)
-            u = (u * horizon - a * v0) / (horizon - a)
+        lag = tau * -math.expm1(-horizon / tau) if tau > 0.0 else 0.0
+        if self._unicycle:
+            # the point's motion over the horizon as held (v, ω), then the command whose lagged response
+            # covers it (the base lags in v and ω), then the period's safety
+            u = self._saturated(self._safe(self._saturated(u), p, v0, h))
+            vw = self._wheels(s, u, horizon)
+            if lag > 0.0:
+                vw = (vw * horizon - lag * vel) / (horizon - lag)
+                vw = self._wheels_limits(vw)
+            return self._arc_safe(s, vw, h)
+        if lag > 0.0:  # the base covers A·v0 + B·u over the horizon: the command that makes it u·H
+            u = (u * horizon - lag * v0) / (horizon - lag)
+        return self._safe(self._saturated(u), p, v0, h)
+
+    def _saturated(self, u: Array) -> Array:
+        """u·min(1, ū/‖u‖): the speed limit, keeping the direction."""
         if self._limit is not None:
             norm = float(np.linalg.norm(u))
             if norm > self._limit:
-                u = u * (self._limit / norm)
-        u = self._safe(u, p, v0, h)
-        if self._unicycle:
-            return self._arc_safe(s, self._wheels(s, u, h), h)
+                return u * (self._limit / norm)
         return u
+
+    def _wheels_limits(self, vw: Array) -> Array:
+        """(v, ω) within |v| ≤ ū and |ω| ≤ max_turn_rate, both scaled down together."""
+        rob = self._robot
+        assert isinstance(rob, Unicycle)
+        k = 1.0
+        if self._limit is not None and abs(float(vw[0])) > self._limit:
+            k = self._limit / abs(float(vw[0]))
+        if rob.max_turn_rate is not None and abs(float(vw[1])) * k > rob.max_turn_rate:
+            k = rob.max_turn_rate / abs(float(vw[1]))
+        out: Array = vw * k
+        return out
 
     def _point_velocity(self, s: Array, vel: Array) -> Array:
         """The controlled point's velocity for the base's velocity ``vel`` (a unicycle's (v, ω): ṗ =
@@ -430,15 +451,7 @@ class Executor:
         u = np.zeros_like(p)
         for part in parts:
             if isinstance(part, Attract):
-                # u_γ = −g·e held for h moves e by −g·h·e: with the gain frozen over the period, the
-                # exact decay is e·exp(−g·h), so the held command is −e·(1 − exp(−g·h))/h — never past
-                # x_d, and the continuous law's as h → 0
-                ua = part(ta, p)
-                dist = float(np.linalg.norm(p - part.centre))
-                if dist > 0.0:
-                    gh = float(np.linalg.norm(ua)) / dist * h
-                    ua = ua * (-math.expm1(-gh) / gh if gh > 1e-12 else 1.0)
-                u = u + ua
+                u = u + self._attract_step(part, ta, p, h)
             elif isinstance(part, CircleTask) and f.task_code[qi] == TASK_CIRCLE:
                 u = u + self._circle_step(part, p, h)
             elif isinstance(part, ConvergeTask) and f.task_code[qi] == TASK_CONVERGE:
@@ -450,15 +463,38 @@ class Executor:
         return u
 
     @staticmethod
+    def _attract_step(part: Attract, ta: float, p: Array, h: float) -> Array:
+        """u_γ (eq. 15) over a held period, as a mean velocity: u_γ = −g·e with its gain frozen decays the
+        error by exp(−g·h), the continuous law's as h → 0 and never past x_d; and at least by
+        √(ρ(t + h)/ρ(t)), so that ξ = ‖e‖²/ρ does not grow over the period (the funnel, eq. 10, holds at
+        every tick while the speed limit allows: the frozen gain lags a funnel that closes fast)."""
+        e = p - part.centre
+        dist = float(np.linalg.norm(e))
+        if dist == 0.0:
+            return np.zeros_like(p)
+        ua = part(ta, p)
+        gh = float(np.linalg.norm(ua)) / dist * h
+        s0 = ta - part.t0
+        shrink = math.sqrt(part.params.gain_terms(s0 + h)[0] / part.params.gain_terms(s0)[0])
+        keep = min(math.exp(-gh), shrink)
+        out: Array = -e * ((1.0 - keep) / h)
+        return out
+
+    @staticmethod
     def _circle_step(task: CircleTask, p: Array, h: float) -> Array:
         """The circle task over a held period: the chord to the point ``speed·h`` further along the
-        circle of radius d_a (in its plane), so the robot advances along the circle, never off it."""
+        circle (in its plane), so the robot advances along the circle, not along its tangent. The
+        radius error decays as the continuous law's does, exp(−k_radial·h) over the period, not at
+        once: a pose error is then not thrown back at the base every tick (with a lagging base and a
+        latency a one-tick correction rings), and the circle's radius d_a is kept on average."""
         e = p - task.centre
         a, b = float(e @ task.u1), float(e @ task.u2)
         phi = math.atan2(b, a)
+        rho = math.hypot(a, b)
         sign = 1.0 if task.clockwise else -1.0
         phi1 = phi - sign * task.speed * h / max(task.radius, 1e-12)
-        target = task.centre + task.radius * (math.cos(phi1) * task.u1 + math.sin(phi1) * task.u2)
+        radius = task.radius + (rho - task.radius) * math.exp(-task.k_radial * h)
+        target = task.centre + radius * (math.cos(phi1) * task.u1 + math.sin(phi1) * task.u2)
         out: Array = (target - p) / h
         return out
 

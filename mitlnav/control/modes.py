@@ -36,7 +36,7 @@ from mitlnav.plan.automaton import Guard, Mode, Reset
 from mitlnav.plan.bounds import At, number_text
 from mitlnav.plan.guidance import GuidanceError, approach, approach_trapped, guide_of
 from mitlnav.world.geometry import mode_delta, task_delta
-from mitlnav.world.inflate import aim_radius
+from mitlnav.world.inflate import aim_radius, loop_allowance
 from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge
 
 __all__ = [
@@ -468,9 +468,10 @@ class Reach(Rule):
         off = np.sqrt(dot(p - a_ - s[:, None] * d, p - a_ - s[:, None] * d))
         guided = f.leg[idx] > 0
         guided |= np.array([f.routes[i] is not None for i in idx.tolist()], dtype=bool)
+        slack = loop_allowance(f.world)  # a sampled loop's pose error may put it that far off at once
         tol = np.array(
             [
-                (f.routes[i][0].clearance if f.routes[i] is not None else g.clearance) / 4.0
+                (f.routes[i][0].clearance if f.routes[i] is not None else g.clearance) / 4.0 + slack
                 for i in idx.tolist()
             ]
         )

@@ -34,6 +34,9 @@ __all__ = ["simulate_sampled", "noise_offsets"]
 
 Array = NDArray[np.float64]
 
+#: Two times closer than this (s) are one: a tick's time plus the latency, and the next tick's.
+_TIE = 1e-9
+
 
 def noise_offsets(bound: float, n: int, count: int, seed: int) -> Array:
     """``count`` seeded position errors uniform in the ball of radius ``bound`` in ℝⁿ."""
@@ -164,9 +167,9 @@ def _fly(
     labels: list[str],
 ) -> tuple[Array, Array, Array, str, float]:
     """The plant from ``t`` to ``t_end``: each pending command takes effect at its time."""
-    while t < t_end:
+    while t < t_end - _TIE:
         nxt = t_end
-        if pending and pending[0][0] <= t:
+        if pending and pending[0][0] <= t + _TIE:  # times a rounding apart are one time
             _, current, label = pending.pop(0)
             ts.append(t)  # the new command's mode holds from now: a sample at the switch carries it
             xs.append(state.copy())
@@ -181,7 +184,7 @@ def _fly(
             xs.append(ss)
             labels.append(label)
         t = nxt
-    while pending and pending[0][0] <= t:
+    while pending and pending[0][0] <= t + _TIE:
         _, current, label = pending.pop(0)
         ts.append(t)
         xs.append(state.copy())
@@ -194,7 +197,7 @@ def _trajectory(
 ) -> Trajectory:
     t = np.asarray(ts, dtype=float)
     s = np.asarray(xs, dtype=float)
-    keep = np.concatenate([np.diff(t) > 0, [True]])  # of samples at one time the last one (its mode) wins
+    keep = np.concatenate([np.diff(t) > _TIE, [True]])  # of samples at one time the last one (its mode) wins
     if not np.all(np.isfinite(s)):
         raise SimulationError("non-finite state in the sampled run")
     t, s = t[keep], s[keep]
