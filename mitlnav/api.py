@@ -35,7 +35,7 @@ if TYPE_CHECKING:  # numpy, scipy (simulate) and the monitor load only when a ru
     from mitlnav.check.atoms import Interpolation
     from mitlnav.check.verdict import Verdict
     from mitlnav.control.executor import Command, Executor
-    from mitlnav.control.simulate import Run
+    from mitlnav.control.run import Run
     from mitlnav.plan.guidance import Approach
     from mitlnav.sweep import SweepTable
     from mitlnav.trajectory import Trajectory
@@ -221,12 +221,18 @@ def simulation_horizon(p: Plan) -> float:
     return t if t > 0 else 1.0
 
 
-def run(p: Plan, world: World, *, t_final: float | None = None, noise_seed: int = 0) -> Run:
+def run(
+    p: Plan, world: World, *, t_final: float | None = None, noise_seed: int = 0, engine: str = "auto"
+) -> Run:
     """Simulate the plan's automaton in ``world`` to ``t_final`` (default: :func:`simulation_horizon`).
 
     A world whose robot has a ``control_rate`` is flown in its sampled control loop, through the
     executor (:func:`mitlnav.control.sampled.simulate_sampled`; ``noise_seed`` seeds its pose errors);
-    any other world by the continuous-time reference (:func:`mitlnav.control.simulate.simulate`).
+    any other world in continuous time: by the lockstep RK45 of the batch engine on numpy
+    (``engine="auto"``, :func:`mitlnav.control.batch.simulate_batch` with one start: scipy's RK45 written
+    out, the same runs to 1e-6 s, numpy only), or by the ``solve_ivp`` reference
+    (``engine="reference"``, :func:`mitlnav.control.simulate.simulate`; it also notes where the speed
+    limit saturated the field, and has a wall-clock safety net).
     Floating-point trouble (a world whose numbers overflow the fields, eqs. 15 and 29–32) is a
     :class:`~mitlnav.errors.SimulationError` that says so, never a numpy warning or a traceback: numpy's
     warnings are off during the run (a non-finite state is caught by the simulator itself).
@@ -240,14 +246,49 @@ def run(p: Plan, world: World, *, t_final: float | None = None, noise_seed: int 
                 from mitlnav.control.sampled import simulate_sampled
 
                 return simulate_sampled(p.automaton, world, t_final=horizon_, noise_seed=noise_seed)
-            from mitlnav.control.simulate import simulate
+            if engine == "reference":
+                from mitlnav.control.simulate import simulate
 
-            return simulate(p.automaton, world, t_final=horizon_)
+                return simulate(p.automaton, world, t_final=horizon_)
+            if engine != "auto":
+                raise MitlError(f"engine must be auto or reference, got {engine!r}")
+            return _lockstep(p, world, horizon_)
     except ArithmeticError as e:  # OverflowError, ZeroDivisionError, FloatingPointError
         raise SimulationError(
             f"floating-point failure during the run ({type(e).__name__}: {e}); the world's numbers "
             "(coordinates, radii, gains, speeds) are too large or too small for the vector fields"
         ) from None
+
+
+def _lockstep(p: Plan, world: World, t_final: float) -> Run:
+    """One start in continuous time on the batch engine's numpy RK45 (no scipy, no numba), as a Run."""
+    import time
+
+    import numpy as np
+
+    from mitlnav.control.batch import simulate_batch
+    from mitlnav.control.run import Run as _Run
+
+    started = time.perf_counter()
+    (b,) = simulate_batch(
+        p.automaton, world, np.asarray([world.start], dtype=float), t_final=t_final, engine="numpy"
+    )
+    return _Run(
+        b.trajectory,
+        b.modes,
+        b.events,
+        b.outcome,
+        b.reason,
+        b.min_clearance,
+        b.nearest_obstacle,
+        b.peak_speed,
+        b.rhs_evaluations,
+        time.perf_counter() - started,
+        b.notes,
+        world.margin,
+        world.robot.max_speed,
+        b.legs,
+    )
 
 
 def check(

@@ -152,6 +152,11 @@ def compile_cmd(
             "the legs (reach:…@k) are an example, from the world's start: a reach is routed afresh from "
             "wherever the robot is when it is flown (docs/guidance.md)",
         ]
+    if w is not None and w.robot.sampled:  # the rate each leg needs in the world's loop (docs/robot.md)
+        from mitlnav.plan.feasibility import rates_needed
+
+        choice = [*choice, f"control loop at {w.robot.control_rate:g} Hz; the rate each leg needs:"]
+        choice += [f"  {n.mode}: {n.rate:.3g} Hz ({n.why})" for n in rates_needed(shown, w)]
     stem = "stdin" if str(spec) == "-" else spec.stem
     text = export.render(fmt, shown, title="\n".join([title, *choice, *unnamed]), name=stem)
     if fmt != "text":

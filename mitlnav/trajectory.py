@@ -42,6 +42,9 @@ class Trajectory:
     origin : float
         The log's clock at ``t = 0``, in seconds: a log read from a file has its times relative to its
         first stamp, and that stamp here (reports show both, docs/logs.md); 0 for a simulated run.
+    ticks : ndarray of bool, shape (T,), or None
+        For a run of a sampled control loop (docs/robot.md): the samples at which a tick's command
+        takes effect; ``None`` for a continuous-time run or a log.
     """
 
     t: NDArray[np.float64]
@@ -50,6 +53,7 @@ class Trajectory:
     events: Mapping[str, float] = field(default_factory=dict)
     theta: NDArray[np.float64] | None = None
     origin: float = 0.0
+    ticks: NDArray[np.bool_] | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float)
@@ -64,6 +68,12 @@ class Trajectory:
                 raise ValueError(f"heading shape {theta.shape} for {t.shape[0]} samples, or not finite")
             theta.setflags(write=False)
             object.__setattr__(self, "theta", theta)
+        if self.ticks is not None:
+            ticks = np.asarray(self.ticks, dtype=bool)
+            if ticks.shape != t.shape:
+                raise ValueError(f"tick flags of shape {ticks.shape} for {t.shape[0]} samples")
+            ticks.setflags(write=False)
+            object.__setattr__(self, "ticks", ticks)
         t.setflags(write=False)
         x.setflags(write=False)
         object.__setattr__(self, "t", t)

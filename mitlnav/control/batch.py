@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -132,6 +133,7 @@ class _Engine:
         self.stall_ok = np.full(N, np.nan)
         self.stall_why: list[str] = [""] * N
         self.steps = np.zeros(N, dtype=np.int64)
+        self._one: tuple[int, Any] | None = None  # a single start's field, and the epoch it was built at
 
     # -- right-hand side, with the per-start watchdog ---------------------------------------------
     def rhs(self, idx: IntArray, t: Array, x: Array, alive: BoolArray) -> Array:
@@ -185,8 +187,14 @@ class _Engine:
             alive[a[j]] = False
 
     def field(self, idx: IntArray, t: Array, x: Array) -> Array:
-        """Σ of the modes' terms at (t, x) for the starts ``idx``: the compiled kernel, or numpy."""
+        """Σ of the modes' terms at (t, x) for the starts ``idx``: the compiled kernel, or numpy — or, for a
+        batch of one, the start's one-state field with the fast paths of :mod:`~mitlnav.control.fields`
+        (the same arithmetic to rounding: numpy's per-call cost would dominate a single start)."""
         fl = self.fleet
+        if self.N == 1 and not self.compiled:
+            if self._one is None or self._one[0] != int(fl.epoch[0]):
+                self._one = (int(fl.epoch[0]), fl.field_of(0))
+            return self._one[1](float(t[0]), x[0])[None, :]
         if self.compiled:
             out = np.empty_like(x)
             field_rows(idx, fl.q[idx], t, x, out, fl.tables())

@@ -45,6 +45,7 @@ from mitlnav.control.plant import Base, arc_step
 from mitlnav.control.robots import SPEED_HEADROOM, Unicycle, kinematics
 from mitlnav.errors import MitlError
 from mitlnav.plan.automaton import HybridAutomaton
+from mitlnav.world.inflate import switch_delay
 from mitlnav.world.model import World
 
 if TYPE_CHECKING:
@@ -284,7 +285,7 @@ class Executor:
         w = self._world
         f = Fleet(self._h, w, s[None, :], math.inf, check_period=CHECK_PERIOD)
         f.t[0] = m
-        f.deadline_budget = self._rate_period + self._latency
+        f.deadline_budget = switch_delay(self._world.robot)
         self._fleet = f
         self._rules = rules(f)
         self._vel = np.zeros(2 if self._unicycle else w.dimension)

@@ -224,6 +224,9 @@ class Fleet:
             e: np.full(N, np.nan) for e in h.E if e not in ("elapsed", "violation")
         }
         self.evals = np.zeros(N, dtype=np.int64)  # the engines' work, for the task budget
+        #: bumped whenever a start's field changes (a phase, a goal of u_β, a mode, a circle's plane):
+        #: a one-state field built from the tables stays valid while its epoch does
+        self.epoch = np.zeros(N, dtype=np.int64)
         # a reach's guard ball (its region's, or a leg's via-point), and a guided reach's route
         self.guard_c = np.zeros((N, n))
         self.guard_r = np.zeros(N)
@@ -301,6 +304,7 @@ class Fleet:
         """The starts ``idx`` switch to mode ``target``: its entry rules are due."""
         self.q[idx] = self.index[target]
         self.label[idx] = self.q[idx]
+        self.epoch[idx] += 1
         self.status[idx] = Status.ENTER
         self.leg[idx] = 0
         self.check_at[idx] = np.inf
@@ -380,11 +384,13 @@ class Fleet:
                 self.k_v_t1[i] = (q.k, q.v, q.t1)
                 self.notes[i].extend(f"mode {self.labels[self.label[i]]}: {w}" for w in q.warnings)
         self.t0[idx] = self.t[idx]
+        self.epoch[idx] += 1
 
     def set_repel(self, idx: IntArray, goal: Array, delta: float) -> None:
         """u_β's x_d (``goal``, shape (n,)) and shell width δ (eq. 29) for the starts ``idx``."""
         self.goal[idx] = goal
         self.delta[idx] = delta
+        self.epoch[idx] += 1
         self.shell[idx] = delta * (delta + 2.0 * self.field_r)
         if self.dim > 2 and self.all_r.size:
             normals = np.array([fixed_normal(c - goal) for c in self.all_c])

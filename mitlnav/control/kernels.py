@@ -15,6 +15,7 @@ falls back to the numpy path otherwise.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from enum import IntEnum
 from typing import Any, NamedTuple
@@ -25,12 +26,7 @@ from mitlnav.control import rk45
 
 __all__ = ["available", "field_rows", "step_rows", "StepCode", "Watch"]
 
-try:  # pragma: no branch - numba is a dependency; the fallback keeps the engine usable without it
-    from numba import njit
-
-    _HAVE_NUMBA = True
-except ImportError:  # pragma: no cover
-    _HAVE_NUMBA = False
+_HAVE_NUMBA = importlib.util.find_spec("numba") is not None  # looked up, not imported (start-up)
 
 _XI_MAX = 1.0 - 1e-12
 _D_FLOOR = 1e-12
@@ -227,19 +223,59 @@ def _jit(fn: Any, inline: bool = False) -> Any:
     reference count per call: the field takes some twenty table arrays and is called six times per
     step and row, which made three quarters of an evaluation (about 300 of 400 ns on the paper world).
     No kernel allocates (the scratch arrays come from the Python wrappers below), so none needs it.
+    ``_nrt`` is not in numba's documented options: should a release drop it, the kernel compiles
+    with reference counting (slower, the same results).
     """
-    if not _HAVE_NUMBA:
-        return fn
+    from numba import njit
+
     options: dict[str, Any] = {"cache": True, "nogil": True, "inline": "always" if inline else "never"}
     options["_nrt"] = False  # a numba option its type stubs do not list
-    return njit(**options)(fn)
+    try:
+        return njit(**options)(fn)
+    except (KeyError, TypeError):  # pragma: no cover - a numba without the option
+        del options["_nrt"]
+        return njit(**options)(fn)
 
 
-_attract_row_c = _jit(_attract_row, inline=True)
-_task_row_c = _jit(_task_row, inline=True)
-_side_row_c = _jit(_side_row, inline=True)
-_repel_row_c = _jit(_repel_row, inline=True)
-_field_row_c = _jit(_field_row, inline=True)
+#: The compiled kernels, built on first use (numba is imported then, not when the engine is loaded:
+#: a single start's run, on the numpy path, never pays for it).
+_COMPILED: dict[str, Any] = {}
+
+
+def _compile() -> dict[str, Any]:
+    """numba's dispatchers of the kernels, in dependency order (each body names the ones before it as
+    module globals, which numba reads when it compiles)."""
+    if not _COMPILED:
+        g = globals()
+        for name, inline in (
+            ("_attract_row", True),
+            ("_task_row", True),
+            ("_side_row", True),
+            ("_repel_row", True),
+            ("_field_row", True),
+            ("_field_rows", False),
+            ("_tick", True),
+            ("_stage_state", True),
+            ("_stages", True),
+            ("_error_norm", True),
+            ("_step_rows", False),
+        ):
+            g[f"{name}_c"] = _COMPILED[name] = _jit(g[name], inline=inline)
+    return _COMPILED
+
+
+# until compiled, the kernels' names are the plain functions (the numpy path never calls them)
+_attract_row_c: Any = None
+_task_row_c: Any = None
+_side_row_c: Any = None
+_repel_row_c: Any = None
+_field_row_c: Any = None
+_field_rows_c: Any = None
+_tick_c: Any = None
+_stage_state_c: Any = None
+_stages_c: Any = None
+_error_norm_c: Any = None
+_step_rows_c: Any = None
 
 
 def _field_rows(idx: Any, qs: Any, t: Any, x: Any, out: Any, tb: Any, sc: Any) -> None:
@@ -247,12 +283,9 @@ def _field_rows(idx: Any, qs: Any, t: Any, x: Any, out: Any, tb: Any, sc: Any) -
         _field_row_c(idx[r], qs[r], t[r], x[r], out[r], sc, tb)
 
 
-_field_rows_c = _jit(_field_rows)
-
-
 def field_rows(idx: Any, qs: Any, t: Any, x: Any, out: Any, tb: Any) -> None:
     """u at the states ``x`` (rows, n) of the starts ``idx`` in the modes ``qs`` at times ``t``, into ``out``."""
-    _field_rows_c(idx, qs, t, x, out, tb, np.empty((5, x.shape[1])))
+    _compile()["_field_rows"](idx, qs, t, x, out, tb, np.empty((5, x.shape[1])))
 
 
 # Dormand–Prince 5(4): the tables of :mod:`mitlnav.control.rk45` (the stage matrix padded square)
@@ -302,9 +335,6 @@ def _tick(i: int, ts: float, w: Any) -> int:
     return 0
 
 
-_tick_c = _jit(_tick, inline=True)
-
-
 def _stage_state(r: int, s_: int, h: float, y: Any, K: Any, ys: Any) -> None:
     """The state of stage s_ (1 … 5) of row r, or with s_ = 6 the new state (the 5th-order weights b)."""
     n = ys.shape[0]
@@ -320,9 +350,6 @@ def _stage_state(r: int, s_: int, h: float, y: Any, K: Any, ys: Any) -> None:
                 else:
                     acc = acc + a * K[r, j, c]
         ys[c] = y[r, c] + acc * h if s_ < 6 else y[r, c] + h * acc
-
-
-_stage_state_c = _jit(_stage_state, inline=True)
 
 
 def _stages(
@@ -363,9 +390,6 @@ def _stages(
     return 0
 
 
-_stages_c = _jit(_stages, inline=True)
-
-
 def _error_norm(r: int, h: float, y: Any, y_new: Any, K: Any, rtol: float, atol: float) -> float:
     """scipy's RMS norm of the embedded error estimate h·Σ eⱼKⱼ, scaled by atol + rtol·max(|y|, |y_new|)."""
     n = y.shape[1]
@@ -385,9 +409,6 @@ def _error_norm(r: int, h: float, y: Any, y_new: Any, K: Any, rtol: float, atol:
         v = acc * h / scale
         err2 += v * v
     return math.sqrt(err2 / n)
-
-
-_error_norm_c = _jit(_error_norm, inline=True)
 
 
 def _step_rows(
@@ -453,9 +474,6 @@ def _step_rows(
         h_abs[r] = ha
 
 
-_step_rows_c = _jit(_step_rows)
-
-
 def step_rows(
     idx: Any,
     qs: Any,
@@ -477,7 +495,7 @@ def step_rows(
     bad_x: Any,
 ) -> None:
     """:func:`_step_rows` with its scratch arrays (7, n)."""
-    _step_rows_c(
+    _compile()["_step_rows"](
         idx,
         qs,
         t,

@@ -691,6 +691,7 @@ class Task(Rule):
             if self.cap is not None:  # CircleTask.at's max_radius under a disturbance
                 d_a = np.minimum(d_a, self.cap)
             f.circ_r[idx], f.u1[idx], f.u2[idx] = d_a, u1, u2
+            f.epoch[idx] += 1
         self._start_repel(idx)
         return idx
 

@@ -95,13 +95,14 @@ def simulate_sampled(
     ts: list[float] = [0.0]
     xs: list[Array] = [state.copy()]
     labels: list[str] = [label]
+    flags: list[bool] = [False]
     t = 0.0
     cmd = None
     for k in range(ticks):
         t_k = k * period
         # the plant from t to this tick, switching commands as they take effect
         state, vel, current, label, t = _fly(
-            base, state, vel, current, label, pending, t, t_k, w, ts, xs, labels
+            base, state, vel, current, label, pending, t, t_k, w, ts, xs, labels, flags
         )
         measured = state.copy()
         if noise is not None:
@@ -109,7 +110,7 @@ def simulate_sampled(
         cmd = ex.step(t_k, measured)
         pending.append((t_k + r.latency, np.asarray(cmd.u, dtype=float), cmd.mode))
     state, vel, current, label, t = _fly(
-        base, state, vel, current, label, pending, t, max(t_final, t), w, ts, xs, labels
+        base, state, vel, current, label, pending, t, max(t_final, t), w, ts, xs, labels, flags
     )
     f = ex.fleet
     assert f is not None and cmd is not None
@@ -122,7 +123,7 @@ def simulate_sampled(
     elif timeline and not timeline[-1].end == t_final:
         last = timeline[-1]  # the terminal mode holds to the end of the trace
         timeline[-1] = ModeRun(last.name, last.start, max(last.start, t_final), last.event, last.exit)
-    traj = _trajectory(ts, xs, labels, ex, world)
+    traj = _trajectory(ts, xs, labels, flags, ex, world)
     min_cl, nearest, peak = _statistics(world, traj)
     loop = Loop(
         r.control_rate,
@@ -165,6 +166,7 @@ def _fly(
     ts: list[float],
     xs: list[Array],
     labels: list[str],
+    flags: list[bool],
 ) -> tuple[Array, Array, Array, str, float]:
     """The plant from ``t`` to ``t_end``: each pending command takes effect at its time."""
     while t < t_end - _TIE:
@@ -174,6 +176,7 @@ def _fly(
             ts.append(t)  # the new command's mode holds from now: a sample at the switch carries it
             xs.append(state.copy())
             labels.append(label)
+            flags.append(True)
             continue
         if pending and pending[0][0] < t_end:
             nxt = pending[0][0]
@@ -183,28 +186,35 @@ def _fly(
             ts.append(tt)
             xs.append(ss)
             labels.append(label)
+            flags.append(False)
         t = nxt
     while pending and pending[0][0] <= t + _TIE:
         _, current, label = pending.pop(0)
         ts.append(t)
         xs.append(state.copy())
         labels.append(label)
+        flags.append(True)
     return state, vel, current, label, t
 
 
 def _trajectory(
-    ts: list[float], xs: list[Array], labels: list[str], ex: Executor, world: World
+    ts: list[float], xs: list[Array], labels: list[str], flags: list[bool], ex: Executor, world: World
 ) -> Trajectory:
     t = np.asarray(ts, dtype=float)
     s = np.asarray(xs, dtype=float)
     keep = np.concatenate([np.diff(t) > _TIE, [True]])  # of samples at one time the last one (its mode) wins
     if not np.all(np.isfinite(s)):
         raise SimulationError("non-finite state in the sampled run")
+    # a tick whose sample gave way to a later one at the same time still marks that time
+    n_kept = int(keep.sum())
+    group = n_kept - np.cumsum(keep[::-1])[::-1]  # the index, among the kept, of each sample's time
+    ticks = np.zeros(n_kept, dtype=bool)
+    np.logical_or.at(ticks, group, np.asarray(flags, dtype=bool))
     t, s = t[keep], s[keep]
     lab = tuple(np.asarray(labels, dtype=object)[keep].tolist())
     if world.robot.is_unicycle:
-        return Trajectory(t, s[:, :2], lab, ex.events, s[:, 2])
-    return Trajectory(t, s, lab, ex.events)
+        return Trajectory(t, s[:, :2], lab, ex.events, s[:, 2], ticks=ticks)
+    return Trajectory(t, s, lab, ex.events, None, ticks=ticks)
 
 
 def _statistics(world: World, traj: Trajectory) -> tuple[float, str | None, float]:

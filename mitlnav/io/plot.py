@@ -150,7 +150,9 @@ def _title_lines(world: World, run: Any) -> tuple[str, str]:
         if math.isfinite(run.min_clearance)
         else "no obstacles"
     )
-    return name, f"outcome: {run.outcome} · {clearance}"
+    loop = getattr(run, "loop", None)  # a sampled-data run says which loop flew it (docs/robot.md)
+    rate = f" · {loop.control_rate:g} Hz loop" if loop is not None else ""
+    return name, f"outcome: {run.outcome} · {clearance}{rate}"
 
 
 def _math(text: str) -> str:

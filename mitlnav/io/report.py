@@ -15,7 +15,7 @@ from mitlnav.errors import fold_repeats
 
 if TYPE_CHECKING:  # the run's type lives with scipy in control.simulate; only its fields are read here
     from mitlnav.check.verdict import Verdict
-    from mitlnav.control.simulate import Run
+    from mitlnav.control.run import Run
 
 __all__ = ["json_number", "run_json", "run_text"]
 
@@ -48,16 +48,42 @@ def run_json(run: Run, verdict: Verdict, warnings: tuple[str, ...] = ()) -> dict
             "margin_met": verdict.robustness >= run.margin,
             "rhs_evaluations": run.rhs_evaluations,
             "warnings": fold_repeats([*warnings, *run.notes]),
+            "loop": None if run.loop is None else _loop_json(run.loop),
+            "legs": [
+                {
+                    "name": leg.name,
+                    "via": list(leg.via),
+                    "radius": leg.radius,
+                    "deadline": json_number(leg.deadline),
+                }
+                for leg in run.legs
+            ],
         }
     )
     return out
 
 
+def _loop_json(loop: Any) -> dict[str, Any]:
+    """How a sampled-data run was flown (docs/robot.md), for ``--json``."""
+    return {
+        "control_rate": loop.control_rate,
+        "latency": loop.latency,
+        "localization_noise": loop.localization_noise,
+        "noise_seed": loop.noise_seed,
+        "response_time": loop.response_time,
+        "max_accel": loop.max_accel,
+        "ticks": loop.ticks,
+    }
+
+
 def run_text(name: str, run: Run, verdict: Verdict) -> str:
     """The human-readable report: a header line, the mode timeline, the outcome and the verdict."""
+    work = (
+        f"{run.rhs_evaluations} right-hand-side evaluations" if run.loop is None else f"{run.loop.describe()}"
+    )
     lines = [
         f"{name}: simulated to T = {run.trajectory.duration:g} s ({len(run.trajectory.t)} samples, "
-        f"{run.rhs_evaluations} right-hand-side evaluations, {run.wall_time:.2f} s)",
+        f"{work}, {run.wall_time:.2f} s)",
         "",
     ]
     width = max([10, *(len(m.name) for m in run.modes)])

@@ -793,18 +793,23 @@ def _header(n: int) -> list[str]:
 
 def write_csv(traj: Trajectory, path: str | Path) -> None:
     """Write ``traj`` as ``t,x1,…,xn,mode`` (``t,x1,x2,theta,mode`` for a unicycle, whose heading is
-    ``theta`` in radians); numbers in shortest round-trip form, so reading back is exact."""
+    ``theta`` in radians; a last column ``tick`` for a run of a sampled control loop, 1 where a
+    tick's command takes effect — readers ignore it); numbers in shortest round-trip form, so reading
+    back is exact."""
     n = traj.dimension
     head = _header(n)
     cells = [traj.t.tolist(), *(traj.x[:, j].tolist() for j in range(n))]
     if traj.theta is not None:  # a unicycle's heading, before the mode (x1..xn stay the body centre)
         head = [*head[:-1], "theta", head[-1]]
         cells.append(traj.theta.tolist())
+    ticks = None if traj.ticks is None else traj.ticks.tolist()
+    if ticks is not None:  # a sampled run: 1 where a control tick's command takes effect (docs/robot.md)
+        head = [*head, "tick"]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         fh.write(",".join(head) + "\n")
         w = csv.writer(fh, lineterminator="\n")
-        for row, mode in zip(zip(*cells, strict=True), traj.mode, strict=True):
-            w.writerow([*map(repr, row), mode])
+        for k, (row, mode) in enumerate(zip(zip(*cells, strict=True), traj.mode, strict=True)):
+            w.writerow([*map(repr, row), mode] if ticks is None else [*map(repr, row), mode, int(ticks[k])])
 
 
 def write_parquet(traj: Trajectory, path: str | Path) -> None:

@@ -25,7 +25,7 @@ from mitlnav.plan.automaton import REGION_KINDS, HybridAutomaton
 from mitlnav.plan.funnel import approach_time, phase_parameters
 from mitlnav.plan.travel import FUNNEL_SLACK, SPEED_HEADROOM, leg_distance
 from mitlnav.world.geometry import overlapping_pairs
-from mitlnav.world.inflate import GUARD_DEPTH, aim_radius, inflated, inflation
+from mitlnav.world.inflate import GUARD_DEPTH, aim_radius, inflated, inflation, switch_delay
 from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge, World
 
 __all__ = [
@@ -443,10 +443,11 @@ _PERIOD_MAX = 1.0
 def rates_needed(h: HybridAutomaton, world: World) -> list[RateNeed]:
     """Per leg and task, the lowest control rate at which the plan keeps its guarantee (docs/robot.md):
 
-    * **deadlines** — every switch in a sampled loop is seen up to a period late and acted on a latency
-      later: the walk of :func:`leg_speeds` with each switch delayed by period + latency (and each
-      funnel aiming that much early) must still bring every leg in by its deadline; the rate of a leg
-      is the least 1/period at which it and the legs before it do (bisection);
+    * **deadlines** — every switch in a sampled loop is seen up to a period late, acted on a latency
+      later, and followed by the base's response (:func:`~mitlnav.world.inflate.switch_delay`): the
+      walk of :func:`leg_speeds` with each switch delayed so (and each funnel aiming that much early)
+      must still bring every leg in by its deadline; the rate of a leg is the least 1/period at which
+      it and the legs before it do (bisection);
     * **pose error and disturbance** — the executor's prediction may be off by the pose's error bound
       plus the disturbance over the latency and a period (:func:`~mitlnav.world.inflate.loop_allowance`):
       under a disturbance d each goal's aim radius must stay positive, period ≤ (r − margin − ℓ −
@@ -468,7 +469,7 @@ def rates_needed(h: HybridAutomaton, world: World) -> list[RateNeed]:
             continue
 
         def fits(period: float, k: int = k) -> bool:
-            walked = leg_speeds(h, world, delay=period + latency)
+            walked = leg_speeds(h, world, delay=switch_delay(r, period))
             return len(walked) > k and all(w.arrival <= w.deadline for w in walked[: k + 1])
 
         if not fits(1e-6):

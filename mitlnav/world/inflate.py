@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from mitlnav.world.model import Ball, Obstacle, Region, World
+from mitlnav.world.model import Ball, Obstacle, Region, Robot, World
 
-__all__ = ["inflation", "aim_radius", "inflated", "loop_allowance", "GUARD_DEPTH"]
+__all__ = ["inflation", "aim_radius", "inflated", "loop_allowance", "switch_delay", "GUARD_DEPTH"]
 
 #: The guard fires ``GUARD_DEPTH·margin`` deep, not exactly ``margin``: the extra 0.1 % keeps
 #: robustness ≥ margin against the rounding of the event location (a tie would otherwise fail it).
@@ -36,6 +36,20 @@ def loop_allowance(world: World) -> float:
         return 0.0
     d = world.simulation.disturbance
     return r.localization_noise + (d.bound if d is not None else 0.0) * (r.latency + r.period)
+
+
+def switch_delay(robot: Robot, period: float | None = None) -> float:
+    """What a sampled control loop loses at each switch of the plan (docs/robot.md): up to a period
+    before the guard is seen, the latency before the next command acts, and the base's response to
+    the new command — its lag, and with an acceleration limit a the time v_max/(2a) of a speed change;
+    0 in continuous time. ``period`` overrides the robot's."""
+    if not robot.sampled:
+        return 0.0
+    h = robot.period if period is None else period
+    accel = (
+        0.5 * robot.max_speed / robot.max_accel if robot.max_accel is not None and robot.max_speed else 0.0
+    )
+    return h + robot.latency + robot.response_time + accel
 
 
 def inflation(world: World) -> float:
