@@ -12,7 +12,7 @@ PKG = Path(__file__).resolve().parent.parent / "mitlnav"
 #: Stage order, lowest first. A module may import only from its own stage or from stages below it.
 #: ``source``, ``errors`` and ``trajectory`` are the shared base values; ``api`` and ``cli`` sit on top.
 RANK = {
-    "__init__": 0,
+    "__init__": 8,  # the package's face: it re-exports (lazily) the executor, as the API does
     "source": 0,
     "errors": 0,
     "files": 0,

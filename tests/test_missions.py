@@ -24,6 +24,7 @@ WORLD = {
         "B": {"center": [-4, 3], "radius": 1, "task": {"converge": {"gain": 0.9428090415820634}}},
     },
     "obstacles": {"O1": {"center": [0, 0], "radius": 1.5}, "O2": {"center": [1, 5], "radius": 1}},
+    "robot": {"max_speed": None},  # the paper's unbounded robot: the table is about what can be planned
 }
 MARGIN = 1e-3  # the controller's: each reach aims at r(1 − margin), r = 1 here
 
@@ -97,12 +98,16 @@ def test_the_papers_reading_of_33_is_a_world_option():
         api.plan(api.parse_spec("F[0,5] G[0,10] A"), w)
 
 
-def test_implausible_speeds_are_warned_about_by_default_and_refused_with_a_speed_limit():
+def test_implausible_speeds_are_refused_at_the_default_limit_and_warned_about_without_one():
+    # the world's default speed limit (2 m/s) is a limit: a plan must respect it
+    with pytest.raises(ScheduleError, match=r"start → B: 12.6 away, 0.2 s available, needs speed 63.2"):
+        api.plan(api.parse_spec("F[0,0.2] B"), world(robot={}))
+    with pytest.raises(ScheduleError, match=r"start → B: 12.6 away, 0.2 s available, needs speed 63.2"):
+        api.plan(api.parse_spec("F[0,0.2] B"), world(robot={"max_speed": 2.0}))
+    # with max_speed: null (the paper's robot) it is a warning, measured against the default
     p = api.plan(api.parse_spec("F[0,0.2] B"), world())
     (warning,) = [w for w in p.warnings if "leg" in w]
     assert "start → B" in warning and "0.2 s available" in warning and "needs speed 63.2" in warning
-    with pytest.raises(ScheduleError, match=r"start → B: 12.6 away, 0.2 s available, needs speed 63.2"):
-        api.plan(api.parse_spec("F[0,0.2] B"), world(robot={"max_speed": 2.0}))
     # (33) as the paper writes it leaves 0.3 s for 7.25 m; the exact window leaves 7.1 s
     paper = api.plan(api.parse_spec("F[0,7.1] G[0,6.8] A"), world(planner={"hold_window": "paper"}))
     assert any("start → A" in w and "0.3 s available" in w for w in paper.warnings)

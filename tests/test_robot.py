@@ -18,7 +18,7 @@ from mitlnav import api
 from mitlnav.control.simulate import simulate
 from mitlnav.errors import WorldError
 from mitlnav.world.loader import world_from_mapping
-from mitlnav.world.model import DEFAULT_MARGIN, Disturbance, Robot
+from mitlnav.world.model import DEFAULT_MARGIN, DEFAULT_MAX_SPEED, Disturbance, Robot
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -42,8 +42,11 @@ def with_(data: dict, **top) -> dict:
 
 
 def test_defaults_are_a_point_robot_with_a_small_nonzero_margin() -> None:
-    w = load(paper_data())
-    assert w.robot == Robot() and w.robot.radius == 0.0 and w.robot.max_speed is None
+    data = paper_data()
+    data.pop("robot")  # paper.yaml says max_speed: null, to reproduce Section V
+    w = load(data)
+    assert w.robot == Robot() and w.robot.radius == 0.0 and w.robot.max_speed == DEFAULT_MAX_SPEED
+    assert not w.robot.sampled and w.robot.control_rate is None  # the continuous-time reference
     assert w.robot.model == "single_integrator" and not w.robot.is_unicycle
     assert w.margin == DEFAULT_MARGIN > 0.0
     assert w.simulation.disturbance is None

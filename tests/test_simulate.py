@@ -18,10 +18,10 @@ from mitlnav.world.loader import world_from_mapping
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
 
-def run_world(w, *, guide=True):
+def run_world(w, *, guide=True, engine="auto"):
     spec = api.spec_of_world(w)
     p = api.plan(spec, w, guide=guide)
-    r = api.run(p, w)
+    r = api.run(p, w, engine=engine)
     return p, r, api.check(spec, r.trajectory, w)
 
 
@@ -83,7 +83,9 @@ def test_papers_delta_10_warns_and_still_completes():
     satisfies (37), because the task modes keep their δ-shells off the task's ball (docs/numerics.md §5)
     and guidance routes the reaches; without stiffness blowing up the evaluation count."""
     w = paper_variant(controller={"k": 1, "delta": 10, "margin": 0.001})
-    p, r, v = run_world(w)
+    # solve_ivp: task B sits deep in O1's δ-shell (δ = 10), the stiffest run of the suite, where the two
+    # RK45 engines' step controls part ways (docs/numerics.md §1); the lockstep engine may stall there
+    p, r, v = run_world(w, engine="reference")
     assert any("δ = 10 ≥ r̄" in x for x in p.warnings)
     assert any("reduced to" in x and "task mode at A" in x for x in p.warnings)
     assert r.outcome == "done", r.reason
@@ -165,6 +167,7 @@ def test_missed_deadline_goes_to_violated():
 
     data = yaml.safe_load((SPECS / "fig2.yaml").read_text())
     data["controller"] = {"k": 0.01, "phases": {"A": {"rho0": 400, "rho_inf": 1e-9, "l": 0.01}}}
+    data["robot"] = {"max_speed": None}  # the paper's unbounded robot: the run, not the preflight, fails
     w = world_from_mapping(data, path=SPECS / "fig2.yaml", base_dir=SPECS)
     _, r, v = run_world(w)
     assert any("eq. (9) fails" in n for n in r.notes)

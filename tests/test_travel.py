@@ -23,8 +23,10 @@ BASE = {
 
 
 def test_speed_limit_is_the_worlds_or_the_documented_default():
-    w = world_from_mapping(BASE)
-    assert speed_limit(w).value == DEFAULT_MAX_SPEED and not speed_limit(w).explicit
+    w = world_from_mapping(BASE)  # no robot: the world's default limit, which is the world's own
+    assert speed_limit(w).value == DEFAULT_MAX_SPEED and speed_limit(w).explicit
+    free = world_from_mapping({**BASE, "robot": {"max_speed": None}})  # unbounded: the default for estimates
+    assert speed_limit(free).value == DEFAULT_MAX_SPEED and not speed_limit(free).explicit
     w3 = world_from_mapping({**BASE, "robot": {"max_speed": 3.0}})
     assert speed_limit(w3).value == 3.0 and speed_limit(w3).explicit
 

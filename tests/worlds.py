@@ -119,5 +119,6 @@ def random_sphere_world(
         },
         "obstacles": [{"center": [float(v) for v in c], "radius": r} for c, r in obstacles],
         "controller": {"k": 1.0, "delta": "auto"},
+        "robot": {"max_speed": None},  # the paper's unbounded robot (its guarantees assume no speed limit)
     }
     return world_from_mapping(data, path=f"<random world {seed}>")

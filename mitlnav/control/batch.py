@@ -191,7 +191,7 @@ class _Engine:
         batch of one, the start's one-state field with the fast paths of :mod:`~mitlnav.control.fields`
         (the same arithmetic to rounding: numpy's per-call cost would dominate a single start)."""
         fl = self.fleet
-        if self.N == 1 and not self.compiled:
+        if self.N == 1 and not self.compiled and x.shape[0] == 1:
             if self._one is None or self._one[0] != int(fl.epoch[0]):
                 self._one = (int(fl.epoch[0]), fl.field_of(0))
             return self._one[1](float(t[0]), x[0])[None, :]
