@@ -147,6 +147,24 @@ def test_paper_world_starts_agree_with_the_reference(guide):
         assert runs[1].cause == "stalled" and "nearest sets: B" in runs[1].reason
 
 
+def _example_worlds() -> list[str]:
+    return sorted(path.stem for path in SPECS.glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", _example_worlds())
+def test_every_example_world_has_the_same_outcome_on_the_batch_engine_and_simulate(name):
+    """Every world in specs/ (sampled ones flown start by start through the executor): the batch
+    engine's vector path (two rows) and simulate -- the reference in continuous time -- agree on the
+    outcome, the events and the modes."""
+    w = api.load_world(SPECS / f"{name}.yaml")
+    p = api.plan(api.spec_of_world(w), w)
+    T = api.simulation_horizon(p)
+    rows = simulate_batch(p.automaton, w, np.array([w.start, w.start]), t_final=T)
+    ref = api.run(p, w, engine="reference")
+    for b in rows:
+        _agree_loosely(b, ref)
+
+
 @pytest.mark.parametrize("name", ["chain", "fig3", "patrol", "space", "stay", "window_avoid", "wait_leave"])
 def test_spec_worlds_agree_with_the_reference(name):
     w, p, T = _plan(SPECS / f"{name}.yaml")

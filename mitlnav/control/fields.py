@@ -725,7 +725,9 @@ class PhaseArrays:
         lin = s < self.t1
         root = np.sqrt(self.rho0) - self.v * np.where(lin, s, self.t1)
         base = np.where(self.t1 > 0.0, root * root, self.rho0)
-        decay = (base - self.rho_inf) * np.exp(-self.l * np.where(self.t1 > 0.0, s - self.t1, s))
+        # the exponential part from t1 on (0 inside the linear part, where its value is not used: no overflow)
+        since = np.where(lin, 0.0, np.where(self.t1 > 0.0, s - self.t1, s))
+        decay = (base - self.rho_inf) * np.exp(-self.l * since)
         rho_exp = decay + self.rho_inf
         safe = np.where(lin, root, 1.0)
         rho = np.where(lin, root * root, rho_exp)
