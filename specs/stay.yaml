@@ -9,4 +9,4 @@ regions:
 obstacles:
   O1: {center: [0, 0], radius: 1.5}
   O2: {center: [1, 5], radius: 1}
-robot: {max_speed: 5}              # the leg A → B (6 m in 2 s) needs 4 m/s: above the 2 m/s default
+robot: {max_speed: 6}              # the leg A → B (around O1, 2 s) needs some 5 m/s: above the 2 m/s default

@@ -15,7 +15,6 @@ import mitlnav
 from mitlnav import api
 from mitlnav.control.executor import Executor, ExecutorError, start_state
 from mitlnav.control.plant import Base
-from mitlnav.trajectory import Trajectory
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -46,8 +45,7 @@ def fly(p, w, rate: float, *, t_end: float | None = None, jitter: float = 0.0, s
             xs.append(ss.copy())
             labels.append(c.mode)
         t += dt
-    x = np.array(xs)
-    traj = Trajectory(np.array(ts), x[:, :2] if w.robot.is_unicycle else x, tuple(labels), ex.events)
+    traj = ex.trajectory(ts, xs)  # the log, labelled with the automaton's modes
     return ex, traj, cmds
 
 

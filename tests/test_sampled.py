@@ -55,8 +55,15 @@ def test_a_sampled_run_says_how_it_was_flown():
     r = api.run(p, w)
     assert r.loop is not None and r.loop.control_rate == 20 and r.loop.ticks == 561
     assert "20 Hz" in r.loop.describe() and "latency 0.05 s" in r.loop.describe()
-    # the modes switch when a tick's command takes effect: a tick's time plus the latency
-    assert r.events["tau1"] == pytest.approx(round((r.events["tau1"] - 0.05) / 0.05) * 0.05 + 0.05, abs=1e-9)
+    # the commands take effect at a tick's time plus the latency; the automaton switches where the
+    # executor located the entry, between two of them, and the trace's labels switch there too
+    tr = r.trajectory
+    assert tr.ticks is not None
+    np.testing.assert_allclose((tr.t[tr.ticks] - 0.05) / 0.05, np.round((tr.t[tr.ticks] - 0.05) / 0.05), atol=1e-6)
+    tau1 = r.events["tau1"]
+    assert abs(tau1 / 0.05 - round(tau1 / 0.05)) > 1e-6  # not at a tick
+    i = int(np.searchsorted(tr.t, tau1))
+    assert tr.t[i] == pytest.approx(tau1, abs=1e-12) and tr.mode[i] == "task:A" and tr.mode[i - 1] == "reach:A"
     assert set(r.trajectory.mode) >= {"reach:A", "task:A", "reach:B", "task:B", "done"}
     # the continuous-time reference says nothing of a loop
     assert (

@@ -31,35 +31,59 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mitlnav.control.fields import Attract, CircleTask, ConvergeTask, Field, Sum
+from mitlnav.control.fields import Attract, CircleTask, ConvergeTask, Field, Repel, Sum
 from mitlnav.control.fleet import CHECK_PERIOD, TASK_CIRCLE, TASK_CONVERGE, Fleet, Status
-from mitlnav.control.flows import initial_heading
+from mitlnav.control.flows import ModeRun, initial_heading
 from mitlnav.control.modes import TIME_LIMIT, Reach, Rule, Wait, enter_all, rules
 from mitlnav.control.plant import Base, arc_step
 from mitlnav.control.robots import SPEED_HEADROOM, Unicycle, kinematics
 from mitlnav.errors import MitlError
 from mitlnav.plan.automaton import HybridAutomaton
+from mitlnav.trajectory import Trajectory
 from mitlnav.world.inflate import switch_delay
 from mitlnav.world.model import World
 
 if TYPE_CHECKING:
     from mitlnav.plan.result import Plan
 
-__all__ = ["Executor", "Command", "ExecutorError", "ExecutorState", "RunStatus", "start_state"]
+__all__ = [
+    "Executor",
+    "Command",
+    "ExecutorError",
+    "ExecutorState",
+    "RunStatus",
+    "start_state",
+    "at_switches",
+    "mode_at",
+]
 
 Array = NDArray[np.float64]
 RunStatus = Literal["running", "done", "violated"]
+
+#: The midpoint rule for u_β is used while half a period's motion is at most this share of the distance
+#: to the nearest repelled set (:meth:`Executor._midpoint`).
+MIDPOINT_SHARE = 0.25
+
+#: The command is designed for the longest of this many recent periods (and the world's own period).
+RECENT = 8
+
+#: How many ticks of predicted states a mode keeps to locate its clock's bound on.
+TRAIL = 4
 
 #: The barrier's rate: each period the motion may use at most this share of a set's clearance.
 BARRIER = 0.5
 
 _I0 = np.zeros(1, dtype=np.int64)
+
+#: Two times closer than this (s) are one (a switch at a sample's time adds no sample).
+_TIE = 1e-9
 
 
 class ExecutorError(MitlError):
@@ -79,7 +103,10 @@ class Command:
     u_γ's funnel ξ = ‖x − x_d‖²/ρ(t) (eq. 10) at the predicted point, ``None`` outside a reach;
     ``clearance``: the body's surface to the nearest set the mode avoids (or obstacle), at the
     predicted pose (m); ``t``: the mission time the command applies from (the tick's time plus the
-    latency).
+    latency); ``since``: the mission time the mode began — the automaton switches at the instant it
+    locates between two ticks (a region's entry, a clock's bound), at or before ``t``. A log of the run
+    labels its samples with the mode from ``since`` on (:meth:`Executor.mode_at`), as the task atoms'
+    semantics reads the modes.
     """
 
     u: tuple[float, ...]
@@ -92,6 +119,7 @@ class Command:
     t: float = 0.0
     v: float | None = None
     omega: float | None = None
+    since: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -99,7 +127,10 @@ class ExecutorState:
     """Everything an executor carries between ticks (a deep copy): restore it with
     :meth:`Executor.restore`. ``fleet`` holds the mode, the phase of its field, the τᵢ, the route and
     the timeline; ``history`` the commands issued (mission time they apply from, command); ``t_last``
-    the last tick's mission time; ``base_velocity`` the base's velocity the executor's model predicts."""
+    the last tick's mission time; ``base_velocity`` the base's velocity the executor's model predicts
+    (at mission time ``t_velocity``); ``guards`` the current mode's guard values and predicted state at
+    the last tick, ``trail`` the predicted states of the last ticks (a switch is located between
+    ticks)."""
 
     fleet: Fleet | None
     history: tuple[tuple[float, tuple[float, ...]], ...]
@@ -107,6 +138,10 @@ class ExecutorState:
     start_time: float | None
     base_velocity: tuple[float, ...] | None
     period: float
+    t_velocity: float | None = None
+    guards: tuple[tuple[int, int, int], float, tuple[float, ...], tuple[float, ...]] | None = None
+    trail: tuple[tuple[tuple[int, int, int], float, tuple[float, ...]], ...] = ()
+    recent: tuple[float, ...] = ()
 
 
 class Executor:
@@ -164,10 +199,15 @@ class Executor:
         self._vel: Array | None = None
         self._t_vel: float | None = None
         self._period = self._rate_period
+        self._recent: list[float] = []  # the last periods (the command is designed for their longest)
         self._field_key: tuple[Any, ...] | None = None
         self._field: Field | None = None
         self._n_events = 0  # switches that set a τ (to find the ones fired at a tick)
         self._seen: dict[str, float] = {}
+        # the mode (q, label, epoch), the time, its guard values and the predicted state at the last tick
+        self._guards: tuple[tuple[int, int, int], float, tuple[float, ...], tuple[float, ...]] | None = None
+        # the predicted states of the last few ticks, with their mode (a clock's bound is located on them)
+        self._trail: list[tuple[tuple[int, int, int], float, tuple[float, ...]]] = []
         self._sets: dict[int, tuple[Array, Array, Array]] = {}  # per mode: avoided columns, their balls
 
     # -- the public state ------------------------------------------------------------------------------
@@ -192,6 +232,40 @@ class Executor:
             return "running"
         return "done" if f.names[int(f.q[0])] == "done" and f.outcome[0] == "done" else "violated"
 
+    @property
+    def timeline(self) -> tuple[ModeRun, ...]:
+        """The modes flown so far (name, start, end, the τ set, why it ended), the current one last,
+        open (``end`` = the last tick's mission time); switch instants as the executor located them."""
+        f = self._fleet
+        if f is None:
+            return ()
+        runs = list(f.timeline[0])
+        if f.status[0] != Status.OVER:
+            now = float(f.t[0])
+            runs.append(ModeRun(self.mode, float(f.mode_t0[0]), max(now, float(f.mode_t0[0])), None, ""))
+        return tuple(runs)
+
+    def mode_at(self, t: float) -> str:
+        """The automaton's mode at clock time ``t`` (the loop's clock, as :meth:`step` takes it): the
+        label of a log's sample at ``t`` (a zero-length mode labels nothing)."""
+        return mode_at(self.timeline, float(t) - (self._start_time or 0.0)) if self._fleet else self.mode
+
+    def trajectory(self, t: ArrayLike, x: ArrayLike) -> Trajectory:
+        """A log of this run — the loop's clock times ``t`` and the body's poses ``x`` (shape (T, n),
+        or (T, 3) (x, y, θ) for a unicycle) — as a :class:`~mitlnav.trajectory.Trajectory` to check:
+        a sample added at each switch the executor located between two ticks, each sample labelled
+        with the automaton's mode, the events τᵢ attached."""
+        t0 = self._start_time or 0.0
+        tt = np.asarray(t, dtype=float).reshape(-1) - t0
+        xx = np.asarray(x, dtype=float).reshape(tt.size, -1)
+        runs = self.timeline
+        ts, xs, _ = at_switches(tt, xx, [False] * tt.size, runs, self._unicycle)
+        labels = tuple(mode_at(runs, v) for v in ts)
+        arr = np.asarray(xs, dtype=float)
+        if self._unicycle:
+            return Trajectory(np.asarray(ts) + t0, arr[:, :2], labels, self.events, arr[:, 2], origin=0.0)
+        return Trajectory(np.asarray(ts) + t0, arr, labels, self.events)
+
     def snapshot(self) -> ExecutorState:
         """A deep copy of the whole state (restore it with :meth:`restore`)."""
         return ExecutorState(
@@ -201,6 +275,10 @@ class Executor:
             self._start_time,
             None if self._vel is None else tuple(float(v) for v in self._vel),
             self._period,
+            self._t_vel,
+            self._guards,
+            tuple(self._trail),
+            tuple(self._recent),
         )
 
     def restore(self, state: ExecutorState) -> None:
@@ -212,6 +290,10 @@ class Executor:
         self._start_time = state.start_time
         self._vel = None if state.base_velocity is None else np.array(state.base_velocity, dtype=float)
         self._period = state.period
+        self._t_vel = state.t_velocity
+        self._guards = state.guards
+        self._trail = list(state.trail)
+        self._recent = list(state.recent)
         self._field_key = None
         self._sets = {}
         self._seen = {} if self._fleet is None else self._fleet.events_of(0)
@@ -231,7 +313,8 @@ class Executor:
         m = t - self._start_time
         if self._t_last is not None:
             dt = m - self._t_last
-            self._period = max(self._rate_period, dt) if self._rate_period > 0 else dt
+            self._recent = [*self._recent[-(RECENT - 1) :], dt]
+            self._period = max(self._rate_period, *self._recent)
         self._t_last = m
         ta = m + self._latency
         if self._fleet is None:
@@ -241,7 +324,7 @@ class Executor:
         s_hat, v_hat = self._predict(s, m, ta)
         f.t[0], f.y[0] = ta, s_hat
         before = self._n_events
-        self._advance(ta)
+        self._advance(ta, s_hat)
         fired: dict[str, float] = {}
         if self._n_events != before:  # a τ was set at this tick
             fired = {k: v for k, v in f.events_of(0).items() if k not in self._seen}
@@ -322,27 +405,105 @@ class Executor:
         return self._carry(s.copy(), vel, m, ta)
 
     # -- the hybrid execution -----------------------------------------------------------------------------
-    def _advance(self, ta: float) -> None:
+    def _advance(self, ta: float, s_hat: Array) -> None:
         """Apply the modes' rules at the predicted state: entries, then the first guard that holds (a
         collision or leaving the workspace first, then the reach's guard, the funnel, the route's
-        check; the time bound when it has passed), repeatedly — a guard already true moves on at once."""
+        check; the time bound when it has passed), repeatedly — a guard already true moves on at once.
+
+        A region's entry and a clock's bound are located between the last tick and this one, as an
+        integrator locates its events: the switch (its τ, the next mode's entry: u_γ's phase, the route)
+        happens at that instant and at the state there, interpolated along the held segment; the next
+        mode's guards are then checked at the crossing and at this tick. A switch the two ticks do not
+        bracket (a mode entered at this tick, a collision, a deadline) happens at the tick."""
         f = self._fleet
         assert f is not None
-        for _ in range(256):
-            if f.status[0] != Status.RUN:
-                enter_all(f, self._rules, jump_static=False)
+        last = self._guards
+        located = False
+        try:
+            for _ in range(256):
+                if f.status[0] != Status.RUN:
+                    enter_all(f, self._rules, jump_static=False)
+                    self._n_events += 1
+                if f.status[0] == Status.OVER:
+                    return
+                rule = self._rules[int(f.q[0])]
+                what = self._fired(rule, float(f.t[0]), record=not located)
+                if what is None:
+                    if not located:
+                        return
+                    f.t[0], f.y[0] = ta, s_hat  # the new mode from the crossing on: now at this tick
+                    located = False
+                    continue
+                if not located:
+                    at = self._crossing(rule, what, last, ta)
+                    if at is not None:
+                        f.t[0], f.y[0] = at
+                        located = True
+                last = None
+                rule.leave(_I0, what)
                 self._n_events += 1
-            if f.status[0] == Status.OVER:
-                return
-            rule = self._rules[int(f.q[0])]
-            what = self._fired(rule, ta)
-            if what is None:
-                return
-            rule.leave(_I0, what)
-            self._n_events += 1
-        raise ExecutorError(f"mode {self.mode}: more than 256 switches at one tick (t = {ta:.6g} s)")
+            raise ExecutorError(f"mode {self.mode}: more than 256 switches at one tick (t = {ta:.6g} s)")
+        finally:
+            f.t[0], f.y[0] = ta, s_hat
+            key = (int(f.q[0]), int(f.label[0]), int(f.epoch[0]))
+            self._trail = [*self._trail[-(TRAIL - 1) :], (key, ta, tuple(float(v) for v in s_hat))]
 
-    def _fired(self, rule: Rule, ta: float) -> int | None:
+    def _crossing(
+        self,
+        rule: Rule,
+        what: int,
+        last: tuple[tuple[int, int, int], float, tuple[float, ...], tuple[float, ...]] | None,
+        ta: float,
+    ) -> tuple[float, Array] | None:
+        """Where between the last tick and this one the guard ``what`` of the current mode was met: a
+        region's (or via-point's) entry where its value, linear between the two ticks' predicted states,
+        crosses zero (exact to O(h²) on the held segment); a task's or wait's clock at its bound. None
+        when the two ticks do not bracket it in this mode."""
+        f = self._fleet
+        assert f is not None
+        key = (int(f.q[0]), int(f.label[0]), int(f.epoch[0]))
+        clock = isinstance(rule, Wait) or rule.mode.kind == "task"
+        if what == TIME_LIMIT:
+            return self._on_trail(key, float(f.t_bound[0]), ta) if clock else None
+        if last is None or last[0] != key or self._guards is None:
+            return None
+        values = self._guards[2]
+        t0 = last[1]
+        if not t0 < ta:
+            return None
+        if rule.guards[what].name == "enter":
+            v0, v1 = last[2][what], values[what]
+            if not (math.isfinite(v0) and math.isfinite(v1) and v0 != v1):
+                return None
+            frac = v0 / (v0 - v1)
+        else:
+            return None
+        if not 0.0 <= frac < 1.0:
+            return None
+        x0, x1 = np.asarray(last[3]), f.y[0]
+        d = x1 - x0
+        if self._unicycle:  # the heading the short way round
+            d[2] = math.remainder(float(d[2]), math.tau)
+        x = x0 + frac * d
+        return t0 + frac * (ta - t0), x
+
+    def _on_trail(self, key: tuple[int, int, int], at: float, ta: float) -> tuple[float, Array] | None:
+        """The state at mission time ``at`` on the trail of the current mode's predicted states (this
+        tick's included), linear between the two ticks around it; None when the trail does not reach."""
+        f = self._fleet
+        assert f is not None
+        pts = [(t, np.asarray(x)) for k, t, x in self._trail if k == key and t < ta]
+        pts.append((ta, f.y[0].copy()))
+        for (t0, x0), (t1, x1) in zip(pts[:-1], pts[1:], strict=False):
+            if t0 <= at < t1:
+                d = x1 - x0
+                if self._unicycle:  # the heading the short way round
+                    d[2] = math.remainder(float(d[2]), math.tau)
+                frac = (at - t0) / (t1 - t0)
+                return at, x0 + frac * d
+        return None
+
+    def _fired(self, rule: Rule, ta: float, *, record: bool = True) -> int | None:
         f = self._fleet
         assert f is not None
         bound = float(f.t_bound[0])
@@ -353,12 +514,17 @@ class Executor:
         views = {"point": f.point(f.y[:1]), "centre": f.centre(f.y[:1])}
         order = {"collision": 0, "workspace": 1, "enter": 2, "funnel": 3, "check": 4}
         hit: tuple[int, int] | None = None
+        values: list[float] = []
         for k, g in enumerate(rule.guards):
             v = float(g.g(_I0, tt, views[g.on])[0])
+            values.append(v)
             if (g.direction > 0 and v >= 0.0) or (g.direction < 0 and v <= 0.0):
                 rank = order.get(g.name, 5)
                 if hit is None or rank < hit[0]:
                     hit = (rank, k)
+        if record:
+            key = (int(f.q[0]), int(f.label[0]), int(f.epoch[0]))
+            self._guards = (key, ta, tuple(values), tuple(float(v) for v in f.y[0]))
         return None if hit is None else hit[1]
 
     # -- the held command ---------------------------------------------------------------------------------
@@ -450,6 +616,7 @@ class Executor:
         parts = field.fields if isinstance(field, Sum) else (field,)
         qi = int(f.q[0])
         u = np.zeros_like(p)
+        rest: list[Field] = []
         for part in parts:
             if isinstance(part, Attract):
                 u = u + self._attract_step(part, ta, p, h)
@@ -458,10 +625,38 @@ class Executor:
             elif isinstance(part, ConvergeTask) and f.task_code[qi] == TASK_CONVERGE:
                 u = u + self._converge_step(part, p, h)
             else:
-                u = u + part(ta, p)
+                rest.append(part)
+        if rest:
+            u = u + self._midpoint(rest, u, ta, p, h)
         if isinstance(rule, Reach):
             u = self._into_goal(u, p, h)
         return u
+
+    @staticmethod
+    def _midpoint(parts: list[Field], u_exact: Array, ta: float, p: Array, h: float) -> Array:
+        """The parts with no exact flow (u_β, eqs. 29–32; a hold's zero) over a held period: at the
+        period's midpoint, where the motion at p puts the point half a period on (second order in h: the
+        value at p alone is first order, and u_β's 1/d growth makes its constant large in a δ-shell).
+        Used where half a period's motion is small against the distance to the nearest repelled set
+        (the scale on which u_β varies); farther out, or at a slow rate, the value at p: an explicit
+        midpoint across a stiff shell is no better than Euler, and the barrier guards the period."""
+        u0 = parts[0](ta, p)
+        for part in parts[1:]:
+            u0 = u0 + part(ta, p)
+        half = 0.5 * h * (u_exact + u0)
+        scale = math.inf
+        for part in parts:
+            if isinstance(part, Repel) and part.radii.size:
+                gap = np.sqrt(((p[None, :] - part.centres) ** 2).sum(axis=-1)) - part.radii
+                scale = min(scale, float(gap.min()))
+        if not float(np.linalg.norm(half)) <= MIDPOINT_SHARE * scale:
+            return u0
+        q, tm = p + half, ta + 0.5 * h
+        um = parts[0](tm, q)
+        for part in parts[1:]:
+            um = um + part(tm, q)
+        out: Array = um
+        return out
 
     @staticmethod
     def _attract_step(part: Attract, ta: float, p: Array, h: float) -> Array:
@@ -473,8 +668,13 @@ class Executor:
         dist = float(np.linalg.norm(e))
         if dist == 0.0:
             return np.zeros_like(p)
-        ua = part(ta, p)
-        gh = float(np.linalg.norm(ua)) / dist * h
+        g0 = float(np.linalg.norm(part(ta, p))) / dist
+        # the gain at the period's end, where the frozen gain would leave the point: the trapezoid of
+        # the two (second order in h; the frozen gain alone is first order and lags the funnel)
+        p1 = part.centre + e * math.exp(-g0 * h)
+        d1 = float(np.linalg.norm(p1 - part.centre))
+        g1 = float(np.linalg.norm(part(ta + h, p1))) / d1 if d1 > 0.0 else g0
+        gh = 0.5 * (g0 + g1) * h
         s0 = ta - part.t0
         shrink = math.sqrt(part.params.gain_terms(s0 + h)[0] / part.params.gain_terms(s0)[0])
         keep = min(math.exp(-gh), shrink)
@@ -674,7 +874,8 @@ class Executor:
         reason = f.reason[0] if status == "violated" else ("every task completed" if status == "done" else "")
         uu = tuple(float(v) for v in u)
         v, om = (uu[0], uu[1]) if self._unicycle else (None, None)
-        return Command(uu, self.mode, fired, status, reason, xi, clearance, ta, v, om)
+        since = float(f.timeline[0][-1].start) if over and f.timeline[0] else float(f.mode_t0[0])
+        return Command(uu, self.mode, fired, status, reason, xi, clearance, ta, v, om, since)
 
 
 def _project(u: Array, a: Array, b: Array, limit: float | None) -> Array:
@@ -727,6 +928,49 @@ def _project(u: Array, a: Array, b: Array, limit: float | None) -> Array:
             scaled = best * (limit / norm)
             best = scaled if feasible(scaled) else best  # a push out of a set may need the full speed
     return best
+
+
+def at_switches(
+    ts: Sequence[float],
+    xs: Sequence[ArrayLike],
+    flags: Sequence[bool],
+    timeline: Sequence[ModeRun],
+    unicycle: bool,
+) -> tuple[list[float], list[Array], list[bool]]:
+    """A log's samples (times, states, a flag each) with a sample added at each switch of the timeline
+    that falls between two of them: the state there linear between its neighbours (as the monitor reads
+    a trace; a unicycle's heading the short way round), flagged False. A sample's mode label holds
+    from it to the next one, so labelled by :func:`mode_at` each mode's run in the log is the run the
+    timeline says."""
+    t = np.asarray(ts, dtype=float)
+    x = np.asarray(xs, dtype=float)
+    add_t: list[float] = []
+    add_x: list[Array] = []
+    for run in list(timeline)[1:]:
+        b = run.start
+        i = int(np.searchsorted(t, b))
+        if not 0 < i < t.size or abs(t[i] - b) <= _TIE or abs(t[i - 1] - b) <= _TIE:
+            continue
+        frac = (b - t[i - 1]) / (t[i] - t[i - 1])
+        d = x[i] - x[i - 1]
+        if unicycle:
+            d[2] = math.remainder(float(d[2]), math.tau)
+        add_t.append(b)
+        add_x.append(x[i - 1] + frac * d)
+    all_t = [float(v) for v in t] + add_t
+    all_x = list(x) + add_x
+    all_f = [bool(v) for v in flags] + [False] * len(add_t)
+    order = sorted(range(len(all_t)), key=lambda k: (all_t[k], k))
+    return [all_t[k] for k in order], [all_x[k] for k in order], [all_f[k] for k in order]
+
+
+def mode_at(timeline: Sequence[ModeRun], t: float) -> str:
+    """The mode the timeline has at mission time ``t`` (a zero-length run labels nothing)."""
+    name = timeline[0].name if timeline else ""
+    for k, run in enumerate(timeline):
+        if run.start <= t + _TIE and (run.end > run.start or k == len(timeline) - 1):
+            name = run.name
+    return name
 
 
 def start_state(h: HybridAutomaton, world: World, x0: ArrayLike) -> Array:

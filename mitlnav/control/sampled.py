@@ -6,7 +6,10 @@ most ``localization_noise`` — and handed, with its time, to the :class:`~mitln
 Executor`; its command takes effect ``latency`` later and is held until the next command does; the
 base tracks it (:class:`~mitlnav.control.plant.Base`: its lag and acceleration limit) under the
 world's disturbance. The trajectory is the true body centre, sampled along the way (exactly along
-each held segment); each sample carries the mode of the command in effect. numpy only.
+each held segment), with a sample at each of the automaton's switches; each sample carries the
+automaton's mode, which the executor switches at the instant it locates between two ticks (a
+region's entry, a clock's bound: docs/numerics.md §9), one tick or less before the commands of the
+new mode take effect. numpy only.
 
 This is the loop a robot runs (docs/robot.md); the continuous-time reference is
 :mod:`mitlnav.control.simulate` (a world without ``control_rate``).
@@ -21,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mitlnav.control.disturbance import disturbance_signal
-from mitlnav.control.executor import Executor, start_state
+from mitlnav.control.executor import Executor, at_switches, mode_at, start_state
 from mitlnav.control.flows import ModeRun, Outcome
 from mitlnav.control.plant import Base
 from mitlnav.control.run import Loop, Run
@@ -123,7 +126,7 @@ def simulate_sampled(
     elif timeline and not timeline[-1].end == t_final:
         last = timeline[-1]  # the terminal mode holds to the end of the trace
         timeline[-1] = ModeRun(last.name, last.start, max(last.start, t_final), last.event, last.exit)
-    traj = _trajectory(ts, xs, labels, flags, ex, world)
+    traj = _trajectory(ts, xs, labels, flags, ex, world, timeline)
     min_cl, nearest, peak = _statistics(world, traj)
     loop = Loop(
         r.control_rate,
@@ -198,8 +201,16 @@ def _fly(
 
 
 def _trajectory(
-    ts: list[float], xs: list[Array], labels: list[str], flags: list[bool], ex: Executor, world: World
+    ts: list[float],
+    xs: list[Array],
+    labels: list[str],
+    flags: list[bool],
+    ex: Executor,
+    world: World,
+    timeline: list[ModeRun],
 ) -> Trajectory:
+    ts, xs, flags = at_switches(ts, xs, flags, timeline, world.robot.is_unicycle)
+    labels = [mode_at(timeline, tt) for tt in ts]
     t = np.asarray(ts, dtype=float)
     s = np.asarray(xs, dtype=float)
     keep = np.concatenate([np.diff(t) > _TIE, [True]])  # of samples at one time the last one (its mode) wins
