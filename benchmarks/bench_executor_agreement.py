@@ -30,36 +30,31 @@ from mitlnav import api
 from mitlnav import sweep as sw
 from mitlnav.control.executor import Executor, start_state
 from mitlnav.control.plant import Base
-from mitlnav.trajectory import Trajectory
+from mitlnav.trajectory import Trajectory  # noqa: TC001
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
 
 def fly(p, w, x0, rate: float) -> tuple[Executor, Trajectory]:
-    """The executor in a plain loop at ``rate`` Hz: every command held exactly for 1/rate s."""
+    """The executor in a plain loop at ``rate`` Hz to the plan's horizon: every command held exactly
+    for 1/rate s (after ``done`` or ``violated`` the command is zero: the robot stands)."""
     ex = Executor(p, w)
     s = start_state(p.automaton, w, x0)
     base = Base.of(w.robot)
     vel = np.zeros(2 if w.robot.is_unicycle else w.dimension)
     T = api.simulation_horizon(p)
     dt = 1.0 / rate
-    ts, xs, labels = [0.0], [s.copy()], [ex.mode]
+    ts, xs = [0.0], [s.copy()]
     k = 0
-    while True:
-        t = k * dt
-        c = ex.step(t, s)
-        labels[-1] = c.mode
-        if c.status != "running" or t >= T:
-            break
+    while k * dt < T:
+        c = ex.step(k * dt, s)
         samples: list[tuple[float, np.ndarray]] = []
-        s, vel = base.advance(s, vel, np.array(c.u), t, dt, None, samples)
+        s, vel = base.advance(s, vel, np.array(c.u), k * dt, dt, None, samples)
         for tt, ss in samples:
             ts.append(tt)
             xs.append(ss.copy())
-            labels.append(c.mode)
         k += 1
-    x = np.array(xs)
-    return ex, Trajectory(np.array(ts), x[:, :2] if w.robot.is_unicycle else x, tuple(labels), ex.events)
+    return ex, ex.trajectory(ts, xs)
 
 
 def main() -> None:

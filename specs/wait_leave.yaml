@@ -9,3 +9,4 @@ regions:
 obstacles:
   O1: {center: [0, 0], radius: 1.5}
   O2: {center: [1, 5], radius: 1}
+robot: {max_speed: 3}              # the leave leg (out of A, wherever its circle left the robot, in 1 s) needs 2.4 m/s

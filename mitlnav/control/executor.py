@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mitlnav.control.fields import Attract, CircleTask, ConvergeTask, Field, Repel, Sum
+from mitlnav.control.fields import Attract, CircleTask, ConvergeTask, Field, HoldTask, Repel, Sum
 from mitlnav.control.fleet import CHECK_PERIOD, TASK_CIRCLE, TASK_CONVERGE, Fleet, Status
 from mitlnav.control.flows import ModeRun, initial_heading
 from mitlnav.control.modes import TIME_LIMIT, Reach, Rule, Wait, enter_all, rules
@@ -71,6 +71,13 @@ RunStatus = Literal["running", "done", "violated"]
 #: to the nearest repelled set (:meth:`Executor._midpoint`).
 MIDPOINT_SHARE = 0.25
 
+#: The most substeps :meth:`Executor._flow_chord` takes over one period.
+FLOW_SUBSTEPS = 4000
+
+#: The period the first command is designed for when the world names no ``control_rate`` and no second
+#: tick has come yet (20 Hz, ROS 2 Nav2's controller_frequency): a conservative guess, replaced at once.
+FIRST_PERIOD = 0.05
+
 #: The command is designed for the longest of this many recent periods (and the world's own period).
 RECENT = 8
 
@@ -81,6 +88,9 @@ TRAIL = 4
 BARRIER = 0.5
 
 _I0 = np.zeros(1, dtype=np.int64)
+
+#: Which guard wins when several hold at one tick: a collision or the workspace first, then the goal.
+_GUARD_ORDER = {"collision": 0, "workspace": 1, "enter": 2, "funnel": 3, "check": 4}
 
 #: Two times closer than this (s) are one (a switch at a sample's time adds no sample).
 _TIE = 1e-9
@@ -202,13 +212,20 @@ class Executor:
         self._recent: list[float] = []  # the last periods (the command is designed for their longest)
         self._field_key: tuple[Any, ...] | None = None
         self._field: Field | None = None
+        self._n_ticks = 0  # ticks taken (a per-tick cache's key)
+        self._field_tick = -1
+        self._near: tuple[Array, Array] | None = None  # this tick: the point's offsets to the mode's sets
         self._n_events = 0  # switches that set a τ (to find the ones fired at a tick)
         self._seen: dict[str, float] = {}
         # the mode (q, label, epoch), the time, its guard values and the predicted state at the last tick
         self._guards: tuple[tuple[int, int, int], float, tuple[float, ...], tuple[float, ...]] | None = None
         # the predicted states of the last few ticks, with their mode (a clock's bound is located on them)
         self._trail: list[tuple[tuple[int, int, int], float, tuple[float, ...]]] = []
-        self._sets: dict[int, tuple[Array, Array, Array]] = {}  # per mode: avoided columns, their balls
+        self._sets: dict[int, tuple[Array, Array, Array]] = {}
+        self._names: dict[int, tuple[str, ...]] = {}  # per mode: its guards' names
+        self._flat: dict[
+            int, list[tuple[float, float, float]]
+        ] = {}  # per mode: 2-D avoided sets, grown  # per mode: avoided columns, their balls
 
     # -- the public state ------------------------------------------------------------------------------
     @property
@@ -295,7 +312,10 @@ class Executor:
         self._trail = list(state.trail)
         self._recent = list(state.recent)
         self._field_key = None
+        self._field_tick = -1
         self._sets = {}
+        self._names = {}
+        self._flat = {}
         self._seen = {} if self._fleet is None else self._fleet.events_of(0)
 
     # -- one tick ---------------------------------------------------------------------------------------
@@ -307,6 +327,8 @@ class Executor:
         or not finite.
         """
         s = self._checked(t, state)
+        self._n_ticks += 1
+        self._near = None
         t = float(t)
         if self._start_time is None:
             self._start_time = t
@@ -359,7 +381,7 @@ class Executor:
                 )
         s = np.asarray(state, dtype=float).reshape(-1)
         want = self._robot.state_size
-        if s.shape != (want,) or not np.all(np.isfinite(s)):
+        if s.shape != (want,) or not all(math.isfinite(v) for v in s.tolist()):
             what = "(x, y, θ)" if self._unicycle else f"a point of R^{self._world.dimension}"
             raise ExecutorError(f"the state {np.asarray(state).tolist()} is not {what} with finite values")
         return s
@@ -511,20 +533,33 @@ class Executor:
         if (clock and ta >= bound) or (not clock and ta > bound):
             return TIME_LIMIT
         tt = np.array([ta])
-        views = {"point": f.point(f.y[:1]), "centre": f.centre(f.y[:1])}
-        order = {"collision": 0, "workspace": 1, "enter": 2, "funnel": 3, "check": 4}
+        if self._unicycle:
+            views = {"point": f.point(f.y[:1]), "centre": f.centre(f.y[:1])}
+            lists = {k: v[0].tolist() for k, v in views.items()}
+        else:  # the point is the centre
+            y = f.y[:1]
+            views = {"point": y, "centre": y}
+            here = y[0].tolist()
+            lists = {"point": here, "centre": here}
+        key = (int(f.q[0]), int(f.label[0]), int(f.epoch[0]))
+        # a guard that falls (a collision, the workspace, the funnel, the route's check) fires where it is
+        # seen to cross zero between two ticks of the mode, as an integrator's event: one already at or
+        # below zero when the mode began (a start inside an avoided set) does not end it -- the verdict
+        # judges that, as it does for every engine; a goal's guard fires whenever it holds
+        prev = self._guards[2] if self._guards is not None and self._guards[0] == key else None
         hit: tuple[int, int] | None = None
         values: list[float] = []
         for k, g in enumerate(rule.guards):
-            v = float(g.g(_I0, tt, views[g.on])[0])
+            v = g.one(0, ta, lists[g.on]) if g.one is not None else float(g.g(_I0, tt, views[g.on])[0])
             values.append(v)
-            if (g.direction > 0 and v >= 0.0) or (g.direction < 0 and v <= 0.0):
-                rank = order.get(g.name, 5)
+            if (g.direction > 0 and v >= 0.0) or (
+                g.direction < 0 and v <= 0.0 and prev is not None and prev[k] > 0.0
+            ):
+                rank = _GUARD_ORDER.get(g.name, 5)
                 if hit is None or rank < hit[0]:
                     hit = (rank, k)
         if record:
-            key = (int(f.q[0]), int(f.label[0]), int(f.epoch[0]))
-            self._guards = (key, ta, tuple(values), tuple(float(v) for v in f.y[0]))
+            self._guards = (key, ta, tuple(values), tuple(f.y[0].tolist()))
         return None if hit is None else hit[1]
 
     # -- the held command ---------------------------------------------------------------------------------
@@ -534,6 +569,9 @@ class Executor:
     def _field_of_mode(self) -> Field:
         f = self._fleet
         assert f is not None
+        if self._field_tick == self._n_ticks and self._field is not None:  # already looked up at this tick
+            return self._field
+        self._field_tick = self._n_ticks
         key = (
             int(f.q[0]),
             int(f.label[0]),
@@ -554,7 +592,7 @@ class Executor:
         assert f is not None
         rule = self._rules[int(f.q[0])]
         p = f.point(s[None, :])[0]
-        h = max(self._period, 1e-6)
+        h = self._period if self._period > 0.0 else FIRST_PERIOD  # before a second tick: not known
         v0 = self._point_velocity(s, vel)
         tau = self._tau
         horizon = h + tau
@@ -579,7 +617,7 @@ class Executor:
     def _saturated(self, u: Array) -> Array:
         """u·min(1, ū/‖u‖): the speed limit, keeping the direction."""
         if self._limit is not None:
-            norm = float(np.linalg.norm(u))
+            norm = _norm(u)
             if norm > self._limit:
                 return u * (self._limit / norm)
         return u
@@ -627,57 +665,90 @@ class Executor:
             else:
                 rest.append(part)
         if rest:
-            u = u + self._midpoint(rest, u, ta, p, h)
+            part_rest = self._midpoint(rest, u, ta, p, h)
+            if part_rest is None:  # u_β stiff over the period: the continuous field's own flow
+                u = self._flow_chord(field, ta, p, h)
+            else:
+                u = u + part_rest
         if isinstance(rule, Reach):
             u = self._into_goal(u, p, h)
         return u
 
     @staticmethod
-    def _midpoint(parts: list[Field], u_exact: Array, ta: float, p: Array, h: float) -> Array:
+    def _midpoint(parts: list[Field], u_exact: Array, ta: float, p: Array, h: float) -> Array | None:
         """The parts with no exact flow (u_β, eqs. 29–32; a hold's zero) over a held period: at the
         period's midpoint, where the motion at p puts the point half a period on (second order in h: the
         value at p alone is first order, and u_β's 1/d growth makes its constant large in a δ-shell).
         Used where half a period's motion is small against the distance to the nearest repelled set
         (the scale on which u_β varies); farther out, or at a slow rate, the value at p: an explicit
-        midpoint across a stiff shell is no better than Euler, and the barrier guards the period."""
+        midpoint across a stiff shell is no better than Euler, and the barrier guards the period.
+
+        u_β is zero outside its δ-shells, so its flow never carries the point farther than out of the
+        shell it is in. Where the held value would (deep in a shell, or inside an avoided set, where u_β
+        is stiff — 1/d — and would throw the robot across the workspace in one period), None: the
+        caller flies the continuous field's flow over the period instead (:meth:`_flow_chord`)."""
+        repels = [part for part in parts if isinstance(part, Repel)]
+        only_repel = len(repels) == len(parts) or all(isinstance(part, Repel | HoldTask) for part in parts)
+        gap = min((part.shell_gap(p) for part in repels), default=math.inf)
+        if only_repel and gap > 0.0 and gap > 0.5 * h * _norm(u_exact):
+            # outside every δ-shell while the period's first half stays outside them all: u_β = 0
+            return np.zeros_like(p)
         u0 = parts[0](ta, p)
         for part in parts[1:]:
             u0 = u0 + part(ta, p)
         half = 0.5 * h * (u_exact + u0)
-        scale = math.inf
-        for part in parts:
-            if isinstance(part, Repel) and part.radii.size:
-                gap = np.sqrt(((p[None, :] - part.centres) ** 2).sum(axis=-1)) - part.radii
-                scale = min(scale, float(gap.min()))
-        if not float(np.linalg.norm(half)) <= MIDPOINT_SHARE * scale:
-            return u0
-        q, tm = p + half, ta + 0.5 * h
-        um = parts[0](tm, q)
-        for part in parts[1:]:
-            um = um + part(tm, q)
-        out: Array = um
+        scale = min((float(part.clearance(p)) for part in repels if part.radii.size), default=math.inf)
+        out: Array = u0
+        if _norm(half) <= MIDPOINT_SHARE * scale:
+            q, tm = p + half, ta + 0.5 * h
+            out = parts[0](tm, q)
+            for part in parts[1:]:
+                out = out + part(tm, q)
+        if only_repel and gap < 0.0 and _norm(out) * h > -gap:
+            return None
+        return out
+
+    @staticmethod
+    def _flow_chord(field: Field, ta: float, p: Array, h: float) -> Array:
+        """The chord to where the mode's continuous field (eq. 31: u_γ + Σu_β, or the task's) carries
+        the point over the period: explicit midpoint substeps, each moving the point at most a twentieth
+        of its distance to the nearest δ-shell's edge or set (at least 1 mm) — a stiff field is crossed
+        in small steps of distance, not of time. Used where u_β is stiff over the period (a start inside
+        an avoided set); at most 4000 substeps, then the point reached so far."""
+        parts = field.fields if isinstance(field, Sum) else (field,)
+        repels = [part for part in parts if isinstance(part, Repel) and part.radii.size]
+        t, x, end = ta, p.copy(), ta + h
+        for _ in range(FLOW_SUBSTEPS):
+            if t >= end:
+                break
+            v = field(t, x)
+            speed = _norm(v)
+            scale = min((abs(part.shell_gap(x)) for part in repels), default=math.inf)
+            scale = min(scale, min((abs(float(part.clearance(x))) for part in repels), default=math.inf))
+            dt = end - t
+            if speed > 0.0:
+                dt = min(dt, max(scale, 1e-3) / (20.0 * speed))
+            xm = x + 0.5 * dt * v
+            x = x + dt * field(t + 0.5 * dt, xm)
+            t += dt
+        out: Array = (x - p) / h
         return out
 
     @staticmethod
     def _attract_step(part: Attract, ta: float, p: Array, h: float) -> Array:
-        """u_γ (eq. 15) over a held period, as a mean velocity: u_γ = −g·e with its gain frozen decays the
-        error by exp(−g·h), the continuous law's as h → 0 and never past x_d; and at least by
+        """u_γ (eq. 15) over a held period, as a mean velocity: u_γ = −g·e with its gain g held decays the
+        error by exp(−g·h), the continuous law's as h → 0 and never past x_d. The gain is the trapezoid
+        of its values at the period's start and where that decay leaves the point (second order in h;
+        the start's alone lags a funnel that closes). And the error shrinks at least by
         √(ρ(t + h)/ρ(t)), so that ξ = ‖e‖²/ρ does not grow over the period (the funnel, eq. 10, holds at
-        every tick while the speed limit allows: the frozen gain lags a funnel that closes fast)."""
+        every tick while the speed limit allows)."""
         e = p - part.centre
-        dist = float(np.linalg.norm(e))
-        if dist == 0.0:
+        ee = float(e @ e)
+        if ee == 0.0:
             return np.zeros_like(p)
-        g0 = float(np.linalg.norm(part(ta, p))) / dist
-        # the gain at the period's end, where the frozen gain would leave the point: the trapezoid of
-        # the two (second order in h; the frozen gain alone is first order and lags the funnel)
-        p1 = part.centre + e * math.exp(-g0 * h)
-        d1 = float(np.linalg.norm(p1 - part.centre))
-        g1 = float(np.linalg.norm(part(ta + h, p1))) / d1 if d1 > 0.0 else g0
-        gh = 0.5 * (g0 + g1) * h
-        s0 = ta - part.t0
-        shrink = math.sqrt(part.params.gain_terms(s0 + h)[0] / part.params.gain_terms(s0)[0])
-        keep = min(math.exp(-gh), shrink)
+        g0, rho0 = part.gain(ta, ee)
+        g1, rho1 = part.gain(ta + h, ee * math.exp(-2.0 * g0 * h))
+        keep = min(math.exp(-0.5 * (g0 + g1) * h), math.sqrt(rho1 / rho0))
         out: Array = -e * ((1.0 - keep) / h)
         return out
 
@@ -703,7 +774,7 @@ class Executor:
     def _converge_step(task: ConvergeTask, p: Array, h: float) -> Array:
         """The finite-time law over a held period, by its exact flow: ‖e‖ → (√‖e‖ − k·h/2)², at most 0."""
         e = p - task.centre
-        d = float(np.linalg.norm(e))
+        d = _norm(e)
         if d == 0.0:
             return np.zeros_like(p)
         root = max(math.sqrt(d) - 0.5 * task.gain * h, 0.0)
@@ -720,11 +791,38 @@ class Executor:
         dd = float(d @ d)
         if dd == 0.0:
             return u
-        s = min(max(float((c - p) @ d) / dd, 0.0), 1.0)
+        cp = c - p
+        if float(cp @ cp) >= (r + math.sqrt(dd)) ** 2:  # the period cannot reach the ball
+            return u
+        s = min(max(float(cp @ d) / dd, 0.0), 1.0)
         near = p + s * d
-        if s < 1.0 and float(np.linalg.norm(near - c)) < r and float(np.linalg.norm(p + d - c)) >= r:
+        if s < 1.0 and _norm(near - c) < r and _norm(p + d - c) >= r:
             return u * s
         return u
+
+    def _far2(self, p: Array, reach: float) -> bool:
+        """Whether every set the mode avoids (grown) is farther than ``reach`` from the 2-D point p."""
+        f = self._fleet
+        assert f is not None
+        qi = int(f.q[0])
+        flat = self._flat.get(qi)
+        if flat is None:
+            centres, grown, _ = self._mode_sets()
+            flat = self._flat[qi] = [
+                (c0, c1, g) for (c0, c1), g in zip(centres.tolist(), grown.tolist(), strict=True)
+            ]
+        x0, x1 = p.tolist()
+        for c0, c1, g in flat:
+            d0, d1 = x0 - c0, x1 - c1
+            if d0 * d0 + d1 * d1 <= (g + reach) ** 2:
+                return False
+        return True
+
+    def _guard_names(self, qi: int) -> tuple[str, ...]:
+        names = self._names.get(qi)
+        if names is None:
+            names = self._names[qi] = tuple(g.name for g in self._rules[qi].guards)
+        return names
 
     def _mode_sets(self) -> tuple[Array, Array, Array]:
         """The current mode's avoided sets (every obstacle when it avoids none): their centres, grown
@@ -754,8 +852,8 @@ class Executor:
         else:
             decay, A = 0.0, 0.0
         B = h - A
-        speed = self._limit if self._limit is not None else float(np.linalg.norm(u))
-        reach = speed * (h * 4.0 + self._brake) + float(np.linalg.norm(vel)) * A + 1e-9
+        speed = self._limit if self._limit is not None else _norm(u)
+        reach = speed * (h * 4.0 + self._brake) + _norm(vel) * A + 1e-9
         rows: list[Array] = []
         rhs: list[float] = []
 
@@ -769,12 +867,16 @@ class Executor:
                 rows.append(n * (B + self._brake * (1.0 - decay)))
                 rhs.append(-BARRIER * cl - A * nv - self._brake * decay * nv)
 
-        if centres.shape[0]:
+        if centres.shape[0] and p.shape[0] == 2 and self._far2(p, reach):
+            pass  # every avoided set beyond the period's reach (2-D, in floats): no constraint from them
+        elif centres.shape[0]:
             q = p - centres
             dist = np.sqrt(np.einsum("ij,ij->i", q, q))
+            self._near = (p, dist)
             cl = dist - grown
-            for j in np.flatnonzero(cl <= reach).tolist():
-                barrier(q[j] / dist[j] if dist[j] > 0.0 else np.eye(p.shape[0])[0], float(cl[j]))
+            if float(cl.min()) <= reach:
+                for j in np.flatnonzero(cl <= reach).tolist():
+                    barrier(q[j] / dist[j] if dist[j] > 0.0 else np.eye(p.shape[0])[0], float(cl[j]))
         r_w = f.grown.workspace_radius
         dist0 = math.sqrt(float(p @ p))
         if r_w - dist0 <= reach and dist0 > 0.0:
@@ -858,7 +960,20 @@ class Executor:
         assert f is not None
         over = f.status[0] == Status.OVER
         xi = None
-        if not over and f.has_att[int(f.q[0])]:
+        clearance = math.inf
+        known: dict[str, float] = {}
+        rec = self._guards
+        if (
+            not over
+            and rec is not None
+            and rec[1] == ta
+            and rec[0] == (int(f.q[0]), int(f.label[0]), int(f.epoch[0]))
+        ):
+            # this tick's guards at this state: ξ from the funnel's, the clearance from the collision's
+            known = dict(zip(self._guard_names(int(f.q[0])), rec[2], strict=True))
+        if "funnel" in known:
+            xi = (1.0 - 1e-9) - known["funnel"]
+        elif not over and f.has_att[int(f.q[0])]:
             field = self._field_of_mode()
             for part in field.fields if isinstance(field, Sum) else (field,):
                 if isinstance(part, Attract):
@@ -866,16 +981,27 @@ class Executor:
                     xi = float(e @ e) / part.params.gain_terms(ta - part.t0)[0]
         centres, _, radii = self._mode_sets()
         centre = f.centre(s[None, :])[0]
-        clearance = math.inf
-        if centres.shape[0]:
-            q = centres - centre
-            clearance = float(np.min(np.sqrt(np.einsum("ij,ij->i", q, q)) - radii)) - self._world.robot.radius
+        if "collision" in known:
+            clearance = known["collision"]  # the body's surface to the nearest set the mode avoids
+        elif centres.shape[0]:
+            near = self._near
+            if near is not None and near[0] is not None and np.array_equal(near[0], centre):
+                dist = near[1]  # the barrier's distances, from the same point
+            else:
+                q = centres - centre
+                dist = np.sqrt(np.einsum("ij,ij->i", q, q))
+            clearance = float(np.min(dist - radii)) - self._world.robot.radius
         status = self.status
         reason = f.reason[0] if status == "violated" else ("every task completed" if status == "done" else "")
-        uu = tuple(float(v) for v in u)
+        uu = tuple(u.tolist())
         v, om = (uu[0], uu[1]) if self._unicycle else (None, None)
         since = float(f.timeline[0][-1].start) if over and f.timeline[0] else float(f.mode_t0[0])
         return Command(uu, self.mode, fired, status, reason, xi, clearance, ta, v, om, since)
+
+
+def _norm(v: Array) -> float:
+    """‖v‖ (a small vector: a dot product, without np.linalg.norm's overhead)."""
+    return math.sqrt(float(v @ v))
 
 
 def _project(u: Array, a: Array, b: Array, limit: float | None) -> Array:
@@ -923,7 +1049,7 @@ def _project(u: Array, a: Array, b: Array, limit: float | None) -> Array:
         ok = [c for c in cands if feasible(c)]
         best = min(ok, key=lambda c: float(np.sum((c - u) ** 2))) if ok else np.zeros_like(u)
     if limit is not None:
-        norm = float(np.linalg.norm(best))
+        norm = _norm(best)
         if norm > limit:
             scaled = best * (limit / norm)
             best = scaled if feasible(scaled) else best  # a push out of a set may need the full speed
@@ -931,8 +1057,8 @@ def _project(u: Array, a: Array, b: Array, limit: float | None) -> Array:
 
 
 def at_switches(
-    ts: Sequence[float],
-    xs: Sequence[ArrayLike],
+    ts: ArrayLike,
+    xs: ArrayLike,
     flags: Sequence[bool],
     timeline: Sequence[ModeRun],
     unicycle: bool,
@@ -958,7 +1084,7 @@ def at_switches(
         add_t.append(b)
         add_x.append(x[i - 1] + frac * d)
     all_t = [float(v) for v in t] + add_t
-    all_x = list(x) + add_x
+    all_x: list[Array] = list(x) + add_x
     all_f = [bool(v) for v in flags] + [False] * len(add_t)
     order = sorted(range(len(all_t)), key=lambda k: (all_t[k], k))
     return [all_t[k] for k in order], [all_x[k] for k in order], [all_f[k] for k in order]

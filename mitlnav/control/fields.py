@@ -173,6 +173,13 @@ class Attract:
         result: Array = np.sum(e * e, axis=-1) / self.params.rho(t - self.t0)
         return result
 
+    def gain(self, t: float, ee: float) -> tuple[float, float]:
+        """(g, ρ) at time ``t`` for a point at squared distance ``ee`` from x_d, in floats: u_γ = −g·e
+        (eq. 15, g = k·ε(ξ) + α/2, ξ clipped as :meth:`__call__` clips it) and the funnel's ρ (eq. 6)."""
+        rho, half_alpha = self.params.gain_terms(t - self.t0)
+        xi1 = min(ee / rho, XI_MAX)
+        return self.params.k * -math.log1p(-xi1) + half_alpha, rho
+
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """Velocity at state(s) ``x`` of shape (..., n); returns the same shape."""
         s = t - self.t0
@@ -353,6 +360,7 @@ class Repel:
     _reach2_list: list[float] = field(init=False, repr=False)
     _w_list: list[list[float]] = field(init=False, repr=False)
     _w_norm_list: list[float] = field(init=False, repr=False)
+    _outer_list: list[tuple[float, ...]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         goal = _as_points(self.goal).copy()
@@ -378,6 +386,10 @@ class Repel:
         object.__setattr__(self, "_reach2_list", (radii**2 + shell).tolist())  # ‖x − pᵢ‖² < rᵢ² + δᵢ
         object.__setattr__(self, "_w_list", w.tolist())
         object.__setattr__(self, "_w_norm_list", np.linalg.norm(w, axis=-1).tolist())
+        outer = np.sqrt(radii**2 + shell)  # the δ-shells' outer radii
+        object.__setattr__(
+            self, "_outer_list", [(*c, o) for c, o in zip(centres.tolist(), outer.tolist(), strict=True)]
+        )
 
     @classmethod
     def around(
@@ -403,9 +415,35 @@ class Repel:
         x = _as_points(x)
         if self.radii.size == 0:
             return np.full(x.shape[:-1], np.inf)
+        if x.shape == (2,):  # one 2-D state: in plain floats
+            x0, x1 = float(x[0]), float(x[1])
+            return np.array(
+                min(
+                    math.hypot(x0 - p0, x1 - p1) - r
+                    for (p0, p1), r in zip(self._centres_list, self._radii_list, strict=True)
+                )
+            )
         dist = np.linalg.norm(x[..., None, :] - self.centres, axis=-1)
         result: Array = np.min(dist - self.radii, axis=-1)
         return result
+
+    def shell_gap(self, x: ArrayLike) -> float:
+        """How far one state ``x`` is outside every δ-shell: minᵢ (‖x − pᵢ‖ − √(rᵢ² + δᵢ)) (eq. 29); u_β
+        is zero where it is positive. +inf when nothing is avoided."""
+        xa = _as_points(x)
+        if self.radii.size == 0:
+            return math.inf
+        if xa.shape == (2,):
+            x0, x1 = float(xa[0]), float(xa[1])
+            best = math.inf
+            for p0, p1, outer in self._outer_list:
+                v = math.hypot(x0 - p0, x1 - p1) - outer
+                if v < best:
+                    best = v
+            return best
+        return float(
+            np.min(np.linalg.norm(xa - self.centres, axis=-1) - np.sqrt(self.radii**2 + self._shell))
+        )
 
     def _rows(
         self, x: Array, near: NDArray[np.intp] | None = None
@@ -440,6 +478,20 @@ class Repel:
     def __call__(self, t: float, x: ArrayLike) -> Array:
         """u_β at state(s) ``x`` of shape (..., n); returns the same shape (eq. 32)."""
         x = _as_points(x)
+        if x.shape == (2,) and self.radii.size:
+            # One 2-D state: only the sets whose δ-shell holds x contribute (σᵢ = 0 outside it; on the
+            # shell's edge too, so ‖x − pᵢ‖² < rᵢ² + δᵢ in plain floats picks the same terms)
+            x0, x1 = float(x[0]), float(x[1])
+            near2 = [
+                i
+                for i, ((p0, p1), reach2) in enumerate(
+                    zip(self._centres_list, self._reach2_list, strict=True)
+                )
+                if (x0 - p0) * (x0 - p0) + (x1 - p1) * (x1 - p1) < reach2
+            ]
+            if not near2:
+                return np.zeros(2)
+            return np.array(self._point2(x0, x1, near2))
         if x.ndim == 1 and self.radii.size:
             # One state: only the sets whose δ-shell holds x contribute (σᵢ = 0 outside it).
             q = x - self.centres

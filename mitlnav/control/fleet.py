@@ -335,6 +335,8 @@ class Fleet:
         """u_γ's ξ = ‖x − x_d‖²/ρ(t − t0) (eq. 10) for the starts ``idx`` at points ``x``, with their phases
         (:func:`~mitlnav.control.fields.attract_xi_batch`'s arithmetic, without building the arrays
         of every phase parameter when no start has the speed-limited funnel)."""
+        if idx.size == 1:
+            return np.array([self.xi1(int(idx[0]), float(t[0]), x[0].tolist())])
         e = x - self.att_c[idx]
         t1 = self.k_v_t1[idx, 2]
         if np.any(t1 > 0.0):
@@ -344,6 +346,20 @@ class Fleet:
             rho = (rho0 - rho_inf) * np.exp(-self.lam[idx] * (t - self.t0[idx])) + rho_inf
         out: Array = dot(e, e) / rho
         return out
+
+    def xi1(self, i: int, t: float, p: list[float]) -> float:
+        """:meth:`xi` for one start at one point (a list of floats): the same float."""
+        if self.k_v_t1[i, 2] > 0.0:  # the speed-limited funnel: its array arithmetic
+            ii = np.array([i])
+            rho = self.phase(ii).rho_half_alpha(np.array([t]) - self.t0[ii])[0]
+            e = np.array([p]) - self.att_c[ii]
+            return float((dot(e, e) / rho)[0])
+        acc = 0.0
+        for k, (v, c) in enumerate(zip(p, self.att_c[i].tolist(), strict=True)):
+            acc = (v - c) * (v - c) if k == 0 else acc + (v - c) * (v - c)
+        rho0, rho_inf = float(self.rho0[i]), float(self.rho_inf[i])
+        decay = float(np.exp(-self.lam[i] * (t - self.t0[i])))
+        return acc / ((rho0 - rho_inf) * decay + rho_inf)
 
     def phase_of(self, i: int) -> PhaseParameters:
         """Start i's phase as :class:`~mitlnav.control.fields.PhaseParameters` (for its one-state field)."""

@@ -77,12 +77,38 @@ class Guardfn:
     """A terminal guard of a mode: g(idx, t, x) crosses zero in ``direction`` (+1 upward, −1 downward,
     as ``solve_ivp``'s events) when the mode must end. ``x`` is the robot's controlled point
     (``on = "point"``: the reach guard and the funnel) or its body centre (``"centre"``: collisions and
-    the workspace)."""
+    the workspace). ``one``, where given, is the same guard for one start ``i`` at one time and one
+    point (a list of floats), in floats: the same value, without numpy's per-call cost (the executor's
+    tick; ``g`` uses it for a single state)."""
 
     name: str
     direction: float
     g: Callable[[IntArray, Array, Array], Array]
     on: str = "centre"
+    one: Callable[[int, float, list[float]], float] | None = None
+
+
+def _arrayed(
+    one: Callable[[int, float, list[float]], float], many: Callable[[IntArray, Array, Array], Array]
+) -> Callable[[IntArray, Array, Array], Array]:
+    """The array guard ``many``, through ``one`` for a single state (the same floats)."""
+
+    def g(idx: IntArray, t: Array, x: Array) -> Array:
+        if x.shape[0] == 1:
+            return np.array([one(int(idx[0]), float(t[0]), x[0].tolist())])
+        return many(idx, t, x)
+
+    return g
+
+
+def _dist(p: list[float], c: list[float] | None) -> float:
+    """‖p − c‖ (‖p‖ for ``c`` None) in plain floats, summed in :func:`~mitlnav.control.rk45.dot`'s
+    order: the same float as the array guards give for one state."""
+    acc = 0.0
+    for k, v in enumerate(p):
+        d = v if c is None else v - c[k]
+        acc = d * d if k == 0 else acc + d * d
+    return math.sqrt(acc)
 
 
 class Rule:
@@ -129,19 +155,41 @@ class Rule:
         if avoided:
             cols = np.array([fleet.set_index[n] for n in avoided])
             av_c, av_r = fleet.all_c[cols], fleet.all_r[cols] + w.robot.radius
+            av_cl, av_rl = av_c.tolist(), av_r.tolist()
+
+            if av_c.shape[1] == 2:
+                av_flat = [(c0, c1, r) for (c0, c1), r in zip(av_cl, av_rl, strict=True)]
+
+                def hit1(i: int, t: float, p: list[float]) -> float:
+                    x0, x1 = p
+                    best = math.inf
+                    for c0, c1, r in av_flat:  # dot's order: the array guard's float
+                        d0, d1 = x0 - c0, x1 - c1
+                        v = math.sqrt(d0 * d0 + d1 * d1) - r
+                        if v < best:
+                            best = v
+                    return best
+
+            else:
+
+                def hit1(i: int, t: float, p: list[float]) -> float:
+                    return float(min(_dist(p, c) - r for c, r in zip(av_cl, av_rl, strict=True)))
 
             def hit(idx: IntArray, t: Array, x: Array) -> Array:
                 q = x[:, None, :] - av_c
                 out: Array = np.min(np.sqrt(dot(q, q)) - av_r, axis=1)
                 return out
 
-            self.hit = hit
+            self.hit, self.hit1 = _arrayed(hit1, hit), hit1
         r_w = w.workspace_radius - w.robot.radius
+
+        def out1(i: int, t: float, p: list[float]) -> float:
+            return r_w - _dist(p, None)
 
         def out(idx: IntArray, t: Array, x: Array) -> Array:
             return r_w - np.sqrt(dot(x, x))
 
-        self.out = out
+        self.out, self.out1 = _arrayed(out1, out), out1
 
     @functools.cached_property
     def directions(self) -> Array:
@@ -211,32 +259,51 @@ class Reach(Rule):
         )
         fleet.has_att[self.qi] = True
         rg, gc = self.r_guard, self.g_centre
+        gcl = gc.tolist()
+
+        def inside1(i: int, t: float, p: list[float]) -> float:
+            return min(rg - _dist(p, gcl), t - float(fleet.release[i]))
 
         def inside(idx: IntArray, t: Array, x: Array) -> Array:
             d = x - gc
             out: Array = np.minimum(rg - np.sqrt(dot(d, d)), t - fleet.release[idx])
             return out
 
+        def arrive1(i: int, t: float, p: list[float]) -> float:
+            near = float(fleet.guard_r[i]) - _dist(p, fleet.guard_c[i].tolist())
+            return min(near, t - float(fleet.release[i]))
+
         def arrive(idx: IntArray, t: Array, x: Array) -> Array:
             d = x - fleet.guard_c[idx]
             out: Array = np.minimum(fleet.guard_r[idx] - np.sqrt(dot(d, d)), t - fleet.release[idx])
             return out
 
+        def funnel1(i: int, t: float, p: list[float]) -> float:
+            return (1.0 - 1e-9) - fleet.xi1(i, t, p)
+
         def funnel(idx: IntArray, t: Array, x: Array) -> Array:
             return (1.0 - 1e-9) - fleet.xi(idx, t, x)
 
-        self.guards = [Guardfn("enter", 1.0, arrive if self.route_guide is not None else inside, "point")]
+        routed = self.route_guide is not None
+        enter1 = arrive1 if routed else inside1
+        self.guards = [Guardfn("enter", 1.0, _arrayed(enter1, arrive if routed else inside), "point", enter1)]
         if self.has_avoid:
-            self.guards.append(Guardfn("collision", -1.0, self.hit))
-        self.guards += [Guardfn("workspace", -1.0, self.out), Guardfn("funnel", -1.0, funnel, "point")]
+            self.guards.append(Guardfn("collision", -1.0, self.hit, "centre", self.hit1))
+        self.guards += [
+            Guardfn("workspace", -1.0, self.out, "centre", self.out1),
+            Guardfn("funnel", -1.0, _arrayed(funnel1, funnel), "point", funnel1),
+        ]
         if self.route_guide is not None and math.isfinite(fleet.check_period):
+
+            def check1(i: int, t: float, p: list[float]) -> float:
+                return float(fleet.check_at[i]) - t
 
             def check(idx: IntArray, t: Array, x: Array) -> Array:
                 out: Array = fleet.check_at[idx] - t
                 return out
 
-            self.guards.append(Guardfn("check", -1.0, check, "point"))
-        self.inside = inside
+            self.guards.append(Guardfn("check", -1.0, _arrayed(check1, check), "point", check1))
+        self.inside = _arrayed(inside1, inside)
 
     def deadline(self, idx: IntArray) -> Array:
         fl = self.mode.flow
@@ -511,18 +578,27 @@ class Leg(Rule):
         self.centre = np.asarray(mode.flow.via, dtype=float)
         fleet.has_att[self.qi] = True
         pt, rad = self.point, self.radius
+        ptl = pt.tolist()
 
-        def arrive(idx: IntArray, t: Array, x: Array) -> Array:
+        def arrive1(i: int, t: float, p: list[float]) -> float:
+            return rad - _dist(p, ptl)
+
+        def arrive_many(idx: IntArray, t: Array, x: Array) -> Array:
             d = x - pt
             return rad - np.sqrt(dot(d, d))
+
+        arrive = _arrayed(arrive1, arrive_many)
 
         def funnel(idx: IntArray, t: Array, x: Array) -> Array:
             return (1.0 - 1e-9) - attract_xi_batch(self.centre, fleet.phase(idx), fleet.t0[idx], t, x)
 
-        self.guards = [Guardfn("enter", 1.0, arrive, "point")]
+        self.guards = [Guardfn("enter", 1.0, arrive, "point", arrive1)]
         if self.has_avoid:
-            self.guards.append(Guardfn("collision", -1.0, self.hit))
-        self.guards += [Guardfn("workspace", -1.0, self.out), Guardfn("funnel", -1.0, funnel, "point")]
+            self.guards.append(Guardfn("collision", -1.0, self.hit, "centre", self.hit1))
+        self.guards += [
+            Guardfn("workspace", -1.0, self.out, "centre", self.out1),
+            Guardfn("funnel", -1.0, funnel, "point"),
+        ]
         self.arrive = arrive
 
     def deadline(self, idx: IntArray) -> Array:
@@ -656,8 +732,8 @@ class Task(Rule):
             fleet.task_code[self.qi] = TASK_CONVERGE
             fleet.conv_gain[self.qi] = self.task.gain
         if self.has_avoid:
-            self.guards.append(Guardfn("collision", -1.0, self.hit))
-        self.guards.append(Guardfn("workspace", -1.0, self.out))
+            self.guards.append(Guardfn("collision", -1.0, self.hit, "centre", self.hit1))
+        self.guards.append(Guardfn("workspace", -1.0, self.out, "centre", self.out1))
 
     def enter(self, idx: IntArray) -> IntArray:
         f = self.fleet
