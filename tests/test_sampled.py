@@ -59,11 +59,15 @@ def test_a_sampled_run_says_how_it_was_flown():
     # executor located the entry, between two of them, and the trace's labels switch there too
     tr = r.trajectory
     assert tr.ticks is not None
-    np.testing.assert_allclose((tr.t[tr.ticks] - 0.05) / 0.05, np.round((tr.t[tr.ticks] - 0.05) / 0.05), atol=1e-6)
+    np.testing.assert_allclose(
+        (tr.t[tr.ticks] - 0.05) / 0.05, np.round((tr.t[tr.ticks] - 0.05) / 0.05), atol=1e-6
+    )
     tau1 = r.events["tau1"]
     assert abs(tau1 / 0.05 - round(tau1 / 0.05)) > 1e-6  # not at a tick
     i = int(np.searchsorted(tr.t, tau1))
-    assert tr.t[i] == pytest.approx(tau1, abs=1e-12) and tr.mode[i] == "task:A" and tr.mode[i - 1] == "reach:A"
+    assert (
+        tr.t[i] == pytest.approx(tau1, abs=1e-12) and tr.mode[i] == "task:A" and tr.mode[i - 1] == "reach:A"
+    )
     assert set(r.trajectory.mode) >= {"reach:A", "task:A", "reach:B", "task:B", "done"}
     # the continuous-time reference says nothing of a loop
     assert (
