@@ -7,14 +7,15 @@ random free starts: the plan is flown twice from that start --
 
 * by :class:`mitlnav.Executor` in a loop of our own at RATE Hz, without noise or latency: each
   command held exactly over its period (the single integrator's straight segment, the unicycle's
-  arc), the loop stopping when the executor says ``done`` or ``violated`` or the horizon passes;
+  arc), to the plan's horizon (once ``done`` or ``violated`` the command is zero), the log labelled
+  by ``Executor.trajectory``;
 * by ``simulate``'s continuous-time reference (``api.run(plan, world, engine="reference")``,
   ``solve_ivp`` with located events).
 
 Per start it compares the outcome (the executor's ``done`` against the reference's outcome
 ``done``; anything else on both sides counts as the same failure), the events τᵢ (the same names,
-the largest difference) and the verdict of the original formula on both trajectories. The issue's
-bar: the same outcome on every start, τᵢ within 1e-3 s.
+the largest difference; every start beyond 1e-3 s is listed) and the verdict of the original formula on
+both trajectories. The bar: the same outcome on every start, τᵢ within 1e-3 s.
 """
 
 from __future__ import annotations
@@ -77,6 +78,7 @@ def main() -> None:
         dtau = 0.0
         c_ex = c_ref = 0.0
         odd: list[str] = []
+        late: list[str] = []
         for i, x0 in enumerate(starts):
             c0 = time.process_time()
             ex, traj = fly(p, w, tuple(x0), a.rate)
@@ -93,7 +95,10 @@ def main() -> None:
             if ref_ev.keys() == ex.events.keys():
                 same_ev += 1
                 if ref_ev:
-                    dtau = max(dtau, max(abs(ex.events[k] - v) for k, v in ref_ev.items()))
+                    d_i = max(abs(ex.events[k] - v) for k, v in ref_ev.items())
+                    dtau = max(dtau, d_i)
+                    if d_i > 1e-3:
+                        late.append(f"start {i} {tuple(round(float(c), 4) for c in x0)}: Δτ = {d_i:.2g} s")
             v_ex = api.check(p.spec, traj, w).satisfied
             v_ref = api.check(p.spec, ref.trajectory, w).satisfied
             same_v += v_ex == v_ref
@@ -108,7 +113,7 @@ def main() -> None:
             f"| {name} | {n} | {same} | {same_ev} | {dtau:.2g} | {same_v} | {done} | "
             f"{c_ex:.1f} / {c_ref:.1f} |"
         )
-        for line in odd:
+        for line in odd + late:
             print(f"  {line}")
 
 

@@ -284,11 +284,38 @@ def _lockstep(p: Plan, world: World, t_final: float) -> Run:
         b.peak_speed,
         b.rhs_evaluations,
         time.perf_counter() - started,
-        b.notes,
+        (*b.notes, *_saturated(b.trajectory, b.modes, world)),
         world.margin,
         world.robot.max_speed,
         b.legs,
     )
+
+
+def _saturated(traj: Trajectory, modes: Sequence[Any], world: World) -> tuple[str, ...]:
+    """Where a single integrator flew at its speed limit (its field asked for more and was saturated,
+    robots.py's law): a note per mode, as the reference engine gives."""
+    import numpy as np
+
+    from mitlnav.control.robots import SPEED_HEADROOM
+
+    limit = world.robot.max_speed
+    if limit is None or world.robot.is_unicycle or len(traj.t) < 2:
+        return ()
+    cap = SPEED_HEADROOM * limit
+    dt = np.diff(traj.t)
+    speed = np.linalg.norm(np.diff(traj.x, axis=0), axis=1) / np.where(dt > 0, dt, np.inf)
+    at_cap = speed >= cap * (1.0 - 1e-3)  # a chord of the dense output, a hair under the arc's speed
+    notes = []
+    for m in modes:
+        inside = (traj.t[:-1] >= m.start) & (traj.t[1:] <= m.end) & at_cap
+        busy = float(np.sum(dt[inside]))
+        if busy > 0.0:
+            notes.append(
+                f"mode {m.name}: flown at the speed limit ({SPEED_HEADROOM:g}·max_speed = {cap:.4g}) for "
+                f"{busy:.3g} s of [{m.start:.4g}, {min(m.end, float(traj.t[-1])):.4g}]: the field asked for "
+                "more and was saturated"
+            )
+    return tuple(notes)
 
 
 def check(
