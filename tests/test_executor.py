@@ -68,6 +68,53 @@ def test_driven_at_1_khz_it_agrees_with_the_continuous_reference():
     assert v.satisfied is True and v.robustness >= w.margin
 
 
+@pytest.mark.parametrize(
+    "x0",
+    [
+        (-7.941, 9.0661),  # A's circle entered between ticks: the switch's lag made up over a period
+        (3.1735, 3.0751),  # inside B (avoided until A): u_β ejects the point at once, a stiff flow
+    ],
+    ids=["switch-between-ticks", "start-inside-B"],
+)
+def test_at_1_khz_hard_starts_agree_with_the_continuous_reference(x0):
+    w = _world("paper")
+    p = api.plan(api.spec_of_world(w), w)
+    ref = api.run(p, dataclasses.replace(w, start=x0), engine="reference")
+    ex, _, _ = fly(p, w, 1000.0, x0=x0, t_end=api.simulation_horizon(p))
+    assert ex.status == "done" and ref.outcome == "done"
+    want = {k: v for k, v in ref.events.items() if k}
+    assert ex.events.keys() == want.keys()
+    worst = max(abs(ex.events[k] - v) for k, v in want.items())
+    assert worst < 1e-3, (worst, ex.events, want)
+
+
+def test_the_circle_step_is_the_exact_flow_of_the_continuous_circle_law():
+    from mitlnav.control.fields import CircleTask
+
+    rng = np.random.default_rng(4)
+    for n in (2, 3):
+        for _ in range(20):
+            c = rng.normal(size=n)
+            task = CircleTask.at(c, c + rng.uniform(0.5, 2.0) * _unit(rng, n), rng.uniform(0.5, 3.0))
+            x = c + (task.radius + rng.uniform(-0.3, 0.3)) * _unit(rng, n)
+            h = rng.uniform(1e-3, 0.2)
+            x1 = x + h * Executor._circle_step(task, x, h)
+            y = x.copy()  # the continuous law, RK4 with 2000 steps over h
+            k = h / 2000
+            for _ in range(2000):
+                a = task(0.0, y)
+                b = task(0.0, y + 0.5 * k * a)
+                cc = task(0.0, y + 0.5 * k * b)
+                d = task(0.0, y + k * cc)
+                y = y + k * (a + 2 * b + 2 * cc + d) / 6
+            assert np.linalg.norm(x1 - y) < 1e-9, (n, h, x1, y)
+
+
+def _unit(rng: np.random.Generator, n: int) -> np.ndarray:
+    v = rng.normal(size=n)
+    return v / np.linalg.norm(v)
+
+
 def test_late_and_irregular_ticks_still_fly_the_plan():
     w = _world("paper_robot")
     p = api.plan(api.spec_of_world(w), w)

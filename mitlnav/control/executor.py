@@ -74,6 +74,12 @@ MIDPOINT_SHARE = 0.25
 #: The most substeps :meth:`Executor._flow_chord` takes over one period.
 FLOW_SUBSTEPS = 4000
 
+#: The least distance scale of a substep of :meth:`Executor._flow_chord` (m): a substep moves the point at
+#: most a twentieth of its distance to the nearest set's surface or shell edge, and never less than a
+#: twentieth of this -- small enough that no substep crosses a surface where u_β jumps (inside an
+#: avoided set it ejects the point at up to 10¹² m/s), large enough to end on a surface.
+FLOW_FLOOR = 1e-9
+
 #: The period the first command is designed for when the world names no ``control_rate`` and no second
 #: tick has come yet (20 Hz, ROS 2 Nav2's controller_frequency): a conservative guess, replaced at once.
 FIRST_PERIOD = 0.05
@@ -216,6 +222,9 @@ class Executor:
         self._field_tick = -1
         self._near: tuple[Array, Array] | None = None  # this tick: the point's offsets to the mode's sets
         self._n_events = 0  # switches that set a τ (to find the ones fired at a tick)
+        # this tick: the mode's entry (mission time, state) where it was located between the ticks
+        self._entry: tuple[float, Array] | None = None
+        self._flown = False  # this tick's law is the continuous flow's chord (a stiff u_β)
         self._seen: dict[str, float] = {}
         # the mode (q, label, epoch), the time, its guard values and the predicted state at the last tick
         self._guards: tuple[tuple[int, int, int], float, tuple[float, ...], tuple[float, ...]] | None = None
@@ -329,6 +338,7 @@ class Executor:
         s = self._checked(t, state)
         self._n_ticks += 1
         self._near = None
+        self._entry = None
         t = float(t)
         if self._start_time is None:
             self._start_time = t
@@ -441,6 +451,7 @@ class Executor:
         assert f is not None
         last = self._guards
         located = False
+        entry: tuple[float, Array] | None = None
         try:
             for _ in range(256):
                 if f.status[0] != Status.RUN:
@@ -461,11 +472,13 @@ class Executor:
                     if at is not None:
                         f.t[0], f.y[0] = at
                         located = True
+                entry = (float(f.t[0]), f.y[0].copy()) if located else None
                 last = None
                 rule.leave(_I0, what)
                 self._n_events += 1
             raise ExecutorError(f"mode {self.mode}: more than 256 switches at one tick (t = {ta:.6g} s)")
         finally:
+            self._entry = entry
             f.t[0], f.y[0] = ta, s_hat
             key = (int(f.q[0]), int(f.label[0]), int(f.epoch[0]))
             self._trail = [*self._trail[-(TRAIL - 1) :], (key, ta, tuple(float(v) for v in s_hat))]
@@ -591,12 +604,24 @@ class Executor:
         f = self._fleet
         assert f is not None
         rule = self._rules[int(f.q[0])]
+        self._flown = False
         p = f.point(s[None, :])[0]
         h = self._period if self._period > 0.0 else FIRST_PERIOD  # before a second tick: not known
         v0 = self._point_velocity(s, vel)
         tau = self._tau
         horizon = h + tau
-        if isinstance(rule, Wait):
+        entry = self._entry
+        if entry is not None and entry[0] < ta:
+            # the mode began between the ticks, where the robot still flew the last mode's command: the
+            # command ends where the mode's motion from its entry would be (the continuous run's state
+            # at the period's end), not where it would carry the robot from here -- the zero-order
+            # hold's lag at the switch, up to a period of the two modes' velocity difference, is made
+            # up over one period instead of leaving the rest of the mode a period behind
+            t_sw, p_sw = entry[0], f.point(entry[1][None, :])[0]
+            span = ta + horizon - t_sw
+            motion = np.zeros_like(p) if isinstance(rule, Wait) else self._law(rule, t_sw, p_sw, span) * span
+            u = (p_sw + motion - p) / horizon
+        elif isinstance(rule, Wait):
             u = np.zeros_like(p)
         else:
             u = self._law(rule, ta, p, horizon)
@@ -612,7 +637,34 @@ class Executor:
             return self._arc_safe(s, vw, h)
         if lag > 0.0:  # the base covers A·v0 + B·u over the horizon: the command that makes it u·H
             u = (u * horizon - lag * v0) / (horizon - lag)
-        return self._safe(self._saturated(u), p, v0, h)
+        u = self._saturated(u)
+        if self._flown and lag == 0.0 and self._brake == 0.0 and self._chord_clear(p, u * h):
+            # the continuous flow's chord (a stiff u_β, e.g. a start inside an avoided set), whose straight
+            # segment stays out of every set the mode avoids: the linear barrier, which lets a period
+            # close only a share of a clearance, would hold the robot back from the continuous path
+            return u
+        return self._safe(u, p, v0, h)
+
+    def _chord_clear(self, p: Array, d: Array) -> bool:
+        """Whether the segment p → p + d keeps out of every grown set the mode avoids (out of one the
+        point is inside, it must end farther out) and inside the shrunk workspace."""
+        f = self._fleet
+        assert f is not None
+        centres, grown, _ = self._mode_sets()
+        end = p + d
+        dd = float(d @ d)
+        for c, g in zip(centres, grown.tolist(), strict=True):
+            c0 = _norm(p - c) - g
+            if c0 < 0.0:
+                if _norm(end - c) - g < c0:
+                    return False
+                continue
+            s = 0.0 if dd == 0.0 else min(max(float((c - p) @ d) / dd, 0.0), 1.0)
+            if _norm(p + s * d - c) < g:
+                return False
+        r_w = f.grown.workspace_radius
+        r0, r1 = _norm(p), _norm(end)
+        return r1 <= r_w or r1 <= r0
 
     def _saturated(self, u: Array) -> Array:
         """u·min(1, ū/‖u‖): the speed limit, keeping the direction."""
@@ -668,6 +720,7 @@ class Executor:
             part_rest = self._midpoint(rest, u, ta, p, h)
             if part_rest is None:  # u_β stiff over the period: the continuous field's own flow
                 u = self._flow_chord(field, ta, p, h)
+                self._flown = True
             else:
                 u = u + part_rest
         if isinstance(rule, Reach):
@@ -712,7 +765,7 @@ class Executor:
     def _flow_chord(field: Field, ta: float, p: Array, h: float) -> Array:
         """The chord to where the mode's continuous field (eq. 31: u_γ + Σu_β, or the task's) carries
         the point over the period: explicit midpoint substeps, each moving the point at most a twentieth
-        of its distance to the nearest δ-shell's edge or set (at least 1 mm) — a stiff field is crossed
+        of its distance to the nearest δ-shell's edge or set (at least a twentieth of :data:`FLOW_FLOOR`) — a stiff field is crossed
         in small steps of distance, not of time. Used where u_β is stiff over the period (a start inside
         an avoided set); at most 4000 substeps, then the point reached so far."""
         parts = field.fields if isinstance(field, Sum) else (field,)
@@ -727,7 +780,7 @@ class Executor:
             scale = min(scale, min((abs(float(part.clearance(x))) for part in repels), default=math.inf))
             dt = end - t
             if speed > 0.0:
-                dt = min(dt, max(scale, 1e-3) / (20.0 * speed))
+                dt = min(dt, max(scale, FLOW_FLOOR) / (20.0 * speed))
             xm = x + 0.5 * dt * v
             x = x + dt * field(t + 0.5 * dt, xm)
             t += dt
@@ -754,19 +807,31 @@ class Executor:
 
     @staticmethod
     def _circle_step(task: CircleTask, p: Array, h: float) -> Array:
-        """The circle task over a held period: the chord to the point ``speed·h`` further along the
-        circle (in its plane), so the robot advances along the circle, not along its tangent. The
-        radius error decays as the continuous law's does, exp(−k_radial·h) over the period, not at
-        once: a pose error is then not thrown back at the base every tick (with a lagging base and a
-        latency a one-tick correction rings), and the circle's radius d_a is kept on average."""
+        """The circle task over a held period, by the exact flow of its continuous law: in the circle's
+        plane ρ̇ = −k_radial(ρ − d_a) and φ̇ = ∓speed/ρ, so ρ(t) = d_a + (ρ₀ − d_a)e^{−k t} and
+        φ advances by speed·∫₀ʰ dt/ρ(t) = (speed/d_a)(h + ln(ρ(h)/ρ₀)/k); the part out of the plane
+        decays as e^{−k h}. The robot advances along its circle (a chord), not along the tangent; a
+        radius error (a pose error, the cap of :meth:`CircleTask.at`) decays as the continuous law's
+        does, not at once (with a lagging base and a latency a one-tick correction rings), and the
+        angle it sweeps meanwhile is the continuous law's, so the task ends where it would."""
         e = p - task.centre
         a, b = float(e @ task.u1), float(e @ task.u2)
-        phi = math.atan2(b, a)
         rho = math.hypot(a, b)
+        k = task.k_radial
+        decay = math.exp(-k * h)
+        off = e - (a * task.u1 + b * task.u2)  # out of the circle's plane (n > 2)
+        if rho == 0.0:  # at the centre the law has no tangent: only the out-of-plane part moves
+            out0: Array = off * ((decay - 1.0) / h)
+            return out0
+        radius = task.radius
+        rho1 = radius + (rho - radius) * decay
+        if radius > 1e-12 * rho:
+            sweep = (h + math.log(rho1 / rho) / k) / radius if k > 0.0 else h / radius
+        else:  # d_a = 0: ρ(t) = ρ₀e^{−kt}, ∫dt/ρ = (e^{kh} − 1)/(kρ₀)
+            sweep = (math.expm1(k * h) / k if k > 0.0 else h) / rho
         sign = 1.0 if task.clockwise else -1.0
-        phi1 = phi - sign * task.speed * h / max(task.radius, 1e-12)
-        radius = task.radius + (rho - task.radius) * math.exp(-task.k_radial * h)
-        target = task.centre + radius * (math.cos(phi1) * task.u1 + math.sin(phi1) * task.u2)
+        phi1 = math.atan2(b, a) - sign * task.speed * sweep
+        target = task.centre + rho1 * (math.cos(phi1) * task.u1 + math.sin(phi1) * task.u2) + off * decay
         out: Array = (target - p) / h
         return out
 
