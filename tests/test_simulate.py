@@ -226,3 +226,45 @@ def test_random_worlds_in_higher_dimensions(n):
             seed,
             r.reason,
         )
+
+
+def test_a_long_converge_task_at_its_centre_is_not_a_stall():
+    """RK45's first-step probe evaluates the field at the end of a mode's span at once (the robot at
+    B's centre: the field is almost zero, the first step huge): progress is measured on the earliest
+    time evaluated in each window of the watchdog, so the 31 s task that follows is no stall (it was,
+    at its end, in every engine; a repeated-regions mission of the planner study)."""
+    from mitlnav.control.batch import simulate_batch
+
+    w = world_from_mapping(
+        {
+            "workspace": {"radius": 12.0},
+            "start": [7.679, 6.326, 0.97],
+            "regions": {
+                "A": {
+                    "center": [-4.994, -0.764, -3.055],
+                    "radius": 1.438,
+                    "task": {"converge": {"gain": 0.9}},
+                },
+                "B": {
+                    "center": [1.17, -3.635, 1.703],
+                    "radius": 1.227,
+                    "task": {"converge": {"gain": 0.9428}},
+                },
+                "C": {"center": [2.739, 6.596, -4.242], "radius": 1.11},
+            },
+            "obstacles": {
+                "O1": {"center": [4.188, 0.441, 7.272], "radius": 1.108},
+                "O2": {"center": [7.1, 2.666, 2.869], "radius": 1.295},
+                "O3": {"center": [0.308, -1.522, -2.647], "radius": 1.064},
+            },
+            "formula": "!B U[0, 22.45] G[0, 1.64] A & !C U[0, 34.54] G[0, 2.47] B & G[57.91, 60.32] B"
+            " & F[0, 47.46] A & !C U[0, 62.32] G[0, 1.11] B",
+        }
+    )
+    p = api.plan(api.spec_of_world(w), w)
+    ref = api.run(p, w, engine="reference")
+    assert ref.outcome == "done", ref.reason
+    assert api.check(p.spec, ref.trajectory, w).satisfied is True
+    (run,) = simulate_batch(p.automaton, w, np.array([w.start]), t_final=api.simulation_horizon(p))
+    assert run.outcome == "done" and run.events.keys() == ref.events.keys()
+    assert max(abs(run.events[k] - v) for k, v in ref.events.items()) < 1e-6

@@ -127,6 +127,7 @@ class _Engine:
         # the watchdog, per start (fleet.evals counts the evaluations)
         self.t_max = np.full(N, -np.inf)
         self.ck_t = np.full(N, -np.inf)
+        self.t_low = np.full(N, np.inf)  # the earliest time evaluated since the checkpoint
         self.ck_evals = np.zeros(N, dtype=np.int64)
         self.stall_t = np.full(N, np.nan)
         self.stall_x = np.zeros((N, size))
@@ -170,15 +171,17 @@ class _Engine:
         fl = self.fleet
         fl.evals[ia] += 1
         self.t_max[ia] = np.maximum(self.t_max[ia], ta)
+        self.t_low[ia] = np.minimum(self.t_low[ia], ta)
         check = fl.evals[ia] - self.ck_evals[ia] >= _STALL_EVALS
         if check.any():
             ic = ia[check]
-            stuck = self.t_max[ic] - self.ck_t[ic] < _STALL_DT
+            stuck = self.t_low[ic] - self.ck_t[ic] < _STALL_DT
             for j, i in zip(np.flatnonzero(check)[stuck].tolist(), ic[stuck].tolist(), strict=True):
                 self._stall(i, x[a[j]], "simulated time stopped advancing (step size collapsed)")
                 alive[a[j]] = False
             ok = ic[~stuck]
-            self.ck_t[ok], self.ck_evals[ok] = self.t_max[ok], fl.evals[ok]
+            self.ck_t[ok], self.ck_evals[ok] = self.t_low[ok], fl.evals[ok]
+            self.t_low[ic] = np.inf
         over = fl.evals[ia] > self.max_evals
         for j in np.flatnonzero(over & alive[a]).tolist():
             self._stall(
@@ -286,7 +289,7 @@ class _Engine:
             float(self.max_step),
             float(self.rtol),
             float(self.atol),
-            Watch(fl.evals, self.t_max, self.ck_t, self.ck_evals, int(self.max_evals)),
+            Watch(fl.evals, self.t_max, self.ck_t, self.ck_evals, int(self.max_evals), self.t_low),
             fl.tables(),
             code,
             t_new,

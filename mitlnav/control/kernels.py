@@ -310,13 +310,15 @@ class StepCode(IntEnum):
 
 class Watch(NamedTuple):
     """The per-start stall watchdog of the batch engine: evaluations, the latest time evaluated, the
-    last checkpoint (time, evaluations) and the budget."""
+    last checkpoint (time, evaluations), the budget, and the earliest time evaluated since the
+    checkpoint (progress is measured on it: RK45's first-step probe may evaluate at a mode's end)."""
 
     evals: Any
     t_max: Any
     ck_t: Any
     ck_evals: Any
     max_evals: int
+    t_low: Any
 
 
 def _tick(i: int, ts: float, w: Any) -> int:
@@ -325,11 +327,14 @@ def _tick(i: int, ts: float, w: Any) -> int:
     w.evals[i] += 1
     if ts > w.t_max[i]:
         w.t_max[i] = ts
+    if ts < w.t_low[i]:
+        w.t_low[i] = ts
     if w.evals[i] - w.ck_evals[i] >= 4000:
-        if w.t_max[i] - w.ck_t[i] < 1e-3:
+        if w.t_low[i] - w.ck_t[i] < 1e-3:
             return 1
-        w.ck_t[i] = w.t_max[i]
+        w.ck_t[i] = w.t_low[i]
         w.ck_evals[i] = w.evals[i]
+        w.t_low[i] = np.inf
     if w.evals[i] > w.max_evals:
         return 2
     return 0

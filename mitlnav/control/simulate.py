@@ -57,11 +57,15 @@ class _Watch:
         self.t_max = -math.inf
         self.checkpoint_t = -math.inf
         self.checkpoint_evals = 0
+        # the earliest time evaluated since the checkpoint: progress is measured on it, not on the
+        # latest, which solve_ivp's first-step probe can set at the end of a mode's span at once
+        self.t_low = math.inf
         self.last_x: Array | None = None
 
     def tick(self, t: float, x: Array) -> None:
         self.evals += 1
         self.t_max = max(self.t_max, t)
+        self.t_low = min(self.t_low, t)
         self.last_x = x
         if self.evals % 256 == 0 and _time.perf_counter() - self.started > self.max_wall:
             raise _Stall(
@@ -70,11 +74,11 @@ class _Watch:
         if self.evals - self.checkpoint_evals >= 4_000:
             # Zeno-like stall: 4 000 evaluations (about 650 RK45 steps) that advanced simulated time
             # by less than 1 ms; a healthy run needs one to a few dozen steps per millisecond.
-            if self.t_max - self.checkpoint_t < 1e-3:
+            if self.t_low - self.checkpoint_t < 1e-3:
                 raise _Stall(
                     self.t_max, x, "simulated time stopped advancing (step size collapsed)", self.checkpoint_t
                 )
-            self.checkpoint_t, self.checkpoint_evals = self.t_max, self.evals
+            self.checkpoint_t, self.checkpoint_evals, self.t_low = self.t_low, self.evals, math.inf
         if self.evals > self.max_evals:
             raise _Stall(
                 self.t_max,
