@@ -437,12 +437,13 @@ _FLOOR_SHARE = 1.1
 
 
 def _leave_time(ordered: tuple[Visit, ...], world: World | None) -> tuple[Visit, ...]:
-    """Move a visit's absolute deadline earlier where the next visit, of the same region, would
-    otherwise be left too little time.
+    """Move a visit's absolute deadline earlier where the next visit would otherwise be left too
+    little time.
 
-    u_γ's funnel (eqs. 6–9) spreads a leg over the time to its deadline, so a visit that holds its
-    region leaves the next visit of that region no time when it enters late: the hold may end after
-    the next one is due, and that reach would then begin after its deadline, a violation. Where the
+    u_γ's funnel (eqs. 6–9) spreads a leg over the time to its deadline, so a visit that enters late
+    leaves the next one no time: a visit of the same region after a hold may be due before the hold
+    ends, and a visit placed before one due sooner (a shorter tour, ◇[0,32.8] A before ◇[0,18.04] B)
+    would be flown to its own later deadline, and the next reach would begin too late. Where the
     next leg would have less than its flight time T_{k+1} if visit k came at its deadline (within one
     region, :data:`~mitlnav.plan.travel.MIN_LEG`), walking the order backward, visit k's absolute
     deadline becomes at most
@@ -460,7 +461,7 @@ def _leave_time(ordered: tuple[Visit, ...], world: World | None) -> tuple[Visit,
     out = list(ordered)
     for k in range(len(out) - 2, -1, -1):
         v, nxt = out[k], out[k + 1]
-        if v.region != nxt.region or v.deadline.event is not None or nxt.deadline.event is not None:
+        if v.deadline.event is not None or nxt.deadline.event is not None:
             continue
         hold = v.hold_length
         if v.hold_end is not None and hold is None:
