@@ -432,6 +432,8 @@ def _reaches(succ: Mapping[str, list[str]], a: str, b: str) -> bool:
 
 _TARGET_SHARE = 1.5
 """A leg is given up to this multiple of its flight time when an earlier deadline makes room for it."""
+_NEAR_SHARE = 0.9
+"""A leg into another region is left as it is when it has at least this share of its flight time."""
 _FLOOR_SHARE = 1.1
 """An earlier visit keeps at least this multiple of its own flight time when its deadline moves."""
 
@@ -450,7 +452,10 @@ def _leave_time(ordered: tuple[Visit, ...], world: World | None) -> tuple[Visit,
     ``d_{k+1} − h_k − 1.5·T_{k+1}`` (T: :func:`~mitlnav.plan.travel.flight_time`,
     d_{k+1} the next deadline, h_k visit k's hold), never less than the latest start of its own leg
     plus 1.1·T_k with the deadlines as they were, and never below the next visit's release (waiting
-    for it gains nothing). Only tightened, so a run that meets the new deadlines meets the old.
+    for it gains nothing). A visit of another region than the next is moved only where the next leg
+    would be short by more than a tenth of T_{k+1} (:data:`_NEAR_SHARE`): T is an estimate, and moving
+    a visit whose own leg is guided through via-points (which need more than 1.1·T) for a shortfall
+    within that error only moves a refusal to its own leg. Only tightened, so a run that meets the new deadlines meets the old.
     Deadlines anchored at an event, and visits that end at a fixed time (stays), are left as they
     are; so is everything without a world.
     """
@@ -468,8 +473,11 @@ def _leave_time(ordered: tuple[Visit, ...], world: World | None) -> tuple[Visit,
             continue  # a stay: its end is fixed
         hold = hold or 0.0
         release = max((b.offset for b in (*nxt.releases, *nxt.go) if b.event is None), default=0.0)
-        if nxt.deadline.offset - max(v.deadline.offset + hold, release) >= flights[k + 1]:
+        left = nxt.deadline.offset - max(v.deadline.offset + hold, release)
+        if left >= flights[k + 1]:
             continue  # the next leg has its flight time even when this visit comes at its deadline
+        if v.region != nxt.region and left >= _NEAR_SHARE * flights[k + 1]:
+            continue  # short by less than the flight time's own error: the walk judges it
         need = max(nxt.deadline.offset - _TARGET_SHARE * flights[k + 1], release) - hold
         floor = starts[k] + _FLOOR_SHARE * flights[k]
         cap = max(need, floor)
