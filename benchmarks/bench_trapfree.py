@@ -50,6 +50,7 @@ def main() -> None:
     print("| world | d | runs | satisfied | least robustness (satisfied) | failures by cause | stalled | s |")
     print("| --- | ---: | ---: | ---: | ---: | --- | ---: | ---: |")
     stalled_total = 0
+    trapped: list[str] = []
     for name in names:
         base = api.load_world(SPECS / f"{name}.yaml")
         speed = base.robot.max_speed if base.robot.max_speed is not None else math.inf
@@ -70,12 +71,19 @@ def main() -> None:
             causes = Counter(r.cause for r in rows if r.satisfied is not True)
             stalled = causes.get("stalled", 0)
             stalled_total += stalled
+            trapped += [
+                f"{name}, d = {d:g}, start {tuple(round(c, 4) for c in r.start)}: {r.reason}"
+                for r in rows
+                if r.cause == "stalled"
+            ]
             text = ", ".join(f"{c} {k}" for c, k in sorted(causes.items())) or "none"
             print(
                 f"| {name} | {d:g} | {len(rows)} | {len(ok)} | {least:.4g} | {text} | {stalled} | "
                 f"{time.perf_counter() - t0:.1f} |"
             )
     print(f"\nstalled runs in all: {stalled_total}")
+    for line in trapped:
+        print(f"  {line}")
 
 
 if __name__ == "__main__":

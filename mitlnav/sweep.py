@@ -539,7 +539,7 @@ def run_chunk(
     rows = []
     for j, r in enumerate(runs):
         a = assess(r.trajectory, r.obstacle_minima)
-        cause, reason = _cause(r, a, _inside(world, avoided_at_start, starts[j]))
+        cause, reason = _cause(r, a, _inside(world, avoided_at_start, starts[j]), world)
         rows.append(
             SweepRow(
                 first + j,
@@ -573,24 +573,35 @@ def _avoided_at_start(plan: Plan, world: World) -> tuple[str, ...]:
 
 
 def _inside(world: World, names: tuple[str, ...], x: Array) -> str | None:
-    """The first of ``names`` whose (closed) ball holds ``x``."""
+    """The first of ``names`` whose (closed) ball holds ``x``, else the first obstacle the body at ``x``
+    overlaps (an obstacle is avoided from t = 0 too, and its clearance is the body's surface's: a
+    start drawn in the free space of the point may leave no room for the body's radius)."""
     for n in names:
         ball = world.ball(n)
         if math.dist(x, ball.center) <= ball.radius:
             return n
+    body = world.robot.radius
+    if body > 0.0:
+        for n, ob in world.obstacles.items():
+            if math.dist(x[: len(ob.ball.center)], ob.ball.center) <= ob.ball.radius + body:
+                return n
     return None
 
 
-def _cause(run: Any, a: Any, inside: str | None) -> tuple[str, str]:
+def _cause(run: Any, a: Any, inside: str | None, world: World) -> tuple[str, str]:
     """A row's ``cause`` and ``reason``: ``start_inside`` when the start lies inside a set avoided from
-    t = 0 (no plan can meet the mission from there: such a start is reported apart, whatever the run
-    did), else the simulator's, unless the run completed and the verdict failed (``verdict``)."""
+    t = 0, or the body there overlaps an obstacle (no plan can meet the mission from there: such a
+    start is reported apart, whatever the run did), else the simulator's, unless the run completed and the verdict failed (``verdict``)."""
     if a.satisfied is True:
         return "", run.reason
     if inside is not None:
         return (
             "start_inside",
-            f"the start lies inside {inside}, which is avoided from t = 0: {a.worst} fails at once",
+            (
+                f"the body at the start overlaps {inside}: {a.worst} fails at once"
+                if inside in world.obstacles
+                else f"the start lies inside {inside}, which is avoided from t = 0: {a.worst} fails at once"
+            ),
         )
     if run.cause:
         return run.cause, run.reason

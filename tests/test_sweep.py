@@ -429,3 +429,16 @@ def test_cli_sweep_with_a_disturbance_and_repeats(tmp_path):
     seeds = [row[cols.index("disturbance_seed")] for row in doc["rows"]]
     assert seeds == [sw.disturbance_seed(3, i, k) for i in range(2) for k in range(2)]
     assert res.exit_code == (0 if s["starts_satisfied"] == 2 else 1)
+
+
+def test_a_start_whose_body_overlaps_an_obstacle_is_reported_apart():
+    """A start drawn in the point's free space may leave no room for the body: it is ``start_inside``
+    (refused, apart from the feasible starts), named by the obstacle, not a failure of the plan."""
+    w = api.load_world(SPECS / "paper_unicycle.yaml")
+    p = api.plan(api.spec_of_world(w), w)
+    # 0.021 from O1's surface (body radius 0.03), and a start 0.3 from it (the body fits)
+    table = api.sweep(p, w, [(0.2589462251309378, 8.010742423581057), (0.0, 8.3)])
+    first, second = table.rows
+    assert first.cause == "start_inside" and "the body at the start overlaps O1" in first.reason
+    assert second.cause != "start_inside"
+    assert table.summary().feasible == 1
