@@ -604,3 +604,23 @@ def test_each_example_world_is_accepted_at_its_documented_disturbance_bound(name
     _, r, v = run_world(w)
     assert api.accepted(r, v), (r.outcome, r.reason, v.robustness)
     assert v.satisfied is True and v.robustness >= w.margin
+
+
+def test_a_hold_without_a_task_is_held_against_a_disturbance() -> None:
+    """C has no task: its hold was u = 0, and a disturbance of 0.2 pushed the robot 5 cm out of C
+    during its 2 s hold (done, yet violated). Under a disturbance a hold pulls toward the centre."""
+    from mitlnav import sweep as sw
+
+    w = sw.with_disturbance(api.load_world(SPECS / "chain.yaml"), 0.2, "random")
+    p = api.plan(api.spec_of_world(w), w)
+    sim = dataclasses.replace(
+        w.simulation, disturbance=dataclasses.replace(w.simulation.disturbance, seed=457190280)
+    )
+    w = dataclasses.replace(w, start=(6.025489304127937, 1.6432407212873557), simulation=sim)
+    r = api.run(p, w, engine="reference")
+    v = api.check(p.spec, r.trajectory, w)
+    assert r.outcome == "done" and v.satisfied is True and v.robustness >= w.margin
+    tr, t3 = r.trajectory, r.events["tau3"]
+    held = (tr.t >= t3) & (tr.t <= t3 + 2.0)
+    depth = 1.2 - np.linalg.norm(tr.x[held] - np.array([-2.0, -5.0]), axis=1)
+    assert depth.min() >= w.margin

@@ -37,7 +37,7 @@ from mitlnav.plan.bounds import At, number_text
 from mitlnav.plan.guidance import GuidanceError, approach, approach_trapped, guide_of
 from mitlnav.world.geometry import mode_delta, task_delta
 from mitlnav.world.inflate import aim_radius, loop_allowance
-from mitlnav.world.model import CIRCLE_RADIAL_GAIN, Ball, Circle, Converge
+from mitlnav.world.model import CIRCLE_RADIAL_GAIN, HOLD_PULL, Ball, Circle, Converge
 
 __all__ = [
     "Guardfn",
@@ -731,6 +731,13 @@ class Task(Rule):
         elif isinstance(self.task, Converge):
             fleet.task_code[self.qi] = TASK_CONVERGE
             fleet.conv_gain[self.qi] = self.task.gain
+        elif bound > 0.0:
+            # a hold under a disturbance ‖w‖ ≤ d: u = 0 leaves w to push the robot out of the region, so
+            # the hold pulls toward the centre by the finite-time law with k = HOLD_PULL·d/√aim; ‖e‖
+            # shrinks wherever k√‖e‖ > d, i.e. outside the ball of radius aim/HOLD_PULL², and the
+            # robot keeps at least the depth it entered at (docs/numerics.md §7)
+            fleet.task_code[self.qi] = TASK_CONVERGE
+            fleet.conv_gain[self.qi] = HOLD_PULL * bound / math.sqrt(aim_radius(fleet.world, fl.task))
         if self.has_avoid:
             self.guards.append(Guardfn("collision", -1.0, self.hit, "centre", self.hit1))
         self.guards.append(Guardfn("workspace", -1.0, self.out, "centre", self.out1))

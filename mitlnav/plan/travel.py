@@ -251,12 +251,14 @@ def holds_position(world: World, region: str) -> bool:
 
 
 def after_task(world: World, region: str) -> str:
-    """Where ``region``'s task leaves the robot: ``"entry"`` (no task or a hold task: where it entered),
+    """Where ``region``'s task leaves the robot: ``"entry"`` (no task or a hold task: where it entered;
+    under a disturbance a hold pulls toward the centre, so ``"centre"``),
     ``"centre"`` (a converge task: on its way there from the entry point), ``"anywhere"`` (a circle
     task: anywhere on its circle)."""
     task = world.regions[region].task
     if task is None or isinstance(task, Hold):
-        return "entry"
+        # under a disturbance a hold pulls toward the centre (mitlnav.world.model.HOLD_PULL)
+        return "centre" if world.simulation.disturbance is not None else "entry"
     return "centre" if isinstance(task, Converge) else "anywhere"
 
 

@@ -34,7 +34,13 @@ __all__ = [
     "DEFAULT_LOOKAHEAD",
     "DEFAULT_MAX_SPEED",
     "CIRCLE_RADIAL_GAIN",
+    "HOLD_PULL",
 ]
+
+#: Under a disturbance bound d, a hold (a region without a task, or ``hold``) pulls toward the region's
+#: centre by the finite-time law u = −k√‖e‖ê with k = HOLD_PULL·d/√aim: at the aim radius the pull is
+#: HOLD_PULL·d, so ‖e‖ shrinks against any ‖w‖ ≤ d until the robot is within aim/HOLD_PULL² of the centre.
+HOLD_PULL = 2.0
 
 #: The robustness (metres) a plan must guarantee when the world file does not ask for another.
 DEFAULT_MARGIN = 1e-3
