@@ -10,6 +10,7 @@ controllers (:mod:`mitlnav.control.fields`) follow it. Floats and small numpy ar
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,7 +90,9 @@ class PhaseParameters:
             return root * root, self.v / root
         decay = (self.rho1 - self.rho_inf) * math.exp(-self.l * (s - self.t1))
         rho = decay + self.rho_inf
-        return rho, 0.5 * self.l * decay / rho
+        if rho < _RHO_FLOOR:  # ρ∞ = 0 and the decay underflowed: ρ at the least normal float (ξ is
+            return _RHO_FLOOR, 0.5 * self.l  # then clipped) and α = l·decay/ρ at its limit l
+        return rho, 0.5 * self.l * (decay / rho)
 
     def entry_bound(self, radius: float) -> float:
         """The time at which ρ(t) = radius², so ‖x − x_d‖ < radius from then on (eqs. 6, 9)."""
@@ -265,6 +268,11 @@ def _speed_limited_phase(
             f"speed {max_speed:.4g}: the deadline is not guaranteed",
         )
     return PhaseParameters(rho0, rho_inf, lam, float(k), centre, gamma0, warnings, v, t1)
+
+
+#: The least ρ the one-time gain terms return (:meth:`PhaseParameters.gain_terms`): with ρ∞ = 0 the
+#: decay of eq. (6) underflows to 0, and ξ = ‖e‖²/ρ must stay a number (clipped to XI_MAX).
+_RHO_FLOOR = sys.float_info.min
 
 
 def approach_time(
