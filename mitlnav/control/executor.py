@@ -146,7 +146,7 @@ class ExecutorState:
     the last tick's mission time; ``base_velocity`` the base's velocity the executor's model predicts
     (at mission time ``t_velocity``); ``guards`` the current mode's guard values and predicted state at
     the last tick, ``trail`` the predicted states of the last ticks (a switch is located between
-    ticks)."""
+    ticks); ``guess`` u_β's value at the last tick's midpoint, which places this tick's."""
 
     fleet: Fleet | None
     history: tuple[tuple[float, tuple[float, ...]], ...]
@@ -158,6 +158,7 @@ class ExecutorState:
     guards: tuple[tuple[int, int, int], float, tuple[float, ...], tuple[float, ...]] | None = None
     trail: tuple[tuple[tuple[int, int, int], float, tuple[float, ...]], ...] = ()
     recent: tuple[float, ...] = ()
+    guess: tuple[float | None, tuple[Any, ...] | None, tuple[float, ...]] | None = None
 
 
 class Executor:
@@ -225,6 +226,10 @@ class Executor:
         # this tick: the mode's entry (mission time, state) where it was located between the ticks
         self._entry: tuple[float, Array] | None = None
         self._flown = False  # this tick's law is the continuous flow's chord (a stiff u_β)
+        # u_β's value at the last tick's midpoint (its tick, its field's key): places this tick's
+        # midpoint (the tick's mission time, the field's key, the value)
+        self._guess: tuple[float | None, tuple[Any, ...] | None, tuple[float, ...]] | None = None
+        self._prev_m: float | None = None  # the last tick's mission time, at this tick
         self._seen: dict[str, float] = {}
         # the mode (q, label, epoch), the time, its guard values and the predicted state at the last tick
         self._guards: tuple[tuple[int, int, int], float, tuple[float, ...], tuple[float, ...]] | None = None
@@ -232,6 +237,7 @@ class Executor:
         self._trail: list[tuple[tuple[int, int, int], float, tuple[float, ...]]] = []
         self._sets: dict[int, tuple[Array, Array, Array]] = {}
         self._names: dict[int, tuple[str, ...]] = {}  # per mode: its guards' names
+        self._slots: dict[int, tuple[int | None, int | None]] = {}  # per mode: funnel, collision guards
         self._flat: dict[
             int, list[tuple[float, float, float]]
         ] = {}  # per mode: 2-D avoided sets, grown  # per mode: avoided columns, their balls
@@ -305,6 +311,7 @@ class Executor:
             self._guards,
             tuple(self._trail),
             tuple(self._recent),
+            self._guess,
         )
 
     def restore(self, state: ExecutorState) -> None:
@@ -320,10 +327,12 @@ class Executor:
         self._guards = state.guards
         self._trail = list(state.trail)
         self._recent = list(state.recent)
+        self._guess = state.guess
         self._field_key = None
         self._field_tick = -1
         self._sets = {}
         self._names = {}
+        self._slots = {}
         self._flat = {}
         self._seen = {} if self._fleet is None else self._fleet.events_of(0)
 
@@ -343,6 +352,7 @@ class Executor:
         if self._start_time is None:
             self._start_time = t
         m = t - self._start_time
+        self._prev_m = self._t_last
         if self._t_last is not None:
             dt = m - self._t_last
             self._recent = [*self._recent[-(RECENT - 1) :], dt]
@@ -481,7 +491,7 @@ class Executor:
             self._entry = entry
             f.t[0], f.y[0] = ta, s_hat
             key = (int(f.q[0]), int(f.label[0]), int(f.epoch[0]))
-            self._trail = [*self._trail[-(TRAIL - 1) :], (key, ta, tuple(float(v) for v in s_hat))]
+            self._trail = [*self._trail[-(TRAIL - 1) :], (key, ta, tuple(s_hat.tolist()))]
 
     def _crossing(
         self,
@@ -717,7 +727,13 @@ class Executor:
             else:
                 rest.append(part)
         if rest:
-            part_rest = self._midpoint(rest, u, ta, p, h)
+            g = self._guess
+            fresh = g is not None and g[0] == self._prev_m and g[1] == self._field_key
+            guess = np.array(g[2]) if g is not None and fresh else None
+            part_rest = self._midpoint(rest, u, ta, p, h, guess)
+            self._guess = (
+                None if part_rest is None else (self._t_last, self._field_key, tuple(part_rest.tolist()))
+            )
             if part_rest is None:  # u_β stiff over the period: the continuous field's own flow
                 u = self._flow_chord(field, ta, p, h)
                 self._flown = True
@@ -728,7 +744,9 @@ class Executor:
         return u
 
     @staticmethod
-    def _midpoint(parts: list[Field], u_exact: Array, ta: float, p: Array, h: float) -> Array | None:
+    def _midpoint(
+        parts: list[Field], u_exact: Array, ta: float, p: Array, h: float, guess: Array | None = None
+    ) -> Array | None:
         """The parts with no exact flow (u_β, eqs. 29–32; a hold's zero) over a held period: at the
         period's midpoint, where the motion at p puts the point half a period on (second order in h: the
         value at p alone is first order, and u_β's 1/d growth makes its constant large in a δ-shell).
@@ -739,20 +757,31 @@ class Executor:
         u_β is zero outside its δ-shells, so its flow never carries the point farther than out of the
         shell it is in. Where the held value would (deep in a shell, or inside an avoided set, where u_β
         is stiff — 1/d — and would throw the robot across the workspace in one period), None: the
-        caller flies the continuous field's flow over the period instead (:meth:`_flow_chord`)."""
+        caller flies the continuous field's flow over the period instead (:meth:`_flow_chord`).
+
+        ``guess``: these parts' value at the last tick's midpoint, in the same field. The midpoint
+        need only be placed to O(h²) for the rule to stay second order, so the guess (O(h) off the
+        value at p) places it, and the parts are evaluated once, at the midpoint (or at p)."""
         repels = [part for part in parts if isinstance(part, Repel)]
         only_repel = len(repels) == len(parts) or all(isinstance(part, Repel | HoldTask) for part in parts)
         gap = min((part.shell_gap(p) for part in repels), default=math.inf)
         if only_repel and gap > 0.0 and gap > 0.5 * h * _norm(u_exact):
             # outside every δ-shell while the period's first half stays outside them all: u_β = 0
             return np.zeros_like(p)
-        u0 = parts[0](ta, p)
-        for part in parts[1:]:
-            u0 = u0 + part(ta, p)
+        if guess is None:
+            u0 = parts[0](ta, p)
+            for part in parts[1:]:
+                u0 = u0 + part(ta, p)
+        else:
+            u0 = guess
         half = 0.5 * h * (u_exact + u0)
         scale = min((float(part.clearance(p)) for part in repels if part.radii.size), default=math.inf)
         out: Array = u0
-        if _norm(half) <= MIDPOINT_SHARE * scale:
+        if _norm(half) > MIDPOINT_SHARE * scale and guess is not None:  # the value at p after all
+            out = parts[0](ta, p)
+            for part in parts[1:]:
+                out = out + part(ta, p)
+        elif _norm(half) <= MIDPOINT_SHARE * scale:
             q, tm = p + half, ta + 0.5 * h
             out = parts[0](tm, q)
             for part in parts[1:]:
@@ -882,6 +911,16 @@ class Executor:
             if d0 * d0 + d1 * d1 <= (g + reach) ** 2:
                 return False
         return True
+
+    def _guard_slots(self, qi: int) -> tuple[int | None, int | None]:
+        """Where mode qi's funnel and collision guards are in its guard list (None: it has none)."""
+        got = self._slots.get(qi)
+        if got is None:
+            names = self._guard_names(qi)
+            funnel = names.index("funnel") if "funnel" in names else None
+            collision = names.index("collision") if "collision" in names else None
+            got = self._slots[qi] = (funnel, collision)
+        return got
 
     def _guard_names(self, qi: int) -> tuple[str, ...]:
         names = self._names.get(qi)
@@ -1028,14 +1067,14 @@ class Executor:
         clearance = math.inf
         known: dict[str, float] = {}
         rec = self._guards
-        if (
-            not over
-            and rec is not None
-            and rec[1] == ta
-            and rec[0] == (int(f.q[0]), int(f.label[0]), int(f.epoch[0]))
-        ):
+        qi = int(f.q[0])
+        if not over and rec is not None and rec[1] == ta and rec[0] == (qi, int(f.label[0]), int(f.epoch[0])):
             # this tick's guards at this state: ξ from the funnel's, the clearance from the collision's
-            known = dict(zip(self._guard_names(int(f.q[0])), rec[2], strict=True))
+            i_funnel, i_collision = self._guard_slots(qi)
+            if i_funnel is not None:
+                known["funnel"] = rec[2][i_funnel]
+            if i_collision is not None:
+                known["collision"] = rec[2][i_collision]
         if "funnel" in known:
             xi = (1.0 - 1e-9) - known["funnel"]
         elif not over and f.has_att[int(f.q[0])]:
