@@ -24,7 +24,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mitlnav.control.disturbance import disturbance_signal
-from mitlnav.control.executor import Executor, at_switches, mode_at, start_state
+from mitlnav.control.executor import Command, Executor, at_switches, mode_at, start_state
+from mitlnav.control.fleet import Fleet
 from mitlnav.control.flows import ModeRun, Outcome
 from mitlnav.control.plant import Base
 from mitlnav.control.run import Loop, Run
@@ -69,18 +70,9 @@ def simulate_sampled(
         than ``simulation.max_rhs_evaluations`` allows (one tick counts as one evaluation).
     """
     r = world.robot
-    if r.control_rate is None:
-        raise SimulationError("a sampled-data run needs robot.control_rate (Hz) in the world")
     started = _time.perf_counter()
     period = r.period
-    ticks = int(math.floor(t_final / period + 1e-9)) + 1
-    budget = world.simulation.max_rhs_evaluations
-    if ticks > budget:
-        raise SimulationError(
-            f"a sampled run of {t_final:.6g} s at {r.control_rate:g} Hz is {ticks} ticks, more than "
-            f"simulation.max_rhs_evaluations = {budget} allows (one tick counts as one); raise it in the "
-            "world file, or shorten the mission"
-        )
+    ticks = _ticks(world, t_final)
     start = np.asarray(world.start if x0 is None else x0, dtype=float)
     state = start_state(h, world, start)
     if not np.all(np.isfinite(state)):
@@ -116,16 +108,9 @@ def simulate_sampled(
         base, state, vel, current, label, pending, t, max(t_final, t), w, ts, xs, labels, flags
     )
     f = ex.fleet
-    assert f is not None and cmd is not None
+    assert f is not None and cmd is not None and r.control_rate is not None  # _ticks checked the rate
     outcome: Outcome = "done" if cmd.status == "done" else "violated"
-    reason = cmd.reason
-    timeline = list(f.timeline[0])
-    if cmd.status == "running":
-        reason = f"the trace ended at t = {t_final:.4g} s with mode {cmd.mode} still running"
-        timeline.append(ModeRun(cmd.mode, float(f.mode_t0[0]), t_final, None, "end of the trace"))
-    elif timeline and not timeline[-1].end == t_final:
-        last = timeline[-1]  # the terminal mode holds to the end of the trace
-        timeline[-1] = ModeRun(last.name, last.start, max(last.start, t_final), last.event, last.exit)
+    reason, timeline = _ending(cmd, f, t_final)
     traj = _trajectory(ts, xs, labels, flags, ex, world, timeline)
     min_cl, nearest, peak = _statistics(world, traj)
     loop = Loop(
@@ -154,6 +139,36 @@ def simulate_sampled(
         tuple(f.legs_flown[0]),
         loop,
     )
+
+
+def _ticks(world: World, t_final: float) -> int:
+    """The ticks of a sampled run to ``t_final``; a SimulationError without a rate or beyond the budget."""
+    r = world.robot
+    if r.control_rate is None:
+        raise SimulationError("a sampled-data run needs robot.control_rate (Hz) in the world")
+    ticks = int(math.floor(t_final / r.period + 1e-9)) + 1
+    budget = world.simulation.max_rhs_evaluations
+    if ticks > budget:
+        raise SimulationError(
+            f"a sampled run of {t_final:.6g} s at {r.control_rate:g} Hz is {ticks} ticks, more than "
+            f"simulation.max_rhs_evaluations = {budget} allows (one tick counts as one); raise it in the "
+            "world file, or shorten the mission"
+        )
+    return ticks
+
+
+def _ending(cmd: Command, f: Fleet, t_final: float) -> tuple[str, list[ModeRun]]:
+    """The run's reason and its mode timeline to ``t_final``: a mode still running at the end of the
+    trace is closed there, and a terminal mode holds to the end."""
+    reason = cmd.reason
+    timeline = list(f.timeline[0])
+    if cmd.status == "running":
+        reason = f"the trace ended at t = {t_final:.4g} s with mode {cmd.mode} still running"
+        timeline.append(ModeRun(cmd.mode, float(f.mode_t0[0]), t_final, None, "end of the trace"))
+    elif timeline and not timeline[-1].end == t_final:
+        last = timeline[-1]  # the terminal mode holds to the end of the trace
+        timeline[-1] = ModeRun(last.name, last.start, max(last.start, t_final), last.event, last.exit)
+    return reason, timeline
 
 
 def _fly(

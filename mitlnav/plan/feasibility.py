@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 from mitlnav.errors import WorldError
-from mitlnav.plan.automaton import REGION_KINDS, HybridAutomaton
+from mitlnav.plan.automaton import REGION_KINDS, Guard, HybridAutomaton, Mode
 from mitlnav.plan.funnel import approach_time, phase_parameters
 from mitlnav.plan.travel import FUNNEL_SLACK, SPEED_HEADROOM, leg_distance
 from mitlnav.world.geometry import overlapping_pairs
@@ -190,6 +190,39 @@ def _arrival(
     return approach_time(params, distance + detour, aim.radius, speed, window)
 
 
+def _leg_aim(
+    world: World, mode: Mode, guard: Guard, events: dict[str, float]
+) -> tuple[Ball, str, float] | None:
+    """Where a leg aims (its aim ball), what it is called in a report, and its deadline: a via-point
+    of a guided reach, a region, or a leave mode's standoff point; None for a leg the walk cannot
+    follow."""
+    if guard.kind == "arrive":
+        assert guard.point is not None
+        return Ball(guard.point, guard.radius), "a via-point", mode.flow.leg_deadline(events)
+    deadline = mode.flow.deadline.resolve(events) if mode.flow.deadline else math.inf
+    if guard.region:
+        return (
+            Ball(world.ball(guard.region).center, max(aim_radius(world, guard.region), 0.0)),
+            guard.region,
+            deadline,
+        )
+    if mode.flow.point is not None and mode.flow.point.center is not None:
+        ball = mode.flow.point.ball()
+        return Ball(ball.center, ball.radius * (1.0 - 1e-3)), mode.flow.point.label, deadline
+    return None
+
+
+def _turn_time(
+    turn_rate: float | None, heading: tuple[float, ...] | None, toward: tuple[float, ...] | None
+) -> float:
+    """How long a unicycle turns toward a new leg first, slowing to do so (robots.Unicycle): by the
+    angle between the legs, or π after a task (its heading unknown); 0 for a single integrator."""
+    if turn_rate is None:
+        return 0.0
+    cos = sum(a * b for a, b in zip(heading, toward, strict=True)) if heading and toward else -1.0
+    return math.acos(max(-1.0, min(1.0, cos))) / turn_rate
+
+
 def leg_speeds(h: HybridAutomaton, world: World, *, delay: float = 0.0) -> list[LegSpeed]:
     """The plan's legs (reach modes, leave modes to their standoff, legs of a guided reach to their
     via-points), walked from q0 as the robot will fly them: each leg starts from the far side of
@@ -228,20 +261,10 @@ def leg_speeds(h: HybridAutomaton, world: World, *, delay: float = 0.0) -> list[
         try:
             if mode.kind in ("reach", "leave", "leg") and ("enter" in succ or "arrive" in succ):
                 tgt, guard, reset = succ["enter"] if "enter" in succ else succ["arrive"]
-                if guard.kind == "arrive":
-                    assert guard.point is not None
-                    aim, label = Ball(guard.point, guard.radius), "a via-point"
-                    deadline = mode.flow.leg_deadline(events)
-                elif guard.region:
-                    aim = Ball(world.ball(guard.region).center, max(aim_radius(world, guard.region), 0.0))
-                    label = guard.region
-                    deadline = mode.flow.deadline.resolve(events) if mode.flow.deadline else math.inf
-                elif mode.flow.point is not None and mode.flow.point.center is not None:
-                    ball = mode.flow.point.ball()
-                    aim, label = Ball(ball.center, ball.radius * (1.0 - 1e-3)), mode.flow.point.label
-                    deadline = mode.flow.deadline.resolve(events) if mode.flow.deadline else math.inf
-                else:
+                aimed = _leg_aim(world, mode, guard, events)
+                if aimed is None:
                     break
+                aim, label, deadline = aimed
                 dist = max(0.0, math.dist(where.center, aim.center) - where.radius - aim.radius)
                 reach = math.dist(where.center, aim.center)
                 detour = max(0.0, leg_distance(world, where, aim, mode.flow.avoid) - dist)
@@ -250,18 +273,8 @@ def leg_speeds(h: HybridAutomaton, world: World, *, delay: float = 0.0) -> list[
                     if reach > 0
                     else None
                 )
-                if turn_rate is not None and origin != "start":
-                    # a unicycle turns toward the new leg first, slowing to do so (robots.Unicycle):
-                    # by the angle between the legs, or up to π after a task (its heading unknown)
-                    cos = (
-                        sum(a * b for a, b in zip(heading, toward, strict=True))
-                        if heading and toward
-                        else -1.0
-                    )
-                    turn = math.acos(max(-1.0, min(1.0, cos))) / turn_rate
-                    t += turn
-                else:
-                    turn = 0.0
+                turn = _turn_time(turn_rate, heading, toward) if origin != "start" else 0.0
+                t += turn
                 heading = toward
                 arrival = t + _arrival(
                     world, aim, reach + where.radius, detour, deadline - delay - t, speed, label

@@ -302,7 +302,7 @@ def _tangent_route(scene: _Scene, clearance: float) -> Route:
     nodes: list[Array] = [scene.start, scene.goal]
     on_circle: list[int] = [-1, -1]
     angle: list[float] = [0.0, 0.0]
-    edges: list[tuple[int, int, float, str, int]] = []  # (u, v, length, kind, circle)
+    edges: list[_TangentEdge] = []
 
     def add_node(i: int, th: float) -> int:
         p = scene.c[i] + scene.R[i] * np.array([math.cos(th), math.sin(th)])
@@ -359,9 +359,28 @@ def _tangent_route(scene: _Scene, clearance: float) -> Route:
         for (u, v, _), good in zip(cand, ok, strict=True):
             if good:
                 edges.append((u, v, float(np.linalg.norm(pts[v] - pts[u])), "segment", -1))
-    # arcs between angularly consecutive free nodes on each circle
-    for i in range(m):
-        ks = [k for k in range(2, len(nodes)) if on_circle[k] == i and free[k]]
+    edges += _arc_edges(scene, on_circle, angle, free)
+    adj: list[list[tuple[int, float, int]]] = [[] for _ in nodes]
+    for eid, (u, v, w, _, _) in enumerate(edges):
+        adj[u].append((v, w, eid))
+        adj[v].append((u, w, eid))
+    path = _dijkstra(len(nodes), adj, 0, 1)
+    if path is None:
+        raise RouteError(_no_route_text(scene))
+    out, length = _path_points(scene, path, edges, angle, pts, clearance)
+    return Route(_pull(scene, out, 0.5 * clearance), length, "tangent graph")
+
+
+_TangentEdge = tuple[int, int, float, str, int]
+"""An edge of the tangent graph: (u, v, length, ``"segment"`` or ``"arc"``, the arc's circle or −1)."""
+
+
+def _arc_edges(scene: _Scene, on_circle: list[int], angle: list[float], free: Array) -> list[_TangentEdge]:
+    """The arcs between angularly consecutive free nodes of each circle that no other set blocks
+    (stored counter-clockwise from u to v)."""
+    edges: list[_TangentEdge] = []
+    for i in range(len(scene.R)):
+        ks = [k for k in range(2, len(on_circle)) if on_circle[k] == i and free[k]]
         if len(ks) < 2:
             continue
         ks.sort(key=lambda k: angle[k] % (2 * math.pi))
@@ -376,14 +395,19 @@ def _tangent_route(scene: _Scene, clearance: float) -> Route:
                 continue
             if not _arc_blocked(i, a0, sweep, scene):
                 edges.append((k, nxt, float(scene.R[i]) * sweep, "arc", i))
-    adj: list[list[tuple[int, float, int]]] = [[] for _ in nodes]
-    for eid, (u, v, w, _, _) in enumerate(edges):
-        adj[u].append((v, w, eid))
-        adj[v].append((u, w, eid))
-    path = _dijkstra(len(nodes), adj, 0, 1)
-    if path is None:
-        raise RouteError(_no_route_text(scene))
-    # walk the path, turning arcs into inscribed chords (sagitta ≤ clearance/4)
+    return edges
+
+
+def _path_points(
+    scene: _Scene,
+    path: list[int],
+    edges: list[_TangentEdge],
+    angle: list[float],
+    pts: Array,
+    clearance: float,
+) -> tuple[list[Array], float]:
+    """The shortest path's points from the start, each arc turned into inscribed chords (sagitta ≤
+    clearance/4), and its length."""
     out: list[Array] = [scene.start]
     here = 0
     length = 0.0
@@ -402,7 +426,7 @@ def _tangent_route(scene: _Scene, clearance: float) -> Route:
                 out.append(scene.c[i] + Ri * np.array([math.cos(th), math.sin(th)]))
         out.append(pts[there])
         here = there
-    return Route(_pull(scene, out, 0.5 * clearance), length, "tangent graph")
+    return out, length
 
 
 def _tangent_angles_ok(p: Array, scene: _Scene) -> bool:
