@@ -271,12 +271,7 @@ def _arc_blocked(i: int, a: float, sweep: float, scene: _Scene) -> bool:
     """Whether the arc of circle i from angle a over ``sweep`` (> 0, counter-clockwise) meets another
     inflated circle or the workspace boundary (the end points are known to be free)."""
     ci, Ri = scene.c[i], float(scene.R[i])
-    blockers: list[tuple[Array, float, bool]] = [
-        (scene.c[j], float(scene.R[j]), False) for j in range(len(scene.R)) if j != i
-    ]
-    if math.isfinite(scene.ws):
-        blockers.append((np.zeros(2), scene.ws, True))
-    for cj, Rj, outer in blockers:
+    for cj, Rj, outer in _blockers(scene, i):
         d = cj - ci
         dist = float(np.hypot(d[0], d[1]))
         if dist == 0.0:
@@ -427,6 +422,17 @@ def _path_points(
         out.append(pts[there])
         here = there
     return out, length
+
+
+def _blockers(scene: _Scene, i: int) -> list[tuple[Array, float, bool]]:
+    """What can cut circle i: every other inflated circle (centre, radius, False) and the shrunk
+    workspace boundary (the origin, its radius, True) when it is finite."""
+    out: list[tuple[Array, float, bool]] = [
+        (scene.c[j], float(scene.R[j]), False) for j in range(len(scene.R)) if j != i
+    ]
+    if math.isfinite(scene.ws):
+        out.append((np.zeros(2), scene.ws, True))
+    return out
 
 
 def _tangent_angles_ok(p: Array, scene: _Scene) -> bool:
@@ -925,12 +931,7 @@ def _crossing_angles(i: int, scene: _Scene) -> Array:
     """The angles where another inflated circle or the shrunk workspace boundary cuts circle i, sorted."""
     ci, Ri = scene.c[i], float(scene.R[i])
     out: list[float] = []
-    blockers: list[tuple[Array, float, bool]] = [
-        (scene.c[j], float(scene.R[j]), False) for j in range(len(scene.R)) if j != i
-    ]
-    if math.isfinite(scene.ws):
-        blockers.append((np.zeros(2), scene.ws, True))
-    for cj, Rj, outer in blockers:
+    for cj, Rj, outer in _blockers(scene, i):
         d = cj - ci
         dist = float(np.hypot(d[0], d[1]))
         if dist == 0.0 or (not outer and dist >= Ri + Rj):
